@@ -1,0 +1,28 @@
+# The two commands of the README:
+#   make run    the main job (default scene and its outputs in out/)
+#   make test   the tests
+# Both install what is missing (Debian packages), build, then run.
+PY      := /usr/bin/python3
+BUILD   := $(CURDIR)/build
+TRIBO   := $(BUILD)/bin/liggghts-tribo
+export TRIBO_LIGGGHTS := $(TRIBO)
+export PYTHONPATH := $(CURDIR)/postproc$(if $(PYTHONPATH),:$(PYTHONPATH))
+
+.PHONY: all setup build run test bench clean
+
+all: build
+
+setup build:
+	@./setup.sh
+
+run: setup
+	@inputs/bounce-box/run.sh out/bounce-box
+
+test: setup
+	@$(PY) -m pytest -q tests $(PYTEST_ARGS)
+
+bench: setup
+	@bench/condenser_overhead.sh
+
+clean:
+	rm -rf build out

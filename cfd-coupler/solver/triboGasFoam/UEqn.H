@@ -1,0 +1,47 @@
+// Momentum equation of the gas (kinematic form, divided by rho)
+//
+//   model A:  ddt(eps,U) + div(phi,U) - div(eps nu grad U) [- stress T]
+//                 = -eps grad(p) + Ksl/rho (Us - U) + Fexp/rho
+//   model B:  ... = -grad(p) + Ksl/(eps rho) (Us - U) + Fexp/(eps rho)
+
+// Implicit coefficient [1/s] and explicit acceleration [m/s^2] of the
+// particle source for the selected model
+const volScalarField Kimp
+(
+    "Kimp",
+    modelA ? Ksl/rho : Ksl/(rho*voidfraction)
+);
+
+const volVectorField Fsrc
+(
+    "Fsrc",
+    modelA ? Kimp*Us + Fexp/rho : Kimp*Us + Fexp/(rho*voidfraction)
+);
+
+fvVectorMatrix UEqn
+(
+    fvm::ddt(voidfraction, U)
+  + fvm::div(phi, U)
+  - fvm::laplacian(nu*voidfractionf, U)
+  + fvm::Sp(Kimp, U)
+ ==
+    Fsrc
+);
+
+if (fullViscousStress)
+{
+    // Remaining part of div(eps tau) for a Newtonian gas
+    UEqn -= fvc::div((nu*voidfraction)*dev2(T(fvc::grad(U))));
+}
+
+if (piso.momentumPredictor())
+{
+    if (modelA)
+    {
+        solve(UEqn == -voidfraction*fvc::grad(p));
+    }
+    else
+    {
+        solve(UEqn == -fvc::grad(p));
+    }
+}

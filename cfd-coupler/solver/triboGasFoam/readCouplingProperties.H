@@ -1,0 +1,44 @@
+// Reads constant/couplingProperties:
+//
+//     modelType        A;      // A: -eps grad(p), source S
+//                              // B: -grad(p),     source S/eps
+//     ddtVoidfraction  on;     // include d(eps)/dt in the continuity equation
+//     viscousStress    full;   // full: div(eps nu (grad(U) + dev2(T(grad(U)))))
+//                              // laplacian: div(eps nu grad(U)) only
+
+const word modelType(couplingProperties.get<word>("modelType"));
+
+if (modelType != "A" && modelType != "B")
+{
+    FatalIOErrorInFunction(couplingProperties)
+        << "Unknown modelType " << modelType
+        << ", valid: A or B (Zhou et al. 2010)" << nl
+        << exit(FatalIOError);
+}
+
+const bool modelA = (modelType == "A");
+
+const bool ddtVoidfraction
+(
+    couplingProperties.lookupOrDefault<Switch>("ddtVoidfraction", true)
+);
+
+const word viscousStress
+(
+    couplingProperties.lookupOrDefault<word>("viscousStress", "full")
+);
+
+if (viscousStress != "full" && viscousStress != "laplacian")
+{
+    FatalIOErrorInFunction(couplingProperties)
+        << "Unknown viscousStress " << viscousStress
+        << ", valid: full or laplacian" << nl
+        << exit(FatalIOError);
+}
+
+const bool fullViscousStress = (viscousStress == "full");
+
+Info<< "Coupling: model " << modelType
+    << (modelA ? " (-eps grad(p), source S)" : " (-grad(p), source S/eps)")
+    << ", ddt(voidfraction) " << (ddtVoidfraction ? "on" : "off")
+    << ", viscous stress " << viscousStress << nl << endl;

@@ -1,0 +1,25 @@
+// Coupler hook, evaluated at the start of each time step (after the time
+// increment).  A CFD-DEM coupler sets voidfraction, Ksl, Us and Fexp here
+// (e.g. from particle data); until then the fields keep their start-up
+// values.  Everything derived from them is refreshed below.
+
+{
+    const scalar epsMin = gMin(voidfraction.primitiveField());
+    const scalar epsMax = gMax(voidfraction.primitiveField());
+
+    if (epsMin <= 0)
+    {
+        FatalErrorInFunction
+            << "voidfraction must be > 0; min = " << epsMin
+            << " at time " << runTime.timeName() << nl
+            << exit(FatalError);
+    }
+
+    if (epsMax > 1 + SMALL)
+    {
+        WarningInFunction
+            << "voidfraction exceeds 1; max = " << epsMax << endl;
+    }
+}
+
+voidfractionf = fvc::interpolate(voidfraction);

@@ -1,0 +1,244 @@
+#include "fix_tribo_condenser.h"
+
+#include <cmath>
+#include <cstring>
+
+#include "atom.h"
+#include "comm.h"
+#include "error.h"
+#include "tribo_util.h"
+
+using namespace LAMMPS_NS;
+using tribo::fail;
+using tribo::fmt;
+using tribo::parse_double;
+namespace ph = tribo::phys;
+
+FixTriboCondenser::FixTriboCondenser(LAMMPS *lmp, int narg, char **arg)
+    : FixTriboBase(lmp, narg, arg, 0),
+      k_(0.0),
+      k_derive_(false),
+      k_known_(false),
+      nc_target_(0.0),
+      k_type_(1),
+      k_density_(0.0),
+      zs_(130e-9),
+      xi_(2.0),
+      zp_(260e-9),
+      nclipped_(0.0) {
+  bool have_k = false;
+  int iarg = 3;
+  while (iarg < narg) {
+    int used = parse_common(narg, arg, iarg);
+    if (used) {
+      iarg += used;
+      continue;
+    }
+    const char *kw = arg[iarg];
+    if (!strcmp(kw, "k")) {
+      tribo::need_args(error, cmd_, kw, iarg, 1, narg);
+      have_k = true;
+      if (strcmp(arg[iarg + 1], "derive") != 0) {
+        k_ = parse_double(error, cmd_, kw, arg[iarg + 1]);
+        if (k_ <= 0.0)
+          fail(error, cmd_,
+               fmt("keyword 'k' expects a positive charging coefficient in C m^-2 V^-1, "
+                   "got '%s'",
+                   arg[iarg + 1]));
+        k_known_ = true;
+        iarg += 2;
+        continue;
+      }
+      // k derive nc NC [type T] [wall ID] [density RHO]
+      k_derive_ = true;
+      iarg += 2;
+      bool have_nc = false;
+      while (iarg < narg) {
+        const char *sk = arg[iarg];
+        if (!strcmp(sk, "nc")) {
+          tribo::need_args(error, cmd_, "k derive nc", iarg, 1, narg);
+          nc_target_ = parse_double(error, cmd_, "k derive nc", arg[iarg + 1]);
+          if (nc_target_ <= 0.0)
+            fail(error, cmd_,
+                 fmt("keyword 'k derive nc' expects a positive number, got '%s'",
+                     arg[iarg + 1]));
+          have_nc = true;
+        } else if (!strcmp(sk, "type")) {
+          tribo::need_args(error, cmd_, "k derive type", iarg, 1, narg);
+          long t = tribo::parse_long(error, cmd_, "k derive type", arg[iarg + 1]);
+          if (t < 1 || t > atom->ntypes)
+            fail(error, cmd_,
+                 fmt("keyword 'k derive type' expects an atom type 1..%d, got '%s'",
+                     atom->ntypes, arg[iarg + 1]));
+          k_type_ = (int)t;
+        } else if (!strcmp(sk, "wall")) {
+          tribo::need_args(error, cmd_, "k derive wall", iarg, 1, narg);
+          k_wall_ = arg[iarg + 1];
+        } else if (!strcmp(sk, "density")) {
+          tribo::need_args(error, cmd_, "k derive density", iarg, 1, narg);
+          k_density_ = parse_double(error, cmd_, "k derive density", arg[iarg + 1]);
+          if (k_density_ <= 0.0)
+            fail(error, cmd_,
+                 fmt("keyword 'k derive density' expects a positive density in kg/m^3, "
+                     "got '%s'",
+                     arg[iarg + 1]));
+        } else {
+          break;
+        }
+        iarg += 2;
+      }
+      if (!have_nc) fail(error, cmd_, "keyword 'k derive' needs 'nc VALUE'");
+      continue;
+    }
+    if (!strcmp(kw, "phi")) {
+      int nt = atom->ntypes;
+      tribo::need_args(error, cmd_, kw, iarg, nt, narg);
+      phi_.resize(nt);
+      for (int t = 0; t < nt; ++t) {
+        phi_[t] = parse_double(error, cmd_, kw, arg[iarg + 1 + t]);
+        if (phi_[t] <= 0.0)
+          fail(error, cmd_,
+               fmt("keyword 'phi' expects positive work functions in eV (one per atom "
+                   "type), got '%s' for type %d",
+                   arg[iarg + 1 + t], t + 1));
+      }
+      iarg += 1 + nt;
+      continue;
+    }
+    if (!strcmp(kw, "zs") || !strcmp(kw, "zp") || !strcmp(kw, "xi")) {
+      tribo::need_args(error, cmd_, kw, iarg, 1, narg);
+      double val = parse_double(error, cmd_, kw, arg[iarg + 1]);
+      if (val <= 0.0)
+        fail(error, cmd_, fmt("keyword '%s' expects a positive number, got '%s'", kw,
+                              arg[iarg + 1]));
+      (kw[1] == 's' ? zs_ : kw[1] == 'p' ? zp_ : xi_) = val;
+      iarg += 2;
+      continue;
+    }
+    unknown_keyword(narg, arg, iarg);
+  }
+  if (!have_k)
+    fail(error, cmd_, "needs keyword 'k VALUE' or 'k derive nc VALUE' (charging coefficient)");
+  if (phi_.empty())
+    fail(error, cmd_,
+         fmt("needs keyword 'phi' with a work function (eV) for each of the %d atom types",
+             atom->ntypes));
+  finish_parse();
+}
+
+/* Eq. 28: k = (1/n_c) (4 E_eq / (5 rho pi))^0.4 v^-0.8 4 eps0 / (xi z_s) */
+void FixTriboCondenser::derive_k() {
+  int w = -1;
+  for (size_t k = 0; k < walls_.size(); ++k) {
+    const std::string &sid = wall_specs_[walls_[k].spec].id;
+    if (wall_specs_[walls_[k].spec].off) continue;
+    if (k_wall_.empty() || sid == k_wall_) {
+      w = (int)k;
+      break;
+    }
+  }
+  if (w < 0)
+    fail(error, cmd_,
+         k_wall_.empty() ? std::string("keyword 'k derive' needs a charging wall")
+                         : fmt("keyword 'k derive wall' names '%s', which is no charging wall",
+                               k_wall_.c_str()));
+  double rho = k_density_;
+  if (rho <= 0.0) {
+    std::vector<double> rad, dens;
+    type_means(rad, dens);
+    rho = dens[k_type_ - 1];
+    if (rho <= 0.0)
+      fail(error, cmd_,
+           fmt("keyword 'k derive' needs the density of type %d: no such particles exist "
+               "yet, add 'density VALUE'",
+               k_type_));
+  }
+  double E = e_eq(k_type_, wall_type(w));
+  k_ = (1.0 / nc_target_) * pow(4.0 * E / (5.0 * rho * ph::pi), 0.4) * pow(vref_, -0.8) *
+       4.0 * ph::eps0 / (xi_ * zs_);
+  k_known_ = true;
+}
+
+void FixTriboCondenser::init_model() {
+  if (!k_known_) derive_k();
+  report();
+}
+
+void FixTriboCondenser::report() {
+  std::vector<double> rad, dens;
+  type_means(rad, dens);
+  if (comm->me != 0) return;
+  std::string out = fmt("%s: k = %.6g C m^-2 V^-1, z_s = %g m, xi = %g, z_p = %g m, area %s\n",
+                        cmd_.c_str(), k_, zs_, xi_, zp_,
+                        area_mode_ == AREA_OVERLAP ? "overlap" : "hertz");
+  for (size_t w = 0; w < wall_specs_.size(); ++w) {
+    if (wall_specs_[w].off) continue;
+    int wt = -1;
+    for (size_t k = 0; k < walls_.size(); ++k)
+      if (walls_[k].spec == (int)w) wt = walls_[k].type;
+    for (int t = 1; t <= ntypes(); ++t) {
+      if (rad[t - 1] <= 0.0) {
+        out += fmt("  type %d vs wall %s: no particles yet\n", t, wall_specs_[w].id.c_str());
+        continue;
+      }
+      double R = rad[t - 1], rho = dens[t - 1];
+      double dphi = phi_[t - 1] - wall_specs_[w].phi;
+      double qeq = -4.0 * ph::pi * ph::eps0 * R * R * dphi / (xi_ * zs_);
+      double E = wt > 0 ? e_eq(t, wt) : 0.0;
+      double nc = 4.0 * ph::eps0 /
+                  (k_ * xi_ * zs_ * pow(5.0 * ph::pi * rho * vref_ * vref_ / (4.0 * E), 0.4));
+      out += fmt("  type %d vs wall %s: q_eq = %.6g C (Eq. 24, R = %g m), n_c = %.6g at "
+                 "%g m/s (Eq. 25)%s, dq0/S_m = %.6g C/m^2\n",
+                 t, wall_specs_[w].id.c_str(), qeq, R, nc, vref_,
+                 nc < 1.0 ? " < 1: transfers limited to reach q_eq, never pass it" : "",
+                 k_ * dphi);
+    }
+  }
+  if (screen) fputs(out.c_str(), screen);
+  if (logfile) fputs(out.c_str(), logfile);
+}
+
+/* Eqs. 13/14 with the step limited at the equilibrium of the contact:
+ *   V  = (phi_i - phi_j)/e + z/(4 pi eps0) (q_i/R_i^2 - q_j/R_j^2)
+ *   dq = min(k S_m, 1/G) V,  G = z/(4 pi eps0) (1/R_i^2 + 1/R_j^2)
+ * z = xi z_s, q_j = 0, 1/R_j^2 = 0 for a wall; z = z_p for two particles.
+ * k S_m G = 1/n_c: for n_c >= 1 this is the paper's explicit update, for
+ * n_c < 1 the transfer stops at the equilibrium charge (V = 0) instead of
+ * stepping past it. */
+double FixTriboCondenser::collide(const Collision &c, double *, double *) {
+  const int i = c.i;
+  const double qi = atom->q[i];
+  const double ri2 = c.r_i * c.r_i;
+  double dphi, z, qterm, ginv;
+  if (c.wall >= 0) {
+    dphi = phi_[atom->type[i] - 1] - wall_specs_[c.spec].phi;
+    z = xi_ * zs_;
+    qterm = qi / ri2;
+    ginv = 1.0 / ri2;
+  } else {
+    const int j = c.j;
+    const double rj2 = c.r_j * c.r_j;
+    dphi = phi_[atom->type[i] - 1] - phi_[atom->type[j] - 1];
+    z = zp_;
+    qterm = qi / ri2 - atom->q[j] / rj2;
+    ginv = 1.0 / ri2 + 1.0 / rj2;
+  }
+  const double zf = z / (4.0 * ph::pi * ph::eps0);
+  const double V = dphi + zf * qterm;
+  const double G = zf * ginv;
+  double ka = k_ * c.area;
+  if (ka * G > 1.0) {
+    ka = 1.0 / G;
+    nclipped_ += 1.0;
+  }
+  return ka * V;
+}
+
+void FixTriboCondenser::pack_model_restart(std::vector<double> &v) { v.push_back(k_); }
+
+void FixTriboCondenser::unpack_model_restart(const double *v, int n) {
+  if (n >= 1 && k_derive_) {
+    k_ = v[0];
+    k_known_ = true;
+  }
+}

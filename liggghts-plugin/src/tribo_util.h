@@ -1,0 +1,40 @@
+/* Small helpers shared by the project's styles: strict argument parsing and
+ * error messages that name the command, the keyword and the value. */
+#ifndef TRIBO_UTIL_H
+#define TRIBO_UTIL_H
+
+#include <string>
+
+namespace LAMMPS_NS { class Error; }
+
+namespace tribo {
+
+/* Strict parsers: the whole token must be a finite number / an integer.
+ * On failure they call Error::all with
+ *   "<command>: keyword '<keyword>' expects <what>, got '<value>'". */
+double parse_double(LAMMPS_NS::Error *err, const std::string &cmd, const std::string &kw,
+                    const char *value);
+long parse_long(LAMMPS_NS::Error *err, const std::string &cmd, const std::string &kw,
+                const char *value);
+bool parse_yesno(LAMMPS_NS::Error *err, const std::string &cmd, const std::string &kw,
+                 const char *value);
+
+/* Error::all with "<command>: <message>" (collective). */
+[[noreturn]] void fail(LAMMPS_NS::Error *err, const std::string &cmd, const std::string &msg);
+/* Error::one (this rank only, for per-atom conditions). */
+[[noreturn]] void fail_one(LAMMPS_NS::Error *err, const std::string &cmd, const std::string &msg);
+
+/* Throws the "missing value" error if fewer than n tokens remain after arg[iarg]. */
+void need_args(LAMMPS_NS::Error *err, const std::string &cmd, const char *kw, int iarg, int n,
+               int narg);
+
+std::string fmt(const char *f, ...) __attribute__((format(printf, 1, 2)));
+
+namespace phys {
+const double eps0 = 8.8541878128e-12;   // F/m
+const double pi = 3.14159265358979323846;
+}  // namespace phys
+
+}  // namespace tribo
+
+#endif

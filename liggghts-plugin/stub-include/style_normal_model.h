@@ -1,0 +1,1 @@
+/* Empty: Debian ships no generated style list; the plugin needs none of its entries. */

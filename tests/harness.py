@@ -1,0 +1,92 @@
+"""Runs the real liggghts-tribo driver on small input scripts (no mocks)."""
+import math
+import os
+import re
+import subprocess
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parent.parent
+DRIVER = os.environ.get("TRIBO_LIGGGHTS", str(ROOT / "build" / "bin" / "liggghts-tribo"))
+
+EPS0 = 8.8541878128e-12
+
+
+class Run:
+    def __init__(self, proc, workdir):
+        self.returncode = proc.returncode
+        self.stdout = proc.stdout
+        self.workdir = Path(workdir)
+
+    def thermo(self):
+        """Rows of every thermo block as dicts (column name -> float)."""
+        rows, header = [], None
+        for line in self.stdout.splitlines():
+            tok = line.split()
+            if tok and tok[0] == "Step":
+                header = tok
+                continue
+            if header and len(tok) == len(header):
+                try:
+                    vals = [float(t) for t in tok]
+                except ValueError:
+                    header = None
+                    continue
+                rows.append(dict(zip(header, vals)))
+            elif header and tok and tok[0] == "Loop":
+                header = None
+        return rows
+
+    def dump(self, name):
+        """Last snapshot of a LIGGGHTS custom dump: dict column -> list, sorted by id."""
+        lines = (self.workdir / name).read_text().splitlines()
+        starts = [k for k, l in enumerate(lines) if l.startswith("ITEM: ATOMS")]
+        k = starts[-1]
+        cols = lines[k].split()[2:]
+        data = [l.split() for l in lines[k + 1:] if l and not l.startswith("ITEM")]
+        stop = next((n for n, l in enumerate(lines[k + 1:]) if l.startswith("ITEM")), None)
+        if stop is not None:
+            data = [l.split() for l in lines[k + 1:k + 1 + stop]]
+        data.sort(key=lambda r: int(float(r[cols.index("id")])))
+        return {c: [float(r[n]) for r in data] for n, c in enumerate(cols)}
+
+
+def run(script, workdir, nprocs=1, timeout=300, args=()):
+    """Writes `script` to workdir/in.test and runs it; returns a Run."""
+    workdir = Path(workdir)
+    workdir.mkdir(parents=True, exist_ok=True)
+    (workdir / "in.test").write_text(script)
+    cmd = [DRIVER, "-in", "in.test", "-log", "none", "-echo", "none", *args]
+    if nprocs > 1:
+        cmd = ["mpirun", "--allow-run-as-root", "--oversubscribe", "-np", str(nprocs), *cmd]
+    env = dict(os.environ, OMPI_MCA_rmaps_base_oversubscribe="1")
+    proc = subprocess.run(cmd, cwd=workdir, stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
+                          text=True, timeout=timeout, env=env)
+    return Run(proc, workdir)
+
+
+def e_eq(E1, nu1, E2, nu2):
+    return 1.0 / ((1 - nu1 ** 2) / E1 + (1 - nu2 ** 2) / E2)
+
+
+def hertz_area(r_eq, m_eq, E_eq, vn):
+    """Maximum Hertz contact area (disperser paper Eq. 20)."""
+    return math.pi * r_eq ** 2 * (15 * m_eq * vn ** 2 / (16 * E_eq * r_eq ** 3)) ** 0.4
+
+
+def rel(a, b):
+    return abs(a - b) / max(abs(b), 1e-300)
+
+
+MATERIALS = """
+hard_particles yes
+fix m1 all property/global youngsModulus peratomtype {E}
+fix m2 all property/global poissonsRatio peratomtype {nu}
+fix m3 all property/global coefficientRestitution peratomtypepair {n} {e}
+fix m4 all property/global coefficientFriction peratomtypepair {n} {mu}
+"""
+
+
+def materials(E, nu, e=1.0, mu=0.0):
+    n = len(E)
+    return MATERIALS.format(E=" ".join(map(str, E)), nu=" ".join(map(str, nu)), n=n,
+                            e=" ".join([str(e)] * n * n), mu=" ".join([str(mu)] * n * n))
