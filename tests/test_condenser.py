@@ -91,3 +91,61 @@ def test_repeated_impacts_follow_eq26(tmp_path):
     last = rows[-1]
     # particles + walls conserve charge
     assert abs(last["tc[3]"] + last["tc[4]"] + last["tc[5]"]) < 1e-12 * abs(qeq)
+
+
+BOX = str(__import__("harness").ROOT / "inputs" / "box-flow" / "in.box")
+
+
+def box_run(tmp, nprocs=1, **var):
+    from harness import DRIVER
+    args = []
+    for k, v in var.items():
+        args += ["-var", k, str(v)]
+    import subprocess, os
+    tmp.mkdir(parents=True, exist_ok=True)
+    cmd = [DRIVER, "-in", BOX, "-log", "none", "-echo", "none", *args]
+    if nprocs > 1:
+        cmd = ["mpirun", "--allow-run-as-root", "--oversubscribe", "-np", str(nprocs), *cmd]
+    p = subprocess.run(cmd, cwd=tmp, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
+                       timeout=600)
+    from harness import Run
+    r = Run(p, tmp)
+    assert r.returncode == 0, r.stdout[-3000:]
+    return r
+
+
+def assert_same_charges(a, b, tol=1e-12):
+    da, db = a.dump("dump.box"), b.dump("dump.box")
+    assert da["id"] == db["id"]
+    qscale = max(abs(q) for q in da["q"])
+    assert qscale > 0
+    worst = max(abs(x - y) for x, y in zip(da["q"], db["q"])) / qscale
+    assert worst < tol, f"charges differ by {worst:.3g} (relative to max |q|)"
+    assert da["f_tc[1]"] == db["f_tc[1]"] and da["f_tc[2]"] == db["f_tc[2]"]
+    ta, tb = a.thermo()[-1], b.thermo()[-1]
+    assert (ta["npp"], ta["npw"]) == (tb["npp"], tb["npw"])
+    return worst
+
+
+def test_one_and_two_ranks_agree(tmp_path):
+    one = box_run(tmp_path / "np1", steps=10000)
+    two = box_run(tmp_path / "np2", nprocs=2, steps=10000)
+    assert "1 by 1 by 2 MPI processor grid" in two.stdout
+    t = one.thermo()[-1]
+    assert t["npp"] > 200 and t["npw"] > 200, "the scene must have many collisions"
+    assert_same_charges(one, two)
+    # particles + walls conserve charge
+    for r in (one, two):
+        t = r.thermo()[-1]
+        assert abs(t["qp"] + t["qw"]) < 1e-12 * abs(t["qw"])
+
+
+def test_restart_continues_the_run(tmp_path):
+    # LIGGGHTS 3.8 itself does not restore the tangential history of pair
+    # contacts from a restart file (the granular flow alone diverges), so the
+    # scene runs without tangential history here.
+    full = box_run(tmp_path / "full", steps=6000, tang="no_history")
+    box_run(tmp_path / "split", steps=3000, write=1, tang="no_history")
+    cont = box_run(tmp_path / "split", steps=3000, read=1, tang="no_history")
+    assert int(cont.thermo()[-1]["Step"]) == 6000
+    assert_same_charges(full, cont)

@@ -638,7 +638,7 @@ void FixTriboBase::restart(char *buf) {
 int FixTriboBase::pack_comm(int n, int *list, double *buf, int, int *) {
   double *q = atom->q;
   for (int k = 0; k < n; ++k) buf[k] = q[list[k]];
-  return n;
+  return 1;  // LIGGGHTS 3.8 (old LAMMPS) convention: values per atom
 }
 
 void FixTriboBase::unpack_comm(int n, int first, double *buf) {
@@ -650,7 +650,7 @@ int FixTriboBase::pack_reverse_comm(int n, int first, double *buf) {
   int m = 0;
   for (int k = first; k < first + n; ++k)
     for (int c = 0; c < acc_cols_; ++c) buf[m++] = acc_[k][c];
-  return m;
+  return acc_cols_;  // values per atom (LIGGGHTS 3.8 convention)
 }
 
 void FixTriboBase::unpack_reverse_comm(int n, int *list, double *buf) {

@@ -31,7 +31,8 @@ fvVectorMatrix UEqn
 if (fullViscousStress)
 {
     // Remaining part of div(eps tau) for a Newtonian gas
-    UEqn -= fvc::div((nu*voidfraction)*dev2(T(fvc::grad(U))));
+    const volScalarField nuEps("nuEps", nu*voidfraction);
+    UEqn -= fvc::div(nuEps*dev2(T(fvc::grad(U))));
 }
 
 if (piso.momentumPredictor())

@@ -41,4 +41,5 @@ const bool fullViscousStress = (viscousStress == "full");
 Info<< "Coupling: model " << modelType
     << (modelA ? " (-eps grad(p), source S)" : " (-grad(p), source S/eps)")
     << ", ddt(voidfraction) " << (ddtVoidfraction ? "on" : "off")
-    << ", viscous stress " << viscousStress << nl << endl;
+    << ", viscous stress "
+    << (fullViscousStress ? "full" : "laplacian only") << nl << endl;
