@@ -2,6 +2,7 @@
 (Eqs. 13, 14, 20, 24-28), on real liggghts-tribo runs."""
 import math
 import re
+from pathlib import Path
 
 import pytest
 
@@ -26,7 +27,7 @@ neigh_modify delay 0
 
 
 def bounce_script(k_spec, v=10.0, R=50e-6, gap=10e-6, dmax=1e-6, impacts=20, area="hertz",
-                  extra=""):
+                  extra="", walls="primitive", motion="prescribed", workdir=None):
     """One sphere moved at constant speed between two plane walls (prescribed
     triangle-wave motion, so every impact has exactly the speed v)."""
     W = R + gap                      # wall position
@@ -34,19 +35,31 @@ def bounce_script(k_spec, v=10.0, R=50e-6, gap=10e-6, dmax=1e-6, impacts=20, are
     T = 4 * A / v
     dt = 1e-9
     steps = int((impacts * T / 2 + T / 8) / dt)
+    if walls == "primitive":
+        wall_cmds = (f"fix w1 all wall/gran model hertz tangential history primitive type 2 xplane -{W}\n"
+                     f"fix w2 all wall/gran model hertz tangential history primitive type 2 xplane {W}")
+    else:
+        for name, xw in (("w1", -W), ("w2", W)):
+            write_plane_stl(Path(workdir) / f"{name}.stl", xw, 4 * R)
+        wall_cmds = ("fix w1 all mesh/surface file w1.stl type 2\n"
+                     "fix w2 all mesh/surface file w2.stl type 2\n"
+                     "fix walls all wall/gran model hertz tangential history mesh n_meshes 2 meshes w1 w2")
+    if motion == "prescribed":
+        motion_cmds = f"""variable th equal 2*PI*elapsed*dt/{T}
+variable dx equal {A}*2/PI*asin(sin(v_th))
+variable vx equal {v}*cos(v_th)/abs(cos(v_th))
+fix mv all move variable v_dx NULL NULL v_vx NULL NULL"""
+    else:
+        motion_cmds = f"velocity all set {v} 0 0\nfix integr all nve/sphere"
     return HEAD.format(L=4 * W, ntypes=2, skin=R / 5) + materials(
         [GLASS["E"], STEEL["E"]], [GLASS["nu"], STEEL["nu"]]) + f"""
 pair_style gran model hertz tangential history
 pair_coeff * *
 timestep {dt}
-fix w1 all wall/gran model hertz tangential history primitive type 2 xplane -{W}
-fix w2 all wall/gran model hertz tangential history primitive type 2 xplane {W}
+{wall_cmds}
 create_atoms 1 single 0.0 0.0 0.0
 set atom 1 diameter {2 * R} density {GLASS['rho']} charge 0.0
-variable th equal 2*PI*elapsed*dt/{T}
-variable dx equal {A}*2/PI*asin(sin(v_th))
-variable vx equal {v}*cos(v_th)/abs(cos(v_th))
-fix mv all move variable v_dx NULL NULL v_vx NULL NULL
+{motion_cmds}
 fix tc all tribo/condenser {k_spec} phi {GLASS['phi']} {STEEL['phi']} wall w1 phi {STEEL['phi']} wall w2 phi {STEEL['phi']} area {area} {extra}
 compute qa all property/atom q
 compute q1 all reduce sum c_qa
@@ -55,6 +68,19 @@ thermo_modify format float %.17g
 thermo 20
 run {steps}
 """
+
+
+def write_plane_stl(path, x, half):
+    """A square plane x = const of two triangles (ASCII STL)."""
+    c = [(x, -half, -half), (x, half, -half), (x, half, half), (x, -half, half)]
+    tris = [(c[0], c[1], c[2]), (c[0], c[2], c[3])]
+    out = ["solid plane"]
+    for t in tris:
+        out.append("  facet normal 1 0 0\n    outer loop")
+        out += [f"      vertex {p[0]:.17g} {p[1]:.17g} {p[2]:.17g}" for p in t]
+        out.append("    endloop\n  endfacet")
+    out.append("endsolid plane")
+    Path(path).write_text("\n".join(out) + "\n")
 
 
 def sequence(rows):
@@ -75,22 +101,195 @@ def glass_steel_closed_form(k, v=10.0, R=50e-6):
     return qeq, nc, S
 
 
-def test_repeated_impacts_follow_eq26(tmp_path):
-    k = 1.44e-3
-    out = run(bounce_script(f"k {k}"), tmp_path)
+def check_eq26(out, k, impacts=20, tol=1e-9):
     assert out.returncode == 0, out.stdout[-3000:]
     rows = out.thermo()
     seq = sequence(rows)
     qeq, nc, _ = glass_steel_closed_form(k)
     n_imp = max(seq)
-    assert n_imp == 20, f"expected exactly 20 wall impacts, counted {n_imp}"
+    assert n_imp == impacts, f"expected exactly {impacts} wall impacts, counted {n_imp}"
     assert all(int(r["tc[1]"]) == 0 for r in rows)
     for n in range(1, n_imp + 1):
         expect = qeq * (1 - (1 - 1 / nc) ** n)                       # Eq. 26
-        assert rel(seq[n], expect) < 1e-9, (n, seq[n], expect)
+        assert rel(seq[n], expect) < tol, (n, seq[n], expect)
     last = rows[-1]
     # particles + walls conserve charge
     assert abs(last["tc[3]"] + last["tc[4]"] + last["tc[5]"]) < 1e-12 * abs(qeq)
+    return seq
+
+
+@pytest.mark.parametrize("walls", ["primitive", "mesh"])
+def test_repeated_impacts_follow_eq26(tmp_path, walls):
+    k = 1.44e-3
+    out = run(bounce_script(f"k {k}", walls=walls, workdir=tmp_path), tmp_path)
+    check_eq26(out, k)
+
+
+def test_k_from_eq28_and_first_impact(tmp_path):
+    """Eq. 28 for glass on AISI 316 at 10 m/s, n_c = 7.5, xi = 2, z_s = 130 nm."""
+    Eeq = e_eq(GLASS["E"], GLASS["nu"], STEEL["E"], STEEL["nu"])
+    k28 = (1 / 7.5) * (4 * Eeq / (5 * GLASS["rho"] * math.pi)) ** 0.4 * 10.0 ** -0.8 \
+        * 4 * EPS0 / (XI * ZS)
+    assert round(k28, 5) == 1.44e-3          # the paper rounds it to 1.4e-3
+    out = run(bounce_script("k derive nc 7.5 type 1 wall w1", impacts=1), tmp_path)
+    assert out.returncode == 0, out.stdout[-3000:]
+    k = float(re.search(r"k = (\S+) C m\^-2 V\^-1 \(Eq. 28\)", out.stdout).group(1))
+    assert rel(k, k28) < 1e-9
+    nc = float(re.search(r"n_c = (\S+) at 10 m/s", out.stdout).group(1))
+    assert rel(nc, 7.5) < 1e-9
+    # first impact of a neutral particle: dq / S_m = k (phi_i - phi_s) / e
+    q1 = sequence(out.thermo())[1]
+    _, _, S = glass_steel_closed_form(k28)
+    assert rel(-q1 / S, k28 * (GLASS["phi"] - STEEL["phi"])) < 1e-9
+
+
+@pytest.mark.parametrize("factor", [1.0 / 0.8 * 7.5, 100.0])
+def test_nc_below_one_stays_bounded(tmp_path, factor):
+    """k so large that n_c < 1: the explicit Eq. 23 would overshoot q_eq (and for
+    n_c < 1/2 diverge); the transfer stops at q_eq instead."""
+    k = 1.44e-3 * factor
+    out = run(bounce_script(f"k {k}", impacts=6), tmp_path)
+    assert out.returncode == 0, out.stdout[-3000:]
+    qeq, nc, _ = glass_steel_closed_form(k)
+    assert nc < 1
+    assert "never pass it" in out.stdout
+    seq = sequence(out.thermo())
+    for n in range(1, 7):
+        assert abs(seq[n]) <= abs(qeq) * (1 + 1e-12)
+        assert rel(seq[n], qeq) < 1e-12
+
+
+def test_dynamic_impact_overlap_area_is_hertz(tmp_path):
+    """A real Hertz impact (nve/sphere, no prescribed motion): the area from the
+    recorded maximum overlap, pi R delta_max, equals Hertz's Eq. 20."""
+    k = 1.44e-3
+    out = run(bounce_script(f"k {k}", impacts=1, area="overlap", motion="dynamic"), tmp_path)
+    assert out.returncode == 0, out.stdout[-3000:]
+    q1 = sequence(out.thermo())[1]
+    _, _, S = glass_steel_closed_form(k)
+    S_sim = -q1 / (k * (GLASS["phi"] - STEEL["phi"]))
+    assert rel(S_sim, S) < 1e-3, (S_sim, S)
+
+
+LACTOSE = dict(E=18e9, nu=0.30, rho=1525.0, phi=5.89)
+
+
+def two_sphere_script(q1, q2, R1, R2, v, area="hertz"):
+    gap = 30e-6
+    x1, x2 = -(R1 + gap / 2), R2 + gap / 2
+    steps = int((gap / (2 * v) + 40e-6) / 1e-9)
+    return HEAD.format(L=1e-3, ntypes=3, skin=R2 / 5) + materials(
+        [GLASS["E"], LACTOSE["E"], STEEL["E"]], [GLASS["nu"], LACTOSE["nu"], STEEL["nu"]]) + f"""
+pair_style gran model hertz tangential history
+pair_coeff * *
+timestep 1e-9
+create_atoms 1 single {x1} 0.0 0.0
+create_atoms 2 single {x2} 0.0 0.0
+set atom 1 diameter {2 * R1} density {GLASS['rho']} charge {q1}
+set atom 2 diameter {2 * R2} density {LACTOSE['rho']} charge {q2}
+velocity all set {v} 0 0
+set atom 2 vx {-v}
+fix integr all nve/sphere
+fix tc all tribo/condenser k 1.44e-3 phi {GLASS['phi']} {LACTOSE['phi']} 5.05 area {area}
+compute qa all property/atom q
+compute q1 all reduce sum c_qa
+dump d all custom {steps} dump.pp id q f_tc[1] f_tc[2]
+dump_modify d format "%d %.17g %.17g %.17g"
+thermo_style custom step f_tc[1] f_tc[2] f_tc[3] c_q1
+thermo_modify format float %.17g
+thermo {steps}
+run {steps}
+"""
+
+
+def test_particle_particle_transfer_eq14(tmp_path):
+    k, v = 1.44e-3, 1.0
+    q1, q2, R1, R2 = 1e-14, -2e-14, 50e-6, 40e-6
+    out = run(two_sphere_script(q1, q2, R1, R2, v), tmp_path)
+    assert out.returncode == 0, out.stdout[-3000:]
+    rows = out.thermo()
+    assert int(rows[-1]["tc[1]"]) == 1 and int(rows[-1]["tc[2]"]) == 0
+    d = out.dump("dump.pp")
+    m1 = GLASS["rho"] * 4 / 3 * math.pi * R1 ** 3
+    m2 = LACTOSE["rho"] * 4 / 3 * math.pi * R2 ** 3
+    S = hertz_area(R1 * R2 / (R1 + R2), m1 * m2 / (m1 + m2),
+                   e_eq(GLASS["E"], GLASS["nu"], LACTOSE["E"], LACTOSE["nu"]), 2 * v)
+    V = (GLASS["phi"] - LACTOSE["phi"]) + ZP / (4 * math.pi * EPS0) * (q1 / R1 ** 2 - q2 / R2 ** 2)
+    dq = k * S * V                                                   # Eq. 14
+    assert rel(d["q"][0], q1 - dq) < 1e-9 and rel(d["q"][1], q2 + dq) < 1e-9
+    assert d["f_tc[2]"] == [1.0, 1.0] and d["f_tc[1]"] == [0.0, 0.0]
+    assert abs(d["q"][0] + d["q"][1] - (q1 + q2)) < 1e-15 * abs(q1)  # conserved to round-off
+
+
+def test_persisting_contact_does_not_charge(tmp_path):
+    """A sphere resting, then sliding and rolling on a wall under gravity: one
+    long contact, no collision ends, so no charge moves."""
+    R = 50e-6
+    m = GLASS["rho"] * 4 / 3 * math.pi * R ** 3
+    script = HEAD.format(L=1e-3, ntypes=2, skin=R / 5) + materials(
+        [GLASS["E"], STEEL["E"]], [GLASS["nu"], STEEL["nu"]], e=0.3, mu=0.5) + f"""
+pair_style gran model hertz tangential history
+pair_coeff * *
+timestep 1e-8
+fix w1 all wall/gran model hertz tangential history primitive type 2 zplane 0.0
+create_atoms 1 single 0.0 0.0 {R - 1e-11}
+set atom 1 diameter {2 * R} density {GLASS['rho']} charge 0.0
+velocity all set 0.2 0 0
+fix g all gravity 9.81 vector 0 0 -1
+fix integr all nve/sphere
+fix tc all tribo/condenser k 1.44e-3 phi {GLASS['phi']} {STEEL['phi']} wall w1 phi {STEEL['phi']} area overlap
+compute qa all property/atom q
+compute q1 all reduce sum c_qa
+thermo_style custom step f_tc[2] c_q1
+thermo_modify format float %.17g
+thermo 5000
+run 50000
+"""
+    out = run(script, tmp_path)
+    assert out.returncode == 0, out.stdout[-3000:]
+    rows = out.thermo()
+    assert len(rows) == 11
+    assert all(r["tc[2]"] == 0 and r["q1"] == 0.0 for r in rows)
+
+
+BAD = [
+    ("unknown keyword", "fix tc all tribo/condenser k 1e-3 phi 5.3 5.0 wall w1 phi 5.0 foo 3",
+     ["fix tc tribo/condenser", "foo", "3"]),
+    ("missing type work function", "fix tc all tribo/condenser k 1e-3 phi 5.3 wall w1 phi 5.0",
+     ["fix tc tribo/condenser", "'phi'", "'wall'"]),
+    ("missing wall work function", "fix tc all tribo/condenser k 1e-3 phi 5.3 5.0",
+     ["fix tc tribo/condenser", "wall 'w1'", "phi VALUE"]),
+    ("negative k", "fix tc all tribo/condenser k -1e-3 phi 5.3 5.0 wall w1 phi 5.0",
+     ["fix tc tribo/condenser", "'k'", "'-1e-3'"]),
+    ("not a number", "fix tc all tribo/condenser k 1e-3x phi 5.3 5.0 wall w1 phi 5.0",
+     ["fix tc tribo/condenser", "'k'", "'1e-3x'"]),
+    ("no charge", "fix tc all tribo/condenser k 1e-3 phi 5.3 5.0 wall w1 phi 5.0",
+     ["fix tc tribo/condenser", "charge", "atom_style 'granular'"]),
+]
+
+
+@pytest.mark.parametrize("nprocs", [1, 2])
+@pytest.mark.parametrize("name,cmd,words", BAD, ids=[b[0] for b in BAD])
+def test_bad_input_is_named_and_exits(tmp_path, name, cmd, words, nprocs):
+    head = HEAD.format(L=1e-3, ntypes=2, skin=1e-5)
+    if name == "no charge":
+        head = head.replace("hybrid granular charge", "granular")
+    script = head + materials([GLASS["E"], STEEL["E"]], [GLASS["nu"], STEEL["nu"]]) + f"""
+pair_style gran model hertz tangential history
+pair_coeff * *
+timestep 1e-8
+fix w1 all wall/gran model hertz tangential history primitive type 2 zplane 0.0
+create_atoms 1 single 0.0 0.0 1e-4
+set atom 1 diameter 1e-4 density 2500
+{cmd}
+run 10
+"""
+    out = run(script, tmp_path, nprocs=nprocs, timeout=60)
+    assert out.returncode != 0
+    err = [l for l in out.stdout.splitlines() if "ERROR" in l]
+    assert err, out.stdout[-2000:]
+    for w in words:
+        assert w in err[0], (w, err[0])
 
 
 BOX = str(__import__("harness").ROOT / "inputs" / "box-flow" / "in.box")

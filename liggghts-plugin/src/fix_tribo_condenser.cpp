@@ -168,30 +168,38 @@ void FixTriboCondenser::report() {
   std::vector<double> rad, dens;
   type_means(rad, dens);
   if (comm->me != 0) return;
-  std::string out = fmt("%s: k = %.6g C m^-2 V^-1, z_s = %g m, xi = %g, z_p = %g m, area %s\n",
-                        cmd_.c_str(), k_, zs_, xi_, zp_,
+  std::string out = fmt("%s: k = %.10g C m^-2 V^-1%s, z_s = %g m, xi = %g, z_p = %g m, area %s\n",
+                        cmd_.c_str(), k_, k_derive_ ? " (Eq. 28)" : "", zs_, xi_, zp_,
                         area_mode_ == AREA_OVERLAP ? "overlap" : "hertz");
+  // walls of the same material and work function share one report line
+  std::vector<int> done(wall_specs_.size(), 0);
   for (size_t w = 0; w < wall_specs_.size(); ++w) {
-    if (wall_specs_[w].off) continue;
+    if (wall_specs_[w].off || done[w]) continue;
     int wt = -1;
     for (size_t k = 0; k < walls_.size(); ++k)
       if (walls_[k].spec == (int)w) wt = walls_[k].type;
-    for (int t = 1; t <= ntypes(); ++t) {
-      if (rad[t - 1] <= 0.0) {
-        out += fmt("  type %d vs wall %s: no particles yet\n", t, wall_specs_[w].id.c_str());
-        continue;
+    std::string names;
+    for (size_t u = w; u < wall_specs_.size(); ++u) {
+      int ut = -1;
+      for (size_t k = 0; k < walls_.size(); ++k)
+        if (walls_[k].spec == (int)u) ut = walls_[k].type;
+      if (!wall_specs_[u].off && ut == wt && wall_specs_[u].phi == wall_specs_[w].phi) {
+        done[u] = 1;
+        names += (names.empty() ? "" : ",") + wall_specs_[u].id;
       }
+    }
+    for (int t = 1; t <= ntypes(); ++t) {
+      if (rad[t - 1] <= 0.0) continue;
       double R = rad[t - 1], rho = dens[t - 1];
       double dphi = phi_[t - 1] - wall_specs_[w].phi;
       double qeq = -4.0 * ph::pi * ph::eps0 * R * R * dphi / (xi_ * zs_);
-      double E = wt > 0 ? e_eq(t, wt) : 0.0;
+      double E = e_eq(t, wt);
       double nc = 4.0 * ph::eps0 /
                   (k_ * xi_ * zs_ * pow(5.0 * ph::pi * rho * vref_ * vref_ / (4.0 * E), 0.4));
-      out += fmt("  type %d vs wall %s: q_eq = %.6g C (Eq. 24, R = %g m), n_c = %.6g at "
-                 "%g m/s (Eq. 25)%s, dq0/S_m = %.6g C/m^2\n",
-                 t, wall_specs_[w].id.c_str(), qeq, R, nc, vref_,
-                 nc < 1.0 ? " < 1: transfers limited to reach q_eq, never pass it" : "",
-                 k_ * dphi);
+      out += fmt("  type %d vs wall %s: q_eq = %.10g C (Eq. 24, R = %g m), n_c = %.10g at "
+                 "%g m/s (Eq. 25)%s, dq0/S_m = %.10g C/m^2\n",
+                 t, names.c_str(), qeq, R, nc, vref_,
+                 nc < 1.0 ? " < 1: transfers stop at q_eq, never pass it" : "", k_ * dphi);
     }
   }
   if (screen) fputs(out.c_str(), screen);

@@ -3,6 +3,10 @@
 //   model A:  ddt(eps,U) + div(phi,U) - div(eps nu grad U) [- stress T]
 //                 = -eps grad(p) + Ksl/rho (Us - U) + Fexp/rho
 //   model B:  ... = -grad(p) + Ksl/(eps rho) (Us - U) + Fexp/(eps rho)
+//
+// The part -Kimp*U of the particle source is implicit (in the matrix);
+// the explicit part Fsrc is applied like a body force: in the momentum
+// predictor and as a face flux in the pressure equation (pEqn.H).
 
 // Implicit coefficient [1/s] and explicit acceleration [m/s^2] of the
 // particle source for the selected model
@@ -24,8 +28,6 @@ fvVectorMatrix UEqn
   + fvm::div(phi, U)
   - fvm::laplacian(nu*voidfractionf, U)
   + fvm::Sp(Kimp, U)
- ==
-    Fsrc
 );
 
 if (fullViscousStress)
@@ -39,10 +41,10 @@ if (piso.momentumPredictor())
 {
     if (modelA)
     {
-        solve(UEqn == -voidfraction*fvc::grad(p));
+        solve(UEqn == Fsrc - voidfraction*fvc::grad(p));
     }
     else
     {
-        solve(UEqn == -fvc::grad(p));
+        solve(UEqn == Fsrc - fvc::grad(p));
     }
 }

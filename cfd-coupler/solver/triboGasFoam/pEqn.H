@@ -1,12 +1,28 @@
-// Pressure corrector.  With A U = H - [eps] grad(p) the superficial flux is
-//     phi = eps_f phiHbyA - Dp snGrad(p) |S|,
+// Pressure corrector.  From  A U = H + Fsrc - [eps] grad(p)  the
+// superficial face flux is
+//     phi = eps_f (phiHbyA + phiForces) - Dp snGrad(p) |S|
 //     Dp  = eps_f^2 rAU_f (model A),  eps_f rAU_f (model B)
 // and continuity  [d(eps)/dt] + div(phi) = 0  gives the pressure equation
-//     laplacian(Dp, p) = div(phiHbyA) [+ d(eps)/dt]
+//     laplacian(Dp, p) = div(eps_f (phiHbyA + phiForces)) [+ d(eps)/dt]
 
 volScalarField rAU(1.0/UEqn.A());
 surfaceScalarField rAUf("rAUf", fvc::interpolate(rAU));
 volVectorField HbyA(constrainHbyA(rAU*UEqn.H(), U, p));
+
+// Face flux of the explicit particle force.  Zero on fixed-velocity
+// patches, where the flux is eps_b*(U_b & S) whatever the pressure BC.
+surfaceScalarField phiForces("phiForces", rAUf*fvc::flux(Fsrc));
+{
+    surfaceScalarField::Boundary& phiForcesBf = phiForces.boundaryFieldRef();
+
+    forAll(phiForcesBf, patchi)
+    {
+        if (!U.boundaryField()[patchi].assignable())
+        {
+            phiForcesBf[patchi] = Zero;
+        }
+    }
+}
 
 surfaceScalarField phiHbyA
 (
@@ -20,14 +36,16 @@ surfaceScalarField phiHbyA
 
 adjustPhi(phiHbyA, U, p);
 
+phiHbyA += voidfractionf*phiForces;
+
 surfaceScalarField Dp
 (
     "Dp",
     modelA ? sqr(voidfractionf)*rAUf : voidfractionf*rAUf
 );
 
-// Update the pressure BCs to ensure flux consistency
-constrainPressure(p, voidfraction, U, phiHbyA, Dp);
+// Update the fixedFluxPressure BCs for flux consistency
+#include "constrainVoidfractionPressure.H"
 
 // Non-orthogonal pressure corrector loop
 while (piso.correctNonOrthogonal())
@@ -58,10 +76,10 @@ while (piso.correctNonOrthogonal())
 
 if (modelA)
 {
-    U = HbyA - rAU*voidfraction*fvc::grad(p);
+    U = HbyA + rAU*(Fsrc - voidfraction*fvc::grad(p));
 }
 else
 {
-    U = HbyA - rAU*fvc::grad(p);
+    U = HbyA + rAU*(Fsrc - fvc::grad(p));
 }
 U.correctBoundaryConditions();

@@ -35,6 +35,7 @@ Description
 
 #include "fvCFD.H"
 #include "pisoControl.H"
+#include "fixedFluxPressureFvPatchScalarField.H"
 
 // * * * * * * * * * * * * * * * * * * * * * * * * * * * * * * * * * * * * * //
 
