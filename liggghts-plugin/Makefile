@@ -1,6 +1,7 @@
 # Builds the plugin library and the liggghts-tribo driver against Debian's
 # LIGGGHTS 3.8 (libliggghts-dev).  Output: ../build/{lib,bin}.
 BUILD   ?= ../build
+override BUILD := $(abspath $(BUILD))
 CXX     := mpicxx
 CXXFLAGS ?= -O2 -g -fPIC -std=c++11 -Wall -Wno-unused-result
 INC     := -I/usr/include/liggghts -Istub-include -I/usr/include/hdf5/serial

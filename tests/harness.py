@@ -60,7 +60,7 @@ def run(script, workdir, nprocs=1, timeout=300, args=()):
         cmd = ["mpirun", "--allow-run-as-root", "--oversubscribe", "-np", str(nprocs), *cmd]
     env = dict(os.environ, OMPI_MCA_rmaps_base_oversubscribe="1")
     proc = subprocess.run(cmd, cwd=workdir, stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
-                          text=True, timeout=timeout, env=env)
+                          text=True, errors="replace", timeout=timeout, env=env)
     return Run(proc, workdir)
 
 

@@ -305,7 +305,7 @@ def box_run(tmp, nprocs=1, **var):
     cmd = [DRIVER, "-in", BOX, "-log", "none", "-echo", "none", *args]
     if nprocs > 1:
         cmd = ["mpirun", "--allow-run-as-root", "--oversubscribe", "-np", str(nprocs), *cmd]
-    p = subprocess.run(cmd, cwd=tmp, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
+    p = subprocess.run(cmd, cwd=tmp, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, errors="replace",
                        timeout=600)
     from harness import Run
     r = Run(p, tmp)

@@ -68,7 +68,9 @@ FixTriboBase::FixTriboBase(LAMMPS *lmp, int narg, char **arg, int nextra)
       nevent_pp_(0.0),
       nevent_pw_(0.0),
       log_(NULL),
-      comm_mode_(COMM_Q) {
+      comm_mode_(COMM_Q),
+      nlocal_active_(-1),
+      active_valid_(false) {
   if (strcmp(update->unit_style, "si") != 0)
     fail(error, cmd_, fmt("requires 'units si', got units '%s'", update->unit_style));
   if (!atom->q_flag)
@@ -316,15 +318,32 @@ void FixTriboBase::post_force(int) { detect_and_charge(); }
 
 /* ---------------------------------------------------------------------- */
 
+/* The accumulators are zero between steps: only the entries in touched_ are
+ * ever set, and they are cleared after use, so a step without collisions
+ * costs no pass over all atoms. */
 void FixTriboBase::ensure_acc() {
   int need = atom->nmax;
   if (need > nmax_acc_) {
     memory->destroy(acc_);
     nmax_acc_ = need;
     memory->create(acc_, nmax_acc_, acc_cols_, "tribo:acc");
+    memset(&acc_[0][0], 0, sizeof(double) * nmax_acc_ * acc_cols_);
   }
-  int n = atom->nlocal + atom->nghost;
-  if (n > 0) memset(&acc_[0][0], 0, sizeof(double) * n * acc_cols_);
+}
+
+/* Atoms are created, deleted, migrated and sorted only where neighbour lists
+ * are rebuilt: there (and only there) rows are checked against their atom and
+ * the list of atoms with open contacts is rebuilt. */
+void FixTriboBase::rebuild_active() {
+  const int nlocal = atom->nlocal;
+  int *tag = atom->tag;
+  active_.clear();
+  for (int i = 0; i < nlocal; ++i) {
+    if (state_[i][HDR - 2] != (double)tag[i]) set_arrays(i);
+    if (state_[i][HDR - 1] > 0) active_.push_back(i);
+  }
+  nlocal_active_ = nlocal;
+  active_valid_ = true;
 }
 
 void FixTriboBase::mark_contact(int owner, double key, double delta, double vn, double vt) {
@@ -337,6 +356,7 @@ void FixTriboBase::mark_contact(int owner, double key, double delta, double vn, 
       e[K_LAST] = (double)update->ntimestep;
       return;
     }
+  if (nc == 0) active_.push_back(owner);
   if (nc >= max_contacts_)
     tribo::fail_one(error, cmd_,
                     fmt("atom %d has more than %d simultaneous contacts: raise keyword "
@@ -403,12 +423,15 @@ void FixTriboBase::process_ended(int i) {
       row[0] += 1.0;
       nevent_pw_ += 1.0;
       double qi = atom->q[i];
+      touched_.push_back(i);
       double dq = wall_specs_[c.spec].off ? 0.0 : collide(c, acc_[i] + 2, NULL);
       acc_[i][0] -= dq;
       wall_q_local_[c.spec] += dq;
       if (log_) log_->record(c, atom->tag[i], -1, qi, 0.0, dq);
     } else if (j >= 0) {
       nevent_pp_ += 1.0;
+      touched_.push_back(i);
+      touched_.push_back(j);
       acc_[i][1] += 1.0;
       acc_[j][1] += 1.0;
       double qi = atom->q[i], qj = atom->q[j];
@@ -431,8 +454,7 @@ void FixTriboBase::detect_and_charge() {
   double *radius = atom->radius;
   int *mask = atom->mask, *tag = atom->tag;
 
-  for (int i = 0; i < nlocal; ++i)
-    if (state_[i][HDR - 2] != (double)tag[i]) set_arrays(i);
+  if (!active_valid_ || neighbor->ago == 0 || nlocal != nlocal_active_) rebuild_active();
   ensure_acc();
 
   // ---- particle-particle contacts (half list of pair gran, newton off) ----
@@ -510,17 +532,28 @@ void FixTriboBase::detect_and_charge() {
   }
 
   // ---- collisions that ended this step: one charge transfer each ----------
-  for (int i = 0; i < nlocal; ++i)
-    if (state_[i][HDR - 1] > 0) process_ended(i);
+  size_t keep = 0;
+  for (size_t a = 0; a < active_.size(); ++a) {
+    const int i = active_[a];
+    process_ended(i);
+    if (state_[i][HDR - 1] > 0) active_[keep++] = i;
+  }
+  active_.resize(keep);
 
   // partner shares computed on other ranks (or for periodic images) come home
   comm->reverse_comm_fix(this);
   double *q = atom->q;
-  for (int i = 0; i < nlocal; ++i) {
-    if (acc_[i][0] != 0.0) q[i] += acc_[i][0];
-    state_[i][1] += acc_[i][1];
-    if (nextra_) apply_extra(i, acc_[i] + 2);
+  for (size_t t = 0; t < touched_.size(); ++t) {
+    const int i = touched_[t];
+    double *acc = acc_[i];
+    if (i < nlocal) {
+      q[i] += acc[0];
+      state_[i][1] += acc[1];
+      if (nextra_) apply_extra(i, acc + 2);
+    }
+    for (int c = 0; c < acc_cols_; ++c) acc[c] = 0.0;
   }
+  touched_.clear();
   comm->forward_comm_fix(this);
   if (log_) log_->end_of_step();
 }
@@ -655,8 +688,15 @@ int FixTriboBase::pack_reverse_comm(int n, int first, double *buf) {
 
 void FixTriboBase::unpack_reverse_comm(int n, int *list, double *buf) {
   int m = 0;
-  for (int k = 0; k < n; ++k)
-    for (int c = 0; c < acc_cols_; ++c) acc_[list[k]][c] += buf[m++];
+  for (int k = 0; k < n; ++k) {
+    bool any = false;
+    for (int c = 0; c < acc_cols_; ++c, ++m)
+      if (buf[m] != 0.0) {
+        acc_[list[k]][c] += buf[m];
+        any = true;
+      }
+    if (any) touched_.push_back(list[k]);
+  }
 }
 
 double FixTriboBase::memory_usage() {

@@ -157,6 +157,10 @@ class FixTriboBase : public Fix {
   std::vector<double> wall_q_local_;
   tribo::EventLog *log_;
   int comm_mode_;        // what pack_comm / pack_reverse_comm move
+  std::vector<int> active_;   // local atoms with open contacts (rebuilt at reneighboring)
+  std::vector<int> touched_;  // atoms (local or ghost) whose accumulators are non-zero
+  int nlocal_active_;         // nlocal when active_ was rebuilt
+  bool active_valid_;
 
  private:
   void detect_and_charge();
@@ -164,6 +168,7 @@ class FixTriboBase : public Fix {
   void process_ended(int i);
   void make_collision(int i, const double *entry, Collision &c, int &j);
   void ensure_acc();
+  void rebuild_active();
   void resolve_walls();
 };
 

@@ -9,17 +9,37 @@ volScalarField rAU(1.0/UEqn.A());
 surfaceScalarField rAUf("rAUf", fvc::interpolate(rAU));
 volVectorField HbyA(constrainHbyA(rAU*UEqn.H(), U, p));
 
-// Face flux of the explicit particle force.  Zero on fixed-velocity
-// patches, where the flux is eps_b*(U_b & S) whatever the pressure BC.
+// Face flux of the explicit particle force.  On fixed-velocity patches the
+// boundary flux must stay eps_b*(U_b & S): there phiForces is zero, unless
+// p is fixedFluxPressure, where it carries the whole particle source
+// (Fsrc - Kimp*U_b) so that constrainPressure sets the pressure gradient
+// that balances the particle force at the patch.
 surfaceScalarField phiForces("phiForces", rAUf*fvc::flux(Fsrc));
 {
     surfaceScalarField::Boundary& phiForcesBf = phiForces.boundaryFieldRef();
 
     forAll(phiForcesBf, patchi)
     {
-        if (!U.boundaryField()[patchi].assignable())
+        const fvPatchVectorField& Up = U.boundaryField()[patchi];
+
+        if (!Up.assignable())
         {
-            phiForcesBf[patchi] = Zero;
+            if (isA<fixedFluxPressureFvPatchScalarField>(p.boundaryField()[patchi]))
+            {
+                phiForcesBf[patchi] =
+                    rAUf.boundaryField()[patchi]
+                   *(
+                        mesh.Sf().boundaryField()[patchi]
+                      & (
+                            Fsrc.boundaryField()[patchi]
+                          - Kimp.boundaryField()[patchi]*Up
+                        )
+                    );
+            }
+            else
+            {
+                phiForcesBf[patchi] = Zero;
+            }
         }
     }
 }
@@ -44,8 +64,9 @@ surfaceScalarField Dp
     modelA ? sqr(voidfractionf)*rAUf : voidfractionf*rAUf
 );
 
-// Update the fixedFluxPressure BCs for flux consistency
-#include "constrainVoidfractionPressure.H"
+// Update the fixedFluxPressure BCs for flux consistency:
+// snGrad(p) = (phiHbyA - eps_b (U_b & S))/(|S| Dp)
+constrainPressure(p, voidfraction, U, phiHbyA, Dp);
 
 // Non-orthogonal pressure corrector loop
 while (piso.correctNonOrthogonal())
