@@ -270,8 +270,7 @@ done
 [ ${#SOLVERS[@]} -gt 0 ] || die "no solvers found under $SOLVER_ROOT/*/Make/files"
 
 mkdir -p "$BUILD_DIR"
-# Keep build output out of git without touching the repository's .gitignore
-[ -f "$REPO_ROOT/build/.gitignore" ] || { mkdir -p "$REPO_ROOT/build" && echo '*' > "$REPO_ROOT/build/.gitignore"; }
+# (build/ is listed in the repository's .gitignore)
 
 solver_hash() {  # hash of the solver's sources + the cache stamp
     (cd "$SOLVER_ROOT/$1" && find . -type f ! -path './Make/linux64*' ! -path './lnInclude/*' -print0 \

@@ -70,7 +70,9 @@ FixTriboBase::FixTriboBase(LAMMPS *lmp, int narg, char **arg, int nextra)
       log_(NULL),
       comm_mode_(COMM_Q),
       nlocal_active_(-1),
-      active_valid_(false) {
+      active_valid_(false),
+      time_(0.0),
+      ncalls_(0) {
   if (strcmp(update->unit_style, "si") != 0)
     fail(error, cmd_, fmt("requires 'units si', got units '%s'", update->unit_style));
   if (!atom->q_flag)
@@ -194,7 +196,7 @@ void FixTriboBase::finish_parse() {
   if (!log_file_.empty()) log_ = new tribo::EventLog(lmp, log_file_, cmd_);
 }
 
-int FixTriboBase::setmask() { return POST_FORCE; }
+int FixTriboBase::setmask() { return POST_FORCE | POST_RUN; }
 
 /* ---------------------------------------------------------------------- */
 
@@ -312,9 +314,30 @@ void FixTriboBase::init() {
   if (log_) log_->init(wall_specs_.size());
 }
 
-void FixTriboBase::setup(int) { detect_and_charge(); }
+void FixTriboBase::setup(int) {
+  time_ = 0.0;
+  ncalls_ = 0;
+  detect_and_charge();
+}
 
-void FixTriboBase::post_force(int) { detect_and_charge(); }
+void FixTriboBase::post_force(int) {
+  double t0 = MPI_Wtime();
+  detect_and_charge();
+  time_ += MPI_Wtime() - t0;
+  ++ncalls_;
+}
+
+/* The fix's own cost, so that its overhead can be read off any run. */
+void FixTriboBase::post_run() {
+  double tmax = 0.0;
+  MPI_Allreduce(&time_, &tmax, 1, MPI_DOUBLE, MPI_MAX, world);
+  if (comm->me == 0 && ncalls_ > 0) {
+    std::string m = fmt("%s: %.6g s in %ld steps (%.4g us/step, slowest rank)\n", cmd_.c_str(),
+                        tmax, ncalls_, 1e6 * tmax / ncalls_);
+    if (screen) fputs(m.c_str(), screen);
+    if (logfile) fputs(m.c_str(), logfile);
+  }
+}
 
 /* ---------------------------------------------------------------------- */
 
@@ -461,19 +484,20 @@ void FixTriboBase::detect_and_charge() {
   if (pair_charging_ && pair_ && pair_->list) {
     NeighList *list = pair_->list;
     const int inum = list->inum;
+    const double *xx = x[0];  // LAMMPS per-atom arrays are contiguous
     for (int ii = 0; ii < inum; ++ii) {
       const int i = list->ilist[ii];
-      if (!(mask[i] & groupbit)) continue;
-      const double xi = x[i][0], yi = x[i][1], zi = x[i][2], ri = radius[i];
+      const double xi = xx[3 * i], yi = xx[3 * i + 1], zi = xx[3 * i + 2], ri = radius[i];
       const int *jlist = list->firstneigh[i];
       const int jnum = list->numneigh[i];
       for (int jj = 0; jj < jnum; ++jj) {
         const int j = jlist[jj] & NEIGHMASK;
-        const double dx = xi - x[j][0], dy = yi - x[j][1], dz = zi - x[j][2];
+        const double dx = xi - xx[3 * j], dy = yi - xx[3 * j + 1], dz = zi - xx[3 * j + 2];
         const double rsq = dx * dx + dy * dy + dz * dz;
         const double radsum = ri + radius[j];
         if (rsq >= radsum * radsum) continue;
-        if (!(mask[j] & groupbit) || tag[i] == tag[j]) continue;
+        // in contact: the rare path
+        if (!(mask[i] & groupbit) || !(mask[j] & groupbit) || tag[i] == tag[j]) continue;
         const int owner = tag[i] < tag[j] ? i : j;
         if (owner >= nlocal) continue;  // the other rank follows this contact
         const int other = owner == i ? j : i;

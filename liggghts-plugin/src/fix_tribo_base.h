@@ -42,6 +42,7 @@ class FixTriboBase : public Fix {
   void init();
   void setup(int);
   void post_force(int);
+  void post_run();
   double compute_vector(int);
 
   void grow_arrays(int);
@@ -161,6 +162,8 @@ class FixTriboBase : public Fix {
   std::vector<int> touched_;  // atoms (local or ghost) whose accumulators are non-zero
   int nlocal_active_;         // nlocal when active_ was rebuilt
   bool active_valid_;
+  double time_;              // wall time spent in the detector this run, s
+  long ncalls_;
 
  private:
   void detect_and_charge();

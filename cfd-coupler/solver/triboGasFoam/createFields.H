@@ -138,6 +138,10 @@ volVectorField Fexp
     "zeroGradient"
 );
 
+// Keep the old-time void fraction from the start, so that d(eps)/dt sees a
+// change made by the coupler (or readCouplingFields) in the first step
+voidfraction.oldTime();
+
 // Face values of the void fraction, refreshed in updateCouplingFields.H
 surfaceScalarField voidfractionf
 (

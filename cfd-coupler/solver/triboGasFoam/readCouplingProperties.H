@@ -5,6 +5,8 @@
 //     ddtVoidfraction  on;     // include d(eps)/dt in the continuity equation
 //     viscousStress    full;   // full: div(eps nu (grad(U) + dev2(T(grad(U)))))
 //                              // laplacian: div(eps nu grad(U)) only
+//     readCouplingFields off;  // on: re-read voidfraction, Ksl, Us, Fexp
+//                              // from each new time directory that has them
 
 const word modelType(couplingProperties.get<word>("modelType"));
 
@@ -38,8 +40,15 @@ if (viscousStress != "full" && viscousStress != "laplacian")
 
 const bool fullViscousStress = (viscousStress == "full");
 
+const bool readCouplingFields
+(
+    couplingProperties.lookupOrDefault<Switch>("readCouplingFields", false)
+);
+
 Info<< "Coupling: model " << modelType
     << (modelA ? " (-eps grad(p), source S)" : " (-grad(p), source S/eps)")
     << ", ddt(voidfraction) " << (ddtVoidfraction ? "on" : "off")
     << ", viscous stress "
-    << (fullViscousStress ? "full" : "laplacian only") << nl << endl;
+    << (fullViscousStress ? "full" : "laplacian only")
+    << (readCouplingFields ? ", coupling fields re-read from time dirs" : "")
+    << nl << endl;

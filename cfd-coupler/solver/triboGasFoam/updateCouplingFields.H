@@ -1,7 +1,18 @@
 // Coupler hook, evaluated at the start of each time step (after the time
 // increment).  A CFD-DEM coupler sets voidfraction, Ksl, Us and Fexp here
 // (e.g. from particle data); until then the fields keep their start-up
-// values.  Everything derived from them is refreshed below.
+// values, or, with readCouplingFields on, take the values from files in the
+// new time directory (file-based coupling; old-time values are kept, so
+// ddt(voidfraction) sees the change).  Everything derived from them is
+// refreshed below.
+
+if (readCouplingFields)
+{
+    readFieldIfPresent(voidfraction);
+    readFieldIfPresent(Ksl);
+    readFieldIfPresent(Us);
+    readFieldIfPresent(Fexp);
+}
 
 {
     const scalar epsMin = gMin(voidfraction.primitiveField());

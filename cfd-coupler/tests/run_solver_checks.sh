@@ -1,0 +1,189 @@
+#!/usr/bin/env bash
+# run_solver_checks.sh - checks of the triboGasFoam solver
+#
+#  * cavity-eps1 (voidfraction = 1, no particle source): triboGasFoam must
+#    reproduce Debian's icoFoam (viscousStress laplacian; models A and B) and
+#    Debian's pimpleFoam in PISO mode (viscousStress full), and a restart
+#    from a written time must continue the run unchanged;
+#  * channel-drag (uniform voidfraction 0.5, drag + explicit force): plug
+#    flow with the analytic linear pressure, models A and B, with and
+#    without Us/Fexp;
+#  * channel-eps-ramp (voidfraction 0.8 -> 0.4): constant superficial flux and
+#    the pressure drop of model A (Bernoulli, dp = (Uout^2 - Uin^2)/2) and of
+#    model B (momentum balance, dp = eps U (Uout - Uin)), which differ;
+#  * an invalid modelType is rejected.
+#
+# Runs setup-openfoam.sh first (quick when everything is built).  Cases run
+# in a temporary directory (kept if KEEP_WORK=1).  Last line of output:
+# 'N passed, N failed'; exit status non-zero if any check failed.
+
+set -uo pipefail
+
+HERE="$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)"
+CFD="$(cd "$HERE/.." && pwd)"
+CASES="$CFD/cases"
+PY="${PYTHON:-python3}"
+CHECK="$PY $HERE/check_results.py"
+
+PASS=0
+FAIL=0
+
+summary_and_exit() {
+    echo "$PASS passed, $FAIL failed"
+    [ "$FAIL" = 0 ]
+    exit $?
+}
+
+if ! "$CFD/setup-openfoam.sh"; then
+    echo "FAIL setup: setup-openfoam.sh failed"
+    FAIL=$((FAIL + 1))
+    summary_and_exit
+fi
+# shellcheck source=../openfoam-env.sh
+if ! . "$CFD/openfoam-env.sh"; then
+    echo "FAIL setup: openfoam-env.sh failed"
+    FAIL=$((FAIL + 1))
+    summary_and_exit
+fi
+
+WORK="$(mktemp -d "${TMPDIR:-/tmp}/tribo-solver-checks.XXXXXX")"
+if [ "${KEEP_WORK:-0}" = 1 ]; then
+    echo "work dir: $WORK (kept)"
+else
+    trap 'rm -rf "$WORK"' EXIT
+fi
+
+# check NAME COMMAND... : run COMMAND, count and report its result
+check() {
+    local name="$1" out
+    shift
+    if out="$("$@" 2>&1)"; then
+        PASS=$((PASS + 1))
+        echo "PASS $name: $out"
+    else
+        FAIL=$((FAIL + 1))
+        echo "FAIL $name: $out"
+    fi
+}
+
+# prep CASE RUNDIR : copy a case and mesh it
+prep() {
+    rm -rf "$WORK/$2"
+    cp -r "$CASES/$1" "$WORK/$2"
+    (cd "$WORK/$2" && blockMesh > log.blockMesh 2>&1) \
+        || { echo "blockMesh failed in $2"; tail -n 5 "$WORK/$2/log.blockMesh"; return 1; }
+}
+
+# solve RUNDIR APP : run APP in RUNDIR (log in RUNDIR/log.APP)
+solve() {
+    (cd "$WORK/$1" && "$2" > "log.$2" 2>&1) \
+        || { echo "$2 failed in $1:"; tail -n 8 "$WORK/$1/log.$2"; return 1; }
+}
+
+# setkey RUNDIR FILE KEY VALUE : replace 'KEY ...;' in RUNDIR/FILE
+setkey() {
+    sed -i -E "s/^([[:space:]]*$3)[[:space:]]+[^;]*;/\1 $4;/" "$WORK/$1/$2"
+    grep -Eq "^[[:space:]]*$3 $4;" "$WORK/$1/$2" || { echo "cannot set $3 in $1/$2"; return 1; }
+}
+
+# run_tgf RUNDIR [KEY VALUE]... : set couplingProperties entries, run triboGasFoam
+run_tgf() {
+    local dir="$1"
+    shift
+    while [ $# -ge 2 ]; do
+        setkey "$dir" constant/couplingProperties "$1" "$2" || return 1
+        shift 2
+    done
+    solve "$dir" triboGasFoam
+}
+
+echo "== cavity-eps1: voidfraction = 1, no source"
+t_cav_A() {
+    run_tgf cav_A modelType A viscousStress laplacian \
+        && $CHECK compare "$WORK/cav_ico" "$WORK/cav_A"
+}
+t_cav_B() {
+    run_tgf cav_B modelType B viscousStress laplacian \
+        && $CHECK compare "$WORK/cav_ico" "$WORK/cav_B"
+}
+t_cav_full() {
+    solve cav_pimple pimpleFoam \
+        && run_tgf cav_full modelType A viscousStress full \
+        && $CHECK compare "$WORK/cav_pimple" "$WORK/cav_full"
+}
+t_cav_restart() {  # stop at 0.05, continue from latestTime to 0.1
+    setkey cav_restart system/controlDict endTime 0.05 \
+        && run_tgf cav_restart modelType A viscousStress laplacian \
+        && setkey cav_restart system/controlDict endTime 0.1 \
+        && setkey cav_restart system/controlDict startFrom latestTime \
+        && solve cav_restart triboGasFoam \
+        && $CHECK compare "$WORK/cav_A" "$WORK/cav_restart"
+}
+if prep cavity-eps1 cav_ico && solve cav_ico icoFoam; then
+    check "icoFoam runs on cavity-eps1" true
+    prep cavity-eps1 cav_A && check "cavity model A (laplacian) == icoFoam" t_cav_A
+    prep cavity-eps1 cav_B && check "cavity model B (laplacian) == icoFoam" t_cav_B
+    prep cavity-eps1 cav_pimple && prep cavity-eps1 cav_full \
+        && check "cavity model A (full stress) == pimpleFoam (PISO mode)" t_cav_full
+    echo "info: full viscous stress vs icoFoam (differs by the transpose term):" \
+        "$($CHECK compare "$WORK/cav_ico" "$WORK/cav_full" --tol 1 2>&1)"
+    prep cavity-eps1 cav_restart \
+        && check "cavity restart from t=0.05 == uninterrupted run" t_cav_restart
+else
+    check "icoFoam runs on cavity-eps1" false
+fi
+
+# prep_cc CASE RUNDIR : prep + cell centres in RUNDIR/0/C
+prep_cc() {
+    prep "$1" "$2" \
+        && (cd "$WORK/$2" && postProcess -func writeCellCentres -time 0 > log.cellCentres 2>&1) \
+        || { echo "writeCellCentres failed in $2"; return 1; }
+}
+
+echo "== channel-drag: voidfraction 0.5, Ksl 12 kg/(m3 s), rho 1.2, U = 1 m/s"
+# -dp/dx = (Ksl (U - Us) - Fexp)/(rho eps), for model A and model B alike
+t_drag() {  # RUNDIR MODEL G
+    run_tgf "$1" modelType "$2" && $CHECK drag "$WORK/$1" --G "$3"
+}
+for m in A B; do
+    if prep_cc channel-drag drag_$m; then
+        check "channel-drag model $m, Us = 0.25, Fexp = 2.4: G = 11" t_drag drag_$m $m 11
+    else
+        check "channel-drag model $m setup" false
+    fi
+    if prep_cc channel-drag drag0_$m && rm -f "$WORK/drag0_$m/0/Us" "$WORK/drag0_$m/0/Fexp"; then
+        check "channel-drag model $m, no Us/Fexp files: G = 20" t_drag drag0_$m $m 20
+    else
+        check "channel-drag model $m (no Us/Fexp) setup" false
+    fi
+done
+
+echo "== channel-eps-ramp: voidfraction 0.8 -> 0.4, no drag, U in = 1 m/s"
+t_ramp() {  # RUNDIR MODEL DP
+    run_tgf "$1" modelType "$2" && $CHECK ramp "$WORK/$1" --dp "$3"
+}
+for m in A B; do
+    case $m in
+        A) dp=1.5 ;;   # (Uout^2 - Uin^2)/2 = (4 - 1)/2
+        B) dp=0.8 ;;   # eps U (Uout - Uin) = 0.8*1*(2 - 1)
+    esac
+    if prep_cc channel-eps-ramp ramp_$m; then
+        check "channel-eps-ramp model $m: dp = $dp" t_ramp ramp_$m $m $dp
+    else
+        check "channel-eps-ramp model $m setup" false
+    fi
+done
+
+echo "== input errors"
+t_bad_model() {
+    setkey bad_model constant/couplingProperties modelType C || return 1
+    if (cd "$WORK/bad_model" && triboGasFoam > log.triboGasFoam 2>&1); then
+        echo "triboGasFoam accepted modelType C"
+        return 1
+    fi
+    grep -q "Unknown modelType" "$WORK/bad_model/log.triboGasFoam" \
+        && echo "rejected with 'Unknown modelType C'"
+}
+prep cavity-eps1 bad_model && check "modelType C is rejected" t_bad_model
+
+summary_and_exit

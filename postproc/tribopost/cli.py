@@ -1,0 +1,487 @@
+"""Command line: ``python3 -m tribopost <subcommand> ...`` (thin wrappers over the library)."""
+import argparse
+import os
+import re
+import sys
+
+import numpy as np
+
+from . import __version__
+from . import analysis as A
+from . import output as O
+from .dump import dump_to_hdf5, iter_snapshots, read_snapshot, _is_hdf5
+from .events import read_event_logs
+from .units import impact_columns
+
+
+class _Parser(argparse.ArgumentParser):
+    """Accepts values such as -2.9e-13 (argparse 3.11 takes them for options)."""
+
+    def __init__(self, *a, **kw):
+        super().__init__(*a, **kw)
+        self._negative_number_matcher = re.compile(r"^-(\d+\.?\d*|\.\d+)([eE][-+]?\d+)?$|^-inf$")
+
+
+def _log(msg):
+    sys.stdout.write(msg + "\n")
+
+
+# --------------------------------------------------------------------------- helpers
+
+
+def _snapshot(path, index, types=None):
+    snap = read_snapshot(path, index)
+    if types:
+        if "type" not in snap:
+            raise SystemExit(f"tribopost: {path} has no 'type' column for --types")
+        snap = snap.select(np.isin(snap["type"], types))
+        if snap.natoms == 0:
+            raise SystemExit(f"tribopost: {path}: no particles of types {types} in snapshot {index}")
+    return snap
+
+
+def _spec(tokens, name):
+    if tokens is None:
+        return None
+    try:
+        return A.parse_per_type(tokens)
+    except ValueError as e:
+        raise SystemExit(f"tribopost: {name}: {e}")
+
+
+def _per_particle(spec, snap, name):
+    try:
+        return A.per_type_values(spec, snap.get("type"), snap.natoms, name)
+    except ValueError as e:
+        raise SystemExit(f"tribopost: {e}")
+
+
+def _n_particles(args, log):
+    if args.natoms is not None:
+        return args.natoms
+    if args.dump:
+        ids = set()
+        for snap in iter_snapshots(args.dump) if not _is_hdf5(args.dump) else _h5_iter(args.dump):
+            ids.update(np.asarray(snap["id"]).tolist())
+        return len(ids)
+    n = len(log.particle_ids())
+    sys.stderr.write(f"tribopost: note: N = {n}, the particles seen in the event log; give --natoms or "
+                     "--dump to count particles that never collided\n")
+    return n
+
+
+def _h5_iter(path):
+    from .dump import iter_h5_snapshots
+    return iter_h5_snapshots(path)
+
+
+def _out(path):
+    d = os.path.dirname(os.path.abspath(path))
+    os.makedirs(d, exist_ok=True)
+    return path
+
+
+# --------------------------------------------------------------------------- subcommands
+
+
+def cmd_dump2h5(args):
+    n = dump_to_hdf5(args.dump, _out(args.output), dt=args.dt, progress=args.progress,
+                     sort=not args.no_sort, impact_fix=args.fix,
+                     compression="gzip" if args.compress else None)
+    _log(f"{args.output}: {n} snapshots")
+
+
+def cmd_info(args):
+    import h5py
+    if _is_hdf5(args.file):
+        with h5py.File(args.file, "r") as h5:
+            for k, v in h5.attrs.items():
+                _log(f"attr {k} = {v}")
+
+            def show(name, obj):
+                if isinstance(obj, h5py.Dataset):
+                    _log(f"{name} {obj.shape} {obj.dtype} [{obj.attrs.get('units', '?')}]")
+            if "snapshots" in h5:
+                for name in ("step", "time", "natoms"):
+                    if name in h5:
+                        show(name, h5[name])
+                names = sorted(h5["snapshots"], key=int)
+                _log(f"snapshots: {len(names)}")
+                if names:
+                    h5["snapshots"][names[0]].visititems(lambda n, o: show(f"snapshots/{names[0]}/{n}", o))
+            else:
+                h5.visititems(show)
+        return
+    n, first, last = 0, None, None
+    for snap in iter_snapshots(args.file, progress=args.progress):
+        first = first or snap
+        last = snap
+        n += 1
+    if not n:
+        raise SystemExit(f"tribopost: {args.file}: no snapshot")
+    _log(f"{args.file}: {n} snapshots, steps {first.step} .. {last.step}, {last.natoms} atoms in the last")
+    for c in last.columns:
+        _log(f"  {c} [{last.units[c]}]")
+
+
+def cmd_charge_pdf(args):
+    snap = _snapshot(args.dump, args.snapshot, args.types)
+    q = np.asarray(snap["q"], float)
+    r = snap.radius()
+    quantities = [("q", q, "charge q (pC)", 1e12, "C"),
+                  ("sigma", A.surface_charge_density(q, r), r"surface charge density $\sigma = q/\pi d^2$ (pC/mm$^2$)",
+                   1e6, "C/m^2")]
+    qsat = None
+    if args.qsat is not None:
+        qsat = _per_particle(_spec(args.qsat, "--qsat"), snap, "--qsat")
+    elif args.sigma_sat is not None:
+        qsat = A.saturation_charge(r, _per_particle(_spec(args.sigma_sat, "--sigma-sat"), snap, "--sigma-sat"))
+    if qsat is not None:
+        quantities.append(("q_over_qsat", q / qsat, r"$q/q_{sat}$", 1.0, "1"))
+    if args.quantity != "all":
+        quantities = [x for x in quantities if x[0] == args.quantity]
+        if not quantities:
+            raise SystemExit("tribopost: --quantity q_over_qsat needs --qsat or --sigma-sat")
+    rows = {"quantity": [], "bin_lo": [], "bin_hi": [], "density": [], "count": []}
+    panels = []
+    from . import plots
+    for name, v, label, scale, unit in quantities:
+        edges, dens, counts = A.histogram_pdf(v, args.bins)
+        panels.append((label, edges, dens, scale))
+        rows["quantity"] += [name] * len(dens)
+        rows["bin_lo"] += list(edges[:-1])
+        rows["bin_hi"] += list(edges[1:])
+        rows["density"] += list(dens)
+        rows["count"] += list(counts)
+        _log(f"{name}: mean {np.mean(v):.6g} {unit}, std {np.std(v):.6g} {unit}, "
+             f"min {np.min(v):.6g}, max {np.max(v):.6g} ({len(v)} particles)")
+    plots.charge_pdfs(panels, _out(args.output), args.title)
+    csv = O.sibling(args.output, ".csv")
+    O.write_table(csv, rows, {"quantity": "", "bin_lo": "quantity", "bin_hi": "quantity",
+                              "density": "1/quantity", "count": "1"})
+    _log(f"wrote {args.output} and {csv}")
+
+
+def cmd_charge_to_mass(args):
+    from . import plots
+    runs, summary = [], {"file": [], "n_particles": [], "total_charge": [], "total_mass": [], "q_over_m": []}
+    per = {"file": [], "id": [], "type": [], "q": [], "mass": [], "q_over_m": []}
+    for path in args.dumps:
+        snap = _snapshot(path, args.snapshot, args.types)
+        try:
+            m = snap.mass(args.density)
+        except KeyError as e:
+            raise SystemExit(f"tribopost: {path}: {e.args[0]}")
+        q = np.asarray(snap["q"], float)
+        sample, pp = A.charge_to_mass(q, m)
+        label = os.path.basename(path)
+        runs.append((label, pp, sample))
+        summary["file"].append(label)
+        summary["n_particles"].append(snap.natoms)
+        summary["total_charge"].append(q.sum())
+        summary["total_mass"].append(m.sum())
+        summary["q_over_m"].append(sample)
+        per["file"] += [label] * snap.natoms
+        per["id"] += list(snap.get("id", np.arange(1, snap.natoms + 1)))
+        per["type"] += list(snap.get("type", np.ones(snap.natoms, int)))
+        per["q"] += list(q)
+        per["mass"] += list(m)
+        per["q_over_m"] += list(pp)
+        _log(f"{path}: N = {snap.natoms}, total charge {q.sum():.6g} C, mass {m.sum():.6g} kg, "
+             f"q/m = {sample:.6g} C/kg ({sample * 1e6:.6g} nC/g)")
+    plots.charge_to_mass(runs, _out(args.output), args.bins, args.title)
+    csv, pcsv = O.sibling(args.output, ".csv"), O.sibling(args.output, ".csv", "_particles")
+    O.write_table(csv, summary, {"file": "", "n_particles": "1", "total_charge": "C", "total_mass": "kg",
+                                 "q_over_m": "C/kg"})
+    O.write_table(pcsv, per, {"file": "", "id": "1", "type": "1", "q": "C", "mass": "kg", "q_over_m": "C/kg"})
+    _log(f"wrote {args.output}, {csv} and {pcsv}")
+
+
+def cmd_charge_vs_area(args):
+    from . import plots
+    Q, S, labels = [], [], []
+    for path in args.dumps:
+        snap = _snapshot(path, args.snapshot, args.types)
+        q, a = A.total_charge_and_area(snap["q"], snap.radius(), absolute=not args.signed)
+        Q.append(q)
+        S.append(a)
+        labels.append(os.path.basename(path))
+    Q, S = np.array(Q), np.array(S)
+    origin = A.linear_fit(S, Q, through_origin=True)
+    line = A.linear_fit(S, Q) if len(S) >= 2 and np.ptp(S) > 0 else None
+    fit = origin if (args.through_origin or line is None) else line
+    plots.charge_vs_area(S, Q, fit, _out(args.output), labels, args.title)
+    csv, scsv = O.sibling(args.output, ".csv"), O.sibling(args.output, ".csv", "_fit")
+    O.write_table(csv, {"file": labels, "total_area": S, "total_charge": Q},
+                  {"file": "", "total_area": "m^2", "total_charge": "C"})
+    rows = [("slope_through_origin", origin["slope"], "C/m^2"), ("r2_through_origin", origin["r2"], "1")]
+    if line is not None:
+        rows += [("slope", line["slope"], "C/m^2"), ("intercept", line["intercept"], "C"), ("r2", line["r2"], "1")]
+    O.write_summary(scsv, rows)
+    for q, v, u in rows:
+        _log(f"{q} = {v:.6g} {u}" + (f" ({v * 1e6:.6g} pC/mm^2)" if u == "C/m^2" else ""))
+    _log(f"wrote {args.output}, {csv} and {scsv}")
+
+
+def cmd_impact_stats(args):
+    log = read_event_logs(args.events)
+    n = _n_particles(args, log)
+    st = A.impact_statistics(log["partner"], log["wall"], log.speed(args.speed), n)
+    rows = [(k, v, A.IMPACT_STAT_UNITS[k]) for k, v in st.items()]
+    if log.walls:
+        w = np.asarray(log["wall"])
+        rows += [(f"pw_events_wall_{name}", int(np.sum(w == k)), "1") for k, name in enumerate(log.walls)]
+    for q, v, u in rows:
+        _log(f"{q:28s} {v:.6g} {u}" if isinstance(v, float) else f"{q:28s} {v} {u}")
+    if args.output:
+        O.write_summary(_out(args.output), rows)
+        _log(f"wrote {args.output}")
+
+
+def cmd_collisions(args):
+    from . import plots
+    log = read_event_logs(args.events)
+    n = _n_particles(args, log)
+    t, pp, pw = A.cumulative_collisions(log["time"], log["partner"], log["wall"], n)
+    plots.cumulative_collisions(t, pp, pw, _out(args.output), args.title)
+    csv = O.sibling(args.output, ".csv")
+    O.write_table(csv, {"time": t, "pp_per_particle": pp, "pw_per_particle": pw},
+                  {"time": "s", "pp_per_particle": "1", "pw_per_particle": "1"})
+    if len(t):
+        _log(f"N = {n}; at t = {t[-1]:.6g} s: {pp[-1]:.6g} p-p and {pw[-1]:.6g} p-w collisions per particle")
+    _log(f"wrote {args.output} and {csv}")
+
+
+def cmd_impact_speed(args):
+    from . import plots
+    log = read_event_logs(args.events)
+    v = log.speed(args.speed)
+    t = np.asarray(log["time"])
+    cols = {"time": [], "speed": [], "kind": [], "moving_average": []}
+    series = []
+    for kind, mask, color, label in (("pp", log.is_pp, "tab:blue", "particle-particle"),
+                                     ("pw", log.is_pw, "tab:red", "particle-wall")):
+        tt, vv = t[mask], v[mask]
+        ma = A.moving_average(vv, args.window)
+        series.append((label, color, tt, vv, ma))
+        cols["time"] += list(tt)
+        cols["speed"] += list(vv)
+        cols["kind"] += [kind] * len(tt)
+        cols["moving_average"] += list(ma)
+        if len(vv):
+            _log(f"{label}: {len(vv)} impacts, mean {vv.mean():.6g} m/s, max {vv.max():.6g} m/s")
+    label = "normal impact speed $v_n$" if args.speed == "vn" else r"impact speed $\sqrt{v_n^2+v_t^2}$"
+    plots.impact_speed(series, _out(args.output), label, args.title)
+    csv = O.sibling(args.output, ".csv")
+    O.write_table(csv, cols, {"time": "s", "speed": "m/s", "kind": "", "moving_average": "m/s"})
+    _log(f"wrote {args.output} and {csv}")
+
+
+def cmd_charge_fit(args):
+    from . import plots
+    log = read_event_logs(args.events)
+    types = radius = None
+    if args.dump:
+        snap = read_snapshot(args.dump, args.snapshot)
+        ids = np.asarray(snap["id"])
+        q = np.asarray(snap["q"], float)
+        types = snap.get("type")
+        radius = snap.radius() if ("radius" in snap or "diameter" in snap) else None
+    else:
+        ids, q = A.final_charges(log["id"], log["partner"], log["dq"], log["q_before"], log["q_partner_before"])
+    if args.qeq is not None:
+        spec = _spec(args.qeq, "--qeq")
+        try:
+            qeq = A.per_type_values(spec, types, len(ids), "--qeq")
+        except ValueError as e:
+            raise SystemExit(f"tribopost: {e} (give --dump for per-type values)")
+    else:
+        if radius is None:
+            raise SystemExit("tribopost: --sigma-eq needs the particle radii: give --dump")
+        sig = _spec(args.sigma_eq, "--sigma-eq")
+        qeq = A.saturation_charge(radius, A.per_type_values(sig, types, len(ids), "--sigma-eq"))
+    n, s = A.impact_speed_sums(ids, log["id"], log["partner"], log["wall"], log.speed(args.speed), args.impacts)
+    y = q / qeq
+    try:
+        fit = A.fit_saturation(s, y)
+    except ValueError as e:
+        raise SystemExit(f"tribopost: {e}")
+    mean_v = np.divide(s, n, out=np.zeros_like(s), where=n > 0)
+    xlabel = {"wall": "p-w impacts", "pair": "p-p impacts", "all": "impacts"}[args.impacts] + \
+        r" $\times$ mean impact speed (m/s)"
+    plots.charge_fit(s, y, fit, _out(args.output), xlabel, args.title)
+    csv, fcsv = O.sibling(args.output, ".csv"), O.sibling(args.output, ".csv", "_fit")
+    O.write_table(csv, {"id": ids, "n_impacts": n, "mean_speed": mean_v, "x": s, "q": q, "q_eq": qeq,
+                        "q_over_qeq": y},
+                  {"id": "1", "n_impacts": "1", "mean_speed": "m/s", "x": "m/s", "q": "C", "q_eq": "C",
+                   "q_over_qeq": "1"})
+    O.write_summary(fcsv, [("C", fit["C"], "m/s"), ("C_stderr", fit["C_stderr"], "m/s"),
+                           ("r2", fit["r2"], "1"), ("n_particles", fit["n"], "1")])
+    _log(f"C = {fit['C']:.6g} m/s (+- {fit['C_stderr']:.2g}), R^2 = {fit['r2']:.6g}, {fit['n']} particles")
+    _log(f"wrote {args.output}, {csv} and {fcsv}")
+
+
+def cmd_charge_vs_impacts(args):
+    from . import plots
+    snap = _snapshot(args.dump, args.snapshot, args.types)
+    try:
+        pw_col, pp_col = impact_columns(snap.columns, args.fix)
+    except ValueError as e:
+        raise SystemExit(f"tribopost: {args.dump}: {e}")
+    n = np.asarray(snap[pw_col], float)
+    npp = np.asarray(snap[pp_col], float)
+    q = np.asarray(snap["q"], float)
+    types = np.asarray(snap["type"]) if "type" in snap else np.ones(snap.natoms, int)
+    if (args.qeq is None) != (args.nc is None):
+        raise SystemExit("tribopost: give both --qeq and --nc for the Eq. 27 curve (or neither)")
+    cols = {"id": snap.get("id", np.arange(1, snap.natoms + 1)), "type": types, "n_wall": n, "n_pair": npp,
+            "q": q}
+    units = {"id": "1", "type": "1", "n_wall": "1", "n_pair": "1", "q": "C", "q_model": "C"}
+    curves = {}
+    qeq_s, nc_s = _spec(args.qeq, "--qeq"), _spec(args.nc, "--nc")
+    if qeq_s is not None:
+        qeq = _per_particle(qeq_s, snap, "--qeq")
+        nc = _per_particle(nc_s, snap, "--nc")
+        if np.any(nc <= 0):
+            raise SystemExit("tribopost: --nc must be positive")
+        cols["q_model"] = A.eq27(n, qeq, nc)
+        nn = np.linspace(0, max(n.max(), 1.0) * 1.05, 200)
+        for t in np.unique(types):
+            m = types == t
+            curves[int(t)] = (nn, A.eq27(nn, qeq[m][0], nc[m][0]))
+    for t in np.unique(types):
+        m = types == t
+        line = f"type {t}: {m.sum()} particles, mean wall impacts {n[m].mean():.4g}, mean q {q[m].mean():.6g} C"
+        if "q_model" in cols:
+            dev = q[m] - cols["q_model"][m]
+            line += f", Eq. 27 mean {cols['q_model'][m].mean():.6g} C, rms(q - Eq. 27) {np.sqrt(np.mean(dev ** 2)):.3g} C"
+        _log(line)
+    plots.charge_vs_impacts(n, q, types, curves, _out(args.output), args.title)
+    csv = O.sibling(args.output, ".csv")
+    O.write_table(csv, cols, units)
+    _log(f"wrote {args.output} and {csv}")
+
+
+# --------------------------------------------------------------------------- parser
+
+
+def build_parser():
+    p = _Parser(prog="python3 -m tribopost",
+                description="Post-processing of tribo-electric charging runs (LIGGGHTS dumps, event logs).")
+    p.add_argument("--version", action="version", version=f"tribopost {__version__}")
+    sub = p.add_subparsers(dest="command", metavar="SUBCOMMAND", required=True)
+
+    def fig(sp):
+        sp.add_argument("-o", "--output", required=True, help="PNG file; the numbers go to CSV beside it")
+        sp.add_argument("--title", help="figure title")
+
+    def snap(sp):
+        sp.add_argument("--snapshot", type=int, default=-1, help="snapshot index, as in a Python list (default -1: last)")
+        sp.add_argument("--types", type=int, nargs="+", metavar="T", help="only particles of these types")
+
+    def natoms(sp):
+        g = sp.add_mutually_exclusive_group()
+        g.add_argument("--natoms", type=int, help="number of particles N in the sample")
+        g.add_argument("--dump", help="dump whose distinct particle IDs give N")
+
+    def speed(sp):
+        sp.add_argument("--speed", choices=["vn", "total"], default="vn",
+                        help="impact speed: vn (normal, default) or total sqrt(vn^2+vt^2)")
+
+    s = sub.add_parser("dump2h5", help="convert a LIGGGHTS custom dump to HDF5")
+    s.add_argument("dump")
+    s.add_argument("-o", "--output", required=True, help="HDF5 file to write")
+    s.add_argument("--dt", type=float, help="time-step size (s): also store time = step * dt")
+    g = s.add_mutually_exclusive_group()
+    g.add_argument("--progress", action="store_true", default=None, help="always show the progress bar")
+    g.add_argument("--no-progress", dest="progress", action="store_false", help="never show it")
+    s.add_argument("--no-sort", action="store_true", help="keep the dump's particle order (default: sort by id)")
+    s.add_argument("--fix", help="ID of the charging fix (its columns [1], [2] are impact counts); default: detected")
+    s.add_argument("--compress", action="store_true", help="gzip-compress the datasets")
+    s.set_defaults(func=cmd_dump2h5)
+
+    s = sub.add_parser("info", help="summary of a dump, dump2h5 or event-log file")
+    s.add_argument("file")
+    s.add_argument("--progress", action="store_true", default=None)
+    s.set_defaults(func=cmd_info)
+
+    s = sub.add_parser("charge-pdf", help="PDFs of q, sigma = q/(pi d^2) and q/q_sat")
+    s.add_argument("dump")
+    snap(s)
+    s.add_argument("--bins", type=int, default=30)
+    g = s.add_mutually_exclusive_group()
+    g.add_argument("--qsat", nargs="+", metavar="[T:]Q", help="saturation charge (C), or per type T:Q")
+    g.add_argument("--sigma-sat", nargs="+", metavar="[T:]S", help="saturation charge density (C/m^2): q_sat = S pi d^2")
+    s.add_argument("--quantity", choices=["all", "q", "sigma", "q_over_qsat"], default="all")
+    fig(s)
+    s.set_defaults(func=cmd_charge_pdf)
+
+    s = sub.add_parser("charge-to-mass", help="charge-to-mass ratio of samples and of each particle")
+    s.add_argument("dumps", nargs="+")
+    snap(s)
+    s.add_argument("--density", type=float, help="particle density (kg/m^3) when the dump has no mass column")
+    s.add_argument("--bins", type=int, default=30)
+    fig(s)
+    s.set_defaults(func=cmd_charge_to_mass)
+
+    s = sub.add_parser("charge-vs-area", help="total charge against total surface area, with the slope (Fig. 9b)")
+    s.add_argument("dumps", nargs="+", help="one dump per run")
+    snap(s)
+    s.add_argument("--signed", action="store_true", help="signed total charge (default: absolute value)")
+    s.add_argument("--through-origin", action="store_true", help="plot the fit through the origin")
+    fig(s)
+    s.set_defaults(func=cmd_charge_vs_area)
+
+    s = sub.add_parser("impact-stats", help="impact statistics from an event log (Table 4)")
+    s.add_argument("events", nargs="+")
+    natoms(s)
+    speed(s)
+    s.add_argument("-o", "--output", help="CSV file (quantity,value,units)")
+    s.set_defaults(func=cmd_impact_stats)
+
+    s = sub.add_parser("collisions", help="cumulative collisions per particle against time (Fig. 5)")
+    s.add_argument("events", nargs="+")
+    natoms(s)
+    fig(s)
+    s.set_defaults(func=cmd_collisions)
+
+    s = sub.add_parser("impact-speed", help="impact speed against time with moving average (Fig. 6)")
+    s.add_argument("events", nargs="+")
+    speed(s)
+    s.add_argument("--window", type=int, default=101, help="moving-average window, in events (default 101)")
+    fig(s)
+    s.set_defaults(func=cmd_impact_speed)
+
+    s = sub.add_parser("charge-fit", help="q/q_eq against impacts x mean speed, fit 1 - exp(-x/C) (Fig. 11)")
+    s.add_argument("events", nargs="+")
+    g = s.add_mutually_exclusive_group(required=True)
+    g.add_argument("--qeq", nargs="+", metavar="[T:]Q", help="equilibrium charge (C), or per type T:Q (needs --dump)")
+    g.add_argument("--sigma-eq", nargs="+", metavar="[T:]S", help="equilibrium charge density (C/m^2); needs --dump")
+    s.add_argument("--dump", help="final charges, types and radii from this dump (default: charges from the log)")
+    s.add_argument("--snapshot", type=int, default=-1, help="snapshot of --dump (default -1: last)")
+    s.add_argument("--impacts", choices=["wall", "pair", "all"], default="wall",
+                   help="impacts counted in x (default wall)")
+    speed(s)
+    fig(s)
+    s.set_defaults(func=cmd_charge_fit)
+
+    s = sub.add_parser("charge-vs-impacts", help="charge of each particle against its wall impacts, with Eq. 27")
+    s.add_argument("dump")
+    snap(s)
+    s.add_argument("--qeq", nargs="+", metavar="[T:]Q", help="equilibrium charge q_eq (C), or per type T:Q")
+    s.add_argument("--nc", nargs="+", metavar="[T:]N", help="characteristic number of impacts n_c, or per type T:N")
+    s.add_argument("--fix", help="ID of the charging fix (default: the fix with columns f_ID[1] and f_ID[2])")
+    fig(s)
+    s.set_defaults(func=cmd_charge_vs_impacts)
+    return p
+
+
+def main(argv=None):
+    args = build_parser().parse_args(argv)
+    try:
+        args.func(args)
+    except (OSError, ValueError, KeyError) as e:
+        msg = e.args[0] if isinstance(e, KeyError) and e.args else e
+        sys.stderr.write(f"tribopost {args.command}: error: {msg}\n")
+        return 1
+    return 0

@@ -1,0 +1,140 @@
+"""Figures (PNG, matplotlib Agg, no display needed).
+
+Every function takes numpy arrays in SI units and a PNG path; axes show
+scaled units (pC, pC/mm^2, mm^2, ms, uC/kg) for readability.  The CSV files
+keep SI units.
+"""
+import numpy as np
+from matplotlib.backends.backend_agg import FigureCanvasAgg
+from matplotlib.figure import Figure
+
+PC = 1e12          # C -> pC
+PC_MM2 = 1e6       # C/m^2 -> pC/mm^2
+MM2 = 1e6          # m^2 -> mm^2
+MS = 1e3           # s -> ms
+UC_KG = 1e6        # C/kg -> uC/kg (= nC/g)
+
+COLORS = ["tab:blue", "tab:red", "tab:green", "tab:orange", "tab:purple", "tab:brown", "tab:pink",
+          "tab:gray", "tab:olive", "tab:cyan"]
+
+
+def _figure(ncols=1, width=5.5, height=4.0):
+    fig = Figure(figsize=(width * ncols, height), layout="constrained")
+    FigureCanvasAgg(fig)
+    axes = [fig.add_subplot(1, ncols, k + 1) for k in range(ncols)]
+    return fig, axes
+
+
+def _save(fig, path, title=None):
+    if title:
+        fig.suptitle(title)
+    fig.savefig(path, dpi=120)
+    return path
+
+
+def charge_pdfs(panels, path, title=None):
+    """panels: list of (xlabel, edges, density, scale) -> one histogram panel each."""
+    fig, axes = _figure(len(panels), width=4.5)
+    for ax, (label, edges, density, scale) in zip(axes, panels):
+        e = np.asarray(edges) * scale
+        ax.stairs(np.asarray(density) / scale, e, fill=True, alpha=0.6, color="tab:blue")
+        ax.set_xlabel(label)
+        ax.set_ylabel("probability density")
+    return _save(fig, path, title)
+
+
+def charge_to_mass(runs, path, bins=30, title=None):
+    """runs: list of (label, per_particle_q_over_m, sample_q_over_m) in C/kg."""
+    fig, (ax,) = _figure()
+    for k, (label, per, sample) in enumerate(runs):
+        c = COLORS[k % len(COLORS)]
+        per = np.asarray(per) * UC_KG
+        ax.hist(per, bins=bins, density=True, histtype="step", color=c, label=f"{label}")
+        ax.axvline(sample * UC_KG, color=c, ls="--", lw=1)
+    ax.set_xlabel(r"charge-to-mass ratio q/m ($\mu$C/kg = nC/g); dashed: sample $\Sigma q/\Sigma m$")
+    ax.set_ylabel("probability density")
+    ax.legend(fontsize="small")
+    return _save(fig, path, title)
+
+
+def charge_vs_area(area, charge, fit, path, labels=None, title=None):
+    """Total charge against total surface area with the least-squares line (disperser Fig. 9b)."""
+    fig, (ax,) = _figure()
+    a = np.asarray(area) * MM2
+    q = np.asarray(charge) * PC
+    ax.plot(a, q, "o", color="tab:blue")
+    if labels:
+        for x, y, s in zip(a, q, labels):
+            ax.annotate(s, (x, y), textcoords="offset points", xytext=(4, 4), fontsize="x-small")
+    xx = np.linspace(0, a.max() * 1.05, 50)
+    slope = fit["slope"] * PC / MM2
+    ax.plot(xx, slope * xx + fit["intercept"] * PC, "-", color="tab:red",
+            label=f"slope {fit['slope'] * PC_MM2:.4g} pC/mm$^2$, $R^2$ = {fit['r2']:.4f}")
+    ax.set_xlabel(r"total surface area $\Sigma \pi d^2$ (mm$^2$)")
+    ax.set_ylabel("total charge (pC)")
+    ax.set_xlim(left=0)
+    ax.legend(fontsize="small")
+    return _save(fig, path, title)
+
+
+def cumulative_collisions(t, pp, pw, path, title=None):
+    """Cumulative p-p and p-w collisions per particle against time, log-x (disperser Fig. 5)."""
+    fig, (ax,) = _figure()
+    t = np.asarray(t)
+    pos = t > 0
+    ax.step(t[pos] * MS, np.asarray(pp)[pos], where="post", color="tab:blue", label="particle-particle")
+    ax.step(t[pos] * MS, np.asarray(pw)[pos], where="post", color="tab:red", label="particle-wall")
+    if pos.any():
+        ax.set_xscale("log")
+    ax.set_xlabel("time (ms)")
+    ax.set_ylabel("cumulative collisions per particle")
+    ax.legend()
+    return _save(fig, path, title)
+
+
+def impact_speed(series, path, speed_label="normal impact speed $v_n$", title=None):
+    """series: list of (label, color, t, v, moving_average) -> scatter + moving average (Fig. 6)."""
+    fig, (ax,) = _figure(width=6.5)
+    for label, color, t, v, ma in series:
+        if len(t) == 0:
+            continue
+        t = np.asarray(t) * MS
+        ax.plot(t, v, ".", ms=2, color=color, alpha=0.4, label=label)
+        ax.plot(t, ma, "-", color=color, lw=1.5, label=f"{label}, moving average")
+    ax.set_xlabel("time (ms)")
+    ax.set_ylabel(f"{speed_label} (m/s)")
+    ax.legend(fontsize="small")
+    return _save(fig, path, title)
+
+
+def charge_fit(x, y, fit, path, xlabel, title=None):
+    """q/q_eq against impacts x mean impact speed with y = 1 - exp(-x/C) (disperser Fig. 11)."""
+    fig, (ax,) = _figure()
+    x = np.asarray(x)
+    ax.plot(x, y, ".", color="tab:red", ms=4, label="particles")
+    xx = np.linspace(0, max(x.max(), 1e-300) * 1.05, 200)
+    ax.plot(xx, -np.expm1(-xx / fit["C"]), "-", color="k",
+            label=f"$1-e^{{-x/C}}$, C = {fit['C']:.4g}, $R^2$ = {fit['r2']:.3f}")
+    ax.set_xlabel(xlabel)
+    ax.set_ylabel(r"final charge / equilibrium charge $q/q_{eq}$")
+    ax.set_xlim(left=0)
+    ax.legend(fontsize="small")
+    return _save(fig, path, title)
+
+
+def charge_vs_impacts(n, q, types, curves, path, title=None):
+    """Charge of each particle against its wall impacts, by type; curves: {type: (n, q_model)} (Eq. 27)."""
+    fig, (ax,) = _figure()
+    types = np.asarray(types)
+    for k, t in enumerate(np.unique(types)):
+        c = COLORS[k % len(COLORS)]
+        m = types == t
+        ax.plot(np.asarray(n)[m], np.asarray(q)[m] * PC, "o", ms=3, alpha=0.6, color=c, label=f"type {t}")
+        if int(t) in curves:
+            nn, qq = curves[int(t)]
+            ax.plot(nn, np.asarray(qq) * PC, "-", color=c, label=f"type {t}: Eq. 27 $q_{{eq}}(1-e^{{-n/n_c}})$")
+    ax.set_xlabel("particle-wall impacts n")
+    ax.set_ylabel("particle charge q (pC)")
+    ax.set_xlim(left=0)
+    ax.legend(fontsize="small")
+    return _save(fig, path, title)

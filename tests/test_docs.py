@@ -1,0 +1,32 @@
+"""Every runnable example of the docs (```liggghts blocks) runs with the real
+driver, and every style page has the fixed sections."""
+import re
+from pathlib import Path
+
+import pytest
+
+from harness import ROOT, run
+
+DOCS = sorted((ROOT / "docs").glob("*.md"))
+SECTIONS = ["Syntax", "Examples", "Description", "Output", "Restart", "Restrictions", "Related"]
+STYLE_PAGES = [p for p in DOCS if p.name.startswith(("fix_", "pair_", "compute_"))
+               or p.name in ("liggghts-tribo.md",)]
+
+
+def blocks():
+    for page in DOCS:
+        for n, b in enumerate(re.findall(r"```liggghts\n(.*?)```", page.read_text(), re.S)):
+            yield pytest.param(b, id=f"{page.stem}-{n}")
+
+
+@pytest.mark.parametrize("script", list(blocks()))
+def test_doc_example_runs(tmp_path, script):
+    out = run(script, tmp_path, timeout=120)
+    assert out.returncode == 0, out.stdout[-3000:]
+    assert "ERROR" not in out.stdout
+
+
+@pytest.mark.parametrize("page", STYLE_PAGES, ids=[p.stem for p in STYLE_PAGES])
+def test_style_page_sections(page):
+    heads = re.findall(r"^## (\w+)", page.read_text(), re.M)
+    assert heads == SECTIONS, heads
