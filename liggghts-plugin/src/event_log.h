@@ -1,4 +1,6 @@
-/* Per-collision event log of the charging fixes (HDF5). */
+/* Per-collision event log of the charging fixes: one HDF5 record per
+ * collision, gathered to rank 0 and flushed every `every` steps, so a crash
+ * loses at most the last interval.  Schema: docs/event-log.md. */
 #ifndef TRIBO_EVENT_LOG_H
 #define TRIBO_EVENT_LOG_H
 
@@ -11,27 +13,33 @@ namespace tribo {
 
 class EventLog : protected LAMMPS_NS::Pointers {
  public:
-  EventLog(LAMMPS_NS::LAMMPS *lmp, const std::string &file, const std::string &cmd);
+  EventLog(LAMMPS_NS::LAMMPS *lmp, const std::string &file, const std::string &cmd, int every,
+           bool append);
   ~EventLog();
-  void init(size_t nwalls);
-  /* One collision: c is FixTriboBase::Collision. */
+  /* Opens the file at the first call (rank 0). */
+  void init(const std::vector<std::string> &walls);
+  /* One collision (c is a FixTriboBase::Collision). */
   template <class C>
   void record(const C &c, int id_i, int id_j, double q_i, double q_j, double dq) {
-    Row r = {0, 0, id_i, id_j, c.spec, c.vn, c.vt, c.delta_max, c.area, dq, q_i, q_j};
+    double r[NCOL] = {0.0, 0.0, (double)id_i, (double)id_j, (double)c.spec, c.vn, c.vt,
+                      c.delta_max, c.area, dq, q_i, q_j};
     push(r);
   }
   void end_of_step();
+  void flush();
+
+  enum { NCOL = 12 };
 
  private:
-  struct Row {
-    double time;
-    long step;
-    int id_i, id_j, wall;
-    double vn, vt, delta_max, area, dq, q_i, q_j;
-  };
-  void push(Row &r);
+  void push(double *r);
+  void open_file(const std::vector<std::string> &walls);
   std::string file_, cmd_;
-  std::vector<Row> rows_;
+  int every_;
+  bool append_;
+  std::vector<double> rows_;  // NCOL doubles per record
+  long long written_;
+  long long fid_;             // hid_t of the file (rank 0), -1 if closed
+  std::vector<long long> dsets_;
 };
 
 }  // namespace tribo

@@ -72,7 +72,9 @@ FixTriboBase::FixTriboBase(LAMMPS *lmp, int narg, char **arg, int nextra)
       nlocal_active_(-1),
       active_valid_(false),
       time_(0.0),
-      ncalls_(0) {
+      ncalls_(0),
+      log_every_(1000),
+      log_append_(false) {
   if (strcmp(update->unit_style, "si") != 0)
     fail(error, cmd_, fmt("requires 'units si', got units '%s'", update->unit_style));
   if (!atom->q_flag)
@@ -95,7 +97,7 @@ FixTriboBase::FixTriboBase(LAMMPS *lmp, int narg, char **arg, int nextra)
   restart_global = 1;
   restart_peratom = 1;
   create_attribute = 1;
-  comm_forward = 1;
+  comm_forward = 1 + nextra_;  // q and the model columns of ghost atoms
   comm_reverse = acc_cols_;
 }
 
@@ -142,10 +144,27 @@ int FixTriboBase::parse_common(int narg, char **arg, int iarg) {
       wall_specs_.push_back(s);
       return 3;
     }
+    if (!strcmp(arg[iarg + 2], "sign")) {
+      // wall ID sign S_1 ... S_N: sign of the charge a particle of type t acquires at this wall
+      int nt = atom->ntypes;
+      tribo::need_args(error, cmd_, kw, iarg, 2 + nt, narg);
+      for (int t = 0; t < nt; ++t) {
+        const char *val = arg[iarg + 3 + t];
+        long sg = tribo::parse_long(error, cmd_, "wall " + s.id + " sign", val);
+        if (sg != 1 && sg != -1)
+          fail(error, cmd_,
+               fmt("keyword 'wall %s sign' expects +1 or -1 for each of the %d atom types, got "
+                   "'%s'",
+                   s.id.c_str(), nt, val));
+        s.sign.push_back((int)sg);
+      }
+      wall_specs_.push_back(s);
+      return 3 + nt;
+    }
     if (strcmp(arg[iarg + 2], "phi") != 0)
       fail(error, cmd_,
-           fmt("keyword 'wall %s' expects 'phi VALUE' or 'off', got '%s'", s.id.c_str(),
-               arg[iarg + 2]));
+           fmt("keyword 'wall %s' expects 'phi VALUE', 'sign S_1 .. S_N' or 'off', got '%s'",
+               s.id.c_str(), arg[iarg + 2]));
     tribo::need_args(error, cmd_, kw, iarg, 3, narg);
     s.phi = tribo::parse_double(error, cmd_, "wall " + s.id + " phi", arg[iarg + 3]);
     if (s.phi <= 0.0)
@@ -173,7 +192,19 @@ int FixTriboBase::parse_common(int narg, char **arg, int iarg) {
   }
   if (!strcmp(kw, "log")) {
     tribo::need_args(error, cmd_, kw, iarg, 1, narg);
-    log_file_ = arg[iarg + 1];
+    log_file_ = strcmp(arg[iarg + 1], "none") ? arg[iarg + 1] : "";
+    return 2;
+  }
+  if (!strcmp(kw, "log_every")) {
+    tribo::need_args(error, cmd_, kw, iarg, 1, narg);
+    long n = tribo::parse_long(error, cmd_, kw, arg[iarg + 1]);
+    if (n < 1) fail(error, cmd_, fmt("keyword 'log_every' expects >= 1, got '%s'", arg[iarg + 1]));
+    log_every_ = (int)n;
+    return 2;
+  }
+  if (!strcmp(kw, "log_append")) {
+    tribo::need_args(error, cmd_, kw, iarg, 1, narg);
+    log_append_ = tribo::parse_yesno(error, cmd_, kw, arg[iarg + 1]);
     return 2;
   }
   return 0;
@@ -193,7 +224,8 @@ void FixTriboBase::finish_parse() {
   atom->add_callback(0);
   atom->add_callback(1);
   for (int i = 0; i < atom->nlocal; ++i) set_arrays(i);
-  if (!log_file_.empty()) log_ = new tribo::EventLog(lmp, log_file_, cmd_);
+  if (!log_file_.empty())
+    log_ = new tribo::EventLog(lmp, log_file_, cmd_, log_every_, log_append_);
 }
 
 int FixTriboBase::setmask() { return POST_FORCE | POST_RUN; }
@@ -264,9 +296,8 @@ void FixTriboBase::resolve_walls() {
         if (wall_specs_[s].id == f->id) spec = (int)s;
       if (spec < 0)
         fail(error, cmd_,
-             fmt("wall '%s' has no work function: add 'wall %s phi VALUE' (eV) or "
-                 "'wall %s off'",
-                 f->id, f->id, f->id));
+             fmt("wall '%s' has no charging parameters: add 'wall %s %s' or 'wall %s off'",
+                 f->id, f->id, wall_hint(), f->id));
       used[spec] = 1;
       Wall w = {spec, fwg->atom_type_wall(), fwg->primitiveWall(), NULL, fwg};
       walls_.push_back(w);
@@ -278,14 +309,21 @@ void FixTriboBase::resolve_walls() {
           if (wall_specs_[s].id == mesh->id || wall_specs_[s].id == f->id) spec = (int)s;
         if (spec < 0)
           fail(error, cmd_,
-               fmt("mesh wall '%s' (of fix %s) has no work function: add 'wall %s phi "
-                   "VALUE' (eV) or 'wall %s off'",
-                   mesh->id, f->id, mesh->id, mesh->id));
+               fmt("mesh wall '%s' (of fix %s) has no charging parameters: add 'wall %s %s' "
+                   "or 'wall %s off'",
+                   mesh->id, f->id, mesh->id, wall_hint(), mesh->id));
         used[spec] = 1;
         Wall w = {spec, mesh->atomTypeWall(), NULL, mesh, fwg};
         walls_.push_back(w);
       }
     }
+  }
+  for (size_t s = 0; s < wall_specs_.size(); ++s) {
+    const WallSpec &ws = wall_specs_[s];
+    bool complete = ws.off || (wall_needs_phi() ? ws.phi > 0 : !ws.sign.empty());
+    if (!complete)
+      fail(error, cmd_,
+           fmt("keyword 'wall %s' needs '%s' for this style", ws.id.c_str(), wall_hint()));
   }
   for (size_t s = 0; s < wall_specs_.size(); ++s)
     if (!used[s])
@@ -311,7 +349,11 @@ void FixTriboBase::init() {
   fp_youngs_ = fp_poisson_ = NULL;
   resolve_walls();
   init_model();
-  if (log_) log_->init(wall_specs_.size());
+  if (log_) {
+    std::vector<std::string> names;
+    for (size_t w = 0; w < wall_specs_.size(); ++w) names.push_back(wall_specs_[w].id);
+    log_->init(names);
+  }
 }
 
 void FixTriboBase::setup(int) {
@@ -329,6 +371,7 @@ void FixTriboBase::post_force(int) {
 
 /* The fix's own cost, so that its overhead can be read off any run. */
 void FixTriboBase::post_run() {
+  if (log_) log_->flush();
   double tmax = 0.0;
   MPI_Allreduce(&time_, &tmax, 1, MPI_DOUBLE, MPI_MAX, world);
   if (comm->me == 0 && ncalls_ > 0) {
@@ -477,7 +520,11 @@ void FixTriboBase::detect_and_charge() {
   double *radius = atom->radius;
   int *mask = atom->mask, *tag = atom->tag;
 
-  if (!active_valid_ || neighbor->ago == 0 || nlocal != nlocal_active_) rebuild_active();
+  if (!active_valid_ || neighbor->ago == 0 || nlocal != nlocal_active_) {
+    rebuild_active();
+    // new ghost atoms: their model columns are needed by pair collisions
+    if (nextra_) comm->forward_comm_fix(this);
+  }
   ensure_acc();
 
   // ---- particle-particle contacts (half list of pair gran, newton off) ----
@@ -694,13 +741,21 @@ void FixTriboBase::restart(char *buf) {
 
 int FixTriboBase::pack_comm(int n, int *list, double *buf, int, int *) {
   double *q = atom->q;
-  for (int k = 0; k < n; ++k) buf[k] = q[list[k]];
-  return 1;  // LIGGGHTS 3.8 (old LAMMPS) convention: values per atom
+  int m = 0;
+  for (int k = 0; k < n; ++k) {
+    buf[m++] = q[list[k]];
+    for (int c = 0; c < nextra_; ++c) buf[m++] = state_[list[k]][col_extra(c)];
+  }
+  return 1 + nextra_;  // LIGGGHTS 3.8 (old LAMMPS) convention: values per atom
 }
 
 void FixTriboBase::unpack_comm(int n, int first, double *buf) {
   double *q = atom->q;
-  for (int k = 0; k < n; ++k) q[first + k] = buf[k];
+  int m = 0;
+  for (int k = first; k < first + n; ++k) {
+    q[k] = buf[m++];
+    for (int c = 0; c < nextra_; ++c) state_[k][col_extra(c)] = buf[m++];
+  }
 }
 
 int FixTriboBase::pack_reverse_comm(int n, int first, double *buf) {

@@ -92,6 +92,9 @@ class FixTriboBase : public Fix {
   virtual double collide(const Collision &c, double *acc_i, double *acc_j) = 0;
   /* Applies the accumulated model quantities of one step to local atom i. */
   virtual void apply_extra(int, const double *) {}
+  /* What a wall needs for this model: a work function (condenser) or signs. */
+  virtual bool wall_needs_phi() const { return true; }
+  virtual const char *wall_hint() const { return "phi VALUE (eV)"; }
   /* Model state for the global restart record. */
   virtual void pack_model_restart(std::vector<double> &) {}
   virtual void unpack_model_restart(const double *, int) {}
@@ -133,7 +136,8 @@ class FixTriboBase : public Fix {
   struct WallSpec {
     std::string id;
     bool off;
-    double phi;           // work function, eV
+    double phi;           // work function, eV (0: not given)
+    std::vector<int> sign;  // sign of the charge each particle type acquires here (area model)
     double charge;        // charge received by this wall so far, C (proc 0 holds the restart value)
   };
   std::vector<WallSpec> wall_specs_;
@@ -164,6 +168,8 @@ class FixTriboBase : public Fix {
   bool active_valid_;
   double time_;              // wall time spent in the detector this run, s
   long ncalls_;
+  int log_every_;
+  bool log_append_;
 
  private:
   void detect_and_charge();

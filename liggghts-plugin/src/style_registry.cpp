@@ -8,6 +8,7 @@
 #include "force.h"
 #include "fix.h"
 
+#include "fix_tribo_area.h"
 #include "fix_tribo_condenser.h"
 
 using namespace LAMMPS_NS;
@@ -32,7 +33,7 @@ template struct Grant<ModifyFixMapTag, &Modify::fix_map>;
 template <typename T>
 Fix *make_fix(LAMMPS *lmp, int narg, char **arg) { return new T(lmp, narg, arg); }
 
-const char *const kFixNames[] = {"tribo/condenser", 0};
+const char *const kFixNames[] = {"tribo/condenser", "tribo/area", 0};
 
 }  // namespace
 
@@ -43,6 +44,7 @@ const char *const *fix_style_names() { return kFixNames; }
 void register_styles(LAMMPS *lmp) {
   FixMap *fixes = lmp->modify->*member_of(ModifyFixMapTag());
   (*fixes)["tribo/condenser"] = &make_fix<FixTriboCondenser>;
+  (*fixes)["tribo/area"] = &make_fix<FixTriboArea>;
 }
 
 }  // namespace tribo
