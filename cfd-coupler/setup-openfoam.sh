@@ -312,9 +312,13 @@ for s in "${SOLVERS[@]}"; do
         echo "$want" > "$HASH_FILE"
         msg "built $BIN_DIR/$s in $(( $(date +%s) - t0 )) s"
     else
-        grep -E 'error|Error' -A3 "$LOG" | head -n 40 >&2 || true
-        tail -n 15 "$LOG" >&2
-        rm -f "$HASH_FILE"
+        if grep -qE ': error|: fatal error|undefined reference' "$LOG"; then
+            grep -E ': error|: fatal error|undefined reference' -A3 "$LOG" | head -n 40 >&2
+        else
+            tail -n 15 "$LOG" >&2
+        fi
+        # never leave a binary that does not match the sources
+        rm -f "$HASH_FILE" "$BIN_DIR/$s"
         printf 'setup-openfoam: ERROR: building %s failed (log: %s)\n' "$s" "$LOG" >&2
         STATUS=1
     fi

@@ -27,7 +27,8 @@ neigh_modify delay 0
 
 
 def bounce_script(k_spec, v=10.0, R=50e-6, gap=10e-6, dmax=1e-6, impacts=20, area="hertz",
-                  extra="", walls="primitive", motion="prescribed", workdir=None):
+                  extra="", walls="primitive", motion="prescribed", workdir=None, fix=None,
+                  diameter_cmd=None):
     """One sphere moved at constant speed between two plane walls (prescribed
     triangle-wave motion, so every impact has exactly the speed v)."""
     W = R + gap                      # wall position
@@ -60,7 +61,7 @@ timestep {dt}
 create_atoms 1 single 0.0 0.0 0.0
 set atom 1 diameter {2 * R} density {GLASS['rho']} charge 0.0
 {motion_cmds}
-fix tc all tribo/condenser {k_spec} phi {GLASS['phi']} {STEEL['phi']} wall w1 phi {STEEL['phi']} wall w2 phi {STEEL['phi']} area {area} {extra}
+{fix or f"fix tc all tribo/condenser {k_spec} phi {GLASS['phi']} {STEEL['phi']} wall w1 phi {STEEL['phi']} wall w2 phi {STEEL['phi']} area {area} {extra}"}
 compute qa all property/atom q
 compute q1 all reduce sum c_qa
 thermo_style custom step f_tc[1] f_tc[2] f_tc[3] f_tc[4] f_tc[5] c_q1

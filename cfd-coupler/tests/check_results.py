@@ -15,6 +15,11 @@
         constant superficial flux, U = Uin upstream (x < 0.25),
         U = Uout downstream (x > 0.8) and p(first cell) - p(last cell) = DP.
 
+    check_results.py ddt CASE --rate R --area A [--tol REL]
+        Closed channel with voidfraction(t) = eps0 - R t (channel-ddt-eps):
+        expects the superficial face flux phi(x) = R*A*x on the internal
+        faces (R = 0: no flux), at the latest time.
+
 Cell centres are read from CASE/0/C (postProcess -func writeCellCentres).
 Each command prints one line of measurements and exits 0 (pass) or 1.
 """
@@ -110,6 +115,28 @@ def cmd_ramp(args):
     return 0 if ok else 1
 
 
+def cmd_ddt(args):
+    t = latest_time(args.case)
+    x = cell_x(args.case)
+    phi = [v[0] for v in ff.values(os.path.join(args.case, t, "phi"), len(x) - 1)]
+    if len(phi) != len(x) - 1:
+        print("expected a 1-D mesh: %d cells, %d internal faces" % (len(x), len(phi)))
+        return 1
+    xf = [0.5 * (a + b) for a, b in zip(x[:-1], x[1:])]
+    exact = [args.rate * args.area * xi for xi in xf]
+    err = max(abs(a - b) for a, b in zip(phi, exact))
+    scale = abs(args.rate) * args.area * max(xf)
+    if scale > 0:
+        rel = err / scale
+        ok = rel <= args.tol
+        print("t=%s: phi(last face)=%.6g (exact %.6g), max|phi-exact|/phi_max=%.2e"
+              % (t, phi[-1], exact[-1], rel))
+    else:
+        ok = err <= 1e-12
+        print("t=%s: max|phi|=%.2e (expected 0)" % (t, err))
+    return 0 if ok else 1
+
+
 def main(argv):
     ap = argparse.ArgumentParser(description=__doc__,
                                  formatter_class=argparse.RawDescriptionHelpFormatter)
@@ -137,8 +164,17 @@ def main(argv):
     r.add_argument("--tol", type=float, default=0.02)
     r.add_argument("--utol", type=float, default=2e-3)
 
+    q = sub.add_parser("ddt")
+    q.add_argument("case")
+    q.add_argument("--rate", type=float, required=True,
+                   help="-d(voidfraction)/dt [1/s]")
+    q.add_argument("--area", type=float, required=True,
+                   help="channel cross-section [m^2]")
+    q.add_argument("--tol", type=float, default=1e-6)
+
     args = ap.parse_args(argv[1:])
-    return {"compare": cmd_compare, "drag": cmd_drag, "ramp": cmd_ramp}[args.cmd](args)
+    return {"compare": cmd_compare, "drag": cmd_drag, "ramp": cmd_ramp,
+            "ddt": cmd_ddt}[args.cmd](args)
 
 
 if __name__ == "__main__":

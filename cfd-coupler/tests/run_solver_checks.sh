@@ -11,6 +11,9 @@
 #  * channel-eps-ramp (voidfraction 0.8 -> 0.4): constant superficial flux and
 #    the pressure drop of model A (Bernoulli, dp = (Uout^2 - Uin^2)/2) and of
 #    model B (momentum balance, dp = eps U (Uout - Uin)), which differ;
+#  * channel-ddt-eps (voidfraction decreasing in time, read from the time
+#    directories): the d(eps)/dt term pushes the gas out, phi = -deps/dt A x;
+#    with ddtVoidfraction off there is no flow;
 #  * an invalid modelType is rejected.
 #
 # Runs setup-openfoam.sh first (quick when everything is built).  Cases run
@@ -23,6 +26,7 @@ HERE="$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)"
 CFD="$(cd "$HERE/.." && pwd)"
 CASES="$CFD/cases"
 PY="${PYTHON:-python3}"
+export PYTHONDONTWRITEBYTECODE=1
 CHECK="$PY $HERE/check_results.py"
 
 PASS=0
@@ -173,6 +177,19 @@ for m in A B; do
         check "channel-eps-ramp model $m setup" false
     fi
 done
+
+echo "== channel-ddt-eps: closed channel, voidfraction(t) = 0.8 - 0.5 t read from time dirs"
+t_ddt() {  # RUNDIR ddtVoidfraction RATE
+    (cd "$WORK/$1" && "$PY" ./prescribeVoidfraction.py > /dev/null) \
+        && run_tgf "$1" ddtVoidfraction "$2" \
+        && $CHECK ddt "$WORK/$1" --rate "$3" --area 0.01
+}
+if prep_cc channel-ddt-eps ddt_on && prep_cc channel-ddt-eps ddt_off; then
+    check "channel-ddt-eps, ddtVoidfraction on: phi = 0.5 A x" t_ddt ddt_on on 0.5
+    check "channel-ddt-eps, ddtVoidfraction off: phi = 0" t_ddt ddt_off off 0
+else
+    check "channel-ddt-eps setup" false
+fi
 
 echo "== input errors"
 t_bad_model() {

@@ -1,8 +1,7 @@
 /*---------------------------------------------------------------------------*\
     triboGasFoam - volume-averaged incompressible gas phase for CFD-DEM
-    Part of the cfd-coupler project. Built against OpenFOAM v1912
-    (OpenFOAM is free software under the GNU GPL v3 or later; this
-    application links to it and is distributed under the same licence.)
+    Part of the cfd-coupler project; built against Debian's OpenFOAM v1912
+    (GPL-3.0-or-later), see cfd-coupler/setup-openfoam.sh.
 
 Application
     triboGasFoam
