@@ -22,7 +22,7 @@ test: setup
 	@$(PY) -m pytest -q tests $(PYTEST_ARGS)
 
 bench: setup
-	@bench/condenser_overhead.sh
+	@for w in condenser area log; do $(PY) bench/overhead.py $$w; done
 
 clean:
 	rm -rf build out

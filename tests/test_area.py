@@ -162,9 +162,10 @@ def test_area_ranks_and_restart(tmp_path, what):
         assert_same_charges(one, two)
         a, b = one.dump("dump.box"), two.dump("dump.box")
     else:
-        one = box_run(tmp_path / "full", steps=6000, model="area", tang="no_history")
-        box_run(tmp_path / "split", steps=3000, model="area", tang="no_history", write=1)
-        two = box_run(tmp_path / "split", steps=3000, model="area", tang="no_history", read=1)
+        el = dict(model="area", tang="no_history", rest=1.0, mu=0.0)
+        one = box_run(tmp_path / "full", steps=6000, **el)
+        box_run(tmp_path / "split", steps=3000, write=1, **el)
+        two = box_run(tmp_path / "split", steps=3000, read=1, **el)
         assert_same_charges(one, two)
         a, b = one.dump("dump.box"), two.dump("dump.box")
     assert max(abs(x - y) for x, y in zip(a["f_tc[3]"], b["f_tc[3]"])) < 1e-12 * max(a["f_tc[3]"])

@@ -341,11 +341,13 @@ def test_one_and_two_ranks_agree(tmp_path):
 
 
 def test_restart_continues_the_run(tmp_path):
-    # LIGGGHTS 3.8 itself does not restore the tangential history of pair
-    # contacts from a restart file (the granular flow alone diverges), so the
-    # scene runs without tangential history here.
-    full = box_run(tmp_path / "full", steps=6000, tang="no_history")
-    box_run(tmp_path / "split", steps=3000, write=1, tang="no_history")
-    cont = box_run(tmp_path / "split", steps=3000, read=1, tang="no_history")
+    # LIGGGHTS 3.8 itself does not continue a dissipative granular flow exactly
+    # (after read_restart it evaluates damping and friction with full-step
+    # velocities, and drops the tangential history of pair contacts), so the
+    # scene runs elastic and frictionless here; contacts are open at the split.
+    el = dict(tang="no_history", rest=1.0, mu=0.0)
+    full = box_run(tmp_path / "full", steps=6000, **el)
+    box_run(tmp_path / "split", steps=3000, write=1, **el)
+    cont = box_run(tmp_path / "split", steps=3000, read=1, **el)
     assert int(cont.thermo()[-1]["Step"]) == 6000
     assert_same_charges(full, cont)

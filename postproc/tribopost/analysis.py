@@ -238,7 +238,7 @@ def moving_average(values, window, centered=True):
     n = v.size
     if n == 0:
         return v.copy()
-    w = int(max(1, min(window, n)))
+    w = int(max(1, window))
     c = np.concatenate([[0.0], np.cumsum(v)])
     k = np.arange(n)
     if centered:

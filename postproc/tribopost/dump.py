@@ -165,6 +165,8 @@ def _parse_block(lines, ncol, first_line_no, path):
 class _Reader:
     def __init__(self, path):
         self.path = str(path)
+        if not os.path.exists(self.path):
+            raise FileNotFoundError(f"{self.path}: no such file")
         self.raw = open(self.path, "rb")
         self.f = gzip.GzipFile(fileobj=self.raw) if self.path.endswith(".gz") else self.raw
         self.line_no = 0
@@ -254,7 +256,10 @@ def iter_snapshots(path, progress=None, sort=True, impact_fix=None, dt=None):
                 if natoms is None:
                     raise DumpFormatError(f"{path}:{r.line_no}: ATOMS before NUMBER OF ATOMS")
                 first = r.line_no + 1
-                lines = [r.readline() for _ in range(natoms)]
+                lines = []
+                while len(lines) < natoms:          # in chunks, so that the bar moves within a snapshot
+                    lines += [r.readline() for _ in range(min(65536, natoms - len(lines)))]
+                    bar.update(r.position())
                 if natoms and not lines[-1].strip():
                     _truncated(path, r.line_no, step)
                     step = None
@@ -262,7 +267,7 @@ def iter_snapshots(path, progress=None, sort=True, impact_fix=None, dt=None):
                 try:
                     arr = _parse_block(lines, len(cols), first, path) if natoms else np.zeros((0, len(cols)))
                 except DumpFormatError:
-                    if not r.readline():      # the last line was cut by the end of the file
+                    if not lines[-1].endswith(b"\n") and not r.readline():   # last line cut by the end of file
                         _truncated(path, r.line_no, step)
                         step = None
                         break
@@ -293,6 +298,8 @@ def _truncated(path, line_no, step):
 
 def read_snapshot(path, index=-1, **kw):
     """One snapshot of a text dump or of a dump2h5 HDF5 file (`index` as in a Python list)."""
+    if not os.path.exists(path):
+        raise FileNotFoundError(f"{path}: no such file")
     if _is_hdf5(path):
         return read_h5_snapshot(path, index)
     if index >= 0:

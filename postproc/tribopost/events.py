@@ -18,6 +18,8 @@ File layout (one row per collision, at its first touch / charge transfer)::
 
 All datasets are 1-D, of equal length, and carry a ``units`` attribute.
 """
+import os
+
 import h5py
 import numpy as np
 
@@ -166,6 +168,8 @@ class EventLog:
 
 def read_event_log(path):
     """Read and check an event-log file; returns an EventLog."""
+    if not os.path.exists(path):
+        raise FileNotFoundError(f"{path}: no such file")
     with h5py.File(path, "r") as h5:
         if "events" not in h5:
             raise EventLogError(f"{path}: no group '/events' (not an event log)")

@@ -92,29 +92,36 @@ def cumulative_collisions(t, pp, pw, path, title=None):
     return _save(fig, path, title)
 
 
-def impact_speed(series, path, speed_label="normal impact speed $v_n$", title=None):
-    """series: list of (label, color, t, v, moving_average) -> scatter + moving average (Fig. 6)."""
+def impact_speed(series, path, speed_label="normal impact speed $v_n$", title=None, max_points=200000):
+    """series: list of (label, color, t, v, moving_average) -> scatter + moving average (Fig. 6).
+
+    At most `max_points` events of each kind are drawn (evenly strided); the
+    moving average is drawn from all.
+    """
     fig, (ax,) = _figure(width=6.5)
     for label, color, t, v, ma in series:
         if len(t) == 0:
             continue
         t = np.asarray(t) * MS
-        ax.plot(t, v, ".", ms=2, color=color, alpha=0.4, label=label)
-        ax.plot(t, ma, "-", color=color, lw=1.5, label=f"{label}, moving average")
+        v, ma = np.asarray(v), np.asarray(ma)
+        stride = max(1, -(-len(t) // max_points))
+        ax.plot(t[::stride], v[::stride], ".", ms=2, color=color, alpha=0.4,
+                label=label if stride == 1 else f"{label} (every {stride}th)")
+        ax.plot(t[::stride], ma[::stride], "-", color=color, lw=1.5, label=f"{label}, moving average")
     ax.set_xlabel("time (ms)")
     ax.set_ylabel(f"{speed_label} (m/s)")
     ax.legend(fontsize="small")
     return _save(fig, path, title)
 
 
-def charge_fit(x, y, fit, path, xlabel, title=None):
+def charge_fit(x, y, fit, path, xlabel, title=None, units="m/s"):
     """q/q_eq against impacts x mean impact speed with y = 1 - exp(-x/C) (disperser Fig. 11)."""
     fig, (ax,) = _figure()
     x = np.asarray(x)
     ax.plot(x, y, ".", color="tab:red", ms=4, label="particles")
     xx = np.linspace(0, max(x.max(), 1e-300) * 1.05, 200)
     ax.plot(xx, -np.expm1(-xx / fit["C"]), "-", color="k",
-            label=f"$1-e^{{-x/C}}$, C = {fit['C']:.4g}, $R^2$ = {fit['r2']:.3f}")
+            label=f"$1-e^{{-x/C}}$, C = {fit['C']:.4g} {units}, $R^2$ = {fit['r2']:.3f}")
     ax.set_xlabel(xlabel)
     ax.set_ylabel(r"final charge / equilibrium charge $q/q_{eq}$")
     ax.set_xlim(left=0)

@@ -1,0 +1,66 @@
+#!/usr/bin/env python3
+"""What an effect costs: the same granular flow (inputs/box-flow, >= 10,000
+spheres with wall and pair contacts) run side by side with and without it,
+alternating, best of R repeats.  Prints the ratio of loop times as the last line.
+
+  bench/overhead.py condenser   # fix tribo/condenser against no charging
+  bench/overhead.py area        # fix tribo/area against no charging
+  bench/overhead.py log         # tribo/condenser with the event log against without
+options: --n 22 (spheres per box edge) --steps 4000 --repeats 3 --skin 0.5
+"""
+import argparse
+import re
+import subprocess
+import tempfile
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parent.parent
+DRIVER = ROOT / "build" / "bin" / "liggghts-tribo"
+BOX = ROOT / "inputs" / "box-flow" / "in.box"
+
+CASES = {  # name: (variables without the effect, variables with it)
+    "condenser": ({"tribo": 0}, {"tribo": 1, "model": "condenser"}),
+    "area": ({"tribo": 0}, {"tribo": 1, "model": "area"}),
+    "log": ({"tribo": 1, "model": "condenser"},
+            {"tribo": 1, "model": "condenser", "log": "events.h5"}),
+}
+
+
+def run(work, n, steps, skin, extra):
+    var = {"n": n, "box": n * 1.25 * 100e-6, "steps": steps, "every": 1000, "speed": 2.0,
+           "dump": 0, "skin": skin, **extra}
+    cmd = [str(DRIVER), "-in", str(BOX), "-log", "none", "-echo", "none"]
+    for k, v in var.items():
+        cmd += ["-var", k, str(v)]
+    out = subprocess.run(cmd, cwd=work, stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
+                         text=True, errors="replace", timeout=1800).stdout
+    loop = float(re.search(r"^Loop time of (\S+)", out, re.M).group(1))
+    fix = re.search(r"tribo/\w+: (\S+) s in \d+ steps", out)
+    rows = [l.split() for l in out.splitlines() if re.match(r"^\s+\d+\s+\d+\s+\S+\s+\S+\s+\S+", l)]
+    return loop, float(fix.group(1)) if fix else 0.0, rows[-1]
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawTextHelpFormatter)
+    ap.add_argument("what", choices=sorted(CASES))
+    ap.add_argument("--n", type=int, default=22)
+    ap.add_argument("--steps", type=int, default=4000)
+    ap.add_argument("--repeats", type=int, default=3)
+    ap.add_argument("--skin", type=float, default=0.5)
+    a = ap.parse_args()
+    off, on = CASES[a.what]
+    t_off, t_on, t_fix = [], [], []
+    with tempfile.TemporaryDirectory() as work:
+        for r in range(a.repeats):
+            l0, _, _ = run(work, a.n, a.steps, a.skin, off)
+            l1, f1, last = run(work, a.n, a.steps, a.skin, on)
+            t_off.append(l0), t_on.append(l1), t_fix.append(f1)
+            print(f"repeat {r + 1}: without {l0:.4f} s, with {l1:.4f} s (inside the fix {f1:.4f} s)")
+    print(f"{a.n ** 3} spheres, {a.steps} steps; final thermo row: {' '.join(last)}")
+    if a.what != "log":
+        print(f"time inside the fix / loop time without it: {min(t_fix) / min(t_off):.4f}")
+    print(f"{a.what} overhead: with/without = {min(t_on) / min(t_off):.4f}")
+
+
+if __name__ == "__main__":
+    main()
