@@ -16,7 +16,7 @@ setup build:
 	@./setup.sh
 
 run: setup
-	@inputs/bounce-box/run.sh out/bounce-box
+	@inputs/box-flow/run.sh $(CURDIR)/out/box-flow
 
 test: setup
 	@$(PY) -m pytest -q tests $(PYTEST_ARGS)

@@ -2,6 +2,7 @@
 
 #include <cmath>
 #include <cstring>
+#include <string>
 
 #include "atom.h"
 #include "comm.h"
@@ -22,6 +23,7 @@ FixTriboCondenser::FixTriboCondenser(LAMMPS *lmp, int narg, char **arg)
       nc_target_(0.0),
       k_type_(1),
       k_density_(0.0),
+      k_vref_(0.0),
       zs_(130e-9),
       xi_(2.0),
       zp_(260e-9),
@@ -53,8 +55,13 @@ FixTriboCondenser::FixTriboCondenser(LAMMPS *lmp, int narg, char **arg)
       k_derive_ = true;
       iarg += 2;
       bool have_nc = false;
+      std::vector<std::string> seen;  // a repeated sub-keyword belongs to the fix again
       while (iarg < narg) {
         const char *sk = arg[iarg];
+        bool again = false;
+        for (size_t n = 0; n < seen.size(); ++n) again = again || seen[n] == sk;
+        if (again) break;
+        seen.push_back(sk);
         if (!strcmp(sk, "nc")) {
           tribo::need_args(error, cmd_, "k derive nc", iarg, 1, narg);
           nc_target_ = parse_double(error, cmd_, "k derive nc", arg[iarg + 1]);
@@ -74,6 +81,13 @@ FixTriboCondenser::FixTriboCondenser(LAMMPS *lmp, int narg, char **arg)
         } else if (!strcmp(sk, "wall")) {
           tribo::need_args(error, cmd_, "k derive wall", iarg, 1, narg);
           k_wall_ = arg[iarg + 1];
+        } else if (!strcmp(sk, "vref")) {
+          tribo::need_args(error, cmd_, "k derive vref", iarg, 1, narg);
+          k_vref_ = parse_double(error, cmd_, "k derive vref", arg[iarg + 1]);
+          if (k_vref_ <= 0.0)
+            fail(error, cmd_,
+                 fmt("keyword 'k derive vref' expects a positive speed in m/s, got '%s'",
+                     arg[iarg + 1]));
         } else if (!strcmp(sk, "density")) {
           tribo::need_args(error, cmd_, "k derive density", iarg, 1, narg);
           k_density_ = parse_double(error, cmd_, "k derive density", arg[iarg + 1]);
@@ -154,7 +168,8 @@ void FixTriboCondenser::derive_k() {
                k_type_));
   }
   double E = e_eq(k_type_, wall_type(w));
-  k_ = (1.0 / nc_target_) * pow(4.0 * E / (5.0 * rho * ph::pi), 0.4) * pow(vref_, -0.8) *
+  double v = k_vref_ > 0.0 ? k_vref_ : vref_;
+  k_ = (1.0 / nc_target_) * pow(4.0 * E / (5.0 * rho * ph::pi), 0.4) * pow(v, -0.8) *
        4.0 * ph::eps0 / (xi_ * zs_);
   k_known_ = true;
 }

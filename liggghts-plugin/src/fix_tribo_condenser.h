@@ -30,6 +30,7 @@ class FixTriboCondenser : public FixTriboBase {
   int k_type_;               // particle type of the k derivation
   std::string k_wall_;       // wall of the k derivation (default: first wall)
   double k_density_;         // particle density of the k derivation (0: from atoms)
+  double k_vref_;            // impact speed of the k derivation (0: keyword vref)
   double zs_, xi_, zp_;      // m, -, m
   std::vector<double> phi_;  // work function of each particle type, eV
   double nclipped_;          // transfers limited so as not to step past equilibrium
