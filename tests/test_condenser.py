@@ -340,6 +340,16 @@ def test_one_and_two_ranks_agree(tmp_path):
         assert abs(t["qp"] + t["qw"]) < 1e-12 * abs(t["qw"])
 
 
+def test_candidate_pairs_find_every_contact(tmp_path):
+    """Between passes over the neighbour list only candidate pairs are checked;
+    with a skin so small that every step makes a pass, the result is the same."""
+    fast = box_run(tmp_path / "default", steps=10000)
+    full = box_run(tmp_path / "full", steps=10000, dskin=1e-9)
+    passes = lambda r: int(re.search(r"(\d+) passes over the pair list", r.stdout).group(1))
+    assert passes(full) >= 10000 and passes(fast) < 1000
+    assert_same_charges(fast, full)
+
+
 def test_restart_continues_the_run(tmp_path):
     # LIGGGHTS 3.8 itself does not continue a dissipative granular flow exactly
     # (after read_restart it evaluates damping and friction with full-step

@@ -74,7 +74,11 @@ FixTriboBase::FixTriboBase(LAMMPS *lmp, int narg, char **arg, int nextra)
       time_(0.0),
       ncalls_(0),
       log_every_(1000),
-      log_append_(false) {
+      log_append_(false),
+      detect_skin_(0.1),
+      skin_c_(0.0),
+      cand_valid_(false),
+      npasses_(0) {
   if (strcmp(update->unit_style, "si") != 0)
     fail(error, cmd_, fmt("requires 'units si', got units '%s'", update->unit_style));
   if (!atom->q_flag)
@@ -180,6 +184,15 @@ int FixTriboBase::parse_common(int narg, char **arg, int iarg) {
     if (n < 1 || n > 1000)
       fail(error, cmd_, fmt("keyword 'max_contacts' expects 1..1000, got '%s'", arg[iarg + 1]));
     max_contacts_ = (int)n;
+    return 2;
+  }
+  if (!strcmp(kw, "detect_skin")) {
+    tribo::need_args(error, cmd_, kw, iarg, 1, narg);
+    detect_skin_ = tribo::parse_double(error, cmd_, kw, arg[iarg + 1]);
+    if (detect_skin_ <= 0.0)
+      fail(error, cmd_, fmt("keyword 'detect_skin' expects a positive fraction of the smallest "
+                            "radius, got '%s'",
+                            arg[iarg + 1]));
     return 2;
   }
   if (!strcmp(kw, "vref")) {
@@ -359,6 +372,9 @@ void FixTriboBase::init() {
 void FixTriboBase::setup(int) {
   time_ = 0.0;
   ncalls_ = 0;
+  npasses_ = 0;
+  cand_valid_ = false;
+  skin_c_ = 0.0;
   detect_and_charge();
 }
 
@@ -375,8 +391,9 @@ void FixTriboBase::post_run() {
   double tmax = 0.0;
   MPI_Allreduce(&time_, &tmax, 1, MPI_DOUBLE, MPI_MAX, world);
   if (comm->me == 0 && ncalls_ > 0) {
-    std::string m = fmt("%s: %.6g s in %ld steps (%.4g us/step, slowest rank)\n", cmd_.c_str(),
-                        tmax, ncalls_, 1e6 * tmax / ncalls_);
+    std::string m = fmt("%s: %.6g s in %ld steps (%.4g us/step, slowest rank), %ld passes over "
+                        "the pair list (skin_c %g m)\n",
+                        cmd_.c_str(), tmax, ncalls_, 1e6 * tmax / ncalls_, npasses_, skin_c_);
     if (screen) fputs(m.c_str(), screen);
     if (logfile) fputs(m.c_str(), logfile);
   }
@@ -514,24 +531,60 @@ void FixTriboBase::process_ended(int i) {
   row[HDR - 1] = nc;
 }
 
-void FixTriboBase::detect_and_charge() {
-  const int nlocal = atom->nlocal;
-  double **x = atom->x, **v = atom->v;
-  double *radius = atom->radius;
-  int *mask = atom->mask, *tag = atom->tag;
+/* A pair of the neighbour list found overlapping: follow the contact (once,
+ * by the rank that owns the atom of lower ID). */
+inline void FixTriboBase::touch_pair(int i, int j, double dx, double dy, double dz, double rsq,
+                                     double radsum) {
+  int *tag = atom->tag, *mask = atom->mask;
+  double **v = atom->v;
+  if (!(mask[i] & groupbit) || !(mask[j] & groupbit) || tag[i] == tag[j]) return;
+  const int owner = tag[i] < tag[j] ? i : j;
+  if (owner >= atom->nlocal) return;  // the other rank follows this contact
+  const int other = owner == i ? j : i;
+  const double r = sqrt(rsq);
+  const double rinv = r > 0 ? 1.0 / r : 0.0;
+  double n[3] = {dx * rinv, dy * rinv, dz * rinv};  // unit normal from j to i
+  if (owner != i) n[0] = -n[0], n[1] = -n[1], n[2] = -n[2];
+  double vr[3] = {v[owner][0] - v[other][0], v[owner][1] - v[other][1],
+                  v[owner][2] - v[other][2]};
+  double vn = -(vr[0] * n[0] + vr[1] * n[1] + vr[2] * n[2]);  // > 0 approaching
+  double vt2 = vr[0] * vr[0] + vr[1] * vr[1] + vr[2] * vr[2] - vn * vn;
+  mark_contact(owner, (double)tag[other], radsum - r, vn, vt2 > 0 ? sqrt(vt2) : 0.0);
+}
 
-  if (!active_valid_ || neighbor->ago == 0 || nlocal != nlocal_active_) {
-    rebuild_active();
-    // new ghost atoms: their model columns are needed by pair collisions
-    if (nextra_) comm->forward_comm_fix(this);
+/* Pair contacts without a distance pass over the whole neighbour list each
+ * step: a pass over the list (at neighbour-list builds, and whenever an atom
+ * has moved more than skin_c since the last pass) keeps the pairs closer than
+ * 2 skin_c to touching; between passes only those can touch (a pair further
+ * apart needs one of its atoms to move more than skin_c, which triggers a
+ * pass first).  Exact: no contact is missed or found late. */
+void FixTriboBase::detect_pairs() {
+  const int nall = atom->nlocal + atom->nghost;
+  const double *xx = atom->x[0];  // LAMMPS per-atom arrays are contiguous
+  const double *radius = atom->radius;
+  bool pass = !cand_valid_ || neighbor->ago == 0 || (int)xb_.size() != 3 * nall;
+  if (!pass) {
+    const double lim = skin_c_ * skin_c_;
+    for (int k = 0; k < 3 * nall; k += 3) {
+      const double dx = xx[k] - xb_[k], dy = xx[k + 1] - xb_[k + 1], dz = xx[k + 2] - xb_[k + 2];
+      if (dx * dx + dy * dy + dz * dz > lim) {
+        pass = true;
+        break;
+      }
+    }
   }
-  ensure_acc();
-
-  // ---- particle-particle contacts (half list of pair gran, newton off) ----
-  if (pair_charging_ && pair_ && pair_->list) {
+  if (pass) {
     NeighList *list = pair_->list;
     const int inum = list->inum;
-    const double *xx = x[0];  // LAMMPS per-atom arrays are contiguous
+    if (skin_c_ <= 0.0) {
+      double rmin = 1e300;
+      for (int k = 0; k < atom->nlocal; ++k) rmin = fmin(rmin, radius[k]);
+      double rall = rmin;
+      MPI_Allreduce(&rmin, &rall, 1, MPI_DOUBLE, MPI_MIN, world);
+      skin_c_ = rall < 1e300 ? detect_skin_ * rall : 0.0;
+      if (skin_c_ <= 0.0) skin_c_ = 1e-30;
+    }
+    cand_.clear();
     for (int ii = 0; ii < inum; ++ii) {
       const int i = list->ilist[ii];
       const double xi = xx[3 * i], yi = xx[3 * i + 1], zi = xx[3 * i + 2], ri = radius[i];
@@ -542,25 +595,43 @@ void FixTriboBase::detect_and_charge() {
         const double dx = xi - xx[3 * j], dy = yi - xx[3 * j + 1], dz = zi - xx[3 * j + 2];
         const double rsq = dx * dx + dy * dy + dz * dz;
         const double radsum = ri + radius[j];
-        if (rsq >= radsum * radsum) continue;
-        // in contact: the rare path
-        if (!(mask[i] & groupbit) || !(mask[j] & groupbit) || tag[i] == tag[j]) continue;
-        const int owner = tag[i] < tag[j] ? i : j;
-        if (owner >= nlocal) continue;  // the other rank follows this contact
-        const int other = owner == i ? j : i;
-        const double r = sqrt(rsq);
-        const double rinv = r > 0 ? 1.0 / r : 0.0;
-        // unit normal from other to owner
-        double n[3] = {dx * rinv, dy * rinv, dz * rinv};
-        if (owner != i) n[0] = -n[0], n[1] = -n[1], n[2] = -n[2];
-        double vr[3] = {v[owner][0] - v[other][0], v[owner][1] - v[other][1],
-                        v[owner][2] - v[other][2]};
-        double vn = -(vr[0] * n[0] + vr[1] * n[1] + vr[2] * n[2]);  // > 0 approaching
-        double vt2 = vr[0] * vr[0] + vr[1] * vr[1] + vr[2] * vr[2] - vn * vn;
-        mark_contact(owner, (double)tag[other], radsum - r, vn, vt2 > 0 ? sqrt(vt2) : 0.0);
+        const double reach = radsum + 2.0 * skin_c_;
+        if (rsq >= reach * reach) continue;
+        cand_.push_back(i);
+        cand_.push_back(j);
+        if (rsq < radsum * radsum) touch_pair(i, j, dx, dy, dz, rsq, radsum);
       }
     }
+    xb_.assign(xx, xx + 3 * nall);
+    cand_valid_ = true;
+    ++npasses_;
+    return;
   }
+  for (size_t c = 0; c < cand_.size(); c += 2) {
+    const int i = cand_[c], j = cand_[c + 1];
+    const double dx = xx[3 * i] - xx[3 * j], dy = xx[3 * i + 1] - xx[3 * j + 1],
+                 dz = xx[3 * i + 2] - xx[3 * j + 2];
+    const double rsq = dx * dx + dy * dy + dz * dz;
+    const double radsum = radius[i] + radius[j];
+    if (rsq < radsum * radsum) touch_pair(i, j, dx, dy, dz, rsq, radsum);
+  }
+}
+
+void FixTriboBase::detect_and_charge() {
+  const int nlocal = atom->nlocal;
+  double **x = atom->x, **v = atom->v;
+  double *radius = atom->radius;
+  int *mask = atom->mask;
+
+  if (!active_valid_ || neighbor->ago == 0 || nlocal != nlocal_active_) {
+    rebuild_active();
+    // new ghost atoms: their model columns are needed by pair collisions
+    if (nextra_) comm->forward_comm_fix(this);
+  }
+  ensure_acc();
+
+  // ---- particle-particle contacts ------------------------------------------
+  if (pair_charging_ && pair_ && pair_->list) detect_pairs();
 
   // ---- particle-wall contacts --------------------------------------------
   for (size_t w = 0; w < walls_.size(); ++w) {

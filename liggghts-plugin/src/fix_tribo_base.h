@@ -170,9 +170,17 @@ class FixTriboBase : public Fix {
   long ncalls_;
   int log_every_;
   bool log_append_;
+  double detect_skin_;        // skin of the candidate pairs, in units of the smallest radius
+  double skin_c_;             // m
+  bool cand_valid_;
+  std::vector<int> cand_;     // candidate pairs (i, j) of the last pass
+  std::vector<double> xb_;    // positions (local + ghost) at the last pass
+  long npasses_;
 
  private:
   void detect_and_charge();
+  void detect_pairs();
+  void touch_pair(int i, int j, double dx, double dy, double dz, double rsq, double radsum);
   void mark_contact(int owner, double key, double delta, double vn, double vt);
   void process_ended(int i);
   void make_collision(int i, const double *entry, Collision &c, int &j);
