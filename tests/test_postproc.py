@@ -656,75 +656,23 @@ def test_doc_examples_run(tmp_path):
 # --------------------------------------------------------------------------- with the real driver (when built)
 
 
-BOX_SCRIPT = """# 512 glass- and lactose-like spheres in a closed steel box (as inputs/box-flow/in.box)
-atom_style hybrid granular charge
-atom_modify map array
-boundary f f f
-newton off
-communicate single vel yes
-units si
-hard_particles yes
-region box block -1e-3 1e-3 -1e-3 1e-3 -1e-3 1e-3 units box
-create_box 3 box
-region lat block -0.875e-3 0.876e-3 -0.875e-3 0.876e-3 -0.875e-3 0.876e-3 units box
-lattice sc 2.5e-4 origin 0.5 0.5 0.5
-create_atoms 1 region lat
-set group all type/fraction 2 0.5 4928
-set group all diameter 100e-6 density 2500 charge 0.0
-variable vx atom sin(12.9898*id+4928)
-variable vy atom sin(78.233*id+2*4928)
-variable vz atom sin(37.719*id+3*4928)
-velocity all set v_vx v_vy v_vz
-neighbor 100e-6 bin
-neigh_modify delay 0
-fix m1 all property/global youngsModulus peratomtype 70e9 18e9 200e9
-fix m2 all property/global poissonsRatio peratomtype 0.22 0.30 0.27
-fix m3 all property/global coefficientRestitution peratomtypepair 3 0.9 0.9 0.9 0.9 0.9 0.9 0.9 0.9 0.9
-fix m4 all property/global coefficientFriction peratomtypepair 3 0.5 0.5 0.5 0.5 0.5 0.5 0.5 0.5 0.5
-pair_style gran model hertz tangential history
-pair_coeff * *
-timestep 1e-7
-fix xlo all wall/gran model hertz tangential history primitive type 3 xplane -1e-3
-fix xhi all wall/gran model hertz tangential history primitive type 3 xplane 1e-3
-fix ylo all wall/gran model hertz tangential history primitive type 3 yplane -1e-3
-fix yhi all wall/gran model hertz tangential history primitive type 3 yplane 1e-3
-fix zlo all wall/gran model hertz tangential history primitive type 3 zplane -1e-3
-fix zhi all wall/gran model hertz tangential history primitive type 3 zplane 1e-3
-fix integr all nve/sphere
-fix tc all tribo/condenser k derive nc 7.5 type 1 wall xlo density 2500 phi 5.32 5.89 5.05 area overlap &
-    wall xlo phi 5.05 wall xhi phi 5.05 wall ylo phi 5.05 wall yhi phi 5.05 wall zlo phi 5.05 wall zhi phi 5.05
-compute qa all property/atom q
-compute qsum all reduce sum c_qa
-dump d all custom 5000 dump.box id type x y z vx vy vz radius mass q f_tc[1] f_tc[2]
-dump_modify d format "%d %d %.17g %.17g %.17g %.17g %.17g %.17g %.17g %.17g %.17g %.17g %.17g"
-thermo_style custom step atoms f_tc[1] f_tc[2] c_qsum
-thermo_modify format float %.17g norm no
-thermo 5000
-run 10000
-"""
-
-
 @pytest.mark.skipif(not os.path.exists(DRIVER), reason="liggghts-tribo is not built")
 def test_real_driver_dump(tmp_path):
-    """A real liggghts-tribo dump of the box scene: the per-particle impact counters agree
-    with the fix's global counts (p-p counted for both particles), the charges with the
-    total, and the default-scene figure is made."""
-    (tmp_path / "in.test").write_text(BOX_SCRIPT)
-    p = subprocess.run([DRIVER, "-in", "in.test", "-log", "none", "-echo", "none"],
-                       cwd=tmp_path, capture_output=True, text=True, timeout=300)
-    assert p.returncode == 0, p.stdout[-3000:]
-    rows = [line.split() for line in p.stdout.splitlines()]
-    head = next(r for r in rows if r[:2] == ["Step", "Atoms"])
-    thermo = dict(zip(head, map(float, [r for r in rows if len(r) == len(head) and r[0] == "10000"][-1])))
+    """A real liggghts-tribo dump of the box scene (inputs/box-flow/in.box): the
+    per-particle impact counters agree with the fix's global counts (p-p counted for
+    both particles), the charges with the total, and the default-scene figure is made."""
+    from test_condenser import box_run
+    run = box_run(tmp_path, steps=10000, every=5000)
+    thermo = run.thermo()[-1]
     cli("charge-vs-impacts", "dump.box", "--qeq", "1:-2.9e-13", "2:-9.0e-13", "--nc", "7.5", "-o", "fig.png",
         cwd=tmp_path)
     assert_png(tmp_path / "fig.png")
     t, _ = read_csv(tmp_path / "fig.csv")
     assert len(t["id"]) == int(thermo["Atoms"]) == 512
-    assert thermo["tc[2]"] > 0 and thermo["tc[1]"] > 0
-    assert t["n_wall"].sum() == thermo["tc[2]"] and t["n_pair"].sum() == 2 * thermo["tc[1]"]
-    assert t["q"].sum() == pytest.approx(thermo["qsum"], rel=1e-9, abs=1e-25)
-    cli("dump2h5", "dump.box", "-o", "dump.h5", "--dt", "1e-7", cwd=tmp_path)
+    assert thermo["npw"] > 0 and thermo["npp"] > 0
+    assert t["n_wall"].sum() == thermo["npw"] and t["n_pair"].sum() == 2 * thermo["npp"]
+    assert t["q"].sum() == pytest.approx(thermo["qp"], rel=1e-9, abs=1e-25)
+    cli("dump2h5", "dump.box", "-o", "dump.h5", "--dt", "1e-8", cwd=tmp_path)
     with h5py.File(tmp_path / "dump.h5", "r") as h5:
         assert h5["step"][()].tolist() == [0, 5000, 10000]
-        assert h5["time"][()][-1] == pytest.approx(1e-3, rel=1e-12)
+        assert h5["time"][()][-1] == pytest.approx(1e-4, rel=1e-12)
