@@ -110,28 +110,13 @@ def test_pair_hertz_area_and_log(tmp_path):
 
 
 def test_persisting_contact_logs_nothing(tmp_path):
-    from test_condenser import test_persisting_contact_does_not_charge as base
-    import inspect
-    src = inspect.getsource(base)
-    R = 50e-6
-    script = HEAD.format(L=1e-3, ntypes=2, skin=R / 5) + materials(
-        [GLASS["E"], STEEL["E"]], [GLASS["nu"], STEEL["nu"]], e=0.3, mu=0.5) + f"""
-pair_style gran model hertz tangential history
-pair_coeff * *
-timestep 1e-8
-fix w1 all wall/gran model hertz tangential history primitive type 2 zplane 0.0
-create_atoms 1 single 0.0 0.0 {R - 1e-11}
-set atom 1 diameter {2 * R} density {GLASS['rho']} charge 0.0
-velocity all set 0.2 0 0
-fix g all gravity 9.81 vector 0 0 -1
-fix integr all nve/sphere
-fix tc all tribo/area alpha 30 sigma {SIGMA} {SIGMA} wall w1 sign -1 1 log ev.h5 log_every 1000
-run 30000
-"""
-    out = run(script, tmp_path)
+    from test_condenser import resting_script
+    fix = f"fix tc all tribo/area alpha 30 sigma {SIGMA} {SIGMA} wall w1 sign -1 1 log ev.h5 log_every 1000"
+    out = run(resting_script(fix, steps=30000), tmp_path)
     assert out.returncode == 0, out.stdout[-3000:]
     with h5py.File(tmp_path / "ev.h5") as f:
         assert len(f["events"]["id"]) == 0
+    assert all(r["q1"] == 0.0 for r in out.thermo())
 
 
 def test_log_survives_a_crash(tmp_path):

@@ -222,12 +222,11 @@ def test_particle_particle_transfer_eq14(tmp_path):
     assert abs(d["q"][0] + d["q"][1] - (q1 + q2)) < 1e-15 * abs(q1)  # conserved to round-off
 
 
-def test_persisting_contact_does_not_charge(tmp_path):
+def resting_script(fix_cmd, steps=50000):
     """A sphere resting, then sliding and rolling on a wall under gravity: one
-    long contact, no collision ends, so no charge moves."""
+    long contact that never ends."""
     R = 50e-6
-    m = GLASS["rho"] * 4 / 3 * math.pi * R ** 3
-    script = HEAD.format(L=1e-3, ntypes=2, skin=R / 5) + materials(
+    return HEAD.format(L=1e-3, ntypes=2, skin=R / 5) + materials(
         [GLASS["E"], STEEL["E"]], [GLASS["nu"], STEEL["nu"]], e=0.3, mu=0.5) + f"""
 pair_style gran model hertz tangential history
 pair_coeff * *
@@ -238,15 +237,21 @@ set atom 1 diameter {2 * R} density {GLASS['rho']} charge 0.0
 velocity all set 0.2 0 0
 fix g all gravity 9.81 vector 0 0 -1
 fix integr all nve/sphere
-fix tc all tribo/condenser k 1.44e-3 phi {GLASS['phi']} {STEEL['phi']} wall w1 phi {STEEL['phi']} area overlap
+{fix_cmd}
 compute qa all property/atom q
 compute q1 all reduce sum c_qa
 thermo_style custom step f_tc[2] c_q1
 thermo_modify format float %.17g
 thermo 5000
-run 50000
+run {steps}
 """
-    out = run(script, tmp_path)
+
+
+def test_persisting_contact_does_not_charge(tmp_path):
+    """One long contact: no collision ends, so no charge moves."""
+    fix = (f"fix tc all tribo/condenser k 1.44e-3 phi {GLASS['phi']} {STEEL['phi']} "
+           f"wall w1 phi {STEEL['phi']} area overlap")
+    out = run(resting_script(fix), tmp_path)
     assert out.returncode == 0, out.stdout[-3000:]
     rows = out.thermo()
     assert len(rows) == 11
