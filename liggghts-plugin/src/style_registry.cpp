@@ -8,6 +8,7 @@
 #include "force.h"
 #include "fix.h"
 
+#include "fix_electro_coulomb.h"
 #include "fix_tribo_area.h"
 #include "fix_tribo_condenser.h"
 
@@ -33,7 +34,7 @@ template struct Grant<ModifyFixMapTag, &Modify::fix_map>;
 template <typename T>
 Fix *make_fix(LAMMPS *lmp, int narg, char **arg) { return new T(lmp, narg, arg); }
 
-const char *const kFixNames[] = {"tribo/condenser", "tribo/area", 0};
+const char *const kFixNames[] = {"tribo/condenser", "tribo/area", "electro/coulomb", 0};
 
 }  // namespace
 
@@ -45,6 +46,7 @@ void register_styles(LAMMPS *lmp) {
   FixMap *fixes = lmp->modify->*member_of(ModifyFixMapTag());
   (*fixes)["tribo/condenser"] = &make_fix<FixTriboCondenser>;
   (*fixes)["tribo/area"] = &make_fix<FixTriboArea>;
+  (*fixes)["electro/coulomb"] = &make_fix<FixElectroCoulomb>;
 }
 
 }  // namespace tribo

@@ -1,0 +1,270 @@
+#include "fix_electro_base.h"
+
+#include <cmath>
+#include <cstring>
+
+#include "atom.h"
+#include "comm.h"
+#include "error.h"
+#include "force.h"
+#include "memory.h"
+#include "neighbor.h"
+#include "update.h"
+
+#include "tribo_util.h"
+
+using namespace LAMMPS_NS;
+using namespace FixConst;
+using tribo::fail;
+using tribo::fmt;
+
+FixElectroBase::FixElectroBase(LAMMPS *lmp, int narg, char **arg)
+    : Fix(lmp, narg, arg),
+      cmd_(std::string("fix ") + arg[0] + " " + arg[2]),
+      every_(1),
+      fstore_(NULL),
+      time_(0.0),
+      nevals_(0),
+      npairs_(0),
+      last_eval_(-1) {
+  if (strcmp(update->unit_style, "si") != 0)
+    fail(error, cmd_, fmt("requires 'units si', got units '%s'", update->unit_style));
+  if (!atom->q_flag)
+    fail(error, cmd_,
+         fmt("requires per-atom charge q (e.g. 'atom_style hybrid granular charge'), got "
+             "atom_style '%s'",
+             atom->atom_style));
+  if (!atom->radius_flag)
+    fail(error, cmd_, fmt("requires particle radii, got atom_style '%s'", atom->atom_style));
+  vector_flag = 1;
+  size_vector = 2;
+  global_freq = 1;
+  extvector = 0;
+  peratom_flag = 1;
+  size_peratom_cols = 3;
+  peratom_freq = 1;
+  restart_peratom = 1;
+  create_attribute = 1;
+}
+
+FixElectroBase::~FixElectroBase() {
+  atom->delete_callback(id, 0);
+  atom->delete_callback(id, 1);
+  memory->destroy(fstore_);
+}
+
+int FixElectroBase::parse_common(int narg, char **arg, int iarg) {
+  const char *kw = arg[iarg];
+  if (!strcmp(kw, "every")) {
+    tribo::need_args(error, cmd_, kw, iarg, 1, narg);
+    long n = tribo::parse_long(error, cmd_, kw, arg[iarg + 1]);
+    if (n < 1) fail(error, cmd_, fmt("keyword 'every' expects >= 1, got '%s'", arg[iarg + 1]));
+    every_ = (int)n;
+    return 2;
+  }
+  return 0;
+}
+
+void FixElectroBase::unknown_keyword(int narg, char **arg, int iarg) {
+  fail(error, cmd_,
+       fmt("unknown keyword '%s' (followed by '%s')", arg[iarg],
+           iarg + 1 < narg ? arg[iarg + 1] : ""));
+}
+
+void FixElectroBase::finish_parse() {
+  grow_arrays(atom->nmax);
+  atom->add_callback(0);
+  atom->add_callback(1);
+  for (int i = 0; i < atom->nlocal; ++i) set_arrays(i);
+}
+
+int FixElectroBase::setmask() { return POST_FORCE | POST_RUN; }
+
+double FixElectroBase::extend_cut_ghost() { return cutoff(); }
+
+void FixElectroBase::init() {
+  init_style();
+  // ghost atoms out to the cutoff plus the skin.  With LIGGGHTS' granular
+  // optimisation (on for granular pair styles; Comm::use_gran_opt() is not
+  // public) the ghost slab is only cutghost/2 + skin/2, so ask for
+  // 2 rc + skin: that covers rc + skin either way.
+  double need = 2.0 * cutoff() + neighbor->skin;
+  if (comm->cutghostuser < need) comm->cutghostuser = need;
+}
+
+void FixElectroBase::setup(int) {
+  time_ = 0.0;
+  nevals_ = 0;
+  // held forces restored from a restart file stay valid until the next evaluation
+  bigint due = update->ntimestep - update->ntimestep % every_;
+  bool restored = atom->nlocal > 0;
+  for (int i = 0; i < atom->nlocal && restored; ++i) restored = fstore_[i][3] == (double)due;
+  int all = 0, mine = restored ? 1 : 0;
+  MPI_Allreduce(&mine, &all, 1, MPI_INT, MPI_MIN, world);
+  if (!(all && update->ntimestep % every_ != 0)) evaluate();
+  double **f = atom->f;
+  for (int i = 0; i < atom->nlocal; ++i)
+    if (atom->mask[i] & groupbit)
+      for (int d = 0; d < 3; ++d) f[i][d] += fstore_[i][d];
+}
+
+void FixElectroBase::post_force(int) {
+  if (update->ntimestep % every_ == 0) {
+    double t0 = MPI_Wtime();
+    evaluate();
+    time_ += MPI_Wtime() - t0;
+  }
+  double **f = atom->f;
+  for (int i = 0; i < atom->nlocal; ++i)
+    if (atom->mask[i] & groupbit)
+      for (int d = 0; d < 3; ++d) f[i][d] += fstore_[i][d];
+}
+
+void FixElectroBase::post_run() {
+  double tmax = 0.0;
+  MPI_Allreduce(&time_, &tmax, 1, MPI_DOUBLE, MPI_MAX, world);
+  if (comm->me == 0 && nevals_ > 0) {
+    std::string m = fmt("%s: %.6g s in %ld evaluations (%.4g ms each, slowest rank), cutoff %g m\n",
+                        cmd_.c_str(), tmax, nevals_, 1e3 * tmax / nevals_, cutoff());
+    if (screen) fputs(m.c_str(), screen);
+    if (logfile) fputs(m.c_str(), logfile);
+  }
+}
+
+/* Cells of edge >= rc over the charged atoms (in the plane of plates, if any). */
+void FixElectroBase::build_cells(const std::vector<int> &charged, double rc) {
+  double **x = atom->x;
+  const int ax = plate_axis();
+  double lo[3] = {1e300, 1e300, 1e300}, hi[3] = {-1e300, -1e300, -1e300};
+  for (size_t k = 0; k < charged.size(); ++k)
+    for (int d = 0; d < 3; ++d) {
+      lo[d] = fmin(lo[d], x[charged[k]][d]);
+      hi[d] = fmax(hi[d], x[charged[k]][d]);
+    }
+  long total = 1;
+  for (int d = 0; d < 3; ++d) {
+    double ext = hi[d] - lo[d];
+    // cells no smaller than rc, so that the 27 (9) neighbour cells hold every partner
+    int n = (d == ax || rc <= 0.0 || !(ext > 0.0)) ? 1 : (int)fmax(1.0, fmin(floor(ext / rc), 1e6));
+    ncell_[d] = n;
+    cell_lo_[d] = lo[d];
+    cell_inv_[d] = n > 1 ? n / (ext * (1.0 + 1e-12)) : 0.0;
+    total *= n;
+  }
+  // never more cells than a few per charge
+  while (total > 8 * (long)charged.size() + 27) {
+    total = 1;
+    for (int d = 0; d < 3; ++d) {
+      if (ncell_[d] > 1) {
+        double ext = ncell_[d] / cell_inv_[d];
+        ncell_[d] /= 2;
+        cell_inv_[d] = ncell_[d] / ext;
+      }
+      total *= ncell_[d];
+    }
+  }
+  cell_head_.assign(total, -1);
+  cell_next_.assign(atom->nlocal + atom->nghost, -1);
+  for (size_t k = 0; k < charged.size(); ++k) {
+    int j = charged[k], c[3];
+    for (int d = 0; d < 3; ++d) {
+      c[d] = (int)((x[j][d] - cell_lo_[d]) * cell_inv_[d]);
+      if (c[d] >= ncell_[d]) c[d] = ncell_[d] - 1;
+      if (c[d] < 0) c[d] = 0;
+    }
+    int idx = (c[2] * ncell_[1] + c[1]) * ncell_[0] + c[0];
+    cell_next_[j] = cell_head_[idx];
+    cell_head_[idx] = j;
+  }
+}
+
+void FixElectroBase::evaluate() {
+  const int nlocal = atom->nlocal, nall = nlocal + atom->nghost;
+  double **x = atom->x, *q = atom->q;
+  int *mask = atom->mask;
+  std::vector<int> charged;
+  for (int k = 0; k < nall; ++k)
+    if (q[k] != 0.0 && (mask[k] & groupbit)) charged.push_back(k);
+  for (int i = 0; i < nlocal; ++i) fstore_[i][0] = fstore_[i][1] = fstore_[i][2] = 0.0;
+  const double rc = cutoff();
+  build_cells(charged, rc);
+  long npairs = 0;
+  for (size_t k = 0; k < charged.size(); ++k) {
+    const int i = charged[k];
+    if (i >= nlocal) break;  // charged[] lists local atoms first
+    double *fi = fstore_[i];
+    int c[3];
+    for (int d = 0; d < 3; ++d) {
+      c[d] = (int)((x[i][d] - cell_lo_[d]) * cell_inv_[d]);
+      if (c[d] >= ncell_[d]) c[d] = ncell_[d] - 1;
+      if (c[d] < 0) c[d] = 0;
+    }
+    for (int cz = c[2] - 1; cz <= c[2] + 1; ++cz) {
+      if (cz < 0 || cz >= ncell_[2]) continue;
+      for (int cy = c[1] - 1; cy <= c[1] + 1; ++cy) {
+        if (cy < 0 || cy >= ncell_[1]) continue;
+        for (int cx = c[0] - 1; cx <= c[0] + 1; ++cx) {
+          if (cx < 0 || cx >= ncell_[0]) continue;
+          for (int j = cell_head_[(cz * ncell_[1] + cy) * ncell_[0] + cx]; j >= 0;
+               j = cell_next_[j]) {
+            if (j == i) continue;
+            pair_force(i, j, fi);
+            ++npairs;
+          }
+        }
+      }
+    }
+    self_force(i, fi);
+  }
+  const double now = (double)update->ntimestep;
+  for (int i = 0; i < nlocal; ++i) fstore_[i][3] = now;
+  npairs_ = npairs;
+  last_eval_ = update->ntimestep;
+  ++nevals_;
+}
+
+double FixElectroBase::compute_vector(int n) {
+  if (n == 0) return (double)nevals_;
+  double loc = (double)npairs_, glob = 0.0;
+  MPI_Allreduce(&loc, &glob, 1, MPI_DOUBLE, MPI_SUM, world);
+  return glob;
+}
+
+void FixElectroBase::grow_arrays(int nmax) {
+  memory->grow(fstore_, nmax, 4, "electro:fstore");
+  array_atom = fstore_;
+}
+
+void FixElectroBase::copy_arrays(int i, int j, int) {
+  memcpy(fstore_[j], fstore_[i], 4 * sizeof(double));
+}
+
+void FixElectroBase::set_arrays(int i) {
+  fstore_[i][0] = fstore_[i][1] = fstore_[i][2] = 0.0;
+  fstore_[i][3] = -1.0;
+}
+
+int FixElectroBase::pack_exchange(int i, double *buf) {
+  memcpy(buf, fstore_[i], 4 * sizeof(double));
+  return 4;
+}
+
+int FixElectroBase::unpack_exchange(int nlocal, double *buf) {
+  memcpy(fstore_[nlocal], buf, 4 * sizeof(double));
+  return 4;
+}
+
+int FixElectroBase::pack_restart(int i, double *buf) {
+  buf[0] = 5;
+  memcpy(buf + 1, fstore_[i], 4 * sizeof(double));
+  return 5;
+}
+
+void FixElectroBase::unpack_restart(int nlocal, int nth) {
+  double **extra = atom->extra;
+  int m = 0;
+  for (int k = 0; k < nth; ++k) m += static_cast<int>(extra[nlocal][m]);
+  memcpy(fstore_[nlocal], &extra[nlocal][m + 1], 4 * sizeof(double));
+}
+
+double FixElectroBase::memory_usage() { return (double)atom->nmax * 4 * sizeof(double); }

@@ -1,0 +1,121 @@
+#include "fix_electro_coulomb.h"
+
+#include <cmath>
+#include <cstring>
+
+#include "atom.h"
+#include "comm.h"
+#include "error.h"
+#include "fix_wall_gran.h"
+#include "modify.h"
+#include "primitive_wall.h"
+
+#include "tribo_util.h"
+
+using namespace LAMMPS_NS;
+using tribo::fail;
+using tribo::fmt;
+namespace ph = tribo::phys;
+
+static const double kCoul = 1.0 / (4.0 * ph::pi * ph::eps0);
+
+FixElectroCoulomb::FixElectroCoulomb(LAMMPS *lmp, int narg, char **arg)
+    : FixElectroBase(lmp, narg, arg), rc_user_(0.0), rc_radii_(0.0), rc_(0.0) {
+  int iarg = 3;
+  while (iarg < narg) {
+    int used = parse_common(narg, arg, iarg);
+    if (used) {
+      iarg += used;
+      continue;
+    }
+    const char *kw = arg[iarg];
+    if (!strcmp(kw, "cutoff")) {
+      tribo::need_args(error, cmd_, kw, iarg, 1, narg);
+      if (!strcmp(arg[iarg + 1], "radii")) {
+        tribo::need_args(error, cmd_, "cutoff radii", iarg, 2, narg);
+        rc_radii_ = tribo::parse_double(error, cmd_, "cutoff radii", arg[iarg + 2]);
+        if (rc_radii_ < 1.0)
+          fail(error, cmd_, fmt("keyword 'cutoff radii' expects a factor >= 1, got '%s'",
+                                arg[iarg + 2]));
+        iarg += 3;
+      } else {
+        rc_user_ = tribo::parse_double(error, cmd_, kw, arg[iarg + 1]);
+        if (rc_user_ <= 0.0)
+          fail(error, cmd_, fmt("keyword 'cutoff' expects a positive distance in m, got '%s'",
+                                arg[iarg + 1]));
+        iarg += 2;
+      }
+    } else if (!strcmp(kw, "image")) {
+      tribo::need_args(error, cmd_, kw, iarg, 1, narg);
+      image_ids_.push_back(arg[iarg + 1]);
+      iarg += 2;
+    } else {
+      unknown_keyword(narg, arg, iarg);
+    }
+  }
+  if (rc_user_ <= 0.0 && rc_radii_ <= 0.0)
+    fail(error, cmd_, "needs keyword 'cutoff RC' (m) or 'cutoff radii F'");
+  finish_parse();
+}
+
+void FixElectroCoulomb::init_style() {
+  images_.clear();
+  for (size_t k = 0; k < image_ids_.size(); ++k) {
+    int n = modify->find_fix(image_ids_[k].c_str());
+    if (n < 0 || strcmp(modify->fix[n]->style, "wall/gran") != 0)
+      fail(error, cmd_, fmt("keyword 'image' names '%s', which is no fix wall/gran",
+                            image_ids_[k].c_str()));
+    FixWallGran *w = static_cast<FixWallGran *>(modify->fix[n]);
+    PrimitiveWall *pw = w->is_mesh_wall() ? NULL : w->primitiveWall();
+    // the primitives are planes (axis -1) and cylinders (axis 0..2)
+    if (!pw || pw->axis() >= 0)
+      fail(error, cmd_, fmt("keyword 'image' (value '%s'): only primitive plane walls "
+                            "(xplane, yplane, zplane) have images here",
+                            image_ids_[k].c_str()));
+    images_.push_back(pw);
+  }
+  if (rc_radii_ > 0.0) {
+    double rmax = 0.0, all = 0.0;
+    for (int i = 0; i < atom->nlocal; ++i) rmax = fmax(rmax, atom->radius[i]);
+    MPI_Allreduce(&rmax, &all, 1, MPI_DOUBLE, MPI_MAX, world);
+    rc_ = rc_radii_ * 2.0 * all;
+  } else {
+    rc_ = rc_user_;
+  }
+}
+
+/* Eq. 17: F_i = q_i q_j / (4 pi eps0 r^2) e_ji.  Inside the contact distance
+ * r_i + r_j (overlapping particles) the force is evaluated at the contact
+ * distance along the line of centres: finite, continuous, never NaN. */
+void FixElectroCoulomb::pair_force(int i, int j, double *f) {
+  double **x = atom->x;
+  const double dx = x[i][0] - x[j][0], dy = x[i][1] - x[j][1], dz = x[i][2] - x[j][2];
+  const double rsq = dx * dx + dy * dy + dz * dz;
+  const double ri = atom->radius[i], rj = atom->radius[j];
+  const double rc = rc_radii_ > 0.0 ? rc_radii_ * (ri + rj) : rc_;
+  if (rsq >= rc * rc || rsq == 0.0) return;
+  const double r = sqrt(rsq);
+  const double reff = fmax(r, ri + rj);
+  const double s = kCoul * atom->q[i] * atom->q[j] / (reff * reff * r);
+  f[0] += s * dx;
+  f[1] += s * dy;
+  f[2] += s * dz;
+}
+
+/* Eq. 18: the image in a grounded plane pulls with q^2/(4 pi eps0 (2d)^2);
+ * d is clamped at the radius (a particle touching or overlapping the wall). */
+void FixElectroCoulomb::self_force(int i, double *f) {
+  double *xi = atom->x[i];
+  const double q = atom->q[i], r = atom->radius[i];
+  for (size_t k = 0; k < images_.size(); ++k) {
+    double delta[3] = {0.0, 0.0, 0.0};
+    images_[k]->resolveContact(xi, 0.0, delta);
+    const double d = sqrt(delta[0] * delta[0] + delta[1] * delta[1] + delta[2] * delta[2]);
+    if (d == 0.0 || 2.0 * d > rc_) continue;
+    const double deff = fmax(d, r);
+    const double s = kCoul * q * q / (4.0 * deff * deff * d);
+    f[0] += s * delta[0];
+    f[1] += s * delta[1];
+    f[2] += s * delta[2];
+  }
+}

@@ -1,0 +1,34 @@
+/* fix electro/coulomb: pairwise Coulomb forces between charged particles
+ * within a cutoff (disperser paper Eq. 17) and, optionally, the image force of
+ * grounded plane walls (Eq. 18). */
+#ifndef TRIBO_FIX_ELECTRO_COULOMB_H
+#define TRIBO_FIX_ELECTRO_COULOMB_H
+
+#include <string>
+#include <vector>
+
+#include "fix_electro_base.h"
+
+namespace LAMMPS_NS {
+
+class FixElectroCoulomb : public FixElectroBase {
+ public:
+  FixElectroCoulomb(class LAMMPS *, int, char **);
+
+ protected:
+  void init_style();
+  double cutoff() const { return rc_; }
+  void pair_force(int i, int j, double *f);
+  void self_force(int i, double *f);
+
+ private:
+  double rc_user_;     // m (0: from radii)
+  double rc_radii_;    // cutoff as a multiple of r_i + r_j (0: fixed cutoff)
+  double rc_;          // global cutoff, m
+  std::vector<std::string> image_ids_;
+  std::vector<class PrimitiveWall *> images_;
+};
+
+}  // namespace LAMMPS_NS
+
+#endif

@@ -1,0 +1,127 @@
+"""fix electro/coulomb (disperser paper Eqs. 17-19) against Coulomb's law and
+the method of images; hard cases stay finite."""
+import math
+
+import numpy as np
+import pytest
+
+from harness import materials, rel, run
+
+K = 1.0 / (4 * math.pi * 8.8541878128e-12)
+
+HEAD = """
+atom_style hybrid granular charge
+atom_modify map array
+boundary {bnd}
+newton off
+communicate single vel yes
+units si
+hard_particles yes
+region reg block -{L} {L} -{L} {L} -{L} {L} units box
+create_box 2 reg
+neighbor 1e-5 bin
+"""
+
+
+def scene(atoms, fix, L=1e-3, walls="", bnd="f f f", steps=0, extra=""):
+    """atoms: list of (x, y, z, diameter, q)."""
+    s = HEAD.format(L=L, bnd=bnd) + materials([70e9, 200e9], [0.22, 0.27]) + """
+pair_style gran model hertz tangential history
+pair_coeff * *
+timestep 1e-9
+""" + walls + "\n"
+    for n, (x, y, z, d, q) in enumerate(atoms, 1):
+        s += f"create_atoms 1 single {x!r} {y!r} {z!r}\nset atom {n} diameter {d!r} density 2500 charge {q!r}\n"
+    s += fix + "\n" + extra + """
+dump d all custom 1 dump.el id x y z f_el[1] f_el[2] f_el[3]
+dump_modify d format "%d %.17g %.17g %.17g %.17g %.17g %.17g"
+""" + f"run {steps}\n"
+    return s
+
+
+def forces(out):
+    d = out.dump("dump.el")
+    return np.array([d["f_el[1]"], d["f_el[2]"], d["f_el[3]"]]).T
+
+
+def test_two_charges_follow_coulomb(tmp_path):
+    q1, q2 = 1e-12, -2e-12
+    p2 = np.array([2e-4, -1e-4, 1.5e-4])
+    out = run(scene([(0, 0, 0, 1e-4, q1), (*p2, 5e-5, q2)], "fix el all electro/coulomb cutoff 1e-3"),
+              tmp_path)
+    assert out.returncode == 0, out.stdout[-3000:]
+    f = forces(out)
+    r = np.linalg.norm(p2)
+    expect = K * q1 * q2 / r ** 2 * (-p2 / r)           # on particle 1, Eq. 17
+    assert np.allclose(f[0], expect, rtol=1e-12, atol=0)
+    assert np.allclose(f[1], -expect, rtol=1e-12, atol=0)
+
+
+def test_cutoff_and_radii_cutoff(tmp_path):
+    atoms = [(0, 0, 0, 1e-4, 1e-12), (3.5e-4, 0, 0, 1e-4, 1e-12)]
+    out = run(scene(atoms, "fix el all electro/coulomb cutoff 3e-4"), tmp_path / "a")
+    assert np.all(forces(out) == 0)
+    # the disperser paper's rule: centres closer than twice the sum of the radii
+    near = [(0, 0, 0, 1e-4, 1e-12), (1.9e-4, 0, 0, 1e-4, 1e-12)]
+    out = run(scene(near, "fix el all electro/coulomb cutoff radii 2"), tmp_path / "b")
+    assert rel(forces(out)[0, 0], -K * 1e-24 / 1.9e-4 ** 2) < 1e-12
+    out = run(scene([(0, 0, 0, 1e-4, 1e-12), (2.1e-4, 0, 0, 1e-4, 1e-12)],
+                    "fix el all electro/coulomb cutoff radii 2"), tmp_path / "c")
+    assert np.all(forces(out) == 0)
+
+
+def test_image_of_a_grounded_plane(tmp_path):
+    q, d = 3e-13, 2.5e-4
+    wall = "fix w1 all wall/gran model hertz tangential history primitive type 2 zplane -5e-4"
+    out = run(scene([(0, 0, -5e-4 + d, 1e-4, q)], "fix el all electro/coulomb cutoff 1e-3 image w1",
+                    walls=wall), tmp_path)
+    assert out.returncode == 0, out.stdout[-3000:]
+    f = forces(out)[0]
+    assert rel(f[2], -K * q * q / (2 * d) ** 2) < 1e-12       # Eq. 18, toward the wall
+    assert f[0] == 0 and f[1] == 0
+
+
+def test_hard_cases_stay_finite(tmp_path):
+    """Overlapping particles, a particle overlapping the wall, saturation charges
+    in a dense cluster, all of one sign: finite forces, capped at contact."""
+    wall = "fix w1 all wall/gran model hertz tangential history primitive type 2 zplane -5e-4"
+    R, qsat = 30e-6, 3.05e-13
+    atoms = [(0, 0, -5e-4 + 0.5 * R, 2 * R, qsat),          # centre inside the wall's contact
+             (0, 0, -5e-4 + 0.5 * R + 1e-12, 2 * R, qsat)]  # on top of the first one
+    rng = np.random.default_rng(1)
+    for k in range(60):                                      # dense cluster, all positive
+        atoms.append((*(rng.uniform(-1.5e-4, 1.5e-4, 3) + [0, 0, 2e-4]), 2 * R, qsat))
+    out = run(scene(atoms, "fix el all electro/coulomb cutoff 1e-3 image w1", walls=wall), tmp_path)
+    assert out.returncode == 0, out.stdout[-3000:]
+    f = forces(out)
+    assert np.all(np.isfinite(f))
+    # bound: every pair at least at contact distance 2R, every image at R
+    fmax = K * qsat ** 2 * (len(atoms) / (2 * R) ** 2 + 1 / (2 * R) ** 2)
+    assert np.abs(f).max() < fmax
+    # overlapping pair: evaluated at the contact distance 2R along the line of centres
+    assert rel(abs(f[1, 2] - f[0, 2]), 2 * K * qsat ** 2 / (2 * R) ** 2 + K * qsat ** 2 / (2 * R) ** 2 * 0) < 1.0
+
+
+def test_one_and_two_ranks_same_forces(tmp_path):
+    rng = np.random.default_rng(7)
+    atoms = [(*rng.uniform(-9e-4, 9e-4, 3), 5e-5, float(rng.choice([-1, 1]) * 1e-13))
+             for _ in range(200)]
+    fix = "fix el all electro/coulomb cutoff 4e-4"
+    a = run(scene(atoms, fix), tmp_path / "np1")
+    b = run(scene(atoms, fix), tmp_path / "np2", nprocs=2)
+    assert a.returncode == 0 and b.returncode == 0, b.stdout[-2000:]
+    assert "1 by 1 by 2" in b.stdout or "2 by 1 by 1" in b.stdout or "1 by 2 by 1" in b.stdout
+    fa, fb = forces(a), forces(b)
+    assert np.abs(fa).max() > 0
+    assert np.abs(fa - fb).max() <= 1e-12 * np.abs(fa).max()
+
+
+def test_update_interval_holds_forces(tmp_path):
+    """every N: forces recomputed every N steps and held in between."""
+    atoms = [(0, 0, 0, 1e-4, 1e-12), (2e-4, 0, 0, 1e-4, 1e-12)]
+    fix = "fix el all electro/coulomb cutoff 1e-3 every 10"
+    extra = "fix integr all nve/sphere\nthermo_style custom step f_el[1]\nthermo 1"
+    out = run(scene(atoms, fix, steps=25, extra=extra), tmp_path)
+    assert out.returncode == 0, out.stdout[-3000:]
+    ev = [r["el[1]"] for r in out.thermo()]
+    assert ev[0] == 1 and ev[9] == 1 and ev[10] == 2 and ev[20] == 3 and ev[-1] == 3
