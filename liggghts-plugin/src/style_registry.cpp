@@ -9,6 +9,7 @@
 #include "fix.h"
 
 #include "fix_electro_coulomb.h"
+#include "fix_electro_plates.h"
 #include "fix_tribo_area.h"
 #include "fix_tribo_condenser.h"
 
@@ -34,7 +35,7 @@ template struct Grant<ModifyFixMapTag, &Modify::fix_map>;
 template <typename T>
 Fix *make_fix(LAMMPS *lmp, int narg, char **arg) { return new T(lmp, narg, arg); }
 
-const char *const kFixNames[] = {"tribo/condenser", "tribo/area", "electro/coulomb", 0};
+const char *const kFixNames[] = {"tribo/condenser", "tribo/area", "electro/coulomb", "electro/plates", 0};
 
 }  // namespace
 
@@ -47,6 +48,7 @@ void register_styles(LAMMPS *lmp) {
   (*fixes)["tribo/condenser"] = &make_fix<FixTriboCondenser>;
   (*fixes)["tribo/area"] = &make_fix<FixTriboArea>;
   (*fixes)["electro/coulomb"] = &make_fix<FixElectroCoulomb>;
+  (*fixes)["electro/plates"] = &make_fix<FixElectroPlates>;
 }
 
 }  // namespace tribo

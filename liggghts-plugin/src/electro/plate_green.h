@@ -36,6 +36,9 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#if defined(__SSE2__)
+#include <emmintrin.h>
+#endif
 
 namespace tribo {
 namespace electro {
@@ -47,6 +50,35 @@ inline constexpr double kEulerGamma = 0.57721566490153286061;
 
 // ===================================================================== special functions
 namespace detail {
+
+// Two-lane double vector (GCC/Clang vector extension; plain struct elsewhere or when
+// TRIBO_PLATE_NO_VECTOR_EXT is defined).
+#if defined(__GNUC__) && !defined(TRIBO_PLATE_NO_VECTOR_EXT)
+#define TRIBO_PLATE_VECTOR_EXT 1
+typedef double v2d __attribute__((vector_size(16)));
+inline v2d v2(double x, double y) { return v2d{x, y}; }
+inline double lane0(v2d a) { return a[0]; }
+inline double lane1(v2d a) { return a[1]; }
+#else
+struct v2d {
+  double x, y;
+};
+inline v2d v2(double x, double y) { return v2d{x, y}; }
+inline v2d operator+(v2d a, v2d b) { return {a.x + b.x, a.y + b.y}; }
+inline v2d operator-(v2d a, v2d b) { return {a.x - b.x, a.y - b.y}; }
+inline v2d operator*(v2d a, v2d b) { return {a.x * b.x, a.y * b.y}; }
+inline double lane0(v2d a) { return a.x; }
+inline double lane1(v2d a) { return a.y; }
+#endif
+
+// 1/sqrt per lane (x >= 0).
+inline v2d vrsqrt(v2d x) {
+#if defined(__SSE2__) && defined(TRIBO_PLATE_VECTOR_EXT)
+  return (v2d)_mm_div_pd(_mm_set1_pd(1.0), _mm_sqrt_pd((__m128d)x));
+#else
+  return v2(1.0 / std::sqrt(lane0(x)), 1.0 / std::sqrt(lane1(x)));
+#endif
+}
 
 // e^x sqrt(x) K_nu(x) on x in [1,2],[2,4],[4,8],[8,16],[16,inf) as polynomials in
 // tau = (1/x - tmid) * tscale (|tau| <= 1). Max. relative error ~3e-16 (double Horner).
@@ -211,7 +243,12 @@ struct PlateSetup {
     a_min = std::fmin(std::fmax(y_min * invL, 1e-9), 0.5);
     s_min = std::fmax(d_min * invL, 1e-9);
   }
-  double clamp_a(double y) const { return std::fmin(std::fmax(y * invL, a_min), 1.0 - a_min); }
+  // NaN-safe clamp (NaN -> a_min) written with comparisons (std::fmin/fmax are library calls).
+  double clamp_a(double y) const {
+    double a = y * invL;
+    a = (a > a_min) ? a : a_min;
+    return (a < 1.0 - a_min) ? a : 1.0 - a_min;
+  }
 };
 
 // ===================================================================== free space, one plane
@@ -228,25 +265,26 @@ inline void coulomb_pair(double qi, double qj, double dx, double dy, double dz, 
   F[1] = c * dy;
   F[2] = c * dz;
 }
-inline double coulomb_potential_kernel(double d, double d_min) { return 1.0 / std::fmax(d, std::fmax(d_min, 1e-300)); }
+inline double coulomb_potential_kernel(double d, double d_min) { return 1.0 / std::fmax(d, std::fmax(d_min, 1e-100)); }
 
 // Image force of a charge q at distance d from ONE grounded plane:
 // |F| = q^2 / (4 pi eps0 (2d)^2), directed toward the plane. Returned as the component
 // along the plane normal pointing into the domain (always <= 0 = attraction). d is
 // clamped to >= d_min (> 0).
 inline double single_plane_image_force(double q, double d, double d_min) {
-  const double de = std::fmax(std::fmax(d, d_min), 1e-300);
+  const double de = std::fmax(std::fmax(d, d_min), 1e-100);  // floor keeps q^2/d^2 finite
   if (!std::isfinite(de)) return 0.0;
   return -kCoulomb * q * q / (4.0 * de * de);
 }
 
 // ===================================================================== self term (exact)
-// Self kernel (image part) in closed form: k = gamma + (psi(a) + psi(1-a))/2,
-// field derivative dk/da = (psi1(a) - psi1(1-a))/2.
+// Self kernel (image part) in closed form: k = gamma + (psi(a) + psi(1-a))/2. Its total
+// derivative is (psi1(a) - psi1(1-a))/2; the force needs the field-point derivative with
+// the source held fixed, which by symmetry is half of it: dk/da = (psi1(a) - psi1(1-a))/4.
 inline KernelGrad self_kernel_exact(double a) {
   KernelGrad g;
   g.k = kEulerGamma + 0.5 * (digamma(a) + digamma(1.0 - a));
-  g.dk_da = 0.5 * (trigamma(a) - trigamma(1.0 - a));
+  g.dk_da = 0.25 * (trigamma(a) - trigamma(1.0 - a));
   g.dk_db = g.dk_da;
   return g;
 }
@@ -283,12 +321,17 @@ inline LogP logp(double A, double s2) {
 // xi = (I(N_im) + I(N_im+1))/2 with I(M) = int_M^inf [A-_n + A-_-n - A+_n - A+_-n] dn
 // (closed form via asinh); far-field form sqrt(8/s) sin(pi a) sin(pi b) exp(-pi s) for
 // s_ff < s <= s_c; zero beyond s_c. self = true omits the bare charge.
-inline KernelGrad paper_kernel(double s, double a, double b, bool self, int N_im, double s_ff, double s_c) {
+inline KernelGrad paper_kernel_trig(double s, double a, double b, bool self, int N_im, double s_ff, double s_c,
+                                    double sa, double ca, double sb, double cb, bool have_trig) {
   KernelGrad g;
   if (!(s <= s_c)) return g;  // also catches NaN
   if (s > s_ff) {
-    const double sa = std::sin(kPi * a), ca = std::cos(kPi * a);
-    const double sb = std::sin(kPi * b), cb = std::cos(kPi * b);
+    if (!have_trig) {
+      sa = std::sin(kPi * a);
+      ca = std::cos(kPi * a);
+      sb = std::sin(kPi * b);
+      cb = std::cos(kPi * b);
+    }
     const double pre = std::sqrt(8.0 / s) * std::exp(-kPi * s);
     g.k = pre * sa * sb;
     g.dk_ds = -g.k * (0.5 / s + kPi);
@@ -333,6 +376,9 @@ inline KernelGrad paper_kernel(double s, double a, double b, bool self, int N_im
   g.dk_db = self ? ka : kb;
   return g;
 }
+inline KernelGrad paper_kernel(double s, double a, double b, bool self, int N_im, double s_ff, double s_c) {
+  return paper_kernel_trig(s, a, b, self, N_im, s_ff, s_c, 0.0, 0.0, 0.0, 0.0, false);
+}
 
 struct PaperParams {
   int N_im = 2;             // image pairs (the paper: two or more)
@@ -344,7 +390,7 @@ struct PaperParams {
 namespace detail {
 
 #ifndef TRIBO_PLATE_NEAR_N
-#define TRIBO_PLATE_NEAR_N 1
+#define TRIBO_PLATE_NEAR_N 2
 #endif
 inline constexpr int kNearN = TRIBO_PLATE_NEAR_N;  // direct image pairs n = -N..N (near field)
 inline constexpr int kLegMax = 80;   // max. Legendre order of the tail expansion
@@ -396,16 +442,116 @@ inline constexpr InvTables kInv{};
 
 }  // namespace detail
 
+namespace detail {
+// Remainder bound of the Legendre tail after order l (even):
+//   R(l) = G[l+2] rm^(l+1) / (1 - q),  q = 1.4 rm^2 / (2N+2)^2,
+// rm = max(rho_u, rho_v) (|grad Q_l| <= (l+1) rho^(l-1), Z_{l+2} <= Z_l / (2N+2)^2).
 // Near-field image series (valid for s <= ~2; used for s < s_switch):
 //   k = sum_{n=-N..N} [f(u+2n) - f(v+2n)] + 2 sum_{l=2,4,..} [Q_l(u) - Q_l(v)] Z_l,
 // f(z) = (s^2+z^2)^-1/2, u = a-b, v = a+b, Q_l(c) = rho^l P_l(c/rho), rho^2 = c^2+s^2
 // (multipole expansion of the images with |n| > N; Z_l = sum_{n>N} (2n)^-(l+1)).
 // Before summing, a + b > 1 is reflected (a,b -> 1-a,1-b) so that rho <= sqrt(1+s^2).
-// Terms are added until a rigorous bound of the remaining tail gradient is below
-// 0.5 tol |grad k| (for both particles). include_direct = false omits the bare charge.
-inline KernelGrad near_image_kernel(double s, double a, double b, bool include_direct, double tol) {
-  using detail::kNear;
-  constexpr int N = detail::kNearN;
+// Orders 2..L0 are always summed (L0 from the caller: a speculative, usually sufficient
+// order; a loop whose length does not depend on the result is much cheaper), then
+// R(L) (1 + thr) <= thr min(|grad_i k|, |grad_j k|), thr = tol/2, is verified; if it fails
+// orders are added one by one until it holds. include_direct = false omits the bare charge.
+#if defined(__GNUC__)
+#define TRIBO_PLATE_INLINE inline __attribute__((always_inline))
+#else
+#define TRIBO_PLATE_INLINE inline
+#endif
+// State of the two-lane (u, v) Legendre recurrence and its accumulators.
+struct LegState {
+  v2d c, r2, two_s;       // (u, v), (rho_u^2, rho_v^2), 2s
+  v2d Q0, Q1, S0, S1;     // Q_{l-2}, Q_{l-1} and their s-derivatives
+  v2d accQ, accS, accD;   // sum 2 Z_l Q_l, sum 2 Z_l dQ_l/ds, sum 2 Z_l l Q_{l-1}
+};
+// one even order l with compile-time coefficients (fully inlined and unrolled)
+template <int l>
+TRIBO_PLATE_INLINE void leg_step(LegState& st) {
+  constexpr double c1e = kNear.c1[l], c2e = kNear.c2[l], c1o = kNear.c1[l + 1], c2o = kNear.c2[l + 1];
+  constexpr double Z2 = 2.0 * kNear.Z[l], dl = 2.0 * kNear.Z[l] * l;
+  const v2d Q2 = v2(c1e, c1e) * st.c * st.Q1 - v2(c2e, c2e) * st.r2 * st.Q0;
+  const v2d S2 = v2(c1e, c1e) * st.c * st.S1 - v2(c2e, c2e) * (st.two_s * st.Q0 + st.r2 * st.S0);
+  st.accQ = st.accQ + v2(Z2, Z2) * Q2;
+  st.accS = st.accS + v2(Z2, Z2) * S2;
+  st.accD = st.accD + v2(dl, dl) * st.Q1;
+  const v2d Q3 = v2(c1o, c1o) * st.c * Q2 - v2(c2o, c2o) * st.r2 * st.Q1;
+  const v2d S3 = v2(c1o, c1o) * st.c * S2 - v2(c2o, c2o) * (st.two_s * st.Q1 + st.r2 * st.S1);
+  st.Q0 = Q2;
+  st.Q1 = Q3;
+  st.S0 = S2;
+  st.S1 = S3;
+}
+// orders l0, l0+2, ..., L
+template <int l0, int L>
+TRIBO_PLATE_INLINE void leg_seq(LegState& st) {
+  if constexpr (l0 <= L) {
+    leg_step<l0>(st);
+    leg_seq<l0 + 2, L>(st);
+  }
+}
+// runtime-coefficient order (rare extension path)
+inline void leg_step_rt(LegState& st, int l) {
+  const double c1e = kNear.c1[l], c2e = kNear.c2[l], c1o = kNear.c1[l + 1], c2o = kNear.c2[l + 1];
+  const double Z2 = 2.0 * kNear.Z[l], dl = Z2 * l;
+  const v2d Q2 = v2(c1e, c1e) * st.c * st.Q1 - v2(c2e, c2e) * st.r2 * st.Q0;
+  const v2d S2 = v2(c1e, c1e) * st.c * st.S1 - v2(c2e, c2e) * (st.two_s * st.Q0 + st.r2 * st.S0);
+  st.accQ = st.accQ + v2(Z2, Z2) * Q2;
+  st.accS = st.accS + v2(Z2, Z2) * S2;
+  st.accD = st.accD + v2(dl, dl) * st.Q1;
+  const v2d Q3 = v2(c1o, c1o) * st.c * Q2 - v2(c2o, c2o) * st.r2 * st.Q1;
+  const v2d S3 = v2(c1o, c1o) * st.c * S2 - v2(c2o, c2o) * (st.two_s * st.Q1 + st.r2 * st.S1);
+  st.Q0 = Q2;
+  st.Q1 = Q3;
+  st.S0 = S2;
+  st.S1 = S3;
+}
+// Rare path: add orders until the remainder bound passes (state copied to keep the
+// hot path's state in registers).
+#if defined(__GNUC__)
+__attribute__((noinline))
+#endif
+inline LegState leg_extend(LegState st, int Ld, double rpow, double rm2, double geo, double ks, double ka, double kb,
+                           double t2f) {
+  for (int l = Ld; l + 2 <= kLegMax; l += 2) {
+    leg_step_rt(st, l + 2);
+    rpow *= rm2;
+    const double R = kNear.G[l + 4] * rpow * geo, R2 = R * R;
+    const double ksn = ks + lane0(st.accS) - lane1(st.accS);
+    const double kan = ka + lane0(st.accD) - lane1(st.accD);
+    const double kbn = kb - lane0(st.accD) - lane1(st.accD);
+    const double k2 = ksn * ksn, gi2 = k2 + kan * kan, gj2 = k2 + kbn * kbn;
+    if (R2 <= t2f * (gi2 < gj2 ? gi2 : gj2)) break;
+  }
+  return st;
+}
+inline constexpr int kLegUnrolled = 24;  // speculative orders up to this are unrolled
+// orders 2..L0 (even), unrolled for L0 <= kLegUnrolled; returns the last order done
+TRIBO_PLATE_INLINE int leg_prefix(LegState& st, int L0) {
+  switch (L0) {
+    case 2: leg_seq<2, 2>(st); return 2;
+    case 4: leg_seq<2, 4>(st); return 4;
+    case 6: leg_seq<2, 6>(st); return 6;
+    case 8: leg_seq<2, 8>(st); return 8;
+    case 10: leg_seq<2, 10>(st); return 10;
+    case 12: leg_seq<2, 12>(st); return 12;
+    case 14: leg_seq<2, 14>(st); return 14;
+    case 16: leg_seq<2, 16>(st); return 16;
+    case 18: leg_seq<2, 18>(st); return 18;
+    case 20: leg_seq<2, 20>(st); return 20;
+    case 22: leg_seq<2, 22>(st); return 22;
+    case 24: leg_seq<2, 24>(st); return 24;
+    default: break;
+  }
+  leg_seq<2, kLegUnrolled>(st);
+  int l = kLegUnrolled;
+  for (; l + 2 <= L0 && l + 2 <= kLegMax; l += 2) leg_step_rt(st, l + 2);
+  return l;
+}
+
+inline KernelGrad near_image_core(double s, double a, double b, bool include_direct, double tol, int L0) {
+  constexpr int N = kNearN;
   double sign = 1.0;
   if (a + b > 1.0) {
     a = 1.0 - a;
@@ -413,59 +559,51 @@ inline KernelGrad near_image_kernel(double s, double a, double b, bool include_d
     sign = -1.0;
   }
   const double u = a - b, v = a + b, s2 = s * s;
-  double k = 0.0, ks = 0.0, du = 0.0, dv = 0.0;
+  // direct images, lanes (A-: z = u + 2n, sign +; A+: z = v + 2n, sign -)
+  const v2d vs2 = v2(s2, s2);
+  v2d accK = v2(0.0, 0.0), acc3 = accK, accZ = accK;
   for (int n = -N; n <= N; ++n) {
-    if (include_direct || n != 0) {
-      const double z = u + 2.0 * n;
-      const double q = 1.0 / std::sqrt(s2 + z * z), q3 = q * q * q;
-      k += q;
-      ks -= s * q3;
-      du += z * q3;
-    }
-    const double z = v + 2.0 * n;
-    const double q = 1.0 / std::sqrt(s2 + z * z), q3 = q * q * q;
-    k -= q;
-    ks += s * q3;
-    dv += z * q3;
+    const v2d z = v2((n == 0 && !include_direct) ? 1e200 : u + 2.0 * n, v + 2.0 * n);  // 1e200^2 = inf -> q = 0
+    const v2d q = vrsqrt(vs2 + z * z), q3 = q * q * q;
+    accK = accK + q;
+    acc3 = acc3 + q3;
+    accZ = accZ + z * q3;
   }
-  double ka = dv - du, kb = dv + du;
-  // Legendre tail
+  double k = lane0(accK) - lane1(accK);
+  const double q3s = lane0(acc3) - lane1(acc3), du = lane0(accZ), dv = lane1(accZ);
+  double ks = -s * q3s, ka = dv - du, kb = dv + du;
+  // Legendre tail, lanes (u, v)
   const double ru2 = u * u + s2, rv2 = v * v + s2;
-  const double rm2 = std::fmax(ru2, rv2), rm = std::sqrt(rm2);
+  const double rm2 = ru2 > rv2 ? ru2 : rv2;
   const double qrat = 1.4 * rm2 / ((2.0 * N + 2.0) * (2.0 * N + 2.0));
-  const double thr = 0.5 * tol;
   const double geo = qrat < 0.9 ? 1.0 / (1.0 - qrat) : 10.0;
-  double Qu0 = 1.0, Qu1 = u, Su0 = 0.0, Su1 = 0.0;  // Q_{l-2}, Q_{l-1}, dQ/ds
-  double Qv0 = 1.0, Qv1 = v, Sv0 = 0.0, Sv1 = 0.0;
-  double rpow = rm;  // rm^(l-1) for the current even l
-  for (int l = 2; l <= detail::kLegMax; l += 2) {
-    // order l (even)
-    const double c1 = kNear.c1[l], c2 = kNear.c2[l];
-    const double Qu2 = c1 * u * Qu1 - c2 * ru2 * Qu0;
-    const double Su2 = c1 * u * Su1 - c2 * (2.0 * s * Qu0 + ru2 * Su0);
-    const double Qv2 = c1 * v * Qv1 - c2 * rv2 * Qv0;
-    const double Sv2 = c1 * v * Sv1 - c2 * (2.0 * s * Qv0 + rv2 * Sv0);
-    const double Z2 = 2.0 * kNear.Z[l];
-    k += Z2 * (Qu2 - Qv2);
-    ks += Z2 * (Su2 - Sv2);
-    const double dl = Z2 * l;  // dQ_l/dc = l Q_{l-1}; du/da = 1, du/db = -1, dv/da = dv/db = 1
-    ka += dl * (Qu1 - Qv1);
-    kb -= dl * (Qu1 + Qv1);
-    // remainder bound for orders >= l+2: G[l+2] rm^(l+1) / (1 - q)
-    rpow *= rm2;  // rm^(l+1)
-    const double R = kNear.G[l + 2] * rpow * geo;
-    const double gi2 = ks * ks + ka * ka, gj2 = ks * ks + kb * kb;
-    const double R2 = R * R, t2 = thr * thr;
-    if (R2 <= t2 * gi2 && R2 <= t2 * gj2) break;
-    // order l+1 (odd) to continue the recurrence
-    const double c1o = kNear.c1[l + 1], c2o = kNear.c2[l + 1];
-    const double Qu3 = c1o * u * Qu2 - c2o * ru2 * Qu1;
-    const double Su3 = c1o * u * Su2 - c2o * (2.0 * s * Qu1 + ru2 * Su1);
-    const double Qv3 = c1o * v * Qv2 - c2o * rv2 * Qv1;
-    const double Sv3 = c1o * v * Sv2 - c2o * (2.0 * s * Qv1 + rv2 * Sv1);
-    Qu0 = Qu2; Qu1 = Qu3; Su0 = Su2; Su1 = Su3;
-    Qv0 = Qv2; Qv1 = Qv3; Sv0 = Sv2; Sv1 = Sv3;
+  const double thr = 0.5 * tol, t2 = thr * thr, t2f = t2 / ((1.0 + thr) * (1.0 + thr));
+  LegState st;
+  st.c = v2(u, v);
+  st.r2 = v2(ru2, rv2);
+  st.two_s = v2(2.0 * s, 2.0 * s);
+  st.Q0 = v2(1.0, 1.0);
+  st.Q1 = st.c;
+  st.S0 = st.S1 = st.accQ = st.accS = st.accD = v2(0.0, 0.0);
+  L0 = L0 < 2 ? 2 : (L0 > kLegMax ? kLegMax : (L0 & ~1));
+  const int Ld = leg_prefix(st, L0);
+  // verification (normally passes; the branch is then well predicted)
+  const double rm = std::sqrt(rm2);
+  double rpow = rm;
+  for (int i = 0; i < Ld; i += 2) rpow *= rm2;  // rm^(Ld+1)
+  {
+    const double R = kNear.G[Ld + 2] * rpow * geo, R2 = R * R;
+    const double ksn = ks + lane0(st.accS) - lane1(st.accS);
+    const double kan = ka + lane0(st.accD) - lane1(st.accD);
+    const double kbn = kb - lane0(st.accD) - lane1(st.accD);
+    const double k2 = ksn * ksn, gi2 = k2 + kan * kan, gj2 = k2 + kbn * kbn;
+    if (!(R2 <= t2f * (gi2 < gj2 ? gi2 : gj2)) && Ld + 2 <= kLegMax)
+      st = leg_extend(st, Ld, rpow, rm2, geo, ks, ka, kb, t2f);
   }
+  k += lane0(st.accQ) - lane1(st.accQ);
+  ks += lane0(st.accS) - lane1(st.accS);
+  ka += lane0(st.accD) - lane1(st.accD);
+  kb -= lane0(st.accD) + lane1(st.accD);
   KernelGrad g;
   g.k = k;
   g.dk_ds = ks;
@@ -474,57 +612,270 @@ inline KernelGrad near_image_kernel(double s, double a, double b, bool include_d
   return g;
 }
 
+}  // namespace detail
+
+inline constexpr double kDefaultSwitch = 1.25;  // s = r/L where near field -> Fourier-Bessel (bench-tuned)
+
+// Per-particle data (compute once per particle and step, reuse for all its pairs):
+// a = y/L clamped to [a_min, 1-a_min], sa = sin(pi a), ca = cos(pi a).
+struct PlateSite {
+  double a = 0.5, sa = 1.0, ca = 0.0;
+};
+inline PlateSite make_site_dimless(double a) {
+  PlateSite st;
+  st.a = a;
+  st.sa = std::sin(kPi * a);
+  st.ca = std::cos(kPi * a);
+  return st;
+}
+inline PlateSite make_site(const PlateSetup& ps, double y) { return make_site_dimless(ps.clamp_a(y)); }
+inline KernelGrad paper_kernel(double s, const PlateSite& si, const PlateSite& sj, bool self, int N_im, double s_ff,
+                               double s_c) {
+  return paper_kernel_trig(s, si.a, sj.a, self, N_im, s_ff, s_c, si.sa, si.ca, sj.sa, sj.ca, true);
+}
+
+namespace detail {
+// Interleaved (K0, K1) coefficient pairs ordered by idx = number of thresholds
+// {1/16, 1/8, 1/4, 1/2} that t = 1/x exceeds: idx 0 <-> x >= 16, ..., idx 4 <-> x in [1,2).
+struct K01Interleaved {
+  alignas(16) double c[5][16][2] = {};  // zero padded
+  double tmid[5] = {0.03125, 0.09375, 0.1875, 0.375, 0.75};
+  double tscale[5] = {32.0, 32.0, 16.0, 8.0, 4.0};
+  constexpr K01Interleaved() {
+    for (int idx = 0; idx < 5; ++idx)
+      for (int k = 0; k < 14; ++k) {
+        c[idx][k][0] = kK0Large[4 - idx][k];
+        c[idx][k][1] = kK1Large[4 - idx][k];
+      }
+  }
+};
+inline constexpr K01Interleaved kK01{};
+
+constexpr double csqrt_newton(double x) {
+  double r = x > 1.0 ? x : 1.0;
+  for (int i = 0; i < 100; ++i) r = 0.5 * (r + x / r);
+  return r;
+}
+struct InvSqrtTables {
+  double v[kInvTab] = {};
+  constexpr InvSqrtTables() {
+    for (int m = 1; m < kInvTab; ++m) v[m] = 1.0 / csqrt_newton(static_cast<double>(m));
+  }
+};
+inline constexpr InvSqrtTables kInvSqrt{};
+}  // namespace detail
+
+namespace detail {
+// sum_{m>=m0} m^2 K1(m pi s) (terms until negligible).
+inline double fb_m2k1_tail(double s, int m0) {
+  double sum = 0.0;
+  for (int m = m0; m < 100000; ++m) {
+    double k0, k1;
+    bessel_k01(kPi * s * m, k0, k1);
+    const double t = static_cast<double>(m) * m * k1;
+    sum += t;
+    if (t <= 1e-18 * sum || t == 0.0) break;
+  }
+  return sum;
+}
+// A-priori truncation ratio of the Fourier-Bessel series after M terms:
+//   sqrt2 sum_{m>M} m^2 K1(m pi s) / (K0(pi s) (1 - rho)),  rho = sqrt2 sum_{m>=2} m^2 K1 / K0(pi s).
+// Using |sin(m x)| <= m |sin x|, the gradient of terms m >= 2 is bounded by rho times the
+// lower bound 4 pi |sin(pi b)| K0(pi s) of the first term's gradient (for particle i; same
+// for j with a), so |grad k| >= (1 - rho) 4 pi |sin(pi b)| K0(pi s) and the truncation error
+// after M terms is <= ratio * |grad k|, for every a and b. rho < 1 needs s >= 0.6.
+inline double fb_apriori_ratio(double s, int M) {
+  const double k0 = bessel_k0(kPi * s);
+  const double rho = 1.4142135623730951 * fb_m2k1_tail(s, 2) / k0;
+  if (!(rho < 0.98)) return std::numeric_limits<double>::infinity();
+  return 1.4142135623730951 * fb_m2k1_tail(s, M + 1) / (k0 * (1.0 - rho));
+}
+inline constexpr double kFixedMinS = 0.65;  // a-priori term counts used for s >= this
+inline constexpr int kFixedMaxM = 48;
+}  // namespace detail
+
+// Converged-method settings. tol = target relative force error (clamped to [1e-13, 0.1]);
+// s_switch = r/L below which the image series is used (clamped to [0.65, 1.5]).
+// The constructor precomputes (i) the lowest polynomial degree of the K0/K1 approximations
+// whose truncation error is below 0.02 tol, (ii) the a-priori number of Fourier-Bessel
+// terms as a step function of s: M terms suffice for s >= s_thr[M] (ratio <= 0.5 tol).
+struct ConvergedParams {
+  static constexpr int kNearBinsPerUnit = 8, kNearBins = 13;  // bins cover s < 1.625
+#ifndef TRIBO_PLATE_NEAR_GREF
+#define TRIBO_PLATE_NEAR_GREF 0.2
+#endif
+  static constexpr double kNearGref = TRIBO_PLATE_NEAR_GREF;
+  double tol = 1e-6;
+  double s_switch = kDefaultSwitch;
+  int deg = 13;
+  int near_L0[kNearBins] = {};                     // speculative Legendre order per s bin
+  int m_cap = 1;                                   // s_thr defined for M = 1..m_cap
+  double s_thr[detail::kFixedMaxM + 1] = {};       // decreasing; s_thr[m_cap] <= kFixedMinS
+  static constexpr int kLutPerUnit = 64, kLutSize = 64 * 12;  // covers s in [0.65, 12.65)
+  unsigned char m_lut[kLutSize] = {};
+  explicit ConvergedParams(double tol_ = 1e-6, double s_switch_ = kDefaultSwitch) {
+    tol = std::fmin(std::fmax(tol_, 1e-13), 0.1);
+    if (std::isnan(tol_)) tol = 1e-6;
+    s_switch = std::fmin(std::fmax(s_switch_, 0.65), 1.5);
+    if (std::isnan(s_switch_)) s_switch = kDefaultSwitch;
+    // (i) polynomial degree; intervals reachable: x >= pi * 0.65 > 2 -> idx 0..3
+    deg = 1;
+    for (int idx = 0; idx <= 3; ++idx) {
+      int d = 13;
+      while (d > 1) {
+        double e = 0.0;  // error of dropping coefficients >= d (|tau| <= 1, g >= 1.1)
+        for (int kk = d; kk <= 13; ++kk)
+          e += std::fmax(std::fabs(detail::kK01.c[idx][kk][0]), std::fabs(detail::kK01.c[idx][kk][1]));
+        if (e / 1.1 > 0.02 * tol) break;
+        --d;
+      }
+      deg = std::max(deg, d);
+    }
+    // (iii) near field: speculative order per bin of width 1/kNearBinsPerUnit in s,
+    // sized for a reference gradient kNearGref (verified and extended at run time)
+    for (int ib = 0; ib < kNearBins; ++ib) {
+      const double s_hi = (ib + 1.0) / kNearBinsPerUnit;
+      const double rm2 = 1.0 + s_hi * s_hi;
+      const double qrat = 1.4 * rm2 / ((2.0 * detail::kNearN + 2.0) * (2.0 * detail::kNearN + 2.0));
+      const double geo = qrat < 0.9 ? 1.0 / (1.0 - qrat) : 10.0;
+      double rpow = std::sqrt(rm2) * rm2;
+      int L = 2;
+      while (L < detail::kLegMax && detail::kNear.G[L + 2] * rpow * geo > 0.5 * tol * kNearGref) {
+        L += 2;
+        rpow *= rm2;
+      }
+      near_L0[ib] = L;
+    }
+    // (ii) term-count thresholds
+    const double target = 0.5 * tol;
+    m_cap = detail::kFixedMaxM;
+    for (int M = 1; M <= detail::kFixedMaxM; ++M) {
+      if (detail::fb_apriori_ratio(detail::kFixedMinS, M) <= target) {
+        s_thr[M] = detail::kFixedMinS;
+        m_cap = M;
+        break;
+      }
+      double lo = detail::kFixedMinS, hi = 1.0;
+      while (detail::fb_apriori_ratio(hi, M) > target) hi *= 1.5;
+      for (int it = 0; it < 40; ++it) {
+        const double mid = 0.5 * (lo + hi);
+        if (detail::fb_apriori_ratio(mid, M) > target) lo = mid; else hi = mid;
+      }
+      s_thr[M] = hi;
+    }
+    for (int i = 0; i < kLutSize; ++i) {
+      const double s_lo = detail::kFixedMinS + static_cast<double>(i) / kLutPerUnit;
+      int M = 1;
+      while (M < m_cap && s_lo < s_thr[M]) ++M;
+      m_lut[i] = static_cast<unsigned char>(M);
+    }
+  }
+  int near_order(double s) const {
+    int ib = static_cast<int>(s * kNearBinsPerUnit);
+    ib = ib < 0 ? 0 : (ib >= kNearBins ? kNearBins - 1 : ib);
+    return near_L0[ib];
+  }
+  // number of Fourier-Bessel terms for s >= kFixedMinS: O(1) table lookup on a grid of
+  // width 1/kLutPerUnit (each bin stores the count needed at its lower edge, which is
+  // sufficient in the whole bin because the count decreases with s), scan beyond the grid
+  int fb_terms(double s) const {
+    const double x = (s - detail::kFixedMinS) * kLutPerUnit;
+    if (x >= 0.0 && x < kLutSize) return m_lut[static_cast<int>(x)];
+    int M = 1;
+    while (M < m_cap && s < s_thr[M]) ++M;
+    return M;
+  }
+};
+
+namespace detail {
+// e^x sqrt(x) K0, K1 at t = 1/x in (0, 1/2] (x >= 2) with degree D.
+inline v2d k01_scaled_deg(double t, int D) {
+  const int idx = (t > 0.0625) + (t > 0.125) + (t > 0.25) + (t > 0.5);
+  const double tau = (t - kK01.tmid[idx]) * kK01.tscale[idx];
+  const double(*c)[2] = kK01.c[idx];
+  // lanes (K0, K1); even/odd split p(tau) = E(tau^2) + tau O(tau^2) halves the dependent
+  // chain (the evaluation is latency bound). Coefficients above 13 are 0.
+  const double t2s = tau * tau;
+  const v2d t2 = v2(t2s, t2s);
+  const int Dh = (D + 1) >> 1;  // highest pair index: coefficients 2*Dh, 2*Dh+1 (<= 15)
+  v2d e = v2(c[2 * Dh][0], c[2 * Dh][1]);
+  v2d o = v2(c[2 * Dh + 1][0], c[2 * Dh + 1][1]);
+  for (int i = Dh - 1; i >= 0; --i) {
+    e = e * t2 + v2(c[2 * i][0], c[2 * i][1]);
+    o = o * t2 + v2(c[2 * i + 1][0], c[2 * i + 1][1]);
+  }
+  return e + v2(tau, tau) * o;
+}
+}  // namespace detail
+
 // Fourier-Bessel series (valid for s >= 0.3; used for s >= s_switch):
 //   k = 4 sum_m sin(m pi a) sin(m pi b) K0(m pi s), dk/ds = -4 pi sum m sin sin K1,
 //   dk/da = 4 pi sum m cos(m pi a) sin(m pi b) K0, dk/db likewise.
-// Stops when a rigorous bound of the remaining terms (using e^x K1(x) decreasing,
-// |sin(m pi b)| <= min(1, m pi b^)) is below 0.5 tol |grad k| for both particles.
-inline KernelGrad fourier_bessel_kernel(double s, double a, double b, double tol) {
+// Truncation: for s >= 0.65 the a-priori term count of ConvergedParams (bound valid for
+// all a, b); below, terms are added until a rigorous bound of the remainder (e^x K1(x)
+// decreasing, K0 <= K1, |sin(m pi b)| <= min(1, m pi b^)) is below 0.5 tol |grad k|.
+inline KernelGrad fourier_bessel_kernel(double s, const PlateSite& si, const PlateSite& sj, const ConvergedParams& cp) {
   KernelGrad g;
   const double ps = kPi * s;
   const double e1 = std::exp(-ps);
-  if (!(e1 > 0.0)) return g;  // s huge: everything underflows to 0
-  const double s1a = std::sin(kPi * a), c1a = std::cos(kPi * a);
-  const double s1b = std::sin(kPi * b), c1b = std::cos(kPi * b);
-  const double ah = std::fmin(a, 1.0 - a) * kPi, bh = std::fmin(b, 1.0 - b) * kPi;
-  const double ips = 1.0 / ps, sips = std::sqrt(ips);
-  const double thr2 = 0.25 * tol * tol;
+  if (!(e1 > 0.0)) return g;  // s huge (or +inf): everything underflows to 0
+  const double sips = 1.0 / std::sqrt(ps), ips = sips * sips;
+  const double s1a = si.sa, c1a = si.ca, s1b = sj.sa, c1b = sj.ca;
   double sa = s1a, ca = c1a, sb = s1b, cb = c1b;
   double em = 1.0;
   double k = 0.0, ks = 0.0, ka = 0.0, kb = 0.0;
-  for (int m = 1; m < 2000; ++m) {
-    em *= e1;
-    double K0, K1;
-    const double im = (m < detail::kInvTab) ? detail::kInv.inv[m] : 1.0 / m;
-    const double t = ips * im;  // 1/x
-    if (t <= 1.0) {
-      double g0, g1;
-      detail::k01_scaled_large(t, g0, g1);
-      const double f = em * sips * std::sqrt(im);
-      K0 = g0 * f;
-      K1 = g1 * f;
-    } else {
-      detail::k01_small(ps * m, K0, K1);
+  if (s >= detail::kFixedMinS) {
+    const int M = cp.fb_terms(s);
+    const int D = cp.deg;
+    for (int m = 1; m <= M; ++m) {
+      em *= e1;
+      const bool tab = m < detail::kInvTab;
+      const double im = tab ? detail::kInv.inv[m] : 1.0 / m;
+      const detail::v2d gk = detail::k01_scaled_deg(ips * im, D);
+      const double f = em * sips * (tab ? detail::kInvSqrt.v[m] : std::sqrt(im));
+      const double dm = static_cast<double>(m);
+      const double sab = sa * sb, K0 = detail::lane0(gk) * f, mK0 = dm * K0;
+      k += sab * K0;
+      ks -= dm * sab * (detail::lane1(gk) * f);
+      ka += mK0 * ca * sb;
+      kb += mK0 * sa * cb;
+      const double sa2 = sa * c1a + ca * s1a, ca2 = ca * c1a - sa * s1a;
+      const double sb2 = sb * c1b + cb * s1b, cb2 = cb * c1b - sb * s1b;
+      sa = sa2; ca = ca2; sb = sb2; cb = cb2;
     }
-    const double dm = static_cast<double>(m);
-    k += sa * sb * K0;
-    ks -= dm * sa * sb * K1;
-    ka += dm * ca * sb * K0;
-    kb += dm * sa * cb * K0;
-    // remainder bound (common factor 4 pi dropped on both sides)
-    const double rr = (dm + 2.0) / (dm + 1.0);
-    const double q = e1 * rr * rr;  // ratio bound of successive remainder terms
-    if (q < 0.95) {
-      const double base = 1.4142135623730951 * K1 * (dm + 1.0) * e1 / (1.0 - q);
-      const double Ri = base * std::fmin(1.0, (dm + 1.0) * bh);
-      const double Rj = base * std::fmin(1.0, (dm + 1.0) * ah);
-      const double gi2 = ks * ks + ka * ka, gj2 = ks * ks + kb * kb;
-      if (Ri * Ri <= thr2 * gi2 && Rj * Rj <= thr2 * gj2) break;
+  } else {
+    const double q = e1 * 2.25;  // >= ratio bound ((m+2)/(m+1))^2 e1 of the remainder terms
+    const double geo = q < 0.9 ? 1.4142135623730951 * e1 / (1.0 - q) : 1e300;
+    const double ah = si.a < 0.5 ? si.a : 1.0 - si.a, bh = sj.a < 0.5 ? sj.a : 1.0 - sj.a;
+    const double thr2 = 0.25 * cp.tol * cp.tol;
+    for (int m = 1; m < 4000; ++m) {
+      em *= e1;
+      double K0, K1;
+      const double x = ps * m;
+      if (x > 1.0) {
+        double g0, g1;
+        detail::k01_scaled_large(1.0 / x, g0, g1);
+        const double f = em / std::sqrt(x);
+        K0 = g0 * f;
+        K1 = g1 * f;
+      } else {
+        detail::k01_small(x, K0, K1);
+      }
+      const double dm = static_cast<double>(m);
+      const double sab = sa * sb;
+      k += sab * K0;
+      ks -= dm * sab * K1;
+      ka += dm * K0 * ca * sb;
+      kb += dm * K0 * sa * cb;
+      const double base = geo * K1 * (dm + 1.0);
+      const double wb = (dm + 1.0) * kPi * bh, wa = (dm + 1.0) * kPi * ah;
+      const double Ri = base * (wb < 1.0 ? wb : 1.0), Rj = base * (wa < 1.0 ? wa : 1.0);
+      const double ks2 = ks * ks;
+      if (Ri * Ri <= thr2 * (ks2 + ka * ka) && Rj * Rj <= thr2 * (ks2 + kb * kb)) break;
+      const double sa2 = sa * c1a + ca * s1a, ca2 = ca * c1a - sa * s1a;
+      const double sb2 = sb * c1b + cb * s1b, cb2 = cb * c1b - sb * s1b;
+      sa = sa2; ca = ca2; sb = sb2; cb = cb2;
     }
-    // rotate to m+1
-    const double sa2 = sa * c1a + ca * s1a, ca2 = ca * c1a - sa * s1a;
-    const double sb2 = sb * c1b + cb * s1b, cb2 = cb * c1b - sb * s1b;
-    sa = sa2; ca = ca2; sb = sb2; cb = cb2;
   }
   g.k = 4.0 * k;
   g.dk_ds = 4.0 * kPi * ks;
@@ -532,20 +883,43 @@ inline KernelGrad fourier_bessel_kernel(double s, double a, double b, double tol
   g.dk_db = 4.0 * kPi * kb;
   return g;
 }
-
-inline constexpr double kDefaultSwitch = 0.75;  // s = r/L where near-field -> Fourier-Bessel
-
-struct ConvergedParams {
-  double tol = 1e-6;                 // relative force error target (1e-13 .. 1e-1)
-  double s_switch = kDefaultSwitch;  // switch radius / L, clamped to [0.35, 1.5]
-};
+namespace detail {
+// Cached ConvergedParams for the convenience overloads taking a bare tol.
+inline const ConvergedParams& cached_params(double tol, double s_switch) {
+  thread_local ConvergedParams cp(tol, s_switch);
+  thread_local double last_tol = tol, last_sw = s_switch;
+  if (!(tol == last_tol && s_switch == last_sw)) {
+    cp = ConvergedParams(tol, s_switch);
+    last_tol = tol;
+    last_sw = s_switch;
+  }
+  return cp;
+}
+}  // namespace detail
+// Near-field image series with the speculative order of cp (see detail::near_image_core).
+// Valid for 0 <= s <= ~2 (the multipole tail converges for rho < 2N+2); with the bare
+// charge included, s > 2 is passed to the Fourier-Bessel series instead.
+inline KernelGrad near_image_kernel(double s, double a, double b, bool include_direct, const ConvergedParams& cp) {
+  if (include_direct && s > 2.0) return fourier_bessel_kernel(s, make_site_dimless(a), make_site_dimless(b), cp);
+  return detail::near_image_core(s, a, b, include_direct, cp.tol, cp.near_order(s));
+}
+inline KernelGrad near_image_kernel(double s, double a, double b, bool include_direct, double tol) {
+  return near_image_kernel(s, a, b, include_direct, detail::cached_params(tol, kDefaultSwitch));
+}
+inline KernelGrad fourier_bessel_kernel(double s, double a, double b, double tol) {
+  return fourier_bessel_kernel(s, make_site_dimless(a), make_site_dimless(b),
+                               detail::cached_params(tol, kDefaultSwitch));
+}
 
 // Converged pair kernel (dimensionless), relative force error <= tol.
+inline KernelGrad converged_kernel(double s, const PlateSite& si, const PlateSite& sj, const ConvergedParams& cp) {
+  if (s < cp.s_switch) return detail::near_image_core(s, si.a, sj.a, true, cp.tol, cp.near_order(s));
+  return fourier_bessel_kernel(s, si, sj, cp);
+}
 inline KernelGrad converged_kernel(double s, double a, double b, double tol, double s_switch = kDefaultSwitch) {
-  tol = std::fmin(std::fmax(tol, 1e-13), 0.1);
-  s_switch = std::fmin(std::fmax(s_switch, 0.35), 1.5);
-  if (s < s_switch) return near_image_kernel(s, a, b, true, tol);
-  return fourier_bessel_kernel(s, a, b, tol);
+  const ConvergedParams& cp = detail::cached_params(tol, s_switch);
+  if (s < cp.s_switch) return detail::near_image_core(s, a, b, true, cp.tol, cp.near_order(s));
+  return fourier_bessel_kernel(s, make_site_dimless(a), make_site_dimless(b), cp);
 }
 
 // Bound of |grad k| (dimensionless) for every a, b at in-plane distance s >= 0.3:
@@ -590,15 +964,17 @@ namespace detail {
 struct PairGeom {
   double s, a, b, ex, ez;
 };
-inline PairGeom pair_geom(const PlateSetup& ps, double dx, double dz, double yi, double yj) {
+// a, b already clamped.
+inline PairGeom pair_geom_sites(const PlateSetup& ps, double dx, double dz, double a, double b) {
   PairGeom g;
-  g.a = ps.clamp_a(yi);
-  g.b = ps.clamp_a(yj);
+  g.a = a;
+  g.b = b;
   const double r = std::sqrt(dx * dx + dz * dz);
   g.ex = g.ez = 0.0;
-  if (r > 0.0 && std::isfinite(r)) {
-    g.ex = dx / r;
-    g.ez = dz / r;
+  if (r > 0.0 && r < std::numeric_limits<double>::infinity()) {
+    const double ir = 1.0 / r;
+    g.ex = dx * ir;
+    g.ez = dz * ir;
   }
   double s = r * ps.invL;
   if (std::isnan(s)) s = std::numeric_limits<double>::infinity();
@@ -606,6 +982,9 @@ inline PairGeom pair_geom(const PlateSetup& ps, double dx, double dz, double yi,
   if (s * s + dy * dy < ps.s_min * ps.s_min) s = std::sqrt(ps.s_min * ps.s_min - dy * dy);
   g.s = s;
   return g;
+}
+inline PairGeom pair_geom(const PlateSetup& ps, double dx, double dz, double yi, double yj) {
+  return pair_geom_sites(ps, dx, dz, ps.clamp_a(yi), ps.clamp_a(yj));
 }
 inline PairForce assemble(const PlateSetup& ps, double qi, double qj, const PairGeom& pg, const KernelGrad& kg) {
   PairForce out;
@@ -630,6 +1009,12 @@ inline PairForce pair_paper(const PlateSetup& ps, const PaperParams& pp, double 
   const detail::PairGeom g = detail::pair_geom(ps, dx, dz, yi, yj);
   return detail::assemble(ps, qi, qj, g, paper_kernel(g.s, g.a, g.b, false, pp.N_im, pp.z_ff_over_L, pp.z_c_over_L));
 }
+// Same with precomputed sites (uses the cached sin/cos in the far-field form).
+inline PairForce pair_paper(const PlateSetup& ps, const PaperParams& pp, double qi, double qj, double dx, double dz,
+                            const PlateSite& si, const PlateSite& sj) {
+  const detail::PairGeom g = detail::pair_geom_sites(ps, dx, dz, si.a, sj.a);
+  return detail::assemble(ps, qi, qj, g, paper_kernel(g.s, si, sj, false, pp.N_im, pp.z_ff_over_L, pp.z_c_over_L));
+}
 // Paper method, self term (images of the charge itself).
 inline SelfForce self_paper(const PlateSetup& ps, const PaperParams& pp, double q, double y) {
   const double a = ps.clamp_a(y);
@@ -643,7 +1028,17 @@ inline SelfForce self_paper(const PlateSetup& ps, const PaperParams& pp, double 
 inline PairForce pair_converged(const PlateSetup& ps, const ConvergedParams& cp, double qi, double qj, double dx,
                                 double dz, double yi, double yj) {
   const detail::PairGeom g = detail::pair_geom(ps, dx, dz, yi, yj);
-  return detail::assemble(ps, qi, qj, g, converged_kernel(g.s, g.a, g.b, cp.tol, cp.s_switch));
+  // sin/cos are only needed by the Fourier-Bessel branch
+  const KernelGrad kg = (g.s < cp.s_switch)
+                            ? detail::near_image_core(g.s, g.a, g.b, true, cp.tol, cp.near_order(g.s))
+                            : fourier_bessel_kernel(g.s, make_site_dimless(g.a), make_site_dimless(g.b), cp);
+  return detail::assemble(ps, qi, qj, g, kg);
+}
+// Same with precomputed sites (make_site once per particle): saves two sincos per pair.
+inline PairForce pair_converged(const PlateSetup& ps, const ConvergedParams& cp, double qi, double qj, double dx,
+                                double dz, const PlateSite& si, const PlateSite& sj) {
+  const detail::PairGeom g = detail::pair_geom_sites(ps, dx, dz, si.a, sj.a);
+  return detail::assemble(ps, qi, qj, g, converged_kernel(g.s, si, sj, cp));
 }
 // Converged method, self term = exact closed form (digamma/trigamma).
 inline SelfForce self_converged(const PlateSetup& ps, double q, double y) { return self_exact(ps, q, y); }

@@ -1,0 +1,167 @@
+#include "fix_electro_plates.h"
+
+#include <cmath>
+#include <cstring>
+
+#include "atom.h"
+#include "comm.h"
+#include "error.h"
+
+#include "tribo_util.h"
+
+using namespace LAMMPS_NS;
+using tribo::fail;
+using tribo::fmt;
+namespace el = tribo::electro;
+
+FixElectroPlates::FixElectroPlates(LAMMPS *lmp, int narg, char **arg)
+    : FixElectroBase(lmp, narg, arg),
+      axis_(-1), p1_(0), p2_(2), lo_(0.0), hi_(0.0), method_(CONVERGED), tol_(1e-6),
+      cut_mode_(CUT_AUTO), cut_value_(0.0), rc_(0.0) {
+  bool have_lo = false, have_hi = false, have_method = false;
+  int iarg = 3;
+  while (iarg < narg) {
+    int used = parse_common(narg, arg, iarg);
+    if (used) {
+      iarg += used;
+      continue;
+    }
+    const char *kw = arg[iarg];
+    tribo::need_args(error, cmd_, kw, iarg, 1, narg);
+    const char *val = arg[iarg + 1];
+    if (!strcmp(kw, "axis")) {
+      if (!strcmp(val, "x")) axis_ = 0;
+      else if (!strcmp(val, "y")) axis_ = 1;
+      else if (!strcmp(val, "z")) axis_ = 2;
+      else fail(error, cmd_, fmt("keyword 'axis' expects x, y or z, got '%s'", val));
+    } else if (!strcmp(kw, "lo")) {
+      lo_ = tribo::parse_double(error, cmd_, kw, val);
+      have_lo = true;
+    } else if (!strcmp(kw, "hi")) {
+      hi_ = tribo::parse_double(error, cmd_, kw, val);
+      have_hi = true;
+    } else if (!strcmp(kw, "method")) {
+      if (!strcmp(val, "paper")) method_ = PAPER;
+      else if (!strcmp(val, "converged")) method_ = CONVERGED;
+      else fail(error, cmd_, fmt("keyword 'method' expects 'paper' or 'converged', got '%s'", val));
+      have_method = true;
+    } else if (!strcmp(kw, "nim")) {
+      long n = tribo::parse_long(error, cmd_, kw, val);
+      if (n < 0 || n > 1000)
+        fail(error, cmd_, fmt("keyword 'nim' expects 0..1000 image pairs, got '%s'", val));
+      paper_.N_im = (int)n;
+    } else if (!strcmp(kw, "zff") || !strcmp(kw, "zc")) {
+      double v = tribo::parse_double(error, cmd_, kw, val);
+      if (v <= 0.0)
+        fail(error, cmd_, fmt("keyword '%s' expects a positive multiple of the gap, got '%s'", kw,
+                              val));
+      (kw[1] == 'f' ? paper_.z_ff_over_L : paper_.z_c_over_L) = v;
+    } else if (!strcmp(kw, "tol")) {
+      tol_ = tribo::parse_double(error, cmd_, kw, val);
+      if (tol_ < 1e-13 || tol_ > 0.1)
+        fail(error, cmd_, fmt("keyword 'tol' expects a relative force error in [1e-13, 0.1], got "
+                              "'%s'",
+                              val));
+    } else if (!strcmp(kw, "cutoff")) {
+      if (!strcmp(val, "auto")) {
+        cut_mode_ = CUT_AUTO;
+      } else if (!strcmp(val, "gravity")) {
+        tribo::need_args(error, cmd_, "cutoff gravity", iarg, 2, narg);
+        cut_mode_ = CUT_GRAVITY;
+        cut_value_ = tribo::parse_double(error, cmd_, "cutoff gravity", arg[iarg + 2]);
+        if (cut_value_ <= 0.0)
+          fail(error, cmd_, fmt("keyword 'cutoff gravity' expects a positive fraction, got '%s'",
+                                arg[iarg + 2]));
+        ++iarg;
+      } else {
+        cut_mode_ = CUT_VALUE;
+        cut_value_ = tribo::parse_double(error, cmd_, kw, val);
+        if (cut_value_ <= 0.0)
+          fail(error, cmd_, fmt("keyword 'cutoff' expects 'auto', 'gravity F' or a positive "
+                                "distance in m, got '%s'",
+                                val));
+      }
+    } else {
+      unknown_keyword(narg, arg, iarg);
+    }
+    iarg += 2;
+  }
+  if (axis_ < 0) fail(error, cmd_, "needs keyword 'axis x|y|z' (the plates' normal)");
+  if (!have_lo || !have_hi || !(hi_ > lo_))
+    fail(error, cmd_, fmt("needs keywords 'lo Y0 hi Y1' with Y1 > Y0 (got lo %g, hi %g)", lo_, hi_));
+  if (!have_method) fail(error, cmd_, "needs keyword 'method paper|converged'");
+  p1_ = axis_ == 0 ? 1 : 0;
+  p2_ = axis_ == 2 ? 1 : 2;
+  finish_parse();
+}
+
+void FixElectroPlates::init_style() {
+  const double L = hi_ - lo_;
+  double rmin = 1e300, rall = 0.0, qmax = 0.0, qall = 0.0, mmin = 1e300, mall = 0.0;
+  for (int i = 0; i < atom->nlocal; ++i) {
+    rmin = fmin(rmin, atom->radius[i]);
+    qmax = fmax(qmax, fabs(atom->q[i]));
+    if (atom->rmass) mmin = fmin(mmin, atom->rmass[i]);
+  }
+  MPI_Allreduce(&rmin, &rall, 1, MPI_DOUBLE, MPI_MIN, world);
+  MPI_Allreduce(&qmax, &qall, 1, MPI_DOUBLE, MPI_MAX, world);
+  MPI_Allreduce(&mmin, &mall, 1, MPI_DOUBLE, MPI_MIN, world);
+  if (rall >= 1e300) rall = 0.0;
+  // a centre closer to a plate than the smallest radius is evaluated at that
+  // distance; two centres closer than two radii at that distance
+  ps_ = el::PlateSetup(L, rall, 2.0 * rall);
+  std::string how;
+  if (method_ == PAPER) {
+    rc_ = paper_.z_c_over_L * L;
+    how = fmt("method paper: N_im %d, z_ff %g L, z_c %g L", paper_.N_im, paper_.z_ff_over_L,
+              paper_.z_c_over_L);
+    if (cut_mode_ == CUT_VALUE) {
+      rc_ = fmin(rc_, cut_value_);
+      how += fmt(", cutoff %g m", cut_value_);
+    }
+  } else {
+    cp_ = el::ConvergedParams(tol_);
+    if (cut_mode_ == CUT_VALUE) {
+      rc_ = cut_value_;
+      how = fmt("method converged: tol %g, cutoff %g m (given)", tol_, rc_);
+    } else if (cut_mode_ == CUT_GRAVITY) {
+      // neglected pair force below a fraction of the lightest particle's weight
+      double fthr = cut_value_ * mall * 9.81;
+      rc_ = qall > 0.0 && mall < 1e300 ? el::cutoff_radius_force(fthr, qall * qall, L) : 0.3 * L;
+      how = fmt("method converged: tol %g, cutoff %g m = %g L (pair force below %g of the weight "
+                "of the lightest particle for the largest charge %g C)",
+                tol_, rc_, rc_ / L, cut_value_, qall);
+    } else {
+      rc_ = el::cutoff_radius(tol_, L);
+      how = fmt("method converged: tol %g, cutoff %g m = %g L (pair force beyond it below tol x "
+                "q_i q_j/(4 pi eps0 L^2))",
+                tol_, rc_, rc_ / L);
+    }
+  }
+  if (comm->me == 0) {
+    std::string m = fmt("%s: plates %c = %g and %g m (gap %g m), %s\n", cmd_.c_str(), "xyz"[axis_],
+                        lo_, hi_, L, how.c_str());
+    if (screen) fputs(m.c_str(), screen);
+    if (logfile) fputs(m.c_str(), logfile);
+  }
+}
+
+void FixElectroPlates::pair_force(int i, int j, double *f) {
+  double **x = atom->x;
+  const double d1 = x[i][p1_] - x[j][p1_], d2 = x[i][p2_] - x[j][p2_];
+  if (d1 * d1 + d2 * d2 >= rc_ * rc_) return;
+  const double yi = x[i][axis_] - lo_, yj = x[j][axis_] - lo_;
+  const double qi = atom->q[i], qj = atom->q[j];
+  el::PairForce pf = method_ == PAPER ? el::pair_paper(ps_, paper_, qi, qj, d1, d2, yi, yj)
+                                      : el::pair_converged(ps_, cp_, qi, qj, d1, d2, yi, yj);
+  f[p1_] += pf.Fi[0];
+  f[axis_] += pf.Fi[1];
+  f[p2_] += pf.Fi[2];
+}
+
+void FixElectroPlates::self_force(int i, double *f) {
+  const double y = atom->x[i][axis_] - lo_, q = atom->q[i];
+  el::SelfForce sf = method_ == PAPER ? el::self_paper(ps_, paper_, q, y)
+                                      : el::self_converged(ps_, q, y);
+  f[axis_] += sf.Fy;
+}

@@ -1,0 +1,40 @@
+/* fix electro/plates: charged particles between two grounded parallel plates
+ * (duct paper, section II.B, Eqs. 16-20): the force from every other charged
+ * particle and its images, and from the particle's own images. */
+#ifndef TRIBO_FIX_ELECTRO_PLATES_H
+#define TRIBO_FIX_ELECTRO_PLATES_H
+
+#include "fix_electro_base.h"
+#include "electro/plate_green.h"
+
+namespace LAMMPS_NS {
+
+class FixElectroPlates : public FixElectroBase {
+ public:
+  FixElectroPlates(class LAMMPS *, int, char **);
+
+ protected:
+  void init_style();
+  double cutoff() const { return rc_; }
+  int plate_axis() const { return axis_; }
+  void pair_force(int i, int j, double *f);
+  void self_force(int i, double *f);
+
+ private:
+  enum Method { PAPER, CONVERGED };
+  enum CutMode { CUT_AUTO, CUT_VALUE, CUT_GRAVITY };
+  int axis_, p1_, p2_;           // normal axis and the two in-plane axes
+  double lo_, hi_;               // plate positions along the axis, m
+  Method method_;
+  tribo::electro::PaperParams paper_;
+  double tol_;
+  CutMode cut_mode_;
+  double cut_value_;             // m (CUT_VALUE) or fraction of gravity (CUT_GRAVITY)
+  double rc_;                    // in-plane cutoff, m
+  tribo::electro::PlateSetup ps_;
+  tribo::electro::ConvergedParams cp_;
+};
+
+}  // namespace LAMMPS_NS
+
+#endif

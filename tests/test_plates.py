@@ -1,0 +1,196 @@
+"""fix electro/plates (duct paper, section II.B) against an independent
+reference (plate_ref.py: Fourier-Bessel and image series, trigamma)."""
+import math
+
+import numpy as np
+import pytest
+
+import plate_ref
+from harness import materials, rel, run
+
+L = 2e-3
+R = 30e-6
+Q = 3.05e-13          # saturation charge of the duct particles (Table III)
+SPACING = 12 * L      # independent pairs: further apart than any cutoff
+
+
+def scene(atoms, fix, steps=0, extra="", bnd="f f f", zmax=None):
+    zmax = zmax or max(a[2] for a in atoms) + 5 * L
+    s = f"""
+atom_style hybrid granular charge
+atom_modify map array
+boundary {bnd}
+newton off
+communicate single vel yes
+units si
+hard_particles yes
+region reg block {-5 * L!r} {5 * L!r} {-0.2 * L!r} {1.2 * L!r} {-5 * L!r} {zmax!r} units box
+create_box 2 reg
+neighbor 1e-5 nsq
+""" + materials([3e9, 69e9], [0.35, 0.35], e=1.0, mu=0.0) + """
+pair_style gran model hertz tangential no_history
+pair_coeff * *
+timestep 1e-8
+"""
+    for n, (x, y, z, q) in enumerate(atoms, 1):
+        s += f"create_atoms 1 single {x!r} {y!r} {z!r}\nset atom {n} diameter {2 * R!r} density 1050 charge {q!r}\n"
+    s += fix + "\n" + extra + """
+dump d all custom 1 dump.el id x y z f_el[1] f_el[2] f_el[3]
+dump_modify d format "%d %.17g %.17g %.17g %.17g %.17g %.17g"
+""" + f"run {steps}\n"
+    return s
+
+
+def forces(out):
+    d = out.dump("dump.el")
+    return np.array([d["f_el[1]"], d["f_el[2]"], d["f_el[3]"]]).T
+
+
+def random_pairs(n, rng, rmax):
+    """n independent pairs; y anywhere between the plates, some within a radius."""
+    atoms = []
+    for k in range(n):
+        z0 = k * SPACING
+        ys = rng.uniform(R, L - R, 2)
+        if k % 4 == 0:
+            ys[0] = R * rng.uniform(1.0, 1.5)              # next to the lower plate
+        if k % 4 == 1:
+            ys[1] = L - R * rng.uniform(1.0, 1.5)          # next to the upper plate
+        r = rng.uniform(2.2 * R, rmax)
+        phi = rng.uniform(0, 2 * math.pi)
+        qi, qj = Q * rng.choice([-1, 1]), Q * rng.uniform(-1, 1)
+        atoms.append((0.0, ys[0], z0, qi))
+        atoms.append((r * math.cos(phi), ys[1], z0 + r * math.sin(phi), qj))
+    return atoms
+
+
+def reference(atoms):
+    f = np.zeros((len(atoms), 3))
+    for k in range(0, len(atoms), 2):
+        (xi, yi, zi, qi), (xj, yj, zj, qj) = atoms[k], atoms[k + 1]
+        fi = plate_ref.pair_force(qi, qj, (xi - xj, zi - zj), yi, yj, L)
+        fj = plate_ref.pair_force(qj, qi, (xj - xi, zj - zi), yj, yi, L)
+        f[k] = [fi[0], fi[1] + plate_ref.self_force(qi, yi, L), fi[2]]
+        f[k + 1] = [fj[0], fj[1] + plate_ref.self_force(qj, yj, L), fj[2]]
+    return f
+
+
+@pytest.mark.parametrize("method", ["converged", "paper"])
+def test_self_image_closed_form(tmp_path, method):
+    ys = [R, 1.2 * R, 0.1 * L, 0.3 * L, 0.5 * L, 0.77 * L, L - 1.5 * R]
+    atoms = [(0.0, y, k * SPACING, Q) for k, y in enumerate(ys)]
+    out = run(scene(atoms, f"fix el all electro/plates axis y lo 0 hi {L!r} method {method}"), tmp_path)
+    assert out.returncode == 0, out.stdout[-3000:]
+    f = forces(out)
+    scale = abs(plate_ref.self_force(Q, 0.25 * L, L))
+    for k, y in enumerate(ys):
+        expect = plate_ref.self_force(Q, y, L)
+        assert f[k, 0] == 0 and f[k, 2] == 0
+        # converged: the closed form; paper: N_im images plus the integral tail
+        tol = 1e-12 if method == "converged" else 5e-3
+        assert abs(f[k, 1] - expect) <= tol * max(abs(expect), scale), (y, f[k, 1], expect)
+    assert f[0, 1] < 0 and f[-1, 1] > 0          # pulled to the nearer plate
+
+
+@pytest.mark.parametrize("tol", [1e-4, 1e-6, 1e-9])
+def test_converged_method_meets_its_tolerance(tmp_path, tol):
+    rng = np.random.default_rng(11)
+    atoms = random_pairs(24, rng, rmax=4 * L)
+    out = run(scene(atoms, f"fix el all electro/plates axis y lo 0 hi {L!r} method converged tol {tol}"),
+              tmp_path)
+    assert out.returncode == 0, out.stdout[-3000:]
+    f, ref = forces(out), reference(atoms)
+    err = np.linalg.norm(f - ref, axis=1) / np.linalg.norm(ref, axis=1)
+    assert err.max() <= tol, (err.max(), int(err.argmax()))
+    # in-plane components of a pair are equal and opposite (normal ones need not be)
+    for k in range(0, len(atoms), 2):
+        for c in (0, 2):
+            assert abs(f[k, c] + f[k + 1, c]) <= 1e-12 * abs(f[k, c]) + 1e-30
+
+
+def test_paper_method_within_its_far_field_accuracy(tmp_path):
+    """N_im = 2 images plus the residual up to z_ff = 1.5 L, the far-field form up
+    to z_c = 3 L: within the paper's ~10 % (measured bound in the docs)."""
+    rng = np.random.default_rng(5)
+    atoms = random_pairs(24, rng, rmax=2.9 * L)
+    out = run(scene(atoms, f"fix el all electro/plates axis y lo 0 hi {L!r} method paper nim 2 zff 1.5 zc 3"),
+              tmp_path)
+    assert out.returncode == 0, out.stdout[-3000:]
+    f, ref = forces(out), reference(atoms)
+    err = np.linalg.norm(f - ref, axis=1) / np.linalg.norm(ref, axis=1)
+    assert err.max() < 0.1, err.max()
+    near = [k for k in range(len(atoms)) if math.hypot(atoms[k - k % 2][0] - atoms[k - k % 2 + 1][0],
+                                                      atoms[k - k % 2][2] - atoms[k - k % 2 + 1][2]) < 1.5 * L]
+    assert err[near].max() < 0.05, err[near].max()   # measured 2.2 % (N_im = 2 + residual)
+
+
+def test_cutoff_is_chosen_and_printed(tmp_path):
+    atoms = [(0.0, 0.4 * L, 0.0, Q), (0.5 * L, 0.6 * L, 0.0, -Q)]
+    out = run(scene(atoms, f"fix el all electro/plates axis y lo 0 hi {L!r} method converged tol 1e-6"),
+              tmp_path / "tol")
+    assert "cutoff" in out.stdout and "= 4.9" in out.stdout
+    out = run(scene(atoms, f"fix el all electro/plates axis y lo 0 hi {L!r} method converged cutoff gravity 0.01"),
+              tmp_path / "g")
+    assert out.returncode == 0 and "of the weight" in out.stdout
+
+
+def test_hard_cases_finite(tmp_path):
+    """Centres on or inside a plate, overlapping particles, a dense cluster of
+    saturation charges of one sign."""
+    atoms = [(0.0, 0.0, 0.0, Q), (0.0, -0.5 * R, 5 * L, Q), (1e-12, 0.5 * L, 9 * L, Q),
+             (0.0, 0.5 * L, 9 * L, Q), (0.0, L + 0.3 * R, 15 * L, -Q)]
+    rng = np.random.default_rng(3)
+    for k in range(80):
+        atoms.append((*rng.uniform(-3 * R, 3 * R, 1), rng.uniform(0, L), 20 * L + rng.uniform(-3 * R, 3 * R), Q))
+    for method in ("converged", "paper"):
+        out = run(scene(atoms, f"fix el all electro/plates axis y lo 0 hi {L!r} method {method}"),
+                  tmp_path / method)
+        assert out.returncode == 0, out.stdout[-3000:]
+        f = forces(out)
+        assert np.all(np.isfinite(f))
+        # bounded by the value at contact: every pair at 2R, self at R
+        assert np.abs(f).max() < plate_ref.K * Q * Q * (85 / (2 * R) ** 2 + 1 / R ** 2)
+
+
+def test_one_and_two_ranks_same_forces(tmp_path):
+    rng = np.random.default_rng(9)
+    atoms = [(rng.uniform(-1.8 * L, 1.8 * L), rng.uniform(R, L - R), rng.uniform(0, 30 * L),
+              Q * rng.uniform(-1, 1)) for _ in range(150)]
+    fix = f"fix el all electro/plates axis y lo 0 hi {L!r} method converged tol 1e-6"
+    a = run(scene(atoms, fix, zmax=31 * L), tmp_path / "np1")
+    b = run(scene(atoms, fix, zmax=31 * L), tmp_path / "np2", nprocs=2)
+    assert a.returncode == 0 and b.returncode == 0, b.stdout[-2000:]
+    fa, fb = forces(a), forces(b)
+    assert np.abs(fa - fb).max() <= 1e-12 * np.abs(fa).max()
+
+
+def test_restart_between_evaluations(tmp_path):
+    """every 10: a restart at step 15 continues with the held forces."""
+    rng = np.random.default_rng(2)
+    atoms = [(rng.uniform(-L, L), rng.uniform(2 * R, L - 2 * R), rng.uniform(0, 10 * L), Q * rng.uniform(-1, 1))
+             for _ in range(40)]
+    fix = f"fix el all electro/plates axis y lo 0 hi {L!r} method converged every 10"
+    extra = "fix integr all nve/sphere\n"
+    full = run(scene(atoms, fix, steps=30, extra=extra), tmp_path / "full")
+    first = scene(atoms, fix, steps=15, extra=extra) + "write_restart r.15\n"
+    run(first, tmp_path / "split")
+    cont = run(f"""
+atom_modify map array
+newton off
+communicate single vel yes
+read_restart r.15
+neighbor 1e-5 nsq
+""" + materials([3e9, 69e9], [0.35, 0.35], e=1.0, mu=0.0) + f"""
+pair_style gran model hertz tangential no_history
+pair_coeff * *
+timestep 1e-8
+{fix}
+{extra}
+dump d all custom 1 dump.el id x y z f_el[1] f_el[2] f_el[3]
+dump_modify d format "%d %.17g %.17g %.17g %.17g %.17g %.17g"
+run 15
+""", tmp_path / "split")
+    assert full.returncode == 0 and cont.returncode == 0, cont.stdout[-3000:]
+    a, b = full.dump("dump.el"), cont.dump("dump.el")
+    for c in ("x", "y", "z", "f_el[1]", "f_el[2]"):
+        assert max(abs(u - v) for u, v in zip(a[c], b[c])) <= 1e-12 * max(abs(u) for u in a[c])
