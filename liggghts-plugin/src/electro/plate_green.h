@@ -325,6 +325,17 @@ inline KernelGrad paper_kernel_trig(double s, double a, double b, bool self, int
                                     double sa, double ca, double sb, double cb, bool have_trig) {
   KernelGrad g;
   if (!(s <= s_c)) return g;  // also catches NaN
+  // The README's truncation n = -N..N of the A+ images (distances v + 2n) is
+  // balanced about the nearest images only for v = a + b <= 1; near the upper
+  // plate it would keep one far image too many on one side (errors of 200 %).
+  // K is symmetric under y -> L - y of both particles, so there the mirror
+  // configuration is evaluated: both plates are treated alike.
+  if (a + b > 1.0) {
+    KernelGrad m = paper_kernel_trig(s, 1.0 - a, 1.0 - b, self, N_im, s_ff, s_c, sa, -ca, sb, -cb, have_trig);
+    m.dk_da = -m.dk_da;
+    m.dk_db = -m.dk_db;
+    return m;
+  }
   if (s > s_ff) {
     if (!have_trig) {
       sa = std::sin(kPi * a);
@@ -1045,3 +1056,5 @@ inline SelfForce self_converged(const PlateSetup& ps, double q, double y) { retu
 
 }  // namespace electro
 }  // namespace tribo
+
+#undef TRIBO_PLATE_INLINE
