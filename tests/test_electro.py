@@ -125,3 +125,18 @@ def test_update_interval_holds_forces(tmp_path):
     assert out.returncode == 0, out.stdout[-3000:]
     ev = [r["el[1]"] for r in out.thermo()]
     assert ev[0] == 1 and ev[9] == 1 and ev[10] == 2 and ev[20] == 3 and ev[-1] == 3
+
+
+@pytest.mark.parametrize("nprocs", [1, 2])
+def test_periodic_images_across_the_boundary(tmp_path, nprocs):
+    """Two charges 0.2 mm apart through a periodic boundary of a 2 mm box: the
+    force is that of the nearest image, on 1 and 2 ranks."""
+    q1, q2 = 1e-12, 2e-12
+    atoms = [(-0.9e-3, 0, 0, 1e-4, q1), (0.9e-3, 1e-4, 0, 1e-4, q2)]
+    out = run(scene(atoms, "fix el all electro/coulomb cutoff 5e-4", bnd="p f f"), tmp_path, nprocs=nprocs)
+    assert out.returncode == 0, out.stdout[-3000:]
+    f = forces(out)
+    d = np.array([-0.9e-3 - (0.9e-3 - 2e-3), -1e-4, 0.0])   # from the image of 2 to 1
+    expect = K * q1 * q2 / np.linalg.norm(d) ** 2 * d / np.linalg.norm(d)
+    assert np.allclose(f[0], expect, rtol=1e-9, atol=0)
+    assert np.allclose(f[1], -expect, rtol=1e-9, atol=0)

@@ -5,6 +5,7 @@
 
 #include "atom.h"
 #include "comm.h"
+#include "domain.h"
 #include "error.h"
 #include "force.h"
 #include "memory.h"
@@ -80,17 +81,7 @@ void FixElectroBase::finish_parse() {
 
 int FixElectroBase::setmask() { return POST_FORCE | POST_RUN; }
 
-double FixElectroBase::extend_cut_ghost() { return cutoff(); }
-
-void FixElectroBase::init() {
-  init_style();
-  // ghost atoms out to the cutoff plus the skin.  With LIGGGHTS' granular
-  // optimisation (on for granular pair styles; Comm::use_gran_opt() is not
-  // public) the ghost slab is only cutghost/2 + skin/2, so ask for
-  // 2 rc + skin: that covers rc + skin either way.
-  double need = 2.0 * cutoff() + neighbor->skin;
-  if (comm->cutghostuser < need) comm->cutghostuser = need;
-}
+void FixElectroBase::init() { init_style(); }
 
 void FixElectroBase::setup(int) {
   time_ = 0.0;
@@ -131,15 +122,76 @@ void FixElectroBase::post_run() {
   }
 }
 
-/* Cells of edge >= rc over the charged atoms (in the plane of plates, if any). */
-void FixElectroBase::build_cells(const std::vector<int> &charged, double rc) {
-  double **x = atom->x;
+/* Sources of this rank: its own charged particles, then every charged particle
+ * (of any rank, including this one's periodic images) within rc of this
+ * rank's sub-domain.  Each rank sends each other rank what lies near that
+ * rank's box: O(own charged particles x ranks), no rank holds all particles. */
+void FixElectroBase::gather_sources(const std::vector<int> &own, double rc) {
+  double **x = atom->x, *q = atom->q, *radius = atom->radius;
+  const int np = comm->nprocs, me = comm->me;
+  double mybox[6] = {domain->sublo[0], domain->sublo[1], domain->sublo[2],
+                     domain->subhi[0], domain->subhi[1], domain->subhi[2]};
+  std::vector<double> boxes(6 * np);
+  MPI_Allgather(mybox, 6, MPI_DOUBLE, boxes.data(), 6, MPI_DOUBLE, world);
+  int nimg[3];
+  for (int d = 0; d < 3; ++d)
+    nimg[d] = domain->periodicity[d] ? (int)ceil(rc / domain->prd[d]) : 0;
+  std::vector<std::vector<double> > out(np);
+  for (size_t k = 0; k < own.size(); ++k) {
+    const int i = own[k];
+    for (int sx = -nimg[0]; sx <= nimg[0]; ++sx)
+      for (int sy = -nimg[1]; sy <= nimg[1]; ++sy)
+        for (int sz = -nimg[2]; sz <= nimg[2]; ++sz) {
+          const bool shifted = sx || sy || sz;
+          double p[3] = {x[i][0] + sx * domain->prd[0], x[i][1] + sy * domain->prd[1],
+                         x[i][2] + sz * domain->prd[2]};
+          for (int r = 0; r < np; ++r) {
+            if (r == me && !shifted) continue;
+            const double *b = &boxes[6 * r];
+            double d2 = 0.0;
+            for (int d = 0; d < 3; ++d) {
+              double g = p[d] < b[d] ? b[d] - p[d] : (p[d] > b[3 + d] ? p[d] - b[3 + d] : 0.0);
+              d2 += g * g;
+            }
+            if (d2 >= rc * rc) continue;
+            double rec[5] = {p[0], p[1], p[2], q[i], radius[i]};
+            out[r].insert(out[r].end(), rec, rec + 5);
+          }
+        }
+  }
+  std::vector<int> scount(np), rcount(np), sdisp(np), rdisp(np);
+  for (int r = 0; r < np; ++r) scount[r] = (int)out[r].size();
+  MPI_Alltoall(scount.data(), 1, MPI_INT, rcount.data(), 1, MPI_INT, world);
+  int stot = 0, rtot = 0;
+  for (int r = 0; r < np; ++r) {
+    sdisp[r] = stot;
+    rdisp[r] = rtot;
+    stot += scount[r];
+    rtot += rcount[r];
+  }
+  std::vector<double> sbuf(stot > 0 ? stot : 1);
+  for (int r = 0; r < np; ++r)
+    if (scount[r]) memcpy(&sbuf[sdisp[r]], out[r].data(), sizeof(double) * scount[r]);
+  src_.resize(5 * own.size() + rtot);
+  for (size_t k = 0; k < own.size(); ++k) {
+    const int i = own[k];
+    double rec[5] = {x[i][0], x[i][1], x[i][2], q[i], radius[i]};
+    memcpy(&src_[5 * k], rec, sizeof(rec));
+  }
+  nlocal_src_ = (int)own.size();
+  MPI_Alltoallv(sbuf.data(), scount.data(), sdisp.data(), MPI_DOUBLE,
+                rtot ? &src_[5 * own.size()] : NULL, rcount.data(), rdisp.data(), MPI_DOUBLE, world);
+}
+
+/* Cells of edge >= rc over the sources (in the plane of plates, if any). */
+void FixElectroBase::build_cells(double rc) {
   const int ax = plate_axis();
+  const int ns = (int)(src_.size() / 5);
   double lo[3] = {1e300, 1e300, 1e300}, hi[3] = {-1e300, -1e300, -1e300};
-  for (size_t k = 0; k < charged.size(); ++k)
+  for (int k = 0; k < ns; ++k)
     for (int d = 0; d < 3; ++d) {
-      lo[d] = fmin(lo[d], x[charged[k]][d]);
-      hi[d] = fmax(hi[d], x[charged[k]][d]);
+      lo[d] = fmin(lo[d], src_[5 * k + d]);
+      hi[d] = fmax(hi[d], src_[5 * k + d]);
     }
   long total = 1;
   for (int d = 0; d < 3; ++d) {
@@ -151,8 +203,8 @@ void FixElectroBase::build_cells(const std::vector<int> &charged, double rc) {
     cell_inv_[d] = n > 1 ? n / (ext * (1.0 + 1e-12)) : 0.0;
     total *= n;
   }
-  // never more cells than a few per charge
-  while (total > 8 * (long)charged.size() + 27) {
+  // never more cells than a few per source
+  while (total > 8 * (long)ns + 27) {
     total = 1;
     for (int d = 0; d < 3; ++d) {
       if (ncell_[d] > 1) {
@@ -164,38 +216,39 @@ void FixElectroBase::build_cells(const std::vector<int> &charged, double rc) {
     }
   }
   cell_head_.assign(total, -1);
-  cell_next_.assign(atom->nlocal + atom->nghost, -1);
-  for (size_t k = 0; k < charged.size(); ++k) {
-    int j = charged[k], c[3];
+  cell_next_.assign(ns, -1);
+  for (int k = 0; k < ns; ++k) {
+    int c[3];
     for (int d = 0; d < 3; ++d) {
-      c[d] = (int)((x[j][d] - cell_lo_[d]) * cell_inv_[d]);
+      c[d] = (int)((src_[5 * k + d] - cell_lo_[d]) * cell_inv_[d]);
       if (c[d] >= ncell_[d]) c[d] = ncell_[d] - 1;
       if (c[d] < 0) c[d] = 0;
     }
     int idx = (c[2] * ncell_[1] + c[1]) * ncell_[0] + c[0];
-    cell_next_[j] = cell_head_[idx];
-    cell_head_[idx] = j;
+    cell_next_[k] = cell_head_[idx];
+    cell_head_[idx] = k;
   }
 }
 
 void FixElectroBase::evaluate() {
-  const int nlocal = atom->nlocal, nall = nlocal + atom->nghost;
-  double **x = atom->x, *q = atom->q;
+  const int nlocal = atom->nlocal;
+  double *q = atom->q;
   int *mask = atom->mask;
-  std::vector<int> charged;
-  for (int k = 0; k < nall; ++k)
-    if (q[k] != 0.0 && (mask[k] & groupbit)) charged.push_back(k);
+  std::vector<int> own;
+  for (int i = 0; i < nlocal; ++i)
+    if (q[i] != 0.0 && (mask[i] & groupbit)) own.push_back(i);
   for (int i = 0; i < nlocal; ++i) fstore_[i][0] = fstore_[i][1] = fstore_[i][2] = 0.0;
   const double rc = cutoff();
-  build_cells(charged, rc);
+  gather_sources(own, rc);
+  build_cells(rc);
   long npairs = 0;
-  for (size_t k = 0; k < charged.size(); ++k) {
-    const int i = charged[k];
-    if (i >= nlocal) break;  // charged[] lists local atoms first
+  for (int k = 0; k < nlocal_src_; ++k) {
+    const int i = own[k];
     double *fi = fstore_[i];
+    const double *xi = &src_[5 * k];
     int c[3];
     for (int d = 0; d < 3; ++d) {
-      c[d] = (int)((x[i][d] - cell_lo_[d]) * cell_inv_[d]);
+      c[d] = (int)((xi[d] - cell_lo_[d]) * cell_inv_[d]);
       if (c[d] >= ncell_[d]) c[d] = ncell_[d] - 1;
       if (c[d] < 0) c[d] = 0;
     }
@@ -207,8 +260,9 @@ void FixElectroBase::evaluate() {
           if (cx < 0 || cx >= ncell_[0]) continue;
           for (int j = cell_head_[(cz * ncell_[1] + cy) * ncell_[0] + cx]; j >= 0;
                j = cell_next_[j]) {
-            if (j == i) continue;
-            pair_force(i, j, fi);
+            if (j == k) continue;
+            const double *s = &src_[5 * j];
+            pair_force(i, s, s[3], s[4], fi);
             ++npairs;
           }
         }

@@ -1,12 +1,15 @@
 /* FixElectroBase: what every electrostatics style shares.
  *
  * Charged particles only (an uncharged particle costs nothing): each
- * evaluation collects the charged local and ghost atoms, bins them in cells of
- * the cutoff, and asks the derived style for the force on each charged local
- * atom from every charged atom (local or ghost) within the cutoff and from
- * itself (images).  Forces are recomputed every `every` steps and held in
- * between (multiple time stepping); they are added to atom->f at post_force.
- * Ghost atoms are acquired out to the cutoff plus the neighbour skin, so the
+ * evaluation gathers the sources, i.e. the charged local particles plus the
+ * charged particles of other ranks and periodic images that lie within the
+ * cutoff of this rank's sub-domain (an exchange of its own: LIGGGHTS' ghost
+ * atoms would have to reach the whole cutoff, and its neighbour bins span the
+ * ghost region, which explodes for cutoffs of several millimetres), bins them
+ * in cells of the cutoff, and asks the derived style for the force on each
+ * charged local particle from every source within the cutoff and from itself
+ * (images).  Forces are recomputed every `every` steps and held in between
+ * (multiple time stepping); they are added to atom->f at post_force.  The
  * result does not depend on the number of ranks. */
 #ifndef TRIBO_FIX_ELECTRO_BASE_H
 #define TRIBO_FIX_ELECTRO_BASE_H
@@ -28,7 +31,6 @@ class FixElectroBase : public Fix {
   void post_force(int);
   void post_run();
   double compute_vector(int);
-  double extend_cut_ghost();
 
   void grow_arrays(int);
   void copy_arrays(int, int, int);
@@ -52,8 +54,10 @@ class FixElectroBase : public Fix {
   /* Which coordinates the cutoff and the cells use: all three (free space) or
    * the two parallel to plates (axis = the normal). */
   virtual int plate_axis() const { return -1; }
-  /* Force on local atom i from atom j (j != i, both charged), added to f. */
-  virtual void pair_force(int i, int j, double *f) = 0;
+  /* Force on local atom i from a charged source at xj (charge qj, radius
+   * rj), added to f; the source is never i itself (images of i across
+   * periodic boundaries are sources). */
+  virtual void pair_force(int i, const double *xj, double qj, double rj, double *f) = 0;
   /* Force on local atom i from its own images (and walls), added to f. */
   virtual void self_force(int, double *) {}
 
@@ -66,7 +70,12 @@ class FixElectroBase : public Fix {
 
  private:
   void evaluate();
-  void build_cells(const std::vector<int> &charged, double rc);
+  void gather_sources(const std::vector<int> &charged, double rc);
+  void build_cells(double rc);
+  // sources: x, y, z, q, radius (5 doubles each); the first nlocal_src_ are
+  // this rank's own charged particles, in the order of charged_
+  std::vector<double> src_;
+  int nlocal_src_;
   std::vector<int> cell_head_, cell_next_;
   int ncell_[3];
   double cell_lo_[3], cell_inv_[3];

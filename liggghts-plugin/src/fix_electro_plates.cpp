@@ -146,12 +146,12 @@ void FixElectroPlates::init_style() {
   }
 }
 
-void FixElectroPlates::pair_force(int i, int j, double *f) {
+void FixElectroPlates::pair_force(int i, const double *xj, double qj, double, double *f) {
   double **x = atom->x;
-  const double d1 = x[i][p1_] - x[j][p1_], d2 = x[i][p2_] - x[j][p2_];
+  const double d1 = x[i][p1_] - xj[p1_], d2 = x[i][p2_] - xj[p2_];
   if (d1 * d1 + d2 * d2 >= rc_ * rc_) return;
-  const double yi = x[i][axis_] - lo_, yj = x[j][axis_] - lo_;
-  const double qi = atom->q[i], qj = atom->q[j];
+  const double yi = x[i][axis_] - lo_, yj = xj[axis_] - lo_;
+  const double qi = atom->q[i];
   el::PairForce pf = method_ == PAPER ? el::pair_paper(ps_, paper_, qi, qj, d1, d2, yi, yj)
                                       : el::pair_converged(ps_, cp_, qi, qj, d1, d2, yi, yj);
   f[p1_] += pf.Fi[0];

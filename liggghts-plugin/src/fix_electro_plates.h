@@ -17,7 +17,7 @@ class FixElectroPlates : public FixElectroBase {
   void init_style();
   double cutoff() const { return rc_; }
   int plate_axis() const { return axis_; }
-  void pair_force(int i, int j, double *f);
+  void pair_force(int i, const double *xj, double qj, double rj, double *f);
   void self_force(int i, double *f);
 
  private:
