@@ -240,6 +240,7 @@ void FixElectroBase::evaluate() {
   for (int i = 0; i < nlocal; ++i) fstore_[i][0] = fstore_[i][1] = fstore_[i][2] = 0.0;
   const double rc = cutoff();
   gather_sources(own, rc);
+  prepare_sources();
   build_cells(rc);
   long npairs = 0;
   for (int k = 0; k < nlocal_src_; ++k) {
@@ -261,8 +262,7 @@ void FixElectroBase::evaluate() {
           for (int j = cell_head_[(cz * ncell_[1] + cy) * ncell_[0] + cx]; j >= 0;
                j = cell_next_[j]) {
             if (j == k) continue;
-            const double *s = &src_[5 * j];
-            pair_force(i, s, s[3], s[4], fi);
+            pair_force(i, k, j, fi);
             ++npairs;
           }
         }

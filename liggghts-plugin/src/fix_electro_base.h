@@ -54,10 +54,16 @@ class FixElectroBase : public Fix {
   /* Which coordinates the cutoff and the cells use: all three (free space) or
    * the two parallel to plates (axis = the normal). */
   virtual int plate_axis() const { return -1; }
-  /* Force on local atom i from a charged source at xj (charge qj, radius
-   * rj), added to f; the source is never i itself (images of i across
-   * periodic boundaries are sources). */
-  virtual void pair_force(int i, const double *xj, double qj, double rj, double *f) = 0;
+  /* Called once per evaluation after the sources are known (src(k): x, y, z,
+   * q, radius; the first nlocal_src() are this rank's particles, source k
+   * being the charged local atom own(k)). */
+  virtual void prepare_sources() {}
+  /* Force on local atom i (source ki) from source kj != ki, added to f
+   * (images of i across periodic boundaries are other sources). */
+  virtual void pair_force(int i, int ki, int kj, double *f) = 0;
+  const double *src(int k) const { return &src_[5 * k]; }
+  int nsources() const { return (int)(src_.size() / 5); }
+  int nlocal_src() const { return nlocal_src_; }
   /* Force on local atom i from its own images (and walls), added to f. */
   virtual void self_force(int, double *) {}
 

@@ -87,16 +87,17 @@ void FixElectroCoulomb::init_style() {
 /* Eq. 17: F_i = q_i q_j / (4 pi eps0 r^2) e_ji.  Inside the contact distance
  * r_i + r_j (overlapping particles) the force is evaluated at the contact
  * distance along the line of centres: finite, continuous, never NaN. */
-void FixElectroCoulomb::pair_force(int i, const double *xj, double qj, double rj, double *f) {
-  double **x = atom->x;
-  const double dx = x[i][0] - xj[0], dy = x[i][1] - xj[1], dz = x[i][2] - xj[2];
+void FixElectroCoulomb::pair_force(int i, int ki, int kj, double *f) {
+  const double *xi = src(ki), *xj = src(kj);
+  const double qj = xj[3], rj = xj[4];
+  const double dx = xi[0] - xj[0], dy = xi[1] - xj[1], dz = xi[2] - xj[2];
   const double rsq = dx * dx + dy * dy + dz * dz;
-  const double ri = atom->radius[i];
+  const double ri = xi[4];
   const double rc = rc_radii_ > 0.0 ? rc_radii_ * (ri + rj) : rc_;
   if (rsq >= rc * rc || rsq == 0.0) return;
   const double r = sqrt(rsq);
   const double reff = fmax(r, ri + rj);
-  const double s = kCoul * atom->q[i] * qj / (reff * reff * r);
+  const double s = kCoul * xi[3] * qj / (reff * reff * r);
   f[0] += s * dx;
   f[1] += s * dy;
   f[2] += s * dz;

@@ -18,7 +18,7 @@ class FixElectroCoulomb : public FixElectroBase {
  protected:
   void init_style();
   double cutoff() const { return rc_; }
-  void pair_force(int i, const double *xj, double qj, double rj, double *f);
+  void pair_force(int i, int ki, int kj, double *f);
   void self_force(int i, double *f);
 
  private:

@@ -146,14 +146,21 @@ void FixElectroPlates::init_style() {
   }
 }
 
-void FixElectroPlates::pair_force(int i, const double *xj, double qj, double, double *f) {
-  double **x = atom->x;
-  const double d1 = x[i][p1_] - xj[p1_], d2 = x[i][p2_] - xj[p2_];
+/* sin/cos of each source's height once per evaluation, not once per pair */
+void FixElectroPlates::prepare_sources() {
+  const int n = nsources();
+  sites_.resize(n);
+  for (int k = 0; k < n; ++k) sites_[k] = el::make_site(ps_, src(k)[axis_] - lo_);
+}
+
+void FixElectroPlates::pair_force(int, int ki, int kj, double *f) {
+  const double *xi = src(ki), *xj = src(kj);
+  const double d1 = xi[p1_] - xj[p1_], d2 = xi[p2_] - xj[p2_];
   if (d1 * d1 + d2 * d2 >= rc_ * rc_) return;
-  const double yi = x[i][axis_] - lo_, yj = xj[axis_] - lo_;
-  const double qi = atom->q[i];
-  el::PairForce pf = method_ == PAPER ? el::pair_paper(ps_, paper_, qi, qj, d1, d2, yi, yj)
-                                      : el::pair_converged(ps_, cp_, qi, qj, d1, d2, yi, yj);
+  const double qi = xi[3], qj = xj[3];
+  el::PairForce pf = method_ == PAPER
+                         ? el::pair_paper(ps_, paper_, qi, qj, d1, d2, sites_[ki], sites_[kj])
+                         : el::pair_converged(ps_, cp_, qi, qj, d1, d2, sites_[ki], sites_[kj]);
   f[p1_] += pf.Fi[0];
   f[axis_] += pf.Fi[1];
   f[p2_] += pf.Fi[2];

@@ -4,6 +4,8 @@
 #ifndef TRIBO_FIX_ELECTRO_PLATES_H
 #define TRIBO_FIX_ELECTRO_PLATES_H
 
+#include <vector>
+
 #include "fix_electro_base.h"
 #include "electro/plate_green.h"
 
@@ -17,7 +19,8 @@ class FixElectroPlates : public FixElectroBase {
   void init_style();
   double cutoff() const { return rc_; }
   int plate_axis() const { return axis_; }
-  void pair_force(int i, const double *xj, double qj, double rj, double *f);
+  void prepare_sources();
+  void pair_force(int i, int ki, int kj, double *f);
   void self_force(int i, double *f);
 
  private:
@@ -33,6 +36,7 @@ class FixElectroPlates : public FixElectroBase {
   double rc_;                    // in-plane cutoff, m
   tribo::electro::PlateSetup ps_;
   tribo::electro::ConvergedParams cp_;
+  std::vector<tribo::electro::PlateSite> sites_;  // per source: clamped height, sin, cos
 };
 
 }  // namespace LAMMPS_NS

@@ -1,0 +1,230 @@
+#!/usr/bin/env python3
+"""What electrostatic accuracy costs in time, in the real driver.
+
+A duct-like configuration (gap L = 2 mm between the plates y = 0 and y = L,
+width 2 mm, length 80 mm, 60 um particles with charges up to q_sat) is
+evaluated by fix electro/plates with every method and knob; the forces are
+compared with the converged method at tol 1e-12 and a 10 L cutoff (itself
+checked against an independent reference in tests/test_plates.py), and the
+time per evaluation is the fix's own timer.  The update interval is measured
+on a moving configuration (axial 10 m/s, transverse 1 m/s, dt 1e-7 s).  Then the
+free-space pairwise Coulomb force of fix electro/coulomb is compared with the
+peer LAMMPS (Debian `lammps`, pair_style coul/cut, units si) on the same
+particles.
+
+  bench/electro_accuracy.py [--n 5000] [--out docs]   -> electro-accuracy.{csv,png}
+"""
+import argparse
+import csv
+import math
+import re
+import subprocess
+import tempfile
+from pathlib import Path
+
+import numpy as np
+
+ROOT = Path(__file__).resolve().parent.parent
+DRIVER = ROOT / "build" / "bin" / "liggghts-tribo"
+L, W, LEN, R, QSAT = 2e-3, 2e-3, 80e-3, 30e-6, 3.05e-13
+
+
+def configuration(n, seed=1):
+    """n non-overlapping particles (gap >= R/2) at random in the duct."""
+    rng = np.random.default_rng(seed)
+    pts, grid, h = [], {}, 2.5 * R
+    while len(pts) < n:
+        p = rng.uniform([-W / 2 + R, R, 0.0], [W / 2 - R, L - R, LEN])
+        c = tuple((p // h).astype(int))
+        near = [q for dx in (-1, 0, 1) for dy in (-1, 0, 1) for dz in (-1, 0, 1)
+                for q in grid.get((c[0] + dx, c[1] + dy, c[2] + dz), [])]
+        if any(np.sum((pts[q] - p) ** 2) < (2.5 * R) ** 2 for q in near):
+            continue
+        grid.setdefault(c, []).append(len(pts))
+        pts.append(p)
+    x = np.array(pts)
+    q = QSAT * rng.uniform(0.2, 1.0, n) * rng.choice([-1, 1], n, p=[0.2, 0.8])
+    return x, q
+
+
+def head(x, q, vel=False):
+    lines = [f"""atom_style hybrid granular charge
+atom_modify map array
+boundary f f f
+newton off
+communicate single vel yes
+units si
+hard_particles yes
+region reg block {-W / 2} {W / 2} {-0.1 * L} {1.1 * L} {-0.01 * LEN} {1.01 * LEN} units box
+create_box 2 reg
+neighbor 2e-5 bin
+neigh_modify delay 0
+fix m1 all property/global youngsModulus peratomtype 3e9 69e9
+fix m2 all property/global poissonsRatio peratomtype 0.35 0.35
+fix m3 all property/global coefficientRestitution peratomtypepair 2 0.97 0.97 0.97 0.97
+fix m4 all property/global coefficientFriction peratomtypepair 2 0.46 0.46 0.46 0.46
+pair_style gran model hertz tangential history
+pair_coeff * *
+timestep 1e-7
+"""]
+    for p in x:
+        lines.append(f"create_atoms 1 single {p[0]!r} {p[1]!r} {p[2]!r}")
+    lines.append(f"set group all diameter {2 * R} density 1050")
+    # charges: one set per distinct value would be O(N^2); group by value instead
+    for k, qk in enumerate(q, 1):
+        lines.append(f"set atom {k} charge {qk!r}")
+    if vel:
+        lines.append("variable vx atom 1.0*sin(12.9898*id)\nvariable vy atom 1.0*sin(78.233*id)\n"
+                     "variable vz atom 10.0+1.0*sin(37.719*id)\nvelocity all set v_vx v_vy v_vz")
+    return "\n".join(lines) + "\n"
+
+
+def run_fix(work, base, fix, steps, tag, dump_every=None):
+    script = base + fix + "\n"
+    if dump_every:
+        script += (f"dump d all custom {dump_every} f_{tag}.txt id f_el[1] f_el[2] f_el[3]\n"
+                   'dump_modify d format "%d %.17g %.17g %.17g"\n')
+    if steps:
+        script += "fix integr all nve/sphere\n"
+    script += f"run {steps}\n"
+    (work / f"in.{tag}").write_text(script)
+    out = subprocess.run([str(DRIVER), "-in", f"in.{tag}", "-log", "none", "-echo", "none"], cwd=work,
+                         stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, errors="replace",
+                         timeout=3600).stdout
+    if "ERROR" in out:
+        raise RuntimeError(out[-3000:])
+    m = re.search(r"electro/\w+: (\S+) s in (\d+) evaluations", out)
+    t = float(m.group(1)) / max(1, int(m.group(2))) if m and int(m.group(2)) > 0 else float("nan")
+    rc = re.search(r"cutoff (\S+) m\n", out)
+    return t, float(rc.group(1)) if rc else float("nan")
+
+
+def read_forces(path):
+    """{step: array (N, 3)} sorted by id."""
+    snaps, lines = {}, path.read_text().splitlines()
+    k = 0
+    while k < len(lines):
+        if lines[k].startswith("ITEM: TIMESTEP"):
+            step = int(lines[k + 1]); n = int(lines[k + 3])
+            rows = np.array([[float(v) for v in l.split()] for l in lines[k + 9:k + 9 + n]])
+            rows = rows[np.argsort(rows[:, 0])]
+            snaps[step] = rows[:, 1:]
+            k += 9 + n
+        else:
+            k += 1
+    return snaps
+
+
+def errors(f, ref):
+    e = np.linalg.norm(f - ref, axis=1) / np.linalg.norm(ref, axis=1).mean()
+    return float(np.sqrt(np.mean(e ** 2))), float(e.max())
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawTextHelpFormatter)
+    ap.add_argument("--n", type=int, default=5000)
+    ap.add_argument("--out", default=str(ROOT / "docs"))
+    ap.add_argument("--timing-steps", type=int, default=20)
+    a = ap.parse_args()
+    out = Path(a.out)
+    x, q = configuration(a.n)
+    rows = []
+    with tempfile.TemporaryDirectory() as tmp:
+        work = Path(tmp)
+        base = head(x, q)
+        plates = f"fix el all electro/plates axis y lo 0 hi {L}"
+        run_fix(work, base, f"{plates} method converged tol 1e-12 cutoff {10 * L}", 0, "ref", 1)
+        ref = read_forces(work / "f_ref.txt")[0]
+        cases = [("paper", f"N_im={n}", f"method paper nim {n}") for n in (1, 2, 4, 8)]
+        cases += [("paper", f"z_c={zc}L", f"method paper nim 2 zc {zc}") for zc in (2, 3, 4)]
+        cases += [("converged", f"tol={t:g}", f"method converged tol {t:g}") for t in (1e-3, 1e-4, 1e-6, 1e-8)]
+        cases += [("converged", f"tol=1e-6 cutoff={c}L", f"method converged tol 1e-6 cutoff {c * L}")
+                  for c in (2, 3, 4)]
+        for method, knob, args in cases:
+            tag = re.sub(r"[^A-Za-z0-9]", "_", knob)
+            run_fix(work, base, f"{plates} {args}", 0, tag, 1)
+            f = read_forces(work / f"f_{tag}.txt")[0]
+            t, rc = run_fix(work, base, f"{plates} {args}", a.timing_steps, tag + "_t")
+            rms, mx = errors(f, ref)
+            rows.append((method, knob, rc / L, rms, mx, t * 1e3))
+            print(f"{method:9s} {knob:22s} cutoff {rc / L:5.2f} L  rms {rms:9.3e}  max {mx:9.3e}  "
+                  f"{t * 1e3:8.3f} ms/evaluation", flush=True)
+        # update interval: along one moving trajectory (axial 10 m/s, transverse
+        # 1 m/s), the force held since the last evaluation against the fresh one
+        mov = head(x, q, vel=True)
+        nsteps = 100
+        run_fix(work, mov, f"{plates} method converged tol 1e-6", nsteps, "mv1", 1)
+        f1 = read_forces(work / "f_mv1.txt")
+        t1, _ = run_fix(work, mov, f"{plates} method converged tol 1e-6", a.timing_steps, "mv1t")
+        for every in (1, 5, 20, 100):
+            errs = [errors(f1[s - s % every], f1[s]) for s in sorted(f1) if s > 0]
+            rms = float(np.sqrt(np.mean([e[0] ** 2 for e in errs])))
+            mx = max(e[1] for e in errs)
+            per_step = t1 * 1e3 / every
+            rows.append(("converged", f"every={every}", float("nan"), rms, mx, per_step))
+            print(f"converged every {every:3d} (tol 1e-6, moving): rms {rms:9.3e} max {mx:9.3e} "
+                  f"{per_step:8.3f} ms/step", flush=True)
+        # the peer: free-space Coulomb against LAMMPS coul/cut
+        rc = 3 * L
+        t_ours, _ = run_fix(work, base, f"fix el all electro/coulomb cutoff {rc}", a.timing_steps, "coul_t")
+        run_fix(work, base, f"fix el all electro/coulomb cutoff {rc}", 0, "coul", 1)
+        ours = read_forces(work / "f_coul.txt")[0]
+        lmp = ["units si", "atom_style charge", "boundary f f f", "atom_modify map array",
+               f"region reg block {-W / 2} {W / 2} {-0.1 * L} {1.1 * L} {-0.01 * LEN} {1.01 * LEN} units box",
+               "create_box 1 reg", "mass 1 1.0e-9", f"pair_style coul/cut {rc}", "pair_coeff * *",
+               "neighbor 1e-5 bin", "neigh_modify one 20000 page 200000"]
+        for k, p in enumerate(x, 1):
+            lmp.append(f"create_atoms 1 single {p[0]!r} {p[1]!r} {p[2]!r}")
+        for k, qk in enumerate(q, 1):
+            lmp.append(f"set atom {k} charge {qk!r}")
+        lmp += ["dump d all custom 1 f_lmp.txt id fx fy fz", 'dump_modify d format line "%d %.17g %.17g %.17g"',
+                "run 0", "undump d", "fix nve all nve", f"run {a.timing_steps}"]
+        (work / "in.lmp").write_text("\n".join(lmp) + "\n")
+        lo = subprocess.run(["lmp", "-in", "in.lmp", "-log", "none", "-echo", "none"], cwd=work,
+                            stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, timeout=3600).stdout
+        pair_t = [float(v) for v in re.findall(r"^Pair\s*\|\s*\S+\s*\|\s*(\S+)", lo, re.M)]
+        neigh_t = [float(v) for v in re.findall(r"^Neigh\s*\|\s*\S+\s*\|\s*(\S+)", lo, re.M)]
+        loop = float(re.findall(r"Loop time of (\S+)", lo)[-1])
+        t_lmp = (pair_t[-1] if pair_t else loop) / a.timing_steps
+        t_lmp_all = loop / a.timing_steps
+        theirs = read_forces(work / "f_lmp.txt")[0]
+        diff = np.abs(ours - theirs).max() / np.abs(theirs).max()
+        print(f"peer: electro/coulomb vs LAMMPS coul/cut ({a.n} charges, cutoff {rc / L:g} L): "
+              f"max force difference {diff:.3e} (relative to the largest force)")
+        print(f"peer: time per step: ours {t_ours * 1e3:.3f} ms (gathering, cells and pairs, every step), "
+              f"LAMMPS pair {t_lmp * 1e3:.3f} ms, LAMMPS whole step (pair + neighbour lists + integration) "
+              f"{t_lmp_all * 1e3:.3f} ms")
+        print(f"peer: ratio ours/LAMMPS pair = {t_ours / t_lmp:.3f}, ours/LAMMPS step = {t_ours / t_lmp_all:.3f}")
+        rows.append(("peer", "coulomb vs LAMMPS", rc / L, diff, diff, t_ours * 1e3))
+    out.mkdir(parents=True, exist_ok=True)
+    with open(out / "electro-accuracy.csv", "w", newline="") as fh:
+        w = csv.writer(fh)
+        w.writerow(["method", "knob", "cutoff_over_L", "rms_rel_error", "max_rel_error", "ms_per_step"])
+        w.writerows(rows)
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    fig, ax = plt.subplots(figsize=(7, 5))
+    for method, marker in (("paper", "s"), ("converged", "o")):
+        sel = [r for r in rows if r[0] == method and not r[1].startswith("every")]
+        ax.loglog([r[5] for r in sel], [r[3] for r in sel], marker, label=f"{method} (N_im, z_c / tol, cutoff)")
+        for r in sel:
+            ax.annotate(r[1], (r[5], r[3]), fontsize=7, xytext=(3, 3), textcoords="offset points")
+    sel = [r for r in rows if r[1].startswith("every")]
+    ax.loglog([r[5] for r in sel], [r[3] for r in sel], "^", label="converged 1e-6, update interval")
+    for r in sel:
+        ax.annotate(r[1], (r[5], r[3]), fontsize=7, xytext=(3, -9), textcoords="offset points")
+    ax.set_xlabel("time per step (ms), %d charged particles" % a.n)
+    ax.set_ylabel("RMS force error / mean force")
+    ax.legend(fontsize=8)
+    ax.grid(True, which="both", alpha=0.3)
+    fig.tight_layout()
+    fig.savefig(out / "electro-accuracy.png", dpi=120)
+    conv = next(r for r in rows if r[1] == "tol=1e-06")
+    pap = next(r for r in rows if r[1] == "N_im=2")
+    print(f"converged tol 1e-6 / paper N_im 2 time per step: {conv[5] / pap[5]:.3f} "
+          f"(errors {conv[3]:.2e} vs {pap[3]:.2e})")
+
+
+if __name__ == "__main__":
+    main()
