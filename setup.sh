@@ -6,7 +6,7 @@ here=$(cd "$(dirname "$0")" && pwd)
 
 pkgs=(liggghts libliggghts-dev openmpi-bin libopenmpi-dev libhdf5-dev hdf5-tools
       python3-numpy python3-h5py python3-matplotlib python3-pytest python3-scipy
-      python3-mpmath make g++)
+      python3-mpmath make g++ libzmq5 python3-zmq)
 missing=()
 for p in "${pkgs[@]}"; do
   dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q 'install ok installed' || missing+=("$p")
@@ -25,3 +25,5 @@ fi
 
 nproc_=$(nproc 2>/dev/null || echo 2)
 make -s -C "$here/liggghts-plugin" -j"$nproc_" BUILD="$here/build"
+# the gas solver (OpenFOAM v1912 application) and what the coupler needs
+"$here/cfd-coupler/setup-coupling.sh"

@@ -67,9 +67,7 @@ int FixElectroBase::parse_common(int narg, char **arg, int iarg) {
 }
 
 void FixElectroBase::unknown_keyword(int narg, char **arg, int iarg) {
-  fail(error, cmd_,
-       fmt("unknown keyword '%s' (followed by '%s')", arg[iarg],
-           iarg + 1 < narg ? arg[iarg + 1] : ""));
+  tribo::unknown_keyword(error, cmd_, narg, arg, iarg);
 }
 
 void FixElectroBase::finish_parse() {

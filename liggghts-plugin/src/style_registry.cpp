@@ -8,6 +8,7 @@
 #include "force.h"
 #include "fix.h"
 
+#include "fix_cfd_coupling.h"
 #include "fix_electro_coulomb.h"
 #include "fix_electro_plates.h"
 #include "fix_tribo_area.h"
@@ -35,7 +36,7 @@ template struct Grant<ModifyFixMapTag, &Modify::fix_map>;
 template <typename T>
 Fix *make_fix(LAMMPS *lmp, int narg, char **arg) { return new T(lmp, narg, arg); }
 
-const char *const kFixNames[] = {"tribo/condenser", "tribo/area", "electro/coulomb", "electro/plates", 0};
+const char *const kFixNames[] = {"tribo/condenser", "tribo/area", "electro/coulomb", "electro/plates", "cfd/coupling", 0};
 
 }  // namespace
 
@@ -49,6 +50,7 @@ void register_styles(LAMMPS *lmp) {
   (*fixes)["tribo/area"] = &make_fix<FixTriboArea>;
   (*fixes)["electro/coulomb"] = &make_fix<FixElectroCoulomb>;
   (*fixes)["electro/plates"] = &make_fix<FixElectroPlates>;
+  (*fixes)["cfd/coupling"] = &make_fix<FixCfdCoupling>;
 }
 
 }  // namespace tribo

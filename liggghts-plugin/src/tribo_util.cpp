@@ -39,6 +39,12 @@ void fail_one(LAMMPS_NS::Error *err, const std::string &cmd, const std::string &
   abort();
 }
 
+void unknown_keyword(LAMMPS_NS::Error *err, const std::string &cmd, int narg, char **arg,
+                     int iarg) {
+  fail(err, cmd, fmt("unknown keyword '%s' (followed by '%s')", arg[iarg],
+                     iarg + 1 < narg ? arg[iarg + 1] : ""));
+}
+
 void need_args(LAMMPS_NS::Error *err, const std::string &cmd, const char *kw, int iarg, int n,
                int narg) {
   if (iarg + n >= narg)

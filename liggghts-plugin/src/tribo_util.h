@@ -24,6 +24,11 @@ bool parse_yesno(LAMMPS_NS::Error *err, const std::string &cmd, const std::strin
 /* Error::one (this rank only, for per-atom conditions). */
 [[noreturn]] void fail_one(LAMMPS_NS::Error *err, const std::string &cmd, const std::string &msg);
 
+/* Error for an unknown keyword arg[iarg], naming the command, the keyword and
+ * the value after it. */
+[[noreturn]] void unknown_keyword(LAMMPS_NS::Error *err, const std::string &cmd, int narg,
+                                  char **arg, int iarg);
+
 /* Throws the "missing value" error if fewer than n tokens remain after arg[iarg]. */
 void need_args(LAMMPS_NS::Error *err, const std::string &cmd, const char *kw, int iarg, int n,
                int narg);

@@ -172,3 +172,15 @@ label pRefCell = 0;
 scalar pRefValue = 0.0;
 setRefCell(p, mesh.solutionDict().subDict("PISO"), pRefCell, pRefValue);
 mesh.setFluxRequired(p.name());
+
+
+// * * * * * * * * * * * * * * * Socket coupler * * * * * * * * * * * * * * //
+
+triboGasCoupler coupler;
+if (useCoupler)
+{
+    coupler.connect
+    (
+        couplingProperties, mesh, runTime, rho.value(), nu.value(), modelType
+    );
+}

@@ -7,6 +7,8 @@
 //                              // laplacian: div(eps nu grad(U)) only
 //     readCouplingFields off;  // on: re-read voidfraction, Ksl, Us, Fexp
 //                              // from each new time directory that has them
+//     coupler          off;    // on: exchange with the tribocoupler daemon
+//                              // (triboGasCoupler.H); couplerTimeout 30;
 
 const word modelType(couplingProperties.get<word>("modelType"));
 
@@ -45,10 +47,23 @@ const bool readCouplingFields
     couplingProperties.lookupOrDefault<Switch>("readCouplingFields", false)
 );
 
+const bool useCoupler
+(
+    couplingProperties.lookupOrDefault<Switch>("coupler", false)
+);
+
+if (useCoupler && readCouplingFields)
+{
+    FatalIOErrorInFunction(couplingProperties)
+        << "coupler on and readCouplingFields on exclude each other" << nl
+        << exit(FatalIOError);
+}
+
 Info<< "Coupling: model " << modelType
     << (modelA ? " (-eps grad(p), source S)" : " (-grad(p), source S/eps)")
     << ", ddt(voidfraction) " << (ddtVoidfraction ? "on" : "off")
     << ", viscous stress "
     << (fullViscousStress ? "full" : "laplacian only")
     << (readCouplingFields ? ", coupling fields re-read from time dirs" : "")
+    << (useCoupler ? ", socket coupler" : "")
     << nl << endl;

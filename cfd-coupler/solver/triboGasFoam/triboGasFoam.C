@@ -35,6 +35,7 @@ Description
 #include "fvCFD.H"
 #include "pisoControl.H"
 #include "fixedFluxPressureFvPatchScalarField.H"
+#include "triboGasCoupler.H"
 
 // * * * * * * * * * * * * * * * * * * * * * * * * * * * * * * * * * * * * * //
 
@@ -116,6 +117,9 @@ int main(int argc, char *argv[])
 
         runTime.printExecutionTime(Info);
     }
+
+    // the coupler's exchange at the end time, then bye
+    coupler.finish(U, p, voidfraction, Ksl, Us, Fexp);
 
     Info<< "End\n" << endl;
 

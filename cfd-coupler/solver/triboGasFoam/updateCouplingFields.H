@@ -6,6 +6,12 @@
 // ddt(voidfraction) sees the change).  Everything derived from them is
 // refreshed below.
 
+if (coupler.active())
+{
+    // U and p are those at the start of the step (end of the previous one)
+    coupler.step(U, p, voidfraction, Ksl, Us, Fexp);
+}
+
 if (readCouplingFields)
 {
     readFieldIfPresent(voidfraction);

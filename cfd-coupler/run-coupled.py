@@ -1,0 +1,251 @@
+#!/usr/bin/python3
+"""run-coupled: starts the coupler, the DEM (liggghts-tribo, N ranks) and the
+CFD (triboGasFoam, M ranks; none in analytic mode), shows the coupler's
+progress, and makes sure that all parts end together: if any part exits with
+an error or dies, the others are stopped within seconds and the script exits
+non-zero.  See docs/run-coupled.md.
+
+  run-coupled.py --dir RUN --dem-input in.dem [--dem-np N] [--dem-var NAME VALUE]
+                 [--cfd-case CASE --cfd-np M] [--transport ipc|tcp] [--max-time S]
+                 -- COUPLER OPTIONS (--mode, --interval, --grid, --drag, ...)
+"""
+import argparse
+import os
+import secrets
+import shutil
+import signal
+import socket
+import subprocess
+import sys
+import threading
+import time
+from pathlib import Path
+
+HERE = Path(__file__).resolve().parent
+ROOT = HERE.parent
+PY = "/usr/bin/python3"
+DRIVER = os.environ.get("TRIBO_LIGGGHTS", str(ROOT / "build" / "bin" / "liggghts-tribo"))
+MPIRUN = ["mpirun", "--allow-run-as-root", "--oversubscribe", "--bind-to", "none"]
+
+
+def say(msg):
+    print(f"run-coupled: {msg}", flush=True)
+
+
+def foam_env():
+    out = subprocess.run(["bash", "-c", f". '{HERE}/openfoam-env.sh' >&2 && env -0"],
+                         stdout=subprocess.PIPE, stderr=subprocess.PIPE, timeout=30)
+    if out.returncode != 0:
+        raise SystemExit("run-coupled: OpenFOAM environment not ready: "
+                         + out.stderr.decode(errors="replace").strip()
+                         + f"\n  (run {HERE}/setup-openfoam.sh)")
+    env = {}
+    for item in out.stdout.split(b"\0"):
+        if b"=" in item:
+            k, v = item.split(b"=", 1)
+            env[k.decode()] = v.decode(errors="replace")
+    return env
+
+
+def free_port():
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+class Part:
+    def __init__(self, name, cmd, cwd, env, log, echo=False):
+        self.name = name
+        self.log = open(log, "w")
+        env = dict(env, PWD=str(cwd))
+        self.proc = subprocess.Popen(cmd, cwd=cwd, env=env, stdout=subprocess.PIPE,
+                                     stderr=subprocess.STDOUT, stdin=subprocess.DEVNULL,
+                                     start_new_session=True)
+        self.thread = threading.Thread(target=self.pump, args=(echo,), daemon=True)
+        self.thread.start()
+
+    def pump(self, echo):
+        for raw in self.proc.stdout:
+            line = raw.decode(errors="replace")
+            self.log.write(line)
+            self.log.flush()
+            if echo or "ERROR" in line or "FOAM FATAL" in line:
+                sys.stdout.write(f"[{self.name}] {line}" if not line.startswith("coupler:") else line)
+                sys.stdout.flush()
+
+    def stop(self):
+        if self.proc.poll() is not None:
+            return
+        for sig, wait in ((signal.SIGTERM, 3.0), (signal.SIGKILL, 2.0)):
+            try:
+                os.killpg(self.proc.pid, sig)
+            except ProcessLookupError:
+                return
+            try:
+                self.proc.wait(wait)
+                return
+            except subprocess.TimeoutExpired:
+                pass
+
+
+def prepare_case(case, np_cfd, env, logdir):
+    def run(cmd, name):
+        with open(logdir / f"{name}.log", "w") as f:
+            r = subprocess.run(cmd, cwd=case, env=env, stdout=f, stderr=subprocess.STDOUT,
+                               timeout=300)
+        if r.returncode != 0:
+            raise SystemExit(f"run-coupled: {' '.join(cmd)} failed in {case} "
+                             f"(log {logdir / (name + '.log')})")
+    if not (case / "constant" / "polyMesh" / "owner").exists():
+        run(["blockMesh"], "blockMesh")
+    if np_cfd > 1:
+        if not (case / "system" / "decomposeParDict").exists():
+            n = np_cfd
+            (case / "system" / "decomposeParDict").write_text(
+                "FoamFile { version 2.0; format ascii; class dictionary; object decomposeParDict; }\n"
+                f"numberOfSubdomains {n};\nmethod simple;\n"
+                f"coeffs {{ n ({n} 1 1); }}\n")
+        run(["decomposePar", "-force"], "decomposePar")
+
+
+def main(argv=None):
+    argv = list(sys.argv[1:] if argv is None else argv)
+    if "--" in argv:
+        i = argv.index("--")
+        argv, coupler_args = argv[:i], argv[i + 1:]
+    else:
+        coupler_args = []
+    ap = argparse.ArgumentParser(prog="run-coupled", description=__doc__.split("\n\n")[0])
+    ap.add_argument("--dir", required=True, help="run directory (logs, socket)")
+    ap.add_argument("--dem-input", required=True)
+    ap.add_argument("--dem-np", type=int, default=1)
+    ap.add_argument("--dem-var", nargs=2, action="append", default=[], metavar=("NAME", "VALUE"))
+    ap.add_argument("--cfd-case", default=None)
+    ap.add_argument("--cfd-np", type=int, default=1)
+    ap.add_argument("--transport", choices=("ipc", "tcp"), default="ipc")
+    ap.add_argument("--max-time", type=float, default=0, help="stop everything after S s (0: none)")
+    ap.add_argument("--quiet", action="store_true", help="no progress lines")
+    a = ap.parse_args(argv)
+
+    run = Path(a.dir).resolve()
+    run.mkdir(parents=True, exist_ok=True)
+    env = dict(os.environ, OMPI_MCA_rmaps_base_oversubscribe="1")
+    token = secrets.token_hex(16)
+    if a.transport == "ipc":
+        endpoint = f"ipc://{run}/coupler.sock"
+        if len(endpoint) > 100:   # sun_path limit
+            endpoint = f"ipc:///tmp/tribo-coupler-{os.getpid()}.sock"
+    else:
+        endpoint = f"tcp://127.0.0.1:{free_port()}"
+    env["TRIBO_COUPLER_ENDPOINT"] = endpoint
+    env["TRIBO_COUPLER_TOKEN"] = token
+
+    mode = "two-way"
+    if "--mode" in coupler_args:
+        mode = coupler_args[coupler_args.index("--mode") + 1]
+    ncfd = 0 if mode == "analytic" else a.cfd_np
+    if ncfd and not a.cfd_case:
+        raise SystemExit(f"run-coupled: mode {mode} needs --cfd-case")
+
+    if ncfd and "--intervals" not in coupler_args and "--interval" in coupler_args:
+        # the number of exchanges from the CFD case, for the ETA
+        import re
+        cd = (Path(a.cfd_case) / "system" / "controlDict").read_text()
+        m0 = re.search(r"\bstartTime\s+([0-9.eE+-]+)\s*;", cd)
+        m1 = re.search(r"\bendTime\s+([0-9.eE+-]+)\s*;", cd)
+        try:
+            T = float(coupler_args[coupler_args.index("--interval") + 1])
+            if m1:
+                n = (float(m1.group(1)) - (float(m0.group(1)) if m0 else 0.0)) / T
+                coupler_args += ["--intervals", str(int(round(n)))]
+        except ValueError:
+            pass
+
+    cfd_env = None
+    if ncfd:
+        cfd_env = dict(env, **{k: v for k, v in foam_env().items()
+                               if k.startswith(("WM_", "FOAM_", "TRIBO_OPENFOAM")) or k == "PATH"})
+        prepare_case(Path(a.cfd_case).resolve(), ncfd, cfd_env, run)
+
+    parts = []
+    stopping = {"why": None}
+
+    def on_signal(sig, _):
+        stopping["why"] = f"signal {sig}"
+    signal.signal(signal.SIGTERM, on_signal)
+    signal.signal(signal.SIGINT, on_signal)
+
+    t0 = time.time()
+    code = 0
+    try:
+        ccmd = [PY, str(HERE / "coupler" / "tribocoupler.py"), "--endpoint", endpoint,
+                "--dem-ranks", str(a.dem_np), "--cfd-ranks", str(ncfd),
+                "--parent-pid", str(os.getpid()), *coupler_args]
+        if a.quiet:
+            ccmd += ["--progress", "1e9"]
+        parts.append(Part("coupler", ccmd, run, env, run / "coupler.log", echo=not a.quiet))
+        # wait until the coupler listens (deadline 10 s)
+        deadline = time.time() + 10
+        while True:
+            if parts[0].proc.poll() is not None:
+                parts[0].thread.join(2)
+                raise SystemExit(f"run-coupled: the coupler exited with code {parts[0].proc.returncode} "
+                                 f"before listening (log {run / 'coupler.log'})")
+            if a.transport == "ipc" and os.path.exists(endpoint[6:]):
+                break
+            if a.transport == "tcp":
+                try:
+                    with socket.create_connection(("127.0.0.1", int(endpoint.rsplit(":", 1)[1])), 0.2):
+                        break
+                except OSError:
+                    pass
+            if time.time() > deadline:
+                raise SystemExit("run-coupled: the coupler did not start listening within 10 s")
+            time.sleep(0.05)
+        dem = [DRIVER, "-in", str(Path(a.dem_input).resolve()), "-log", "none", "-echo", "none"]
+        for n, v in a.dem_var:
+            dem += ["-var", n, v]
+        if a.dem_np > 1:
+            dem = MPIRUN + ["-np", str(a.dem_np)] + dem
+        parts.append(Part("dem", dem, run, env, run / "dem.log"))
+        if ncfd:
+            case = str(Path(a.cfd_case).resolve())
+            cfd = ["triboGasFoam", "-case", case]
+            if ncfd > 1:
+                cfd = MPIRUN + ["-np", str(ncfd)] + cfd + ["-parallel"]
+            parts.append(Part("cfd", cfd, run, cfd_env, run / "cfd.log"))
+        say(f"started coupler, {a.dem_np} DEM rank(s)"
+            + (f", {ncfd} CFD rank(s)" if ncfd else ", no CFD (analytic gas)")
+            + f" over {endpoint.split(':')[0]}; logs in {run}")
+        while True:
+            if stopping["why"]:
+                say(f"stopping all parts ({stopping['why']})")
+                code = 130
+                break
+            if a.max_time and time.time() - t0 > a.max_time:
+                say(f"stopping all parts: --max-time {a.max_time:g} s reached")
+                code = 124
+                break
+            failed = [p for p in parts if p.proc.poll() not in (None, 0)]
+            if failed:
+                p = failed[0]
+                rc = p.proc.returncode
+                how = f"was killed by signal {-rc}" if rc < 0 else f"exited with code {rc}"
+                say(f"ERROR: {p.name} {how}; stopping the others (logs in {run})")
+                code = 1
+                break
+            if all(p.proc.poll() == 0 for p in parts):
+                say(f"all parts finished in {time.time() - t0:.1f} s")
+                break
+            time.sleep(0.1)
+    finally:
+        for p in reversed(parts):
+            p.stop()
+        for p in parts:
+            p.thread.join(2)
+            p.log.close()
+    return code
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,28 @@
+#!/usr/bin/env bash
+# setup-coupling.sh - what the CFD-DEM coupling needs on Debian 12, then the
+# OpenFOAM build (cfd-coupler/setup-openfoam.sh: triboGasFoam).  Idempotent;
+# quick when everything is in place.  Called by ./setup.sh.
+#
+#   libzmq5       ZeroMQ, loaded at run time by fix cfd/coupling and by
+#                 triboGasFoam (dlopen: no headers or link flags needed)
+#   python3-zmq   pyzmq for the coupler daemon (cfd-coupler/coupler/)
+#   python3-h5py, python3-numpy  the daemon's arrays and check log
+set -euo pipefail
+here="$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)"
+pkgs=(libzmq5 python3-zmq python3-numpy python3-h5py)
+missing=()
+for p in "${pkgs[@]}"; do
+  dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q 'install ok installed' || missing+=("$p")
+done
+if [ ${#missing[@]} -gt 0 ]; then
+  echo "setup-coupling: installing ${missing[*]}"
+  SUDO=""
+  if [ "$(id -u)" != 0 ]; then
+    command -v sudo >/dev/null || { echo "setup-coupling: need root or sudo to install ${missing[*]}" >&2; exit 1; }
+    SUDO=sudo
+  fi
+  export DEBIAN_FRONTEND=noninteractive
+  $SUDO apt-get update -qq
+  $SUDO apt-get install -y -qq --no-install-recommends "${missing[@]}" >/dev/null
+fi
+exec "$here/setup-openfoam.sh" "$@"

@@ -1,0 +1,283 @@
+#include "fix_cfd_coupling.h"
+
+#include <mpi.h>
+
+#include <cmath>
+#include <cstdlib>
+#include <cstring>
+#include <vector>
+
+#include "atom.h"
+#include "comm.h"
+#include "domain.h"
+#include "error.h"
+#include "memory.h"
+#include "update.h"
+
+#include "tribo_util.h"
+// the client is shared with the triboGasFoam solver hook (one copy)
+#include "../../cfd-coupler/solver/triboGasFoam/triboCouplerClient.H"
+
+using namespace LAMMPS_NS;
+using namespace FixConst;
+using tribo::fail;
+using tribo::fmt;
+namespace tc = tribocoupler;
+
+namespace {
+const int NCOL = 11;
+enum { C_K = 0, C_U = 1, C_F = 4, C_V = 7, C_VALID = 10 };
+}  // namespace
+
+FixCfdCoupling::FixCfdCoupling(LAMMPS *lmp, int narg, char **arg)
+    : Fix(lmp, narg, arg),
+      cmd_(std::string("fix ") + arg[0] + " " + arg[2]),
+      implicit_(true),
+      timeout_(30.0),
+      client_(NULL),
+      connected_(false),
+      nsteps_(0),
+      dt_(0.0),
+      nexchange_(0),
+      last_step_(-1),
+      data_(NULL),
+      time_(0.0) {
+  if (strcmp(update->unit_style, "si") != 0)
+    fail(error, cmd_, fmt("requires 'units si', got units '%s'", update->unit_style));
+  if (!atom->radius_flag || !atom->rmass_flag)
+    fail(error, cmd_, fmt("requires granular atoms with radius and mass, got atom_style '%s'",
+                          atom->atom_style));
+  if (const char *e = getenv("TRIBO_COUPLER_ENDPOINT")) endpoint_ = e;
+  if (const char *t = getenv("TRIBO_COUPLER_TOKEN")) token_ = t;
+  for (int iarg = 3; iarg < narg;) {
+    const char *kw = arg[iarg];
+    if (!strcmp(kw, "endpoint")) {
+      tribo::need_args(error, cmd_, kw, iarg, 1, narg);
+      if (strncmp(arg[iarg + 1], "ipc://", 6) && strncmp(arg[iarg + 1], "tcp://", 6))
+        fail(error, cmd_, fmt("keyword 'endpoint' expects ipc://PATH or tcp://HOST:PORT, got '%s'",
+                              arg[iarg + 1]));
+      endpoint_ = arg[iarg + 1];
+      iarg += 2;
+    } else if (!strcmp(kw, "token")) {
+      tribo::need_args(error, cmd_, kw, iarg, 1, narg);
+      token_ = arg[iarg + 1];
+      iarg += 2;
+    } else if (!strcmp(kw, "force")) {
+      tribo::need_args(error, cmd_, kw, iarg, 1, narg);
+      if (!strcmp(arg[iarg + 1], "implicit"))
+        implicit_ = true;
+      else if (!strcmp(arg[iarg + 1], "explicit"))
+        implicit_ = false;
+      else
+        fail(error, cmd_, fmt("keyword 'force' expects 'implicit' or 'explicit', got '%s'",
+                              arg[iarg + 1]));
+      iarg += 2;
+    } else if (!strcmp(kw, "timeout")) {
+      tribo::need_args(error, cmd_, kw, iarg, 1, narg);
+      timeout_ = tribo::parse_double(error, cmd_, kw, arg[iarg + 1]);
+      if (timeout_ <= 0.0)
+        fail(error, cmd_, fmt("keyword 'timeout' expects a positive time in s, got '%s'",
+                              arg[iarg + 1]));
+      iarg += 2;
+    } else {
+      fail(error, cmd_, fmt("unknown keyword '%s' (valid: endpoint, token, force, timeout)", kw));
+    }
+  }
+  if (endpoint_.empty())
+    fail(error, cmd_, "no coupler endpoint: give 'endpoint ipc://PATH' or set TRIBO_COUPLER_ENDPOINT");
+  if (!endpoint_.compare(0, 6, "tcp://") && token_.empty())
+    fail(error, cmd_, "a tcp:// endpoint needs a token ('token T' or TRIBO_COUPLER_TOKEN)");
+
+  vector_flag = 1;
+  size_vector = 5;
+  global_freq = 1;
+  extvector = 0;
+  peratom_flag = 1;
+  size_peratom_cols = NCOL;
+  peratom_freq = 1;
+  create_attribute = 1;
+  impulse_[0] = impulse_[1] = impulse_[2] = 0.0;
+  force_last_[0] = force_last_[1] = force_last_[2] = 0.0;
+  grow_arrays(atom->nmax);
+  atom->add_callback(0);
+  for (int i = 0; i < atom->nlocal; ++i) set_arrays(i);
+}
+
+FixCfdCoupling::~FixCfdCoupling() {
+  if (client_ && connected_) {
+    std::string err;
+    std::string h = "{\"type\":\"bye\",\"exchanges\":" + tc::json_num(nexchange_) + "}";
+    client_->send(h, std::vector<tc::Frame>(), err);
+  }
+  delete client_;
+  atom->delete_callback(id, 0);
+  memory->destroy(data_);
+}
+
+int FixCfdCoupling::setmask() { return POST_FORCE; }
+
+void FixCfdCoupling::die(const std::string &msg) { tribo::fail_one(error, cmd_, msg); }
+
+void FixCfdCoupling::init() {
+  if (connected_ && std::fabs(update->dt - dt_) > 1e-12 * dt_)
+    fail(error, cmd_, fmt("the time step changed from %g s (handshake) to %g s", dt_, update->dt));
+}
+
+void FixCfdCoupling::handshake() {
+  client_ = new tc::Client();
+  std::string err;
+  if (!client_->connect(endpoint_, err)) die(err);
+  std::string h = "{\"type\":\"hello\",\"role\":\"dem\",\"protocol\":" +
+                  tc::json_num(tc::kProtocol) + ",\"units\":\"si\",\"rank\":" +
+                  tc::json_num(comm->me) + ",\"nranks\":" + tc::json_num(comm->nprocs) +
+                  ",\"dt\":" + tc::json_num(update->dt) + ",\"token\":\"" +
+                  tc::json_escape(token_) + "\"}";
+  if (!client_->send(h, std::vector<tc::Frame>(), err)) die(err);
+  std::string rh;
+  std::vector<std::string> fr;
+  // the handshake waits for every peer of the run: allow start-up time
+  if (!client_->recv(rh, fr, timeout_ + 60.0, err)) die("handshake: " + err);
+  double ns = 0;
+  if (tc::json_string(rh, "type") != "welcome" || !tc::json_number(rh, "nsteps", ns) || ns < 1)
+    die("handshake: unexpected answer of the coupler: " + rh);
+  nsteps_ = (long)ns;
+  dt_ = update->dt;
+  connected_ = true;
+  if (comm->me == 0) {
+    std::string m = cmd_ + ": coupled to " + endpoint_ + ", interval " + tc::json_num(nsteps_) +
+                    " steps, drag " + (implicit_ ? "implicit" : "explicit") + "\n";
+    if (screen) fputs(m.c_str(), screen);
+    if (logfile) fputs(m.c_str(), logfile);
+  }
+}
+
+void FixCfdCoupling::setup(int vflag) {
+  if (!connected_) handshake();
+  post_force(vflag);
+}
+
+void FixCfdCoupling::exchange() {
+  double t0 = tc::now_s();
+  int nlocal = atom->nlocal;
+  int *mask = atom->mask;
+  double **x = atom->x, **v = atom->v;
+  double *radius = atom->radius, *rmass = atom->rmass;
+  std::vector<int> idx;
+  std::vector<double> buf;
+  idx.reserve(nlocal);
+  buf.reserve(8 * (size_t)nlocal);
+  for (int i = 0; i < nlocal; ++i) {
+    if (!(mask[i] & groupbit)) continue;
+    idx.push_back(i);
+    double d = 2.0 * radius[i];
+    double rho = rmass[i] / (tribo::phys::pi / 6.0 * d * d * d);
+    double xc[3] = {x[i][0], x[i][1], x[i][2]};
+    // between re-neighbourings an atom may be outside a periodic box: wrap
+    for (int dim = 0; dim < 3; ++dim) {
+      if (!domain->periodicity[dim]) continue;
+      double lo = domain->boxlo[dim], len = domain->prd[dim];
+      xc[dim] -= len * std::floor((xc[dim] - lo) / len);
+      if (xc[dim] >= lo + len) xc[dim] -= len;
+    }
+    double row[8] = {xc[0], xc[1], xc[2], v[i][0], v[i][1], v[i][2], d, rho};
+    for (int c = 0; c < 8; ++c)
+      if (!std::isfinite(row[c]))
+        die(fmt("atom " TAGINT_FORMAT " has a non-finite position or velocity at step "
+                BIGINT_FORMAT " (unstable DEM or drag?)", atom->tag[i], update->ntimestep));
+    buf.insert(buf.end(), row, row + 8);
+  }
+  size_t n = idx.size();
+  for (int c = 0; c < 3; ++c)
+    if (!std::isfinite(impulse_[c])) die("the drag impulse of this rank is not finite");
+  std::string h = "{\"type\":\"particles\",\"exchange\":" + tc::json_num(nexchange_) +
+                  ",\"n\":" + tc::json_num(n) + ",\"step\":" + tc::json_num(update->ntimestep) +
+                  ",\"impulse\":[" + tc::json_num(impulse_[0]) + "," + tc::json_num(impulse_[1]) +
+                  "," + tc::json_num(impulse_[2]) + "]}";
+  std::vector<tc::Frame> fr(1, tc::Frame{buf.data(), buf.size() * sizeof(double)});
+  std::string err;
+  if (!client_->send(h, fr, err)) die(err);
+  std::string rh;
+  std::vector<std::string> in;
+  if (!client_->recv(rh, in, timeout_, err))
+    die(fmt("exchange %ld (step " BIGINT_FORMAT "): ", nexchange_, update->ntimestep) + err);
+  double ex = -1, nn = -1;
+  if (tc::json_string(rh, "type") != "forces" || !tc::json_number(rh, "exchange", ex) ||
+      (long)ex != nexchange_ || !tc::json_number(rh, "n", nn) || (size_t)nn != n || in.size() != 1 ||
+      in[0].size() != n * 7 * sizeof(double))
+    die(fmt("exchange %ld: unexpected answer of the coupler: ", nexchange_) + rh.substr(0, 200));
+  const double *f = reinterpret_cast<const double *>(in[0].data());
+  for (size_t k = 0; k < n; ++k) {
+    double *row = data_[idx[k]];
+    for (int c = 0; c < 7; ++c) row[c] = f[7 * k + c];
+    for (int c = 0; c < 3; ++c) row[C_V + c] = v[idx[k]][c];
+    row[C_VALID] = 1.0;
+  }
+  impulse_[0] = impulse_[1] = impulse_[2] = 0.0;
+  ++nexchange_;
+  last_step_ = update->ntimestep;
+  time_ += tc::now_s() - t0;
+}
+
+void FixCfdCoupling::post_force(int) {
+  if (update->ntimestep % nsteps_ == 0 && update->ntimestep != last_step_) exchange();
+  int nlocal = atom->nlocal;
+  int *mask = atom->mask;
+  double **v = atom->v, **f = atom->f;
+  double *rmass = atom->rmass;
+  double dt = update->dt;
+  double fl[3] = {0.0, 0.0, 0.0};
+  for (int i = 0; i < nlocal; ++i) {
+    if (!(mask[i] & groupbit)) continue;
+    const double *row = data_[i];
+    if (row[C_VALID] == 0.0) continue;
+    double K = row[C_K];
+    const double *vref = implicit_ ? v[i] : row + C_V;
+    if (implicit_) {
+      double a = K * dt / rmass[i];
+      K = a > 1e-8 ? rmass[i] * (1.0 - std::exp(-a)) / dt : K * (1.0 - 0.5 * a);
+    }
+    for (int c = 0; c < 3; ++c) {
+      double fd = K * (row[C_U + c] - vref[c]);
+      f[i][c] += fd + row[C_F + c];
+      impulse_[c] += fd * dt;
+      fl[c] += fd + row[C_F + c];
+    }
+  }
+  for (int c = 0; c < 3; ++c) force_last_[c] = fl[c];
+}
+
+double FixCfdCoupling::compute_vector(int n) {
+  if (n == 0) return (double)nexchange_;
+  if (n >= 1 && n <= 3) {
+    double s = 0.0;
+    MPI_Allreduce(&force_last_[n - 1], &s, 1, MPI_DOUBLE, MPI_SUM, world);
+    return s;
+  }
+  if (n == 4) {
+    double t = 0.0;
+    MPI_Allreduce(&time_, &t, 1, MPI_DOUBLE, MPI_MAX, world);
+    return t;
+  }
+  return 0.0;
+}
+
+void FixCfdCoupling::grow_arrays(int nmax) {
+  memory->grow(data_, nmax, NCOL, "cfd/coupling:data");
+  array_atom = data_;
+}
+
+void FixCfdCoupling::copy_arrays(int i, int j, int) { memcpy(data_[j], data_[i], sizeof(double) * NCOL); }
+
+void FixCfdCoupling::set_arrays(int i) { memset(data_[i], 0, sizeof(double) * NCOL); }
+
+int FixCfdCoupling::pack_exchange(int i, double *buf) {
+  memcpy(buf, data_[i], sizeof(double) * NCOL);
+  return NCOL;
+}
+
+int FixCfdCoupling::unpack_exchange(int nlocal, double *buf) {
+  memcpy(data_[nlocal], buf, sizeof(double) * NCOL);
+  return NCOL;
+}
+
+double FixCfdCoupling::memory_usage() { return (double)atom->nmax * NCOL * sizeof(double); }
