@@ -9,6 +9,7 @@
 #include "fix.h"
 
 #include "fix_cfd_coupling.h"
+#include "fix_duct_inlet.h"
 #include "fix_electro_coulomb.h"
 #include "fix_electro_plates.h"
 #include "fix_tribo_area.h"
@@ -36,7 +37,7 @@ template struct Grant<ModifyFixMapTag, &Modify::fix_map>;
 template <typename T>
 Fix *make_fix(LAMMPS *lmp, int narg, char **arg) { return new T(lmp, narg, arg); }
 
-const char *const kFixNames[] = {"tribo/condenser", "tribo/area", "electro/coulomb", "electro/plates", "cfd/coupling", 0};
+const char *const kFixNames[] = {"tribo/condenser", "tribo/area", "electro/coulomb", "electro/plates", "cfd/coupling", "duct/inlet", 0};
 
 }  // namespace
 
@@ -51,6 +52,7 @@ void register_styles(LAMMPS *lmp) {
   (*fixes)["electro/coulomb"] = &make_fix<FixElectroCoulomb>;
   (*fixes)["electro/plates"] = &make_fix<FixElectroPlates>;
   (*fixes)["cfd/coupling"] = &make_fix<FixCfdCoupling>;
+  (*fixes)["duct/inlet"] = &make_fix<FixDuctInlet>;
 }
 
 }  // namespace tribo

@@ -13,6 +13,6 @@ __version__ = "0.1.0"
 
 from . import analysis, units  # noqa: F401
 from .dump import (DumpFormatError, Snapshot, dump_to_hdf5, iter_h5_snapshots,  # noqa: F401
-                   iter_snapshots, read_h5_snapshot, read_snapshot, read_snapshots)
+                   iter_snapshots, pool_snapshots, read_h5_snapshot, read_snapshot, read_snapshots)
 from .events import (EVENT_FIELDS, EventLog, EventLogError, EventLogWriter,  # noqa: F401
                      read_event_log, read_event_logs, write_event_log)

@@ -338,3 +338,83 @@ def fit_saturation(x, y, C0=None):
     C = float(popt[0] * scale)
     err = float(np.sqrt(pcov[0, 0]) * scale) if np.all(np.isfinite(pcov)) else float("nan")
     return {"C": C, "r2": r_squared(y, saturation_model(x, C)), "C_stderr": err, "n": int(x.size)}
+
+
+# --------------------------------------------------------------------------- duct paper (Figs. 2-4)
+
+
+def parse_run(text, fields):
+    """Split a run specification 'A:B:...:PATH' into len(fields) parts; the last part (a path)
+    may itself contain ':'.  Returns a dict field -> string."""
+    parts = str(text).split(":", len(fields) - 1)
+    if len(parts) != len(fields) or not all(parts):
+        raise ValueError(f"'{text}': expected {':'.join(f.upper() for f in fields)}")
+    return dict(zip(fields, parts))
+
+
+def parse_images(text):
+    """'on'/'off' (also yes/no, true/false, 1/0, with/without) -> bool."""
+    t = str(text).strip().lower()
+    if t in ("on", "yes", "true", "1", "with", "images"):
+        return True
+    if t in ("off", "no", "false", "0", "without", "noimages"):
+        return False
+    raise ValueError(f"'{text}': IMAGES must be on or off")
+
+
+_MDOT_UNITS = {"kg/s": 1.0, "g/s": 1e-3, "mg/s": 1e-6, "ug/s": 1e-9}
+
+
+def parse_mass_flow(text):
+    """Mass flow rate in kg/s from '1e-5', '1e-5kg/s', '10mg/s', '0.01g/s'."""
+    t = str(text).strip().lower().replace(" ", "")
+    for u in sorted(_MDOT_UNITS, key=len, reverse=True):
+        if t.endswith(u):
+            return float(t[: -len(u)]) * _MDOT_UNITS[u]
+    return float(t)
+
+
+def pdf_edges(arrays, bins=30, range=None, include=()):
+    """Common bin edges for several samples: `bins` equal bins over `range`, or over the
+    smallest interval holding all values of `arrays` and the numbers in `include`."""
+    if range is not None:
+        lo, hi = float(range[0]), float(range[1])
+    else:
+        vals = [np.asarray(a, float)[np.isfinite(a)] for a in arrays]
+        vals = [v for v in vals if v.size] + [np.asarray(include, float).reshape(-1)]
+        allv = np.concatenate(vals) if vals else np.zeros(0)
+        if allv.size == 0:
+            raise ValueError("no finite values to histogram")
+        lo, hi = float(allv.min()), float(allv.max())
+        if lo == hi:
+            half = 0.5 * abs(lo) if lo != 0 else 0.5
+            lo, hi = lo - half, hi + half
+    if not hi > lo:
+        raise ValueError(f"empty histogram range [{lo}, {hi}]")
+    return np.linspace(lo, hi, int(bins) + 1)
+
+
+def pdf_on_edges(values, edges):
+    """(density, counts, n_outside) of `values` on the given bin edges.
+
+    density_k = counts_k / (N Delta_k) with N = all finite values, so that
+    sum_k density_k Delta_k = 1 - n_outside / N (1 when every value is in range).
+    """
+    v = np.asarray(values, float)
+    v = v[np.isfinite(v)]
+    if v.size == 0:
+        raise ValueError("no finite values to histogram")
+    edges = np.asarray(edges, float)
+    counts, _ = np.histogram(v, bins=edges)
+    density = counts / (v.size * np.diff(edges))
+    return density, counts, int(v.size - counts.sum())
+
+
+def charge_stats(q):
+    """Mean charge per particle of a (pooled) sample: dict(n, mean, std, sem, mean_abs) in C."""
+    q = np.asarray(q, float)
+    if q.size == 0:
+        raise ValueError("no particles")
+    std = float(np.std(q, ddof=1)) if q.size > 1 else 0.0
+    return {"n": int(q.size), "mean": float(np.mean(q)), "std": std, "sem": std / np.sqrt(q.size),
+            "mean_abs": float(np.mean(np.abs(q)))}

@@ -9,7 +9,7 @@ import numpy as np
 from . import __version__
 from . import analysis as A
 from . import output as O
-from .dump import dump_to_hdf5, iter_snapshots, read_snapshot, _is_hdf5
+from .dump import dump_to_hdf5, iter_snapshots, pool_snapshots, read_snapshot, _is_hdf5
 from .events import read_event_logs
 from .units import impact_columns
 
@@ -362,6 +362,187 @@ def cmd_charge_vs_impacts(args):
     _log(f"wrote {args.output} and {csv}")
 
 
+# --------------------------------------------------------------------------- duct paper (Figs. 2-4)
+
+
+def _pool(path, args, columns):
+    try:
+        data, idx, _ = pool_snapshots(path, columns, snapshots=args.snapshots, last=args.last, types=args.types)
+    except IndexError as e:
+        raise SystemExit(f"tribopost: {e}")
+    if data[columns[0]].size == 0:
+        raise SystemExit(f"tribopost: {path}: no particles in the chosen snapshots")
+    return data, idx
+
+
+def _runs(tokens, fields):
+    runs = []
+    for t in tokens:
+        try:
+            r = A.parse_run(t, fields)
+            r["images"] = A.parse_images(r["images"])
+            r["alpha"] = float(r["alpha"])
+            if "mdot" in r:
+                r["mdot"] = A.parse_mass_flow(r["mdot"])
+        except ValueError as e:
+            raise SystemExit(f"tribopost: --run {e}")
+        runs.append(r)
+    return runs
+
+
+def _group(runs, key, args, columns):
+    """Pool the runs with equal key (repeated runs of one case); returns {key: (data, files, n_snapshots)}."""
+    groups = {}
+    for r in runs:
+        data, idx = _pool(r["dump"], args, columns)
+        k = key(r)
+        if k in groups:
+            old, files, ns = groups[k]
+            groups[k] = ({c: np.concatenate([old[c], data[c]]) for c in columns}, files + [r["dump"]], ns + len(idx))
+        else:
+            groups[k] = (data, [r["dump"]], len(idx))
+    return groups
+
+
+def _box_y(path):
+    snap = read_snapshot(path, -1)
+    if snap.box is None:
+        raise SystemExit(f"tribopost: {path} has no box bounds: give --ylo and --yhi")
+    return float(snap.box[1][0]), float(snap.box[1][1])
+
+
+def cmd_duct_pdfs(args):
+    from . import plots
+    runs = _runs(args.run, ["alpha", "images", "dump"])
+    groups = _group(runs, lambda r: (r["images"], r["alpha"]), args, ["q", "y"])
+    ylo, yhi = args.ylo, args.yhi
+    if ylo is None or yhi is None:
+        blo, bhi = _box_y(runs[0]["dump"])
+        ylo = blo if ylo is None else ylo
+        yhi = bhi if yhi is None else yhi
+    if not yhi > ylo:
+        raise SystemExit(f"tribopost: --yhi {yhi} must be above --ylo {ylo}")
+    qs = [g[0]["q"] for g in groups.values()]
+    include = [0.0] + ([args.qsat] if args.qsat is not None else [])
+    try:
+        q_edges = A.pdf_edges(qs, args.bins, args.qrange, include=include)
+        y_edges = A.pdf_edges([], args.ybins or args.bins, (ylo, yhi))
+    except ValueError as e:
+        raise SystemExit(f"tribopost: {e}")
+    rows = {k: [] for k in ("alpha", "images", "quantity", "bin_lo", "bin_hi", "density", "count")}
+    summ = {k: [] for k in ("alpha", "images", "files", "n_snapshots", "n_samples", "mean_q", "std_q",
+                            "q_outside", "y_outside")}
+    columns = []
+    for images in (False, True):
+        keys = sorted(a for (im, a) in groups if im == images)
+        if not keys:
+            continue
+        curves = []
+        for alpha in keys:
+            data, files, ns = groups[(images, alpha)]
+            qd, qc, qout = A.pdf_on_edges(data["q"], q_edges)
+            yd, yc, yout = A.pdf_on_edges(data["y"], y_edges)
+            curves.append((alpha, qd, yd))
+            onoff = "on" if images else "off"
+            for name, edges, d, c in (("q", q_edges, qd, qc), ("y", y_edges - ylo, yd, yc)):
+                nb = len(d)
+                rows["alpha"] += [alpha] * nb
+                rows["images"] += [onoff] * nb
+                rows["quantity"] += [name] * nb
+                rows["bin_lo"] += list(edges[:-1])
+                rows["bin_hi"] += list(edges[1:])
+                rows["density"] += list(d)
+                rows["count"] += list(c)
+            st = A.charge_stats(data["q"])
+            for k, v in (("alpha", alpha), ("images", onoff), ("files", " ".join(files)), ("n_snapshots", ns),
+                         ("n_samples", st["n"]), ("mean_q", st["mean"]), ("std_q", st["std"]),
+                         ("q_outside", qout), ("y_outside", yout)):
+                summ[k].append(v)
+            _log(f"alpha {alpha:g}, images {onoff}: {st['n']} samples from {ns} snapshots, "
+                 f"mean q {st['mean']:.6g} C, std {st['std']:.3g} C")
+            if qout or yout:
+                sys.stderr.write(f"tribopost: warning: alpha {alpha:g}, images {onoff}: {qout} charges and "
+                                 f"{yout} y positions outside the histogram range (not in the PDF)\n")
+        columns.append(("with images" if images else "without images", curves))
+    plots.duct_pdfs(columns, _out(args.output), q_edges, y_edges, ylo, args.qsat, args.title)
+    csv, rcsv = O.sibling(args.output, ".csv"), O.sibling(args.output, ".csv", "_runs")
+    O.write_table(csv, rows, {"alpha": "1", "images": "", "quantity": "", "bin_lo": "quantity",
+                              "bin_hi": "quantity", "density": "1/quantity", "count": "1"})
+    O.write_table(rcsv, summ, {"alpha": "1", "images": "", "files": "", "n_snapshots": "1", "n_samples": "1",
+                               "mean_q": "C", "std_q": "C", "q_outside": "1", "y_outside": "1"})
+    _log(f"y from the lower plate: ylo = {ylo:.6g} m, L_y = {yhi - ylo:.6g} m")
+    _log(f"wrote {args.output}, {csv} and {rcsv}")
+
+
+def cmd_duct_mean_charge(args):
+    from . import plots
+    runs = _runs(args.run, ["mdot", "alpha", "images", "dump"])
+    groups = _group(runs, lambda r: (r["mdot"], r["images"], r["alpha"]), args, ["q"])
+    rows = {k: [] for k in ("mdot", "alpha", "images", "files", "n_snapshots", "n_samples", "mean_q", "std_q",
+                            "sem_q")}
+    series = []
+    for mdot, images in sorted({(m, i) for (m, i, _) in groups}):
+        alphas = sorted(a for (m, i, a) in groups if m == mdot and i == images)
+        means, sems = [], []
+        for alpha in alphas:
+            data, files, ns = groups[(mdot, images, alpha)]
+            st = A.charge_stats(data["q"])
+            means.append(st["mean"])
+            sems.append(st["sem"])
+            onoff = "on" if images else "off"
+            for k, v in (("mdot", mdot), ("alpha", alpha), ("images", onoff), ("files", " ".join(files)),
+                         ("n_snapshots", ns), ("n_samples", st["n"]), ("mean_q", st["mean"]),
+                         ("std_q", st["std"]), ("sem_q", st["sem"])):
+                rows[k].append(v)
+            _log(f"mdot {mdot:.6g} kg/s, alpha {alpha:g}, images {onoff}: mean q {st['mean']:.6g} C "
+                 f"(+- {st['sem']:.2g}), {st['n']} samples from {ns} snapshots")
+        series.append((mdot, images, np.array(alphas), np.array(means), np.array(sems)))
+    plots.duct_mean_charge(series, _out(args.output), args.title)
+    csv = O.sibling(args.output, ".csv")
+    O.write_table(csv, rows, {"mdot": "kg/s", "alpha": "1", "images": "", "files": "", "n_snapshots": "1",
+                              "n_samples": "1", "mean_q": "C", "std_q": "C", "sem_q": "C"})
+    _log(f"wrote {args.output} and {csv}")
+
+
+def cmd_duct_picture(args):
+    from . import plots
+    snap = _snapshot(args.dump, args.snapshot, args.types)
+    q = np.asarray(snap["q"], float)
+    pos = [np.asarray(snap[c], float) for c in ("x", "y", "z")]
+    if args.qsat is not None:
+        c, clabel = q / args.qsat, r"$q/q_{sat}$"
+        vmin, vmax = min(0.0, float(c.min(initial=0.0))), max(1.0, float(c.max(initial=1.0)))
+    else:
+        c, clabel = q * plots.PC, "charge q (pC)"
+        vmin = vmax = None
+    vtk = None if args.no_vtk else (args.vtk or O.sibling(args.output, ".vtk"))
+    if vtk:
+        missing = [k for k in ("vx", "vy", "vz") if k not in snap]
+        if "radius" not in snap and "diameter" not in snap:
+            missing.append("radius")
+        if missing:
+            raise SystemExit(f"tribopost: {args.dump}: no column {', '.join(missing)} for the VTK file "
+                             "(give --no-vtk for the picture only)")
+    plots.duct_picture(*pos, c, _out(args.output), clabel, snap.box, args.ylo, args.yhi, vmin, vmax, args.title,
+                       args.cmap)
+    _log(f"{args.dump}: step {snap.step}, {snap.natoms} particles, q from {q.min(initial=0):.6g} to "
+         f"{q.max(initial=0):.6g} C, mean {q.mean() if q.size else 0:.6g} C")
+    if vtk:
+        scalars = {"q": q, "radius": snap.radius()}
+        if "id" in snap:
+            scalars["id"] = np.asarray(snap["id"], np.int64)
+        if "type" in snap:
+            scalars["type"] = np.asarray(snap["type"], np.int64)
+        if args.qsat is not None:
+            scalars["q_over_qsat"] = q / args.qsat
+        v = np.column_stack([np.asarray(snap[k], float) for k in ("vx", "vy", "vz")])
+        O.write_vtk_polydata(_out(vtk), np.column_stack(pos), scalars, {"v": v},
+                             f"tribopost duct-picture {os.path.basename(args.dump)} step {snap.step}")
+        _log(f"wrote {args.output} and {vtk}")
+    else:
+        _log(f"wrote {args.output}")
+
+
 # --------------------------------------------------------------------------- parser
 
 
@@ -473,6 +654,45 @@ def build_parser():
     s.add_argument("--fix", help="ID of the charging fix (default: the fix with columns f_ID[1] and f_ID[2])")
     fig(s)
     s.set_defaults(func=cmd_charge_vs_impacts)
+    def pool(sp):
+        g = sp.add_mutually_exclusive_group()
+        g.add_argument("--snapshots", type=int, nargs="+", metavar="K",
+                       help="pool these snapshots, indices as in a Python list")
+        g.add_argument("--last", type=int, metavar="N", help="pool the last N snapshots (default 1)")
+        sp.add_argument("--types", type=int, nargs="+", metavar="T", help="only particles of these types")
+
+    s = sub.add_parser("duct-pdfs", help="PDFs of charge and y position per alpha, without/with images (duct Figs. 2, 3)")
+    s.add_argument("--run", nargs="+", action="extend", required=True, metavar="ALPHA:IMAGES:DUMP",
+                   help="one run: charging efficiency alpha, images on|off, dump")
+    pool(s)
+    s.add_argument("--ylo", type=float, help="lower plate y (m); default: the dump's lower y box bound")
+    s.add_argument("--yhi", type=float, help="upper plate y (m); default: the dump's upper y box bound")
+    s.add_argument("--qsat", type=float, help="saturation charge (C): marked, and the charge axis spans 0..q_sat")
+    s.add_argument("--qrange", type=float, nargs=2, metavar=("LO", "HI"), help="charge histogram range (C)")
+    s.add_argument("--bins", type=int, default=30, help="bins of the charge (and y) histograms (default 30)")
+    s.add_argument("--ybins", type=int, help="bins of the y histogram (default: --bins)")
+    fig(s)
+    s.set_defaults(func=cmd_duct_pdfs)
+
+    s = sub.add_parser("duct-mean-charge", help="mean charge per particle against alpha per mass flow rate (duct Fig. 4)")
+    s.add_argument("--run", nargs="+", action="extend", required=True, metavar="MDOT:ALPHA:IMAGES:DUMP",
+                   help="one run: mass flow rate (kg/s, or with unit: 10mg/s), alpha, images on|off, dump")
+    pool(s)
+    fig(s)
+    s.set_defaults(func=cmd_duct_mean_charge)
+
+    s = sub.add_parser("duct-picture", help="particles in the duct coloured by charge (PNG) and a VTK file")
+    s.add_argument("dump")
+    snap(s)
+    s.add_argument("--qsat", type=float, help="saturation charge (C): colour by q/q_sat (default: q in pC)")
+    s.add_argument("--ylo", type=float, help="lower plate y (m), drawn as a line")
+    s.add_argument("--yhi", type=float, help="upper plate y (m), drawn as a line")
+    s.add_argument("--cmap", default="viridis", help="matplotlib colour map (default viridis)")
+    g = s.add_mutually_exclusive_group()
+    g.add_argument("--vtk", help="legacy-VTK file to write (default: FIG.vtk beside the PNG)")
+    g.add_argument("--no-vtk", action="store_true", help="write no VTK file")
+    fig(s)
+    s.set_defaults(func=cmd_duct_picture)
     return p
 
 

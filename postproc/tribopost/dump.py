@@ -416,3 +416,59 @@ def _h5_snapshot(g, index):
     box = g["box"][()] if "box" in g else None
     header = g["box"].attrs.get("header", "") if "box" in g else ""
     return Snapshot(g.attrs["step"], data, box, header, units, g.attrs.get("time"), index)
+
+
+def pool_snapshots(path, columns, snapshots=None, last=None, types=None):
+    """Pool columns over several snapshots of a dump (text or dump2h5), reading one at a time.
+
+    `snapshots`: indices as in a Python list (negative from the end), or
+    `last`: the last N snapshots (default: the last one).  `types`: keep only
+    particles of these types.  Returns (dict column -> float64 array with the
+    pooled values of all chosen snapshots, list of chosen snapshot indices,
+    list of their steps).  Only the chosen columns of at most the needed
+    snapshots are kept in memory.
+    """
+    if snapshots is not None and last is not None:
+        raise ValueError("give either snapshots or last, not both")
+    if snapshots is None:
+        last = 1 if last is None else int(last)
+        if last < 1:
+            raise ValueError(f"last = {last}: must be at least 1")
+    else:
+        snapshots = [int(k) for k in snapshots]
+        if not snapshots:
+            raise ValueError("no snapshot index given")
+    want_pos = set(k for k in snapshots if k >= 0) if snapshots is not None else set()
+    tail_len = last if snapshots is None else max([-k for k in snapshots if k < 0] or [0])
+    tail = collections.deque(maxlen=tail_len) if tail_len else None
+    hits = {}
+    n = 0
+    it = iter_h5_snapshots(path) if _is_hdf5(path) else iter_snapshots(path)
+    for snap in it:
+        if types is not None:
+            if "type" not in snap:
+                raise KeyError(f"{path} has no 'type' column for the particle types")
+            snap = snap.select(np.isin(snap["type"], list(types)))
+        item = (n, snap.step, {c: np.asarray(snap[c], float) for c in columns})
+        if n in want_pos:
+            hits[n] = item
+        if tail is not None:
+            tail.append(item)
+        n += 1
+    if n == 0:
+        raise ValueError(f"{path}: no snapshot")
+    if snapshots is None:
+        if len(tail) < last:
+            raise IndexError(f"{path}: {last} snapshots asked for, the file has {n}")
+        chosen = list(tail)
+    else:
+        idx = []
+        for k in snapshots:
+            j = k if k >= 0 else n + k
+            if not 0 <= j < n:
+                raise IndexError(f"{path}: there is no snapshot {k} ({n} in the file)")
+            if j not in idx:
+                idx.append(j)
+        chosen = [hits[j] if j in hits else tail[j - (n - len(tail))] for j in sorted(idx)]
+    data = {c: np.concatenate([ch[2][c] for ch in chosen]) for c in columns}
+    return data, [ch[0] for ch in chosen], [ch[1] for ch in chosen]

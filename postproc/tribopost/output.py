@@ -89,3 +89,46 @@ def _num(s):
             return float(s)
         except ValueError:
             return s
+
+
+def write_vtk_polydata(path, points, scalars=None, vectors=None, title="tribopost particles"):
+    """Write particles as a legacy-VTK ASCII POLYDATA file (ParaView, VisIt open it).
+
+    points: (N, 3) positions; scalars: dict name -> (N,) array; vectors: dict
+    name -> (N, 3) array.  Every point is also a VERTICES cell, so the
+    particles show without a Glyph filter.  Integer arrays are written as int,
+    all others as double.
+    """
+    pts = np.asarray(points, float).reshape(-1, 3)
+    n = len(pts)
+    title = " ".join(str(title).split())[:255] or "tribopost particles"
+
+    def fmt(a):
+        return "\n".join(" ".join(repr(float(x)) for x in row) for row in np.atleast_2d(a))
+
+    with open(path, "w") as f:
+        f.write(f"# vtk DataFile Version 3.0\n{title}\nASCII\nDATASET POLYDATA\n")
+        f.write(f"POINTS {n} double\n")
+        if n:
+            f.write(fmt(pts) + "\n")
+        f.write(f"VERTICES {n} {2 * n}\n")
+        f.write("".join(f"1 {k}\n" for k in range(n)))
+        if n and (scalars or vectors):
+            f.write(f"POINT_DATA {n}\n")
+            for name, a in (scalars or {}).items():
+                a = np.asarray(a).reshape(-1)
+                if len(a) != n:
+                    raise ValueError(f"scalar '{name}' has {len(a)} values for {n} points")
+                if np.issubdtype(a.dtype, np.integer):
+                    body = "\n".join(str(int(x)) for x in a)
+                    kind = "int"
+                else:
+                    body = "\n".join(repr(float(x)) for x in a)
+                    kind = "double"
+                f.write(f"SCALARS {name} {kind} 1\nLOOKUP_TABLE default\n{body}\n")
+            for name, a in (vectors or {}).items():
+                a = np.asarray(a, float).reshape(-1, 3)
+                if len(a) != n:
+                    raise ValueError(f"vector '{name}' has {len(a)} values for {n} points")
+                f.write(f"VECTORS {name} double\n{fmt(a)}\n")
+    return path

@@ -145,3 +145,86 @@ def charge_vs_impacts(n, q, types, curves, path, title=None):
     ax.set_xlim(left=0)
     ax.legend(fontsize="small")
     return _save(fig, path, title)
+
+
+MM = 1e3           # m -> mm
+MG_S = 1e6         # kg/s -> mg/s
+
+
+def _alpha_label(alpha):
+    return rf"$\alpha$ = {alpha:g}"
+
+
+def duct_pdfs(columns, path, q_edges, y_edges, ylo, qsat=None, title=None):
+    """Duct paper Figs. 2/3: upper row PDF of q, lower row PDF of y - ylo; one column per
+    image setting.  columns: list of (column title, [(alpha, q_density, y_density), ...])."""
+    ncol = len(columns)
+    fig = Figure(figsize=(5.0 * ncol, 7.5), layout="constrained")
+    FigureCanvasAgg(fig)
+    qe = np.asarray(q_edges) * PC
+    ye = (np.asarray(y_edges) - ylo) * MM
+    for c, (ctitle, curves) in enumerate(columns):
+        axq = fig.add_subplot(2, ncol, c + 1)
+        axy = fig.add_subplot(2, ncol, ncol + c + 1)
+        for k, (alpha, qd, yd) in enumerate(curves):
+            col = COLORS[k % len(COLORS)]
+            axq.stairs(np.asarray(qd) / PC, qe, color=col, lw=1.5, label=_alpha_label(alpha))
+            axy.stairs(np.asarray(yd) / MM, ye, color=col, lw=1.5, label=_alpha_label(alpha))
+        if qsat is not None:
+            axq.axvline(qsat * PC, color="k", ls="--", lw=0.8, label=r"$q_{sat}$")
+        axq.set_title(ctitle)
+        axq.set_xlabel("charge per particle q (pC)")
+        axq.set_ylabel("PDF (1/pC)")
+        axq.set_xlim(qe[0], qe[-1])
+        axy.set_xlabel(r"position $y - y_{lo}$ (mm)")
+        axy.set_ylabel("PDF (1/mm)")
+        axy.set_xlim(ye[0], ye[-1])
+        axq.legend(fontsize="small")
+        axy.legend(fontsize="small")
+    return _save(fig, path, title)
+
+
+def duct_mean_charge(series, path, title=None):
+    """Duct paper Fig. 4: mean charge per particle against alpha.
+    series: list of (mdot kg/s, images bool, alpha array, mean q array, sem array)."""
+    fig, (ax,) = _figure(width=6.0)
+    mdots = sorted({s[0] for s in series})
+    for mdot, images, alpha, mean, sem in series:
+        col = COLORS[mdots.index(mdot) % len(COLORS)]
+        ax.errorbar(alpha, np.asarray(mean) * PC, yerr=np.asarray(sem) * PC, fmt="o-" if images else "s--",
+                    color=col, capsize=3, mfc=col if images else "none",
+                    label=rf"$\dot m$ = {mdot * MG_S:g} mg/s, {'with' if images else 'without'} images")
+    alphas = np.concatenate([np.asarray(s[2], float) for s in series])
+    if np.all(alphas > 0) and alphas.max() > 3 * alphas.min():
+        ax.set_xscale("log")
+    ax.set_xlabel(r"charging efficiency $\alpha$")
+    ax.set_ylabel("mean charge per particle (pC)")
+    ax.legend(fontsize="small")
+    return _save(fig, path, title)
+
+
+def duct_picture(x, y, z, c, path, clabel, box=None, ylo=None, yhi=None, vmin=None, vmax=None,
+                 title=None, cmap="viridis"):
+    """Particles in the duct coloured by `c`: side view (z, y) and cross-section (x, y)."""
+    fig = Figure(figsize=(11.0, 4.0), layout="constrained")
+    FigureCanvasAgg(fig)
+    gs = fig.add_gridspec(1, 2, width_ratios=[2.2, 1.0])
+    side, cross = fig.add_subplot(gs[0]), fig.add_subplot(gs[1])
+    x, y, z = (np.asarray(a) * MM for a in (x, y, z))
+    size = 4.0 if len(x) > 2000 else 10.0
+    sc = None
+    for ax, h, hl, hk in ((side, z, "z (mm), flow direction", 2), (cross, x, "x (mm)", 0)):
+        sc = ax.scatter(h, y, c=c, s=size, cmap=cmap, vmin=vmin, vmax=vmax, linewidths=0)
+        ax.set_xlabel(hl)
+        ax.set_ylabel("y (mm)")
+        if box is not None:
+            ax.set_xlim(box[hk][0] * MM, box[hk][1] * MM)
+            ax.set_ylim(box[1][0] * MM, box[1][1] * MM)
+        for w in (ylo, yhi):
+            if w is not None:
+                ax.axhline(w * MM, color="k", lw=1.2)
+    side.set_title("side view")
+    cross.set_title("cross-section")
+    cross.set_aspect("equal", adjustable="box")
+    fig.colorbar(sc, ax=[side, cross], label=clabel)
+    return _save(fig, path, title)

@@ -1,0 +1,38 @@
+#!/usr/bin/env bash
+# One coupled duct run (DEM + coupler + triboGasFoam):
+#   inputs/duct/run.sh OUTDIR [NAME VALUE ...]
+# NAME VALUE pairs set the variables of in.duct (lz, tend, mdot, alpha, images, seed, every).
+# Outputs in OUTDIR: dump.duct (+ duct.h5 with units), log.liggghts, checks.h5 (coupling checks),
+# case/ (the gas), run-coupled logs.
+set -euo pipefail
+here=$(cd "$(dirname "$0")" && pwd)
+root=$(cd "$here/../.." && pwd)
+out=${1:?usage: run.sh OUTDIR [NAME VALUE ...]}; shift
+mkdir -p "$out"; out=$(cd "$out" && pwd)
+declare -A var=([lz]=0.01 [tend]=3e-3 [mdot]=1e-5 [alpha]=100 [images]=1 [seed]=12345 [every]=2000)
+while [ $# -gt 0 ]; do
+  [ $# -ge 2 ] || { echo "run.sh: variable '$1' has no value" >&2; exit 2; }
+  case "$1" in lz|tend|mdot|alpha|images|seed|every) ;; *) echo "run.sh: unknown variable '$1' (value '$2')" >&2; exit 2;; esac
+  var[$1]=$2; shift 2
+done
+py=/usr/bin/python3
+export PYTHONPATH="$root/postproc${PYTHONPATH:+:$PYTHONPATH}"
+"$root/cfd-coupler/setup-coupling.sh" >/dev/null
+# the gas: 10 x 10 cells across (200 um = 3.3 particle diameters), 200 um along the duct
+nxy=10
+nz=$($py -c "print(max(1, round(${var[lz]} / 2e-4)))")
+rm -rf "$out/case" && cp -r "$here/case" "$out/case"
+sed -e "s/@LZ@/${var[lz]}/g; s/@NXY@/$nxy/g; s/@NZ@/$nz/g" "$here/case/system/blockMeshDict.in" > "$out/case/system/blockMeshDict"
+sed -e "s/@TEND@/${var[tend]}/; s/@WRITE@/100000/" "$here/case/system/controlDict.in" > "$out/case/system/controlDict"
+rm -f "$out/case/system/"*.in
+( . "$root/cfd-coupler/openfoam-env.sh" && cd "$out/case" && blockMesh > log.blockMesh 2>&1 ) ||
+  { echo "run.sh: blockMesh failed, see $out/case/log.blockMesh" >&2; exit 1; }
+$py "$root/cfd-coupler/tools/duct_inlet.py" "$out/case" --umean 10 > /dev/null
+dvars=()
+for k in "${!var[@]}"; do dvars+=(--dem-var "$k" "${var[$k]}"); done
+$py "$root/cfd-coupler/run-coupled.py" --dir "$out" --dem-input "$here/in.duct" "${dvars[@]}" \
+    --dem-var dumpfile "$out/dump.duct" --cfd-case "$out/case" -- \
+    --mode two-way --interval 1.5e-5 --drag gidaspow --model A --voidfraction divided \
+    --grid -0.001 -0.001 0 0.001 0.001 "${var[lz]}" $nxy $nxy "$nz" \
+    --rho-g 1.29 --mu-g 1.8e-5 --gravity -9.81 0 0 --log "$out/checks.h5" --progress 10
+$py -m tribopost dump2h5 "$out/dump.duct" -o "$out/duct.h5" --dt 1e-7 --no-progress > /dev/null
