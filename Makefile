@@ -1,5 +1,5 @@
 # The two commands of the README:
-#   make run    the main job (default scene and its outputs in out/)
+#   make run    the main job: the duct scene's reduced study, its outputs and figures in out/duct
 #   make test   the tests
 # Both install what is missing (Debian packages), build, then run.
 PY      := /usr/bin/python3
@@ -8,7 +8,7 @@ TRIBO   := $(BUILD)/bin/liggghts-tribo
 export TRIBO_LIGGGHTS := $(TRIBO)
 export PYTHONPATH := $(CURDIR)/postproc$(if $(PYTHONPATH),:$(PYTHONPATH))
 
-.PHONY: all setup build run test bench clean
+.PHONY: all setup build run run-box test bench clean
 
 all: build
 
@@ -16,6 +16,9 @@ setup build:
 	@./setup.sh
 
 run: setup
+	@inputs/duct/scenes.sh $(CURDIR)/out/duct reduced
+
+run-box: setup
 	@inputs/box-flow/run.sh $(CURDIR)/out/box-flow
 
 test: setup

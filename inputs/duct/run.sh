@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # One coupled duct run (DEM + coupler + triboGasFoam):
 #   inputs/duct/run.sh OUTDIR [NAME VALUE ...]
-# NAME VALUE pairs set the variables of in.duct (lz, tend, mdot, alpha, images, seed, every).
+# NAME VALUE pairs set the variables of in.duct (lz, tend, mdot, alpha, images, seed, every, eevery).
 # Outputs in OUTDIR: dump.duct (+ duct.h5 with units), log.liggghts, checks.h5 (coupling checks),
 # case/ (the gas), run-coupled logs.
 set -euo pipefail
@@ -9,13 +9,15 @@ here=$(cd "$(dirname "$0")" && pwd)
 root=$(cd "$here/../.." && pwd)
 out=${1:?usage: run.sh OUTDIR [NAME VALUE ...]}; shift
 mkdir -p "$out"; out=$(cd "$out" && pwd)
-declare -A var=([lz]=0.01 [tend]=3e-3 [mdot]=1e-5 [alpha]=100 [images]=1 [seed]=12345 [every]=2000)
+declare -A var=([lz]=0.01 [tend]=3e-3 [mdot]=1e-5 [alpha]=100 [images]=1 [seed]=12345 [every]=2000 [eevery]=1)
 while [ $# -gt 0 ]; do
   [ $# -ge 2 ] || { echo "run.sh: variable '$1' has no value" >&2; exit 2; }
-  case "$1" in lz|tend|mdot|alpha|images|seed|every) ;; *) echo "run.sh: unknown variable '$1' (value '$2')" >&2; exit 2;; esac
+  case "$1" in lz|tend|mdot|alpha|images|seed|every|eevery) ;; *) echo "run.sh: unknown variable '$1' (value '$2')" >&2; exit 2;; esac
   var[$1]=$2; shift 2
 done
 py=/usr/bin/python3
+# a whole number of coupling intervals (1.5e-5 s: one CFD step, 150 DEM steps)
+var[tend]=$($py -c "print(repr(max(1, round(${var[tend]} / 1.5e-5)) * 1.5e-5))")
 export PYTHONPATH="$root/postproc${PYTHONPATH:+:$PYTHONPATH}"
 "$root/cfd-coupler/setup-coupling.sh" >/dev/null
 # the gas: 10 x 10 cells across (200 um = 3.3 particle diameters), 200 um along the duct

@@ -1,0 +1,58 @@
+"""The duct scene end to end, tiny: coupler + liggghts-tribo + triboGasFoam with
+images on (inputs/duct/run.sh).  Its outputs pass checks that can fail."""
+import math
+import re
+import subprocess
+
+import h5py
+import numpy as np
+
+from harness import ROOT
+
+QSAT = 2.7e-5 * math.pi * 60e-6 ** 2
+
+
+def thermo_rows(log):
+    rows, head = [], None
+    for line in log.splitlines():
+        t = line.split()
+        if t[:2] == ["Step", "Time"]:
+            head = t
+        elif head and len(t) == len(head) and re.match(r"^\d+$", t[0]):
+            rows.append(dict(zip(head, map(float, t))))
+    return rows
+
+
+def test_tiny_coupled_duct_with_images(tmp_path):
+    out = tmp_path / "duct"
+    p = subprocess.run([str(ROOT / "inputs/duct/run.sh"), str(out), "lz", "0.004", "tend", "4.5e-4",
+                        "mdot", "1e-4", "alpha", "300", "images", "1", "every", "500"],
+                       capture_output=True, text=True, timeout=900)
+    assert p.returncode == 0, p.stdout[-3000:] + p.stderr[-3000:]
+    assert "all parts finished" in p.stdout + p.stderr
+    rows = thermo_rows((out / "dem.log").read_text())
+    assert len(rows) >= 5
+    for r in rows:
+        # inserted = in the domain + left through the outlet, at every output
+        assert r["Atoms"] == r["ins[1]"] - r["ins[2]"]
+        # charge: particles + carried out + walls = 0 (walls hold minus what they gave)
+        scale = max(abs(r["qw"]), 1e-30)
+        assert abs(r["tc[3]"] + r["ins[3]"] + r["qw"]) <= 1e-9 * scale
+    last = rows[-1]
+    assert last["ins[2]"] > 0, "particles must reach the outlet"
+    assert last["tc[2]"] > 0, "particles must hit the walls"
+    with h5py.File(out / "duct.h5") as f:
+        snaps = f["snapshots"]
+        for k in snaps:
+            q = snaps[k]["q"][()]
+            for name in snaps[k]:
+                assert np.all(np.isfinite(snaps[k][name][()])), (k, name)
+            assert np.all(q <= QSAT * (1 + 1e-9)) and np.all(q >= 0)   # never above q_sat
+        assert snaps[sorted(snaps)[-1]]["q"].attrs["units"] in (b"C", "C")
+    with h5py.File(out / "checks.h5") as f:
+        # the coupler's checks every interval: momentum conserved, particle volume accounted for
+        # (p_residual is |p_particles + p_gas| relative to the momentum exchanged)
+        assert np.all(np.abs(f["p_residual"][()]) <= 1e-12)
+        vp, vs, vd = f["v_particles"][()], f["v_solid_cells"][()], f["v_dropped"][()]
+        assert np.allclose(vs + vd, vp, rtol=1e-9, atol=1e-30)
+        assert np.all(f["n_located"][()] + f["n_lost"][()] == f["n"][()])
