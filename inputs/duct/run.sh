@@ -20,9 +20,10 @@ py=/usr/bin/python3
 var[tend]=$($py -c "print(repr(max(1, round(${var[tend]} / 1.5e-5)) * 1.5e-5))")
 export PYTHONPATH="$root/postproc${PYTHONPATH:+:$PYTHONPATH}"
 "$root/cfd-coupler/setup-coupling.sh" >/dev/null
-# the gas: 10 x 10 cells across (200 um = 3.3 particle diameters), 200 um along the duct
+# the gas: 10 x 10 cells across (200 um = 3.3 particle diameters), 500 um along the duct
+# (Courant number 0.6 at the 20 m/s centre velocity and the CFD step 1.5e-5 s)
 nxy=10
-nz=$($py -c "print(max(1, round(${var[lz]} / 2e-4)))")
+nz=$($py -c "print(max(1, round(${var[lz]} / 5e-4)))")
 rm -rf "$out/case" && cp -r "$here/case" "$out/case"
 sed -e "s/@LZ@/${var[lz]}/g; s/@NXY@/$nxy/g; s/@NZ@/$nz/g" "$here/case/system/blockMeshDict.in" > "$out/case/system/blockMeshDict"
 sed -e "s/@TEND@/${var[tend]}/; s/@WRITE@/100000/" "$here/case/system/controlDict.in" > "$out/case/system/controlDict"
