@@ -56,3 +56,5 @@ def test_tiny_coupled_duct_with_images(tmp_path):
         vp, vs, vd = f["v_particles"][()], f["v_solid_cells"][()], f["v_dropped"][()]
         assert np.allclose(vs + vd, vp, rtol=1e-9, atol=1e-30)
         assert np.all(f["n_located"][()] + f["n_lost"][()] == f["n"][()])
+        for name in f:
+            assert f[name].attrs["units"] not in (b"unknown", "unknown", None), name

@@ -209,6 +209,12 @@ class Physics:
 
 
 # ----------------------------------------------------------------------- HDF5
+CHECK_UNITS = {"interval": "1", "time": "s", "n": "1", "n_located": "1", "n_lost": "1",
+               "v_particles": "m^3", "v_solid_cells": "m^3", "v_dropped": "m^3",
+               "p_particles": "N", "p_gas": "N", "p_residual": "1",
+               "dem_impulse": "N s", "t_compute": "s"}
+
+
 class CheckLog:
     """One row per exchange; rows are buffered and written at least every
     second and at the end (also when the run is aborted)."""
@@ -241,8 +247,9 @@ class CheckLog:
         for key in self.buf[0]:
             val = np.array([np.asarray(r[key], float) for r in self.buf])
             if key not in self.f:
-                self.f.create_dataset(key, shape=(0,) + val.shape[1:],
-                                      maxshape=(None,) + val.shape[1:], dtype="f8")
+                ds = self.f.create_dataset(key, shape=(0,) + val.shape[1:],
+                                           maxshape=(None,) + val.shape[1:], dtype="f8")
+                ds.attrs["units"] = CHECK_UNITS.get(key, "unknown")
             ds = self.f[key]
             ds.resize(self.rows + m, axis=0)
             ds[self.rows:] = val
