@@ -7,21 +7,7 @@ here=$(cd "$(dirname "$0")" && pwd)
 pkgs=(liggghts libliggghts-dev openmpi-bin libopenmpi-dev libhdf5-dev hdf5-tools
       python3-numpy python3-h5py python3-matplotlib python3-pytest python3-scipy
       python3-mpmath make g++ libzmq5 python3-zmq)
-missing=()
-for p in "${pkgs[@]}"; do
-  dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q 'install ok installed' || missing+=("$p")
-done
-if [ ${#missing[@]} -gt 0 ]; then
-  echo "setup: installing ${missing[*]}"
-  SUDO=""
-  if [ "$(id -u)" != 0 ]; then
-    command -v sudo >/dev/null || { echo "setup: need root or sudo to install ${missing[*]}" >&2; exit 1; }
-    SUDO=sudo
-  fi
-  export DEBIAN_FRONTEND=noninteractive
-  $SUDO apt-get update -qq
-  $SUDO apt-get install -y -qq --no-install-recommends "${missing[@]}" >/dev/null
-fi
+"$here/ensure-packages.sh" setup "${pkgs[@]}"
 
 nproc_=$(nproc 2>/dev/null || echo 2)
 make -s -C "$here/liggghts-plugin" -j"$nproc_" BUILD="$here/build"
