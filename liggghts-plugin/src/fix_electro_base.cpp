@@ -241,6 +241,7 @@ void FixElectroBase::evaluate() {
   prepare_sources();
   build_cells(rc);
   long npairs = 0;
+  const bool half = symmetric_pairs();
   for (int k = 0; k < nlocal_src_; ++k) {
     const int i = own[k];
     double *fi = fstore_[i];
@@ -260,8 +261,15 @@ void FixElectroBase::evaluate() {
           for (int j = cell_head_[(cz * ncell_[1] + cy) * ncell_[0] + cx]; j >= 0;
                j = cell_next_[j]) {
             if (j == k) continue;
-            pair_force(i, k, j, fi);
-            ++npairs;
+            if (half && j < nlocal_src_) {
+              // a pair of own sources: once, from the lower index (counted both ways)
+              if (j < k) continue;
+              pair_force_both(k, j, fi, fstore_[own[j]]);
+              npairs += 2;
+            } else {
+              pair_force(i, k, j, fi);
+              ++npairs;
+            }
           }
         }
       }

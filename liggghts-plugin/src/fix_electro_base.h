@@ -61,6 +61,11 @@ class FixElectroBase : public Fix {
   /* Force on local atom i (source ki) from source kj != ki, added to f
    * (images of i across periodic boundaries are other sources). */
   virtual void pair_force(int i, int ki, int kj, double *f) = 0;
+  /* Styles whose pair forces follow from one evaluation for both partners
+   * return true and implement pair_force_both: each pair of this rank's own
+   * sources is then evaluated once (forces on ki and kj added to fi and fj). */
+  virtual bool symmetric_pairs() const { return false; }
+  virtual void pair_force_both(int ki, int kj, double *fi, double *fj) { (void)ki; (void)kj; (void)fi; (void)fj; }
   const double *src(int k) const { return &src_[5 * k]; }
   int nsources() const { return (int)(src_.size() / 5); }
   int nlocal_src() const { return nlocal_src_; }

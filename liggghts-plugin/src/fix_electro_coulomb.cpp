@@ -87,20 +87,36 @@ void FixElectroCoulomb::init_style() {
 /* Eq. 17: F_i = q_i q_j / (4 pi eps0 r^2) e_ji.  Inside the contact distance
  * r_i + r_j (overlapping particles) the force is evaluated at the contact
  * distance along the line of centres: finite, continuous, never NaN. */
-void FixElectroCoulomb::pair_force(int i, int ki, int kj, double *f) {
+/* Coulomb force on source ki from source kj: f_i = s (x_i - x_j); returns false beyond the cutoff. */
+bool FixElectroCoulomb::pair_scale(int ki, int kj, double d[3], double &s) const {
   const double *xi = src(ki), *xj = src(kj);
   const double qj = xj[3], rj = xj[4];
-  const double dx = xi[0] - xj[0], dy = xi[1] - xj[1], dz = xi[2] - xj[2];
-  const double rsq = dx * dx + dy * dy + dz * dz;
+  d[0] = xi[0] - xj[0];
+  d[1] = xi[1] - xj[1];
+  d[2] = xi[2] - xj[2];
+  const double rsq = d[0] * d[0] + d[1] * d[1] + d[2] * d[2];
   const double ri = xi[4];
   const double rc = rc_radii_ > 0.0 ? rc_radii_ * (ri + rj) : rc_;
-  if (rsq >= rc * rc || rsq == 0.0) return;
+  if (rsq >= rc * rc || rsq == 0.0) return false;
   const double r = sqrt(rsq);
   const double reff = fmax(r, ri + rj);
-  const double s = kCoul * xi[3] * qj / (reff * reff * r);
-  f[0] += s * dx;
-  f[1] += s * dy;
-  f[2] += s * dz;
+  s = kCoul * xi[3] * qj / (reff * reff * r);
+  return true;
+}
+
+void FixElectroCoulomb::pair_force(int, int ki, int kj, double *f) {
+  double d[3], s;
+  if (!pair_scale(ki, kj, d, s)) return;
+  for (int k = 0; k < 3; ++k) f[k] += s * d[k];
+}
+
+void FixElectroCoulomb::pair_force_both(int ki, int kj, double *fi, double *fj) {
+  double d[3], s;
+  if (!pair_scale(ki, kj, d, s)) return;
+  for (int k = 0; k < 3; ++k) {
+    fi[k] += s * d[k];
+    fj[k] -= s * d[k];
+  }
 }
 
 /* Eq. 18: the image in a grounded plane pulls with q^2/(4 pi eps0 (2d)^2);

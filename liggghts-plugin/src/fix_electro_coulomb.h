@@ -19,6 +19,9 @@ class FixElectroCoulomb : public FixElectroBase {
   void init_style();
   double cutoff() const { return rc_; }
   void pair_force(int i, int ki, int kj, double *f);
+  bool symmetric_pairs() const { return true; }
+  void pair_force_both(int ki, int kj, double *fi, double *fj);
+  bool pair_scale(int ki, int kj, double d[3], double &s) const;
   void self_force(int i, double *f);
 
  private:

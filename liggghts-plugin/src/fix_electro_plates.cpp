@@ -153,17 +153,34 @@ void FixElectroPlates::prepare_sources() {
   for (int k = 0; k < n; ++k) sites_[k] = el::make_site(ps_, src(k)[axis_] - lo_);
 }
 
-void FixElectroPlates::pair_force(int, int ki, int kj, double *f) {
+/* Forces on sources ki and kj from their pair; false beyond the cutoff. */
+bool FixElectroPlates::pair(int ki, int kj, el::PairForce &pf) const {
   const double *xi = src(ki), *xj = src(kj);
   const double d1 = xi[p1_] - xj[p1_], d2 = xi[p2_] - xj[p2_];
-  if (d1 * d1 + d2 * d2 >= rc_ * rc_) return;
+  if (d1 * d1 + d2 * d2 >= rc_ * rc_) return false;
   const double qi = xi[3], qj = xj[3];
-  el::PairForce pf = method_ == PAPER
-                         ? el::pair_paper(ps_, paper_, qi, qj, d1, d2, sites_[ki], sites_[kj])
-                         : el::pair_converged(ps_, cp_, qi, qj, d1, d2, sites_[ki], sites_[kj]);
+  pf = method_ == PAPER ? el::pair_paper(ps_, paper_, qi, qj, d1, d2, sites_[ki], sites_[kj])
+                        : el::pair_converged(ps_, cp_, qi, qj, d1, d2, sites_[ki], sites_[kj]);
+  return true;
+}
+
+void FixElectroPlates::pair_force(int, int ki, int kj, double *f) {
+  el::PairForce pf;
+  if (!pair(ki, kj, pf)) return;
   f[p1_] += pf.Fi[0];
   f[axis_] += pf.Fi[1];
   f[p2_] += pf.Fi[2];
+}
+
+void FixElectroPlates::pair_force_both(int ki, int kj, double *fi, double *fj) {
+  el::PairForce pf;
+  if (!pair(ki, kj, pf)) return;
+  fi[p1_] += pf.Fi[0];
+  fi[axis_] += pf.Fi[1];
+  fi[p2_] += pf.Fi[2];
+  fj[p1_] += pf.Fj[0];
+  fj[axis_] += pf.Fj[1];
+  fj[p2_] += pf.Fj[2];
 }
 
 void FixElectroPlates::self_force(int i, double *f) {

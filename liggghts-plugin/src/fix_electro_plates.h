@@ -21,9 +21,12 @@ class FixElectroPlates : public FixElectroBase {
   int plate_axis() const { return axis_; }
   void prepare_sources();
   void pair_force(int i, int ki, int kj, double *f);
+  bool symmetric_pairs() const { return true; }
+  void pair_force_both(int ki, int kj, double *fi, double *fj);
   void self_force(int i, double *f);
 
  private:
+  bool pair(int ki, int kj, tribo::electro::PairForce &pf) const;
   enum Method { PAPER, CONVERGED };
   enum CutMode { CUT_AUTO, CUT_VALUE, CUT_GRAVITY };
   int axis_, p1_, p2_;           // normal axis and the two in-plane axes

@@ -370,17 +370,19 @@ inline KernelGrad paper_kernel_trig(double s, double a, double b, bool self, int
     }
   }
   double ka = -du + dv, kb = du + dv;
-  // residual xi = 0.5 (I(N) + I(N+1))
+  // residual xi = 0.5 (I(N) + I(N+1)); I(M) = 0.5 ln(P1 P2 / (P3 P4)), weight 0.5 for the
+  // average -> 0.25; the two logarithms are taken as one of the product
+  double lnarg = 1.0;
   for (int M = N; M <= N + 1; ++M) {
     const double twoM = 2.0 * M;
     const detail::LogP p1 = detail::logp(twoM + v, s2), p2 = detail::logp(twoM - v, s2);
     const detail::LogP p3 = detail::logp(twoM + u, s2), p4 = detail::logp(twoM - u, s2);
-    // I = 0.5 ln(P1 P2 / (P3 P4)); weight 0.5 for the average -> 0.25
-    k += 0.25 * std::log((p1.P * p2.P) / (p3.P * p4.P));
+    lnarg *= (p1.P * p2.P) / (p3.P * p4.P);
     ks += 0.25 * s * (p1.w / p1.P + p2.w / p2.P - p3.w / p3.P - p4.w / p4.P);
     ka += 0.25 * (p1.w - p2.w - p3.w + p4.w);
     kb += 0.25 * (p1.w - p2.w + p3.w - p4.w);
   }
+  k += 0.25 * std::log(lnarg);
   g.k = k;
   g.dk_ds = ks;
   g.dk_da = ka;
