@@ -29,6 +29,7 @@ bench: setup
 	@g++ -O2 -std=c++17 -Iliggghts-plugin/src -o $(BUILD)/bench_plate_green bench/bench_plate_green.cpp && $(BUILD)/bench_plate_green 3000
 	@$(PY) bench/electro_accuracy.py --out $(CURDIR)/out/bench
 	@$(PY) bench/charging_timestep.py --out $(CURDIR)/out/bench
+	@$(PY) bench/contact_timestep.py --out $(CURDIR)/out/bench
 	@$(PY) bench/coupling_bench.py
 	@$(PY) bench/coupling_interval.py --out $(CURDIR)/out/bench
 

@@ -48,6 +48,12 @@ def test_tiny_coupled_duct_with_images(tmp_path):
             for name in snaps[k]:
                 assert np.all(np.isfinite(snaps[k][name][()])), (k, name)
             assert np.all(q <= QSAT * (1 + 1e-9)) and np.all(q >= 0)   # never above q_sat
+            # bounded speeds: inserted at the local gas velocity (<= 21 m/s) plus noise, no
+            # collision may throw a particle faster (the paper's 1e-7 s step does, see
+            # test_duct_contacts.py)
+            if len(q):
+                v = np.sqrt(sum(snaps[k][c][()] ** 2 for c in ("vx", "vy", "vz")))
+                assert v.max() < 40.0, (k, v.max())
         assert snaps[sorted(snaps)[-1]]["q"].attrs["units"] in (b"C", "C")
     with h5py.File(out / "checks.h5") as f:
         # the coupler's checks every interval: momentum conserved, particle volume accounted for

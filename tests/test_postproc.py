@@ -292,6 +292,8 @@ def test_dump2h5_progress_bar(tmp_path):
     write_dump(tmp_path / "big.box", [(0, data)], list(data))
     assert os.path.getsize(tmp_path / "big.box") > D.PROGRESS_THRESHOLD
     p = cli("dump2h5", tmp_path / "big.box", "-o", tmp_path / "big.h5")
+    assert "%" not in p.stderr            # stderr is a pipe here, not a terminal: no bar by default
+    p = cli("dump2h5", tmp_path / "big.box", "-o", tmp_path / "big.h5", "--progress")
     assert "100%" in p.stderr and "[" in p.stderr
     p = cli("dump2h5", tmp_path / "big.box", "-o", tmp_path / "big.h5", "--no-progress")
     assert "%" not in p.stderr

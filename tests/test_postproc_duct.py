@@ -123,6 +123,9 @@ def test_pdf_normalisation():
     assert out == 2 and np.sum(dens * np.diff(edges)) == pytest.approx(200 / 202, rel=1e-12)
     st = A.charge_stats([1.0, 2.0, 3.0, 6.0])
     assert st["mean"] == 3.0 and st["n"] == 4 and st["std"] == pytest.approx(np.std([1, 2, 3, 6], ddof=1))
+    # near the plates: within L_y/20 of y = -1 mm or +1 mm
+    assert A.near_plates([-0.96e-3, -0.5e-3, 0.0, 0.91e-3, 0.89e-3], -1e-3, 1e-3) == pytest.approx(0.4)
+    assert A.near_plates(np.linspace(-1e-3, 1e-3, 2001), -1e-3, 1e-3) == pytest.approx(0.1, abs=1e-3)
 
 
 def test_pool_snapshots(tmp_path):

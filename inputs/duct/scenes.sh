@@ -1,45 +1,77 @@
 #!/usr/bin/env bash
-# The duct paper's parameter study (Figs. 2-4), reduced so that it runs in minutes:
-#   inputs/duct/scenes.sh OUTDIR [reduced|full]
-# reduced (default): duct 1 cm, 3 ms simulated, alpha 10 30 100 300, images off/on,
-#   10 and 100 mg/s (16 coupled runs), electrostatics every 10 steps;
-#   full: Table III sizes (2 cm, 0.2 s), electrostatics every step - see docs/duct-scene.md
-#   for its measured cost before starting it.
+# The duct paper's parameter study (Figs. 2-4):
+#   inputs/duct/scenes.sh OUTDIR [reduced|full] [JOBS]
+# 16 coupled runs: alpha 10 30 100 300 x images off/on x 10 and 100 mg/s, in the paper's duct
+# (2 mm x 2 mm x 2 cm). JOBS runs at a time (default: the number of cores; one coupled run keeps
+# one core busy, its DEM and CFD sides take turns).
+#   reduced (default): 6 ms simulated (about two residence times), electrostatics every 20 steps (1e-6 s);
+#     the figures pool t >= 3 ms;
+#   full: the paper's 0.2 s, electrostatics every 2 steps (1e-7 s) - see docs/duct-scene.md for its measured
+#     cost before starting it.
 set -euo pipefail
 here=$(cd "$(dirname "$0")" && pwd)
 root=$(cd "$here/../.." && pwd)
-out=${1:?usage: scenes.sh OUTDIR [reduced|full]}; mode=${2:-reduced}
+out=${1:?usage: scenes.sh OUTDIR [reduced|full] [JOBS]}; mode=${2:-reduced}
+jobs=${3:-$(nproc)}
+[[ "$jobs" =~ ^[1-9][0-9]*$ ]] || { echo "scenes.sh: JOBS '$jobs' is not a positive integer" >&2; exit 2; }
+lz=0.02
 case "$mode" in
-  reduced) lz=0.01; tend=3e-3; eevery=10 ;;   # electrostatics every 10 steps: ~1.5 % force error
-  full)    lz=0.02; tend=0.2; eevery=1 ;;
+  reduced) tend=6e-3; eevery=20; tpool=3e-3 ;;  # electrostatics every 1e-6 s: ~1.5 % force error
+  full)    tend=0.2;  eevery=2;  tpool=0.01 ;;  # electrostatics every 1e-7 s, as the paper
   *) echo "scenes.sh: mode '$mode' is neither 'reduced' nor 'full'" >&2; exit 2 ;;
 esac
 mkdir -p "$out"; out=$(cd "$out" && pwd)
 export PYTHONPATH="$root/postproc${PYTHONPATH:+:$PYTHONPATH}"
 py=/usr/bin/python3
-runs=()
-start=$(date +%s)
-n=0; total=16
-for mdot in 1e-5 1e-4; do
-  for images in 0 1; do
-    for alpha in 10 30 100 300; do
-      n=$((n + 1))
-      d="$out/m${mdot}_i${images}_a${alpha}"
-      now=$(date +%s)
-      eta=$([ $n -gt 1 ] && echo "$(( (now - start) * (total - n + 1) / (n - 1) )) s" || echo "?")
-      echo "duct: run $n/$total: mass flow $mdot kg/s, images $images, alpha $alpha (ETA $eta)"
-      "$here/run.sh" "$d" lz $lz tend $tend mdot $mdot images $images alpha $alpha eevery $eevery > "$d.log" 2>&1 ||
-        { echo "duct: run $d failed:" >&2; tail -20 "$d.log" >&2; exit 1; }
-      runs+=("$mdot:$alpha:$images:$d/dump.duct")
-    done
+"$root/cfd-coupler/setup-coupling.sh" >/dev/null   # once, not in every parallel run
+dt=5e-8                                             # DEM step, s (docs/duct-scene.md: why not 1e-7)
+every=4000                                          # dump interval, steps (0.2 ms)
+# the costliest runs first (the cost grows with the number of particles, i.e. with mdot)
+specs=()
+for mdot in 1e-4 1e-5; do
+  for images in 1 0; do
+    for alpha in 300 100 30 10; do specs+=("$mdot:$images:$alpha"); done
   done
 done
-echo "duct: $total runs in $(( $(date +%s) - start )) s"
-# the figures: pool the second half of each run (the duct has filled; 1 ms residence per cm)
-last=$((${#runs[@]} > 0 ? 8 : 1))
+total=${#specs[@]}
+weight() { [ "${1%%:*}" = 1e-4 ] && echo 12 || echo 1; }  # relative cost, measured (89 s / 6 s + CFD)
+wtotal=0; for s in "${specs[@]}"; do wtotal=$((wtotal + $(weight "$s"))); done
+declare -A pid_spec=()
+wdone=0; ndone=0; next=0
+start=$(date +%s)
+fail() {
+  echo "duct: run $1 failed:" >&2; tail -20 "$1.log" >&2
+  for p in "${!pid_spec[@]}"; do kill -- "$p" 2>/dev/null || true; done
+  exit 1
+}
+launch() {
+  IFS=: read -r mdot images alpha <<< "$1"
+  local d="$out/m${mdot}_i${images}_a${alpha}"
+  echo "duct: start $((next + 1))/$total: mass flow $mdot kg/s, images $images, alpha $alpha"
+  "$here/run.sh" "$d" lz $lz tend $tend mdot $mdot images $images alpha $alpha eevery $eevery \
+      every $every dt $dt > "$d.log" 2>&1 &
+  pid_spec[$!]=$1
+}
+while [ $ndone -lt $total ]; do
+  while [ $next -lt $total ] && [ ${#pid_spec[@]} -lt "$jobs" ]; do launch "${specs[$next]}"; next=$((next + 1)); done
+  fin=""; rc=0
+  wait -n -p fin "${!pid_spec[@]}" || rc=$?
+  s=${pid_spec[$fin]}; unset "pid_spec[$fin]"
+  IFS=: read -r mdot images alpha <<< "$s"
+  [ $rc -eq 0 ] || fail "$out/m${mdot}_i${images}_a${alpha}"
+  ndone=$((ndone + 1)); wdone=$((wdone + $(weight "$s")))
+  el=$(( $(date +%s) - start ))
+  # ETA from the cost done so far, the runs in flight counted half done
+  wrun=0; for p in "${!pid_spec[@]}"; do wrun=$((wrun + $(weight "${pid_spec[$p]}"))); done
+  echo "duct: done $ndone/$total (mass flow $mdot, images $images, alpha $alpha) after $el s, ETA $(( el * (2 * (wtotal - wdone) - wrun) / (2 * wdone + wrun) )) s"
+done
+echo "duct: $total runs in $(( $(date +%s) - start )) s ($jobs at a time)"
+# the figures: pool the snapshots from tpool on (the duct has filled)
+last=$($py -c "print(int(round(($tend - $tpool) / ($every * $dt))) + 1)")
 pdfs=(); pdfs100=(); means=()
-for r in "${runs[@]}"; do
-  IFS=: read -r mdot alpha images dump <<< "$r"
+for s in "${specs[@]}"; do
+  IFS=: read -r mdot images alpha <<< "$s"
+  dump="$out/m${mdot}_i${images}_a${alpha}/dump.duct"
   im=$([ "$images" = 1 ] && echo on || echo off)
   means+=("$mdot:$alpha:$im:$dump")
   if [ "$mdot" = 1e-5 ]; then pdfs+=("$alpha:$im:$dump"); else pdfs100+=("$alpha:$im:$dump"); fi

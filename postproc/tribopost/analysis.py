@@ -410,6 +410,17 @@ def pdf_on_edges(values, edges):
     return density, counts, int(v.size - counts.sum())
 
 
+def near_plates(y, ylo, yhi, band=0.05):
+    """Fraction of the positions y within band * (yhi - ylo) of either plate (the gathering of
+    Figs. 2-3; a uniform spread of centres, which keep one radius from the plates, gives a bit
+    less than 2 band)."""
+    y = np.asarray(y, float)
+    if y.size == 0:
+        raise ValueError("no particles")
+    w = band * (yhi - ylo)
+    return float(np.mean((y < ylo + w) | (y > yhi - w)))
+
+
 def charge_stats(q):
     """Mean charge per particle of a (pooled) sample: dict(n, mean, std, sem, mean_abs) in C."""
     q = np.asarray(q, float)

@@ -431,7 +431,7 @@ def cmd_duct_pdfs(args):
         raise SystemExit(f"tribopost: {e}")
     rows = {k: [] for k in ("alpha", "images", "quantity", "bin_lo", "bin_hi", "density", "count")}
     summ = {k: [] for k in ("alpha", "images", "files", "n_snapshots", "n_samples", "mean_q", "std_q",
-                            "q_outside", "y_outside")}
+                            "near_plates", "q_outside", "y_outside")}
     columns = []
     for images in (False, True):
         keys = sorted(a for (im, a) in groups if im == images)
@@ -454,12 +454,13 @@ def cmd_duct_pdfs(args):
                 rows["density"] += list(d)
                 rows["count"] += list(c)
             st = A.charge_stats(data["q"])
+            near = A.near_plates(data["y"], ylo, yhi)
             for k, v in (("alpha", alpha), ("images", onoff), ("files", " ".join(files)), ("n_snapshots", ns),
                          ("n_samples", st["n"]), ("mean_q", st["mean"]), ("std_q", st["std"]),
-                         ("q_outside", qout), ("y_outside", yout)):
+                         ("near_plates", near), ("q_outside", qout), ("y_outside", yout)):
                 summ[k].append(v)
             _log(f"alpha {alpha:g}, images {onoff}: {st['n']} samples from {ns} snapshots, "
-                 f"mean q {st['mean']:.6g} C, std {st['std']:.3g} C")
+                 f"mean q {st['mean']:.6g} C, std {st['std']:.3g} C, {100 * near:.2f} % within L_y/20 of a plate")
             if qout or yout:
                 sys.stderr.write(f"tribopost: warning: alpha {alpha:g}, images {onoff}: {qout} charges and "
                                  f"{yout} y positions outside the histogram range (not in the PDF)\n")
@@ -469,7 +470,7 @@ def cmd_duct_pdfs(args):
     O.write_table(csv, rows, {"alpha": "1", "images": "", "quantity": "", "bin_lo": "quantity",
                               "bin_hi": "quantity", "density": "1/quantity", "count": "1"})
     O.write_table(rcsv, summ, {"alpha": "1", "images": "", "files": "", "n_snapshots": "1", "n_samples": "1",
-                               "mean_q": "C", "std_q": "C", "q_outside": "1", "y_outside": "1"})
+                               "mean_q": "C", "std_q": "C", "near_plates": "1", "q_outside": "1", "y_outside": "1"})
     _log(f"y from the lower plate: ylo = {ylo:.6g} m, L_y = {yhi - ylo:.6g} m")
     _log(f"wrote {args.output}, {csv} and {rcsv}")
 

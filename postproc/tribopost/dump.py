@@ -131,9 +131,9 @@ class Progress:
 
 
 def _want_progress(path, progress):
-    if progress is None:
+    if progress is None:  # by default only for large files and a terminal (no bars in log files)
         try:
-            return os.path.getsize(path) > PROGRESS_THRESHOLD
+            return sys.stderr.isatty() and os.path.getsize(path) > PROGRESS_THRESHOLD
         except OSError:
             return False
     return bool(progress)
