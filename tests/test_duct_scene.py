@@ -6,6 +6,7 @@ import subprocess
 
 import h5py
 import numpy as np
+import pytest
 
 from harness import ROOT
 
@@ -64,3 +65,17 @@ def test_tiny_coupled_duct_with_images(tmp_path):
         assert np.all(f["n_located"][()] + f["n_lost"][()] == f["n"][()])
         for name in f:
             assert f[name].attrs["units"] not in (b"unknown", "unknown", None), name
+
+
+@pytest.mark.parametrize("args,msg", [
+    (["foo", "1"], "unknown variable 'foo' (value '1')"),
+    (["cells", "x"], "variable 'cells' expects a positive integer, got 'x'"),
+    (["dzcell", "-1"], "variable 'dzcell' expects a positive length in m, got '-1'"),
+    (["ddt", "2"], "variable 'ddt' expects 0 or 1, got '2'"),
+    (["dt", "7e-8"], "dt 7e-8 does not divide the coupling interval"),
+    (["alpha"], "variable 'alpha' has no value"),
+])
+def test_run_script_rejects_bad_input(tmp_path, args, msg):
+    p = subprocess.run([str(ROOT / "inputs/duct/run.sh"), str(tmp_path / "o"), *args],
+                       capture_output=True, text=True, timeout=120)
+    assert p.returncode != 0 and msg in p.stderr, p.stderr
