@@ -140,3 +140,32 @@ def test_periodic_images_across_the_boundary(tmp_path, nprocs):
     expect = K * q1 * q2 / np.linalg.norm(d) ** 2 * d / np.linalg.norm(d)
     assert np.allclose(f[0], expect, rtol=1e-9, atol=0)
     assert np.allclose(f[1], -expect, rtol=1e-9, atol=0)
+
+
+@pytest.mark.parametrize("style", ["electro/coulomb cutoff 5e-3",
+                                   "electro/plates axis y lo -1e-3 hi 1e-3 method converged tol 1e-9"])
+def test_released_charges_conserve_energy(tmp_path, style):
+    """The held force is the one applied: two like charges released from rest fly apart with
+    1/2 m (v1^2 + v2^2) = q^2/(4 pi eps0) (G(r0) - G(r)), G = 1/r in free space; between the
+    plates, at mid-gap (no force across the gap, by symmetry), G = (4/L) sum_{k odd} K0(k pi r/L)."""
+    q, d, r0 = 1e-10, 1e-4, 2e-4
+    extra = """variable ke equal 0.5*mass[1]*(vx[1]^2+vy[1]^2+vz[1]^2)+0.5*mass[2]*(vx[2]^2+vy[2]^2+vz[2]^2)
+variable r equal x[2]-x[1]
+fix integr all nve/sphere
+thermo_style custom step v_ke v_r
+thermo_modify format float %.15g
+thermo 20000"""
+    out = run(scene([(-r0 / 2, 0, 0, d, q), (r0 / 2, 0, 0, d, q)], f"fix el all {style}", steps=20000,
+                    extra=extra), tmp_path)
+    assert out.returncode == 0, out.stdout[-3000:]
+    last = out.thermo()[-1]
+    r = last["r"]
+    assert r > 2 * r0                                   # they did fly apart
+    if "coulomb" in style:
+        G = lambda s: 1 / s
+    else:
+        from scipy import special
+        k = np.arange(1, 4000, 2)
+        G = lambda s: 4 / 2e-3 * np.sum(special.k0(k * math.pi * s / 2e-3))
+    expect = K * q * q * (G(r0) - G(r))
+    assert rel(last["ke"], expect) < 1e-6, (last["ke"], expect)
