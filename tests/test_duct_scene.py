@@ -17,7 +17,7 @@ def thermo_rows(log):
     rows, head = [], None
     for line in log.splitlines():
         t = line.split()
-        if t[:2] == ["Step", "Time"]:
+        if t[:2] == ["Step", "simtime"]:
             head = t
         elif head and len(t) == len(head) and re.match(r"^\d+$", t[0]):
             rows.append(dict(zip(head, map(float, t))))
@@ -74,8 +74,44 @@ def test_tiny_coupled_duct_with_images(tmp_path):
     (["ddt", "2"], "variable 'ddt' expects 0 or 1, got '2'"),
     (["dt", "7e-8"], "dt 7e-8 does not divide the coupling interval"),
     (["alpha"], "variable 'alpha' has no value"),
+    (["restart", "1e-5"], "variable 'restart' expects 0 or a positive multiple of the coupling interval"),
+    (["resume", "yes"], "variable 'resume' expects 0 or 1, got 'yes'"),
 ])
 def test_run_script_rejects_bad_input(tmp_path, args, msg):
     p = subprocess.run([str(ROOT / "inputs/duct/run.sh"), str(tmp_path / "o"), *args],
                        capture_output=True, text=True, timeout=120)
     assert p.returncode != 0 and msg in p.stderr, p.stderr
+
+
+def test_resume_continues_the_coupled_run(tmp_path):
+    """A run stopped after its restart point and resumed reaches the same state as one that ran
+    through: the same particles inserted, deleted and in the duct, the same wall collisions,
+    charges to 1e-3 (LIGGGHTS does not restore the pair contacts' tangential history exactly),
+    one snapshot per output step, the simulated time continued."""
+    common = ["lz", "0.004", "mdot", "1e-4", "alpha", "300", "images", "1", "every", "500", "restart", "3e-4"]
+
+    def go(out, *extra):
+        p = subprocess.run([str(ROOT / "inputs/duct/run.sh"), str(out), *common, *extra],
+                           capture_output=True, text=True, timeout=900)
+        assert p.returncode == 0, p.stdout[-3000:] + p.stderr[-3000:]
+        return p
+
+    go(tmp_path / "through", "tend", "6e-4")
+    go(tmp_path / "stopped", "tend", "4.5e-4")
+    p = go(tmp_path / "stopped", "tend", "6e-4", "resume", "1")
+    assert "resuming" in p.stdout and "from step 6000" in p.stdout
+    a = thermo_rows((tmp_path / "through" / "dem.log").read_text())[-1]
+    b = thermo_rows((tmp_path / "stopped" / "dem.log").read_text())[-1]
+    assert a["Step"] == b["Step"] == 12000 and b["simtime"] == pytest.approx(6e-4, rel=1e-12)
+    for k in ("Atoms", "ins[1]", "ins[2]", "tc[2]"):
+        assert a[k] == b[k], k
+    for k in ("tc[3]", "qw", "ins[3]"):
+        assert b[k] == pytest.approx(a[k], rel=1e-3), k
+    steps = [int(l) for l in re.findall(r"ITEM: TIMESTEP\n(\d+)", (tmp_path / "stopped" / "dump.duct").read_text())]
+    assert steps == list(range(0, 12001, 500))
+    with h5py.File(tmp_path / "stopped" / "duct.h5") as f:
+        assert len(f["snapshots"]) == len(steps)
+    # nothing to resume: a clear message, no run
+    p = subprocess.run([str(ROOT / "inputs/duct/run.sh"), str(tmp_path / "none"), "resume", "1"],
+                       capture_output=True, text=True, timeout=120)
+    assert p.returncode != 0 and "holds no run to continue" in p.stderr

@@ -6,26 +6,30 @@
 # one core busy, its DEM and CFD sides take turns).
 #   reduced (default): 6 ms simulated (about two residence times), electrostatics every 20 steps (1e-6 s);
 #     the figures pool t >= 3 ms;
+#   tiny: 4 mm, 0.45 ms (the test of this script);
 #   full: the paper's 0.2 s, electrostatics every 2 steps (1e-7 s) - see docs/duct-scene.md for its measured
-#     cost before starting it.
+#     cost before starting it; restart points every simulated ms: the same command again skips the
+#     finished runs and resumes the others from their latest restart point.
 set -euo pipefail
 here=$(cd "$(dirname "$0")" && pwd)
 root=$(cd "$here/../.." && pwd)
-out=${1:?usage: scenes.sh OUTDIR [reduced|full] [JOBS]}; mode=${2:-reduced}
+out=${1:?usage: scenes.sh OUTDIR [reduced|full|tiny] [JOBS]}; mode=${2:-reduced}
 jobs=${3:-$(nproc)}
 [[ "$jobs" =~ ^[1-9][0-9]*$ ]] || { echo "scenes.sh: JOBS '$jobs' is not a positive integer" >&2; exit 2; }
 lz=0.02
+every=4000                                          # dump interval, steps (0.2 ms)
 case "$mode" in
-  reduced) tend=6e-3; eevery=20; tpool=3e-3 ;;  # electrostatics every 1e-6 s: ~1.5 % force error
-  full)    tend=0.2;  eevery=2;  tpool=0.01 ;;  # electrostatics every 1e-7 s, as the paper
-  *) echo "scenes.sh: mode '$mode' is neither 'reduced' nor 'full'" >&2; exit 2 ;;
+  reduced) tend=6e-3; eevery=20; tpool=3e-3; restart=0 ;;     # electrostatics every 1e-6 s: ~1.5 % force error
+  full)    tend=0.2;  eevery=2;  tpool=0.01; restart=1e-3 ;;  # every 1e-7 s, as the paper; restart points every ms
+  tiny)    tend=4.5e-4; eevery=20; tpool=3e-4; restart=1.5e-4; lz=0.004 ;;  # the study script's own test
+  *) echo "scenes.sh: mode '$mode' is not 'reduced', 'full' or 'tiny'" >&2; exit 2 ;;
 esac
 mkdir -p "$out"; out=$(cd "$out" && pwd)
 export PYTHONPATH="$root/postproc${PYTHONPATH:+:$PYTHONPATH}"
 py=/usr/bin/python3
 "$root/cfd-coupler/setup-coupling.sh" >/dev/null   # once, not in every parallel run
 dt=5e-8                                             # DEM step, s (docs/duct-scene.md: why not 1e-7)
-every=4000                                          # dump interval, steps (0.2 ms)
+if [ "$mode" = tiny ]; then every=1000; fi
 # the costliest runs first (the cost grows with the number of particles, i.e. with mdot)
 specs=()
 for mdot in 1e-4 1e-5; do
@@ -47,9 +51,18 @@ fail() {
 launch() {
   IFS=: read -r mdot images alpha <<< "$1"
   local d="$out/m${mdot}_i${images}_a${alpha}"
-  echo "duct: start $((next + 1))/$total: mass flow $mdot kg/s, images $images, alpha $alpha"
+  local more=()
+  local resumable=0; if [ "$mode" != reduced ]; then resumable=1; fi
+  [ $resumable = 1 ] || : > "$d.log"
+  if [ $resumable = 1 ] && [ -e "$d/finished" ]; then
+    echo "duct: $((next + 1))/$total: mass flow $mdot kg/s, images $images, alpha $alpha: finished before"
+    true & pid_spec[$!]=$1
+    return
+  fi
+  if [ $resumable = 1 ] && compgen -G "$d/restart.*" > /dev/null; then more=(resume 1); fi
+  echo "duct: start $((next + 1))/$total: mass flow $mdot kg/s, images $images, alpha $alpha${more:+ (resumed)}"
   "$here/run.sh" "$d" lz $lz tend $tend mdot $mdot images $images alpha $alpha eevery $eevery \
-      every $every dt $dt > "$d.log" 2>&1 &
+      every $every dt $dt restart $restart "${more[@]}" >> "$d.log" 2>&1 &
   pid_spec[$!]=$1
 }
 while [ $ndone -lt $total ]; do

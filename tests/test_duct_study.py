@@ -1,0 +1,52 @@
+"""The study script of the main job (inputs/duct/scenes.sh) end to end on a tiny duct: 16 coupled
+runs two at a time, the figures and their data; run again, it skips the finished runs and resumes
+an unfinished one from its latest restart point."""
+import csv
+import re
+import subprocess
+
+from harness import ROOT
+
+SCENES = str(ROOT / "inputs/duct/scenes.sh")
+
+
+def rows(path):
+    with open(path) as f:
+        return list(csv.DictReader(f))
+
+
+def test_study_script_runs_resumes_and_plots(tmp_path):
+    out = tmp_path / "study"
+    p = subprocess.run([SCENES, str(out), "tiny", "2"], capture_output=True, text=True, timeout=900)
+    assert p.returncode == 0, p.stdout[-3000:] + p.stderr[-3000:]
+    assert "duct: 16 runs in" in p.stdout and "ETA" in p.stdout
+    runs = sorted(d.name for d in out.iterdir() if d.is_dir())
+    assert len(runs) == 16 and all((out / r / "finished").exists() for r in runs)
+    for f in ("fig2_pdfs_10mg", "fig3_pdfs_100mg", "fig4_mean_charge", "duct_picture"):
+        assert (out / f"{f}.png").stat().st_size > 10000, f
+    assert (out / "duct_particles.vtk").stat().st_size > 0
+    means = rows(out / "fig4_mean_charge.csv")
+    assert len(means) == 16 and all(float(r["mean_q [C]"]) >= 0 for r in means)
+    summ = rows(out / "fig3_pdfs_100mg_runs.csv")
+    assert len(summ) == 8 and all(0 <= float(r["near_plates [1]"]) <= 1 for r in summ)
+
+    # an unfinished run (as after a crash): resumed from its latest restart point, the rest skipped
+    # (its last restart point lost too: the DEM file of 0.45 ms; the gas' time directory stays)
+    (out / "m1e-4_i1_a300" / "finished").unlink()
+    (out / "m1e-4_i1_a300" / "restart.9000").unlink()
+    p = subprocess.run([SCENES, str(out), "tiny", "2"], capture_output=True, text=True, timeout=900)
+    assert p.returncode == 0, p.stdout[-3000:] + p.stderr[-3000:]
+    assert p.stdout.count("finished before") == 15
+    assert "mass flow 1e-4 kg/s, images 1, alpha 300 (resumed)" in p.stdout
+    log = (out / "m1e-4_i1_a300.log").read_text()
+    assert "resuming" in log and "from step 6000" in log
+    assert (out / "m1e-4_i1_a300" / "finished").exists()
+    dump = (out / "m1e-4_i1_a300" / "dump.duct").read_text()
+    assert [int(s) for s in re.findall(r"ITEM: TIMESTEP\n(\d+)", dump)] == list(range(0, 9001, 1000))
+
+
+def test_study_script_rejects_bad_arguments(tmp_path):
+    for args, msg in ((["fast"], "mode 'fast' is not 'reduced', 'full' or 'tiny'"),
+                      (["tiny", "0"], "JOBS '0' is not a positive integer")):
+        p = subprocess.run([SCENES, str(tmp_path / "o"), *args], capture_output=True, text=True, timeout=60)
+        assert p.returncode != 0 and msg in p.stderr, p.stderr
