@@ -6,6 +6,8 @@
 # one core busy, its DEM and CFD sides take turns).
 #   reduced (default): 6 ms simulated (about two residence times), electrostatics every 20 steps (1e-6 s);
 #     the figures pool t >= 3 ms;
+#   images: only 100 mg/s and alpha 300, images on and off, 16 ms (the gathering at the plates
+#     builds up over about 8 ms; about 20 min on 2 cores), the figures pool t >= 8 ms;
 #   tiny: 4 mm, 0.45 ms (the test of this script);
 #   full: the paper's 0.2 s, electrostatics every 2 steps (1e-7 s) - see docs/duct-scene.md for its measured
 #     cost before starting it; restart points every simulated ms: the same command again skips the
@@ -13,7 +15,7 @@
 set -euo pipefail
 here=$(cd "$(dirname "$0")" && pwd)
 root=$(cd "$here/../.." && pwd)
-out=${1:?usage: scenes.sh OUTDIR [reduced|full|tiny] [JOBS]}; mode=${2:-reduced}
+out=${1:?usage: scenes.sh OUTDIR [reduced|images|full|tiny] [JOBS]}; mode=${2:-reduced}
 jobs=${3:-$(nproc)}
 [[ "$jobs" =~ ^[1-9][0-9]*$ ]] || { echo "scenes.sh: JOBS '$jobs' is not a positive integer" >&2; exit 2; }
 lz=0.02
@@ -22,7 +24,8 @@ case "$mode" in
   reduced) tend=6e-3; eevery=20; tpool=3e-3; restart=0 ;;     # electrostatics every 1e-6 s: ~1.5 % force error
   full)    tend=0.2;  eevery=2;  tpool=0.01; restart=1e-3 ;;  # every 1e-7 s, as the paper; restart points every ms
   tiny)    tend=4.5e-4; eevery=20; tpool=3e-4; restart=1.5e-4; lz=0.004 ;;  # the study script's own test
-  *) echo "scenes.sh: mode '$mode' is not 'reduced', 'full' or 'tiny'" >&2; exit 2 ;;
+  images)  tend=1.6e-2; eevery=20; tpool=8e-3; restart=1e-3 ;;  # the images effect: 100 mg/s, alpha 300 only
+  *) echo "scenes.sh: mode '$mode' is not 'reduced', 'images', 'full' or 'tiny'" >&2; exit 2 ;;
 esac
 mkdir -p "$out"; out=$(cd "$out" && pwd)
 export PYTHONPATH="$root/postproc${PYTHONPATH:+:$PYTHONPATH}"
@@ -32,11 +35,15 @@ dt=5e-8                                             # DEM step, s (docs/duct-sce
 if [ "$mode" = tiny ]; then every=1000; fi
 # the costliest runs first (the cost grows with the number of particles, i.e. with mdot)
 specs=()
-for mdot in 1e-4 1e-5; do
-  for images in 1 0; do
-    for alpha in 300 100 30 10; do specs+=("$mdot:$images:$alpha"); done
+if [ "$mode" = images ]; then
+  specs=(1e-4:1:300 1e-4:0:300)
+else
+  for mdot in 1e-4 1e-5; do
+    for images in 1 0; do
+      for alpha in 300 100 30 10; do specs+=("$mdot:$images:$alpha"); done
+    done
   done
-done
+fi
 total=${#specs[@]}
 weight() { [ "${1%%:*}" = 1e-4 ] && echo 12 || echo 1; }  # relative cost, measured (89 s / 6 s + CFD)
 wtotal=0; for s in "${specs[@]}"; do wtotal=$((wtotal + $(weight "$s"))); done
@@ -89,11 +96,16 @@ for s in "${specs[@]}"; do
   means+=("$mdot:$alpha:$im:$dump")
   if [ "$mdot" = 1e-5 ]; then pdfs+=("$alpha:$im:$dump"); else pdfs100+=("$alpha:$im:$dump"); fi
 done
-$py -m tribopost duct-pdfs --run "${pdfs[@]}" --last $last --qsat 3.05e-13 --ylo -1e-3 --yhi 1e-3 \
-    --title "10 mg/s (Fig. 2)" -o "$out/fig2_pdfs_10mg.png"
-$py -m tribopost duct-pdfs --run "${pdfs100[@]}" --last $last --qsat 3.05e-13 --ylo -1e-3 --yhi 1e-3 \
-    --title "100 mg/s (Fig. 3)" -o "$out/fig3_pdfs_100mg.png"
-$py -m tribopost duct-mean-charge --run "${means[@]}" --last $last -o "$out/fig4_mean_charge.png"
+if [ "$mode" = images ]; then
+  $py -m tribopost duct-pdfs --run "${pdfs100[@]}" --last $last --qsat 3.05e-13 --ylo -1e-3 --yhi 1e-3 \
+      --title "100 mg/s, alpha 300, t >= 8 ms" -o "$out/images_pdfs.png"
+else
+  $py -m tribopost duct-pdfs --run "${pdfs[@]}" --last $last --qsat 3.05e-13 --ylo -1e-3 --yhi 1e-3 \
+      --title "10 mg/s (Fig. 2)" -o "$out/fig2_pdfs_10mg.png"
+  $py -m tribopost duct-pdfs --run "${pdfs100[@]}" --last $last --qsat 3.05e-13 --ylo -1e-3 --yhi 1e-3 \
+      --title "100 mg/s (Fig. 3)" -o "$out/fig3_pdfs_100mg.png"
+  $py -m tribopost duct-mean-charge --run "${means[@]}" --last $last -o "$out/fig4_mean_charge.png"
+fi
 $py -m tribopost duct-picture "$out/m1e-4_i1_a300/dump.duct" --qsat 3.05e-13 --ylo -1e-3 --yhi 1e-3 \
     -o "$out/duct_picture.png" --vtk "$out/duct_particles.vtk"
 echo "duct: figures and their data in $out"
