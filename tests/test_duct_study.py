@@ -50,3 +50,16 @@ def test_study_script_rejects_bad_arguments(tmp_path):
                       (["tiny", "0"], "JOBS '0' is not a positive integer")):
         p = subprocess.run([SCENES, str(tmp_path / "o"), *args], capture_output=True, text=True, timeout=60)
         assert p.returncode != 0 and msg in p.stderr, p.stderr
+
+
+def test_every_mode_has_valid_restart_and_time_settings():
+    """The modes not run here (reduced, images, full) pass run.sh's checks: restart points are
+    whole numbers of coupling intervals (1.5e-5 s; run.sh rounds the simulated time itself)."""
+    text = open(SCENES).read()
+    modes = dict(re.findall(r"^\s+(reduced|images|full|tiny)\)\s+(.*?);;", text, re.M))
+    assert set(modes) == {"reduced", "images", "full", "tiny"}
+    for mode, body in modes.items():
+        v = dict(re.findall(r"(\w+)=([0-9.eE+-]+)", body))
+        n = float(v["restart"]) / 1.5e-5
+        assert abs(n - round(n)) < 1e-6 * max(n, 1), (mode, v["restart"])
+        assert float(v["tpool"]) < float(v["tend"]), mode

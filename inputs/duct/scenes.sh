@@ -7,10 +7,10 @@
 #   reduced (default): 6 ms simulated (about two residence times), electrostatics every 20 steps (1e-6 s);
 #     the figures pool t >= 3 ms;
 #   images: only 100 mg/s and alpha 300, images on and off, 16 ms (the gathering at the plates
-#     builds up over about 8 ms; about 20 min on 2 cores), the figures pool t >= 8 ms;
+#     builds up over about 8 ms; about 14 min on 2 cores), the figures pool t >= 8 ms;
 #   tiny: 4 mm, 0.45 ms (the test of this script);
 #   full: the paper's 0.2 s, electrostatics every 2 steps (1e-7 s) - see docs/duct-scene.md for its measured
-#     cost before starting it; restart points every simulated ms: the same command again skips the
+#     cost before starting it; restart points every 1.5 simulated ms: the same command again skips the
 #     finished runs and resumes the others from their latest restart point.
 set -euo pipefail
 here=$(cd "$(dirname "$0")" && pwd)
@@ -22,9 +22,9 @@ lz=0.02
 every=4000                                          # dump interval, steps (0.2 ms)
 case "$mode" in
   reduced) tend=6e-3; eevery=20; tpool=3e-3; restart=0 ;;     # electrostatics every 1e-6 s: ~1.5 % force error
-  full)    tend=0.2;  eevery=2;  tpool=0.01; restart=1e-3 ;;  # every 1e-7 s, as the paper; restart points every ms
+  full)    tend=0.2;  eevery=2;  tpool=0.01; restart=1.5e-3 ;;  # every 1e-7 s, as the paper; restart points every 1.5 ms
   tiny)    tend=4.5e-4; eevery=20; tpool=3e-4; restart=1.5e-4; lz=0.004 ;;  # the study script's own test
-  images)  tend=1.6e-2; eevery=20; tpool=8e-3; restart=1e-3 ;;  # the images effect: 100 mg/s, alpha 300 only
+  images)  tend=1.6e-2; eevery=20; tpool=8e-3; restart=1.5e-3 ;;  # the images effect: 100 mg/s, alpha 300 only
   *) echo "scenes.sh: mode '$mode' is not 'reduced', 'images', 'full' or 'tiny'" >&2; exit 2 ;;
 esac
 mkdir -p "$out"; out=$(cd "$out" && pwd)
