@@ -4,8 +4,9 @@
 # 16 coupled runs: alpha 10 30 100 300 x images off/on x 10 and 100 mg/s, in the paper's duct
 # (2 mm x 2 mm x 2 cm). JOBS runs at a time (default: the number of cores; one coupled run keeps
 # one core busy, its DEM and CFD sides take turns).
-#   reduced (default): 6 ms simulated (about two residence times), electrostatics every 20 steps (1e-6 s);
-#     the figures pool t >= 3 ms;
+#   reduced (default): 6 ms simulated (about two residence times), 10 ms for the pair at 100 mg/s and
+#     alpha 300 (the gathering at the plates needs the full duct), electrostatics every 20 steps
+#     (1e-6 s); the figures pool the last 3 ms of every run;
 #   images: only 100 mg/s and alpha 300, images on and off, 16 ms (the gathering at the plates
 #     builds up over about 8 ms; about 14 min on 2 cores), the figures pool t >= 8 ms;
 #   tiny: 4 mm, 0.45 ms (the test of this script);
@@ -19,9 +20,10 @@ out=${1:?usage: scenes.sh OUTDIR [reduced|images|full|tiny] [JOBS]}; mode=${2:-r
 jobs=${3:-$(nproc)}
 [[ "$jobs" =~ ^[1-9][0-9]*$ ]] || { echo "scenes.sh: JOBS '$jobs' is not a positive integer" >&2; exit 2; }
 lz=0.02
+tlong=""                                            # longer simulated time of the alpha 300, 100 mg/s pair
 every=4000                                          # dump interval, steps (0.2 ms)
 case "$mode" in
-  reduced) tend=6e-3; eevery=20; tpool=3e-3; restart=0 ;;     # electrostatics every 1e-6 s: ~1.5 % force error
+  reduced) tend=6e-3; eevery=20; tpool=3e-3; restart=0; tlong=1e-2 ;;  # electrostatics every 1e-6 s: ~1.5 % force error
   full)    tend=0.2;  eevery=2;  tpool=0.01; restart=1.5e-3 ;;  # every 1e-7 s, as the paper; restart points every 1.5 ms
   tiny)    tend=4.5e-4; eevery=20; tpool=3e-4; restart=1.5e-4; lz=0.004 ;;  # the study script's own test
   images)  tend=1.6e-2; eevery=20; tpool=8e-3; restart=1.5e-3 ;;  # the images effect: 100 mg/s, alpha 300 only
@@ -45,7 +47,13 @@ else
   done
 fi
 total=${#specs[@]}
-weight() { [ "${1%%:*}" = 1e-4 ] && echo 12 || echo 1; }  # relative cost, measured (89 s / 6 s + CFD)
+# the end time of a run: tlong for the images pair at 100 mg/s, alpha 300, if set
+run_tend() { if [ -n "$tlong" ] && [ "${1%:*:*}" = 1e-4 ] && [ "${1##*:}" = 300 ]; then echo "$tlong"; else echo "$tend"; fi; }
+# relative cost, measured: 100 mg/s about 12x 10 mg/s at 6 ms, growing with the simulated time
+weight() {
+  local w=1; if [ "${1%%:*}" = 1e-4 ]; then w=12; fi
+  $py -c "print(max(1, round($w * $(run_tend "$1") / $tend)))"
+}
 wtotal=0; for s in "${specs[@]}"; do wtotal=$((wtotal + $(weight "$s"))); done
 declare -A pid_spec=()
 wdone=0; ndone=0; next=0
@@ -68,7 +76,7 @@ launch() {
   fi
   if [ $resumable = 1 ] && compgen -G "$d/restart.*" > /dev/null; then more=(resume 1); fi
   echo "duct: start $((next + 1))/$total: mass flow $mdot kg/s, images $images, alpha $alpha${more:+ (resumed)}"
-  "$here/run.sh" "$d" lz $lz tend $tend mdot $mdot images $images alpha $alpha eevery $eevery \
+  "$here/run.sh" "$d" lz $lz tend "$(run_tend "$1")" mdot $mdot images $images alpha $alpha eevery $eevery \
       every $every dt $dt restart $restart "${more[@]}" >> "$d.log" 2>&1 &
   pid_spec[$!]=$1
 }
@@ -86,7 +94,8 @@ while [ $ndone -lt $total ]; do
   echo "duct: done $ndone/$total (mass flow $mdot, images $images, alpha $alpha) after $el s, ETA $(( el * (2 * (wtotal - wdone) - wrun) / (2 * wdone + wrun) )) s"
 done
 echo "duct: $total runs in $(( $(date +%s) - start )) s ($jobs at a time)"
-# the figures: pool the snapshots from tpool on (the duct has filled)
+# the figures: pool the last (tend - tpool) of every run (the duct has filled; for the longer
+# pair that is its last 3 ms too)
 last=$($py -c "print(int(round(($tend - $tpool) / ($every * $dt))) + 1)")
 pdfs=(); pdfs100=(); means=()
 for s in "${specs[@]}"; do
