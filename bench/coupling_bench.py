@@ -27,6 +27,8 @@ ROOT = Path(__file__).resolve().parent.parent
 COUPLER = ROOT / "cfd-coupler" / "coupler" / "tribocoupler.py"
 RUNNER = ROOT / "cfd-coupler" / "run-coupled.py"
 DRIVER = os.environ.get("TRIBO_LIGGGHTS", str(ROOT / "build" / "bin" / "liggghts-tribo"))
+sys.path.insert(0, str(ROOT / "tests"))
+from coupling_util import granular_head  # noqa: E402  (the test scenes' granular box)
 PY = "/usr/bin/python3"
 
 
@@ -76,23 +78,7 @@ def loop_time(stdout):
 
 
 def dem_overhead(tmp, every=50, steps=2000):
-    body = """atom_style granular
-atom_modify map array
-boundary f f f
-newton off
-communicate single vel yes
-units si
-region reg block 0 0.016 0 0.016 0 0.032 units box
-create_box 1 reg
-neighbor 2e-4 bin
-neigh_modify delay 0
-fix m1 all property/global youngsModulus peratomtype 5e6
-fix m2 all property/global poissonsRatio peratomtype 0.3
-fix m3 all property/global coefficientRestitution peratomtypepair 1 0.5
-fix m4 all property/global coefficientFriction peratomtypepair 1 0.5
-pair_style gran model hertz tangential history
-pair_coeff * *
-timestep 5e-6
+    body = granular_head("0 0.016 0 0.016 0 0.032", 5e-6, "neighbor 2e-4 bin") + """\
 lattice sc 1e-3
 region fill block 0.25 15.75 0.25 15.75 0.25 15.75 units lattice
 create_atoms 1 region fill

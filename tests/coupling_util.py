@@ -51,17 +51,16 @@ def run_coupled(script, workdir, coupler_args, dem_np=1, cfd_case=None, cfd_np=1
     return CoupledRun(proc, workdir)
 
 
-def dem_script(body, L=0.05, dt=1e-5, fix="fix cpl all cfd/coupling timeout 10", ntypes=1,
-               boundary="f f f", zlo=None, neighbor="neighbor 1e-3 nsq"):
-    """A granular box with one material; `body` creates atoms and runs."""
-    zl = -L if zlo is None else zlo
+def granular_head(region, dt, neighbor, boundary="f f f", ntypes=1):
+    """The start of a coupled test scene: a granular box (`region` is the bounds of
+    `region reg block`, m) of one soft material, up to the time step."""
     return f"""atom_style granular
 atom_modify map array
 boundary {boundary}
 newton off
 communicate single vel yes
 units si
-region reg block -{L} {L} -{L} {L} {zl} {L} units box
+region reg block {region} units box
 create_box {ntypes} reg
 {neighbor}
 neigh_modify delay 0
@@ -72,8 +71,15 @@ fix m4 all property/global coefficientFriction peratomtypepair 1 0.5
 pair_style gran model hertz tangential history
 pair_coeff * *
 timestep {dt}
-{body.replace('FIXCPL', fix)}
 """
+
+
+def dem_script(body, L=0.05, dt=1e-5, fix="fix cpl all cfd/coupling timeout 10", ntypes=1,
+               boundary="f f f", zlo=None, neighbor="neighbor 1e-3 nsq"):
+    """A granular box with one material; `body` creates atoms and runs."""
+    zl = -L if zlo is None else zlo
+    return granular_head(f"-{L} {L} -{L} {L} {zl} {L}", dt, neighbor, boundary, ntypes) + \
+        body.replace('FIXCPL', fix) + "\n"
 
 
 # ---- textbook drag laws, written independently of cfd-coupler/coupler/drag.py

@@ -10,7 +10,7 @@ import time
 import numpy as np
 import pytest
 
-from coupling_util import (MU, PY, RHO_G, RUNNER, dem_script, foam_case, foam_field, last_time,
+from coupling_util import (MU, PY, RHO_G, RUNNER, dem_script, foam_case, granular_head, foam_field, last_time,
                            run_coupled)
 from harness import ROOT, rel
 
@@ -46,24 +46,7 @@ def ergun(eps, us, d=D, mu=MU, rho=RHO_G):
 
 
 def box(nyz=1):
-    return f"""atom_style granular
-atom_modify map array
-boundary f f f
-newton off
-communicate single vel yes
-units si
-region reg block 0 {LX!r} 0 {nyz * H!r} 0 {nyz * H!r} units box
-create_box 1 reg
-neighbor 1e-4 bin
-neigh_modify delay 0
-fix m1 all property/global youngsModulus peratomtype 5e6
-fix m2 all property/global poissonsRatio peratomtype 0.3
-fix m3 all property/global coefficientRestitution peratomtypepair 1 0.5
-fix m4 all property/global coefficientFriction peratomtypepair 1 0.5
-pair_style gran model hertz tangential history
-pair_coeff * *
-timestep 1e-5
-"""
+    return granular_head(f"0 {LX!r} 0 {nyz * H!r} 0 {nyz * H!r}", 1e-5, "neighbor 1e-4 bin")
 
 
 def fixed_bed(tmp_path, model="A", dem_np=1, cfd_np=1, mode="two-way", us=0.5, end=0.02,

@@ -14,7 +14,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from coupling_util import MU, RHO_G, k_gidaspow, run_coupled
+from coupling_util import MU, RHO_G, granular_head, k_gidaspow, run_coupled
 from harness import ROOT
 
 N = 4            # cells per direction
@@ -218,23 +218,7 @@ def test_triboGasFoam_vs_DPMFoam(tmp_path):
     case = tribo_case(tmp_path / "tribo")
     atoms = "\n".join(f"create_atoms 1 single {(i + .5) * H!r} {(j + .5) * H!r} {(k + .5) * H!r}"
                       for k in range(N) for j in range(N) for i in range(N))
-    script = f"""atom_style granular
-atom_modify map array
-boundary p p p
-newton off
-communicate single vel yes
-units si
-region reg block 0 {L!r} 0 {L!r} 0 {L!r} units box
-create_box 1 reg
-neighbor 1e-5 bin
-neigh_modify delay 0
-fix m1 all property/global youngsModulus peratomtype 5e6
-fix m2 all property/global poissonsRatio peratomtype 0.3
-fix m3 all property/global coefficientRestitution peratomtypepair 1 0.5
-fix m4 all property/global coefficientFriction peratomtypepair 1 0.5
-pair_style gran model hertz tangential history
-pair_coeff * *
-timestep 1e-6
+    script = granular_head(f"0 {L!r} 0 {L!r} 0 {L!r}", 1e-6, "neighbor 1e-5 bin", boundary="p p p") + f"""\
 {atoms}
 set group all diameter {D!r} density {RHO_P!r}
 velocity all set {V0!r} 0 0
