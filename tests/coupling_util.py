@@ -51,7 +51,7 @@ def run_coupled(script, workdir, coupler_args, dem_np=1, cfd_case=None, cfd_np=1
     return CoupledRun(proc, workdir)
 
 
-def granular_head(region, dt, neighbor, boundary="f f f", ntypes=1):
+def granular_head(region, dt, neighbor, boundary="f f f", ntypes=1, friction=0.5):
     """The start of a coupled test scene: a granular box (`region` is the bounds of
     `region reg block`, m) of one soft material, up to the time step."""
     return f"""atom_style granular
@@ -67,7 +67,7 @@ neigh_modify delay 0
 fix m1 all property/global youngsModulus peratomtype 5e6
 fix m2 all property/global poissonsRatio peratomtype 0.3
 fix m3 all property/global coefficientRestitution peratomtypepair 1 0.5
-fix m4 all property/global coefficientFriction peratomtypepair 1 0.5
+fix m4 all property/global coefficientFriction peratomtypepair 1 {friction}
 pair_style gran model hertz tangential history
 pair_coeff * *
 timestep {dt}

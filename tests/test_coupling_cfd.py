@@ -186,23 +186,8 @@ def test_fluidised_bed_weight(tmp_path):
                 atoms.append(f"create_atoms 1 single {0.6e-3 + i * 1.1e-3!r} "
                              f"{(j + 0.5) * s + dy!r} {(k + 0.5) * s + dz!r}")
     n = len(atoms)
-    script = f"""atom_style granular
-atom_modify map array
-boundary f p p
-newton off
-communicate single vel yes
-units si
-region reg block 0 {LF!r} 0 {W!r} 0 {W!r} units box
-create_box 1 reg
-neighbor 2e-4 bin
-neigh_modify delay 0
-fix m1 all property/global youngsModulus peratomtype 5e6
-fix m2 all property/global poissonsRatio peratomtype 0.3
-fix m3 all property/global coefficientRestitution peratomtypepair 1 0.5
-fix m4 all property/global coefficientFriction peratomtypepair 1 0.3
-pair_style gran model hertz tangential history
-pair_coeff * *
-timestep 5e-6
+    script = granular_head(f"0 {LF!r} 0 {W!r} 0 {W!r}", 5e-6, "neighbor 2e-4 bin", boundary="f p p",
+                           friction=0.3) + f"""\
 {chr(10).join(atoms)}
 set group all diameter {D} density {RHO_P}
 fix integr all nve/sphere
@@ -251,23 +236,8 @@ def test_momentum_conservation_explicit(tmp_path):
     rng = np.random.default_rng(3)
     atoms = [f"create_atoms 1 single {x!r} {y!r} {z!r}" for x, y, z in
              zip(rng.uniform(1e-3, LF - 1e-3, 60), rng.uniform(0, W, 60), rng.uniform(0, W, 60))]
-    script = f"""atom_style granular
-atom_modify map array
-boundary f p p
-newton off
-communicate single vel yes
-units si
-region reg block 0 {LF!r} 0 {W!r} 0 {W!r} units box
-create_box 1 reg
-neighbor 2e-4 bin
-neigh_modify delay 0
-fix m1 all property/global youngsModulus peratomtype 5e6
-fix m2 all property/global poissonsRatio peratomtype 0.3
-fix m3 all property/global coefficientRestitution peratomtypepair 1 0.5
-fix m4 all property/global coefficientFriction peratomtypepair 1 0.3
-pair_style gran model hertz tangential history
-pair_coeff * *
-timestep 5e-6
+    script = granular_head(f"0 {LF!r} 0 {W!r} 0 {W!r}", 5e-6, "neighbor 2e-4 bin", boundary="f p p",
+                           friction=0.3) + f"""\
 {chr(10).join(atoms)}
 set group all diameter 5e-4 density {RHO_P}
 fix integr all nve/sphere
