@@ -5,6 +5,8 @@ import re
 import subprocess
 from pathlib import Path
 
+import numpy as np
+
 ROOT = Path(__file__).resolve().parent.parent
 DRIVER = os.environ.get("TRIBO_LIGGGHTS", str(ROOT / "build" / "bin" / "liggghts-tribo"))
 
@@ -48,6 +50,19 @@ class Run:
             data = [l.split() for l in lines[k + 1:k + 1 + stop]]
         data.sort(key=lambda r: int(float(r[cols.index("id")])))
         return {c: [float(r[n]) for r in data] for n, c in enumerate(cols)}
+
+
+# The electrostatic force of every atom (fix ID el), every step, full precision; read with
+# electro_forces().
+ELECTRO_DUMP = """dump d all custom 1 dump.el id x y z f_el[1] f_el[2] f_el[3]
+dump_modify d format "%d %.17g %.17g %.17g %.17g %.17g %.17g"
+"""
+
+
+def electro_forces(out):
+    """(N, 3) electrostatic forces of the last snapshot of ELECTRO_DUMP, sorted by id."""
+    d = out.dump("dump.el")
+    return np.array([d["f_el[1]"], d["f_el[2]"], d["f_el[3]"]]).T
 
 
 def run(script, workdir, nprocs=1, timeout=300, args=()):

@@ -5,7 +5,7 @@ import math
 import numpy as np
 import pytest
 
-from harness import materials, rel, run
+from harness import ELECTRO_DUMP, electro_forces, materials, rel, run
 
 K = 1.0 / (4 * math.pi * 8.8541878128e-12)
 
@@ -32,16 +32,11 @@ timestep 1e-9
 """ + walls + "\n"
     for n, (x, y, z, d, q) in enumerate(atoms, 1):
         s += f"create_atoms 1 single {x!r} {y!r} {z!r}\nset atom {n} diameter {d!r} density 2500 charge {q!r}\n"
-    s += fix + "\n" + extra + """
-dump d all custom 1 dump.el id x y z f_el[1] f_el[2] f_el[3]
-dump_modify d format "%d %.17g %.17g %.17g %.17g %.17g %.17g"
-""" + f"run {steps}\n"
+    s += fix + "\n" + extra + "\n" + ELECTRO_DUMP + f"run {steps}\n"
     return s
 
 
-def forces(out):
-    d = out.dump("dump.el")
-    return np.array([d["f_el[1]"], d["f_el[2]"], d["f_el[3]"]]).T
+forces = electro_forces
 
 
 def test_two_charges_follow_coulomb(tmp_path):

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 import plate_ref
-from harness import materials, rel, run
+from harness import ELECTRO_DUMP, electro_forces, materials, rel, run
 
 L = 2e-3
 R = 30e-6
@@ -34,16 +34,11 @@ timestep 1e-8
 """
     for n, (x, y, z, q) in enumerate(atoms, 1):
         s += f"create_atoms 1 single {x!r} {y!r} {z!r}\nset atom {n} diameter {2 * R!r} density 1050 charge {q!r}\n"
-    s += fix + "\n" + extra + """
-dump d all custom 1 dump.el id x y z f_el[1] f_el[2] f_el[3]
-dump_modify d format "%d %.17g %.17g %.17g %.17g %.17g %.17g"
-""" + f"run {steps}\n"
+    s += fix + "\n" + extra + "\n" + ELECTRO_DUMP + f"run {steps}\n"
     return s
 
 
-def forces(out):
-    d = out.dump("dump.el")
-    return np.array([d["f_el[1]"], d["f_el[2]"], d["f_el[3]"]]).T
+forces = electro_forces
 
 
 def random_pairs(n, rng, rmax):
@@ -186,9 +181,7 @@ pair_coeff * *
 timestep 1e-8
 {fix}
 {extra}
-dump d all custom 1 dump.el id x y z f_el[1] f_el[2] f_el[3]
-dump_modify d format "%d %.17g %.17g %.17g %.17g %.17g %.17g"
-run 15
+{ELECTRO_DUMP}run 15
 """, tmp_path / "split")
     assert full.returncode == 0 and cont.returncode == 0, cont.stdout[-3000:]
     a, b = full.dump("dump.el"), cont.dump("dump.el")
