@@ -3,6 +3,7 @@ import math
 import os
 import re
 import subprocess
+import sys
 from pathlib import Path
 
 import numpy as np
@@ -63,6 +64,20 @@ def electro_forces(out):
     """(N, 3) electrostatic forces of the last snapshot of ELECTRO_DUMP, sorted by id."""
     d = out.dump("dump.el")
     return np.array([d["f_el[1]"], d["f_el[2]"], d["f_el[3]"]]).T
+
+
+PY = "/usr/bin/python3" if os.path.exists("/usr/bin/python3") else sys.executable
+PNG_MAGIC = b"\x89PNG\r\n\x1a\n"
+
+
+def tribopost_cli(*args, cwd=None, check=True):
+    """Runs `python3 -m tribopost ARGS` (the command line, in its own process)."""
+    env = dict(os.environ, PYTHONPATH=str(ROOT / "postproc"), MPLBACKEND="Agg")
+    p = subprocess.run([PY, "-m", "tribopost", *map(str, args)], cwd=cwd, env=env, capture_output=True,
+                       text=True, timeout=300)
+    if check:
+        assert p.returncode == 0, f"{args}\nstdout:\n{p.stdout}\nstderr:\n{p.stderr}"
+    return p
 
 
 def run(script, workdir, nprocs=1, timeout=300, args=()):

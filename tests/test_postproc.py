@@ -25,9 +25,8 @@ from tribopost import events as E  # noqa: E402
 from tribopost.output import read_csv  # noqa: E402
 from tribopost.units import column_unit, column_units, impact_columns  # noqa: E402
 
-PY = "/usr/bin/python3" if os.path.exists("/usr/bin/python3") else sys.executable
 DRIVER = os.environ.get("TRIBO_LIGGGHTS", str(ROOT / "build" / "bin" / "liggghts-tribo"))
-PNG_MAGIC = b"\x89PNG\r\n\x1a\n"
+from harness import PNG_MAGIC, PY, tribopost_cli as cli  # noqa: E402
 
 QEQ = {1: -2.9e-13, 2: -9.0e-13}   # disperser Eq. 24 for 100 um glass / lactose-like on steel
 NC = 7.5
@@ -157,15 +156,6 @@ def designed_log():
           "q_partner_before": np.array(cols[7]), "dq": np.array(cols[8]),
           "delta_max": np.full(len(rows), 2e-8), "area": np.full(len(rows), 3e-11)}
     return ev, C, qeq, target
-
-
-def cli(*args, cwd=None, check=True):
-    env = dict(os.environ, PYTHONPATH=str(ROOT / "postproc"), MPLBACKEND="Agg")
-    p = subprocess.run([PY, "-m", "tribopost", *map(str, args)], cwd=cwd, env=env, capture_output=True,
-                       text=True, timeout=300)
-    if check:
-        assert p.returncode == 0, f"{args}\nstdout:\n{p.stdout}\nstderr:\n{p.stderr}"
-    return p
 
 
 def assert_png(path):

@@ -3,9 +3,7 @@ on small generated dumps with known distributions.
 
 Run: cd /work/main && PYTHONPATH=postproc /usr/bin/python3 -m pytest -q tests/test_postproc_duct.py
 """
-import os
 import re
-import subprocess
 import sys
 from pathlib import Path
 
@@ -19,8 +17,7 @@ from tribopost import analysis as A  # noqa: E402
 from tribopost import pool_snapshots  # noqa: E402
 from tribopost.output import read_csv, write_vtk_polydata  # noqa: E402
 
-PY = "/usr/bin/python3" if os.path.exists("/usr/bin/python3") else sys.executable
-PNG_MAGIC = b"\x89PNG\r\n\x1a\n"
+from harness import PNG_MAGIC, PY, tribopost_cli as cli  # noqa: E402
 
 QSAT = 3.05e-13                     # duct paper, saturation charge of the 30 um particles
 R = 30e-6
@@ -66,15 +63,6 @@ def flat_y(n):
 def near_lower_plate(n):
     """y within the lowest tenth of the gap (all in bin 0 of 10)."""
     return (np.arange(n) + 0.5) / n * (0.1 * LY)
-
-
-def cli(*args, cwd=None, check=True):
-    env = dict(os.environ, PYTHONPATH=str(ROOT / "postproc"), MPLBACKEND="Agg")
-    p = subprocess.run([PY, "-m", "tribopost", *map(str, args)], cwd=cwd, env=env, capture_output=True,
-                       text=True, timeout=300)
-    if check:
-        assert p.returncode == 0, f"{args}\nstdout:\n{p.stdout}\nstderr:\n{p.stderr}"
-    return p
 
 
 def png_shape(path):
