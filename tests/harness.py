@@ -14,6 +14,26 @@ DRIVER = os.environ.get("TRIBO_LIGGGHTS", str(ROOT / "build" / "bin" / "liggghts
 EPS0 = 8.8541878128e-12
 
 
+def thermo_rows(text):
+    """Rows of every thermo block of a LIGGGHTS output or log text as dicts (column -> float)."""
+    rows, header = [], None
+    for line in text.splitlines():
+        tok = line.split()
+        if tok and tok[0] == "Step":
+            header = tok
+            continue
+        if header and len(tok) == len(header):
+            try:
+                vals = [float(t) for t in tok]
+            except ValueError:
+                header = None
+                continue
+            rows.append(dict(zip(header, vals)))
+        elif header and tok and tok[0] == "Loop":
+            header = None
+    return rows
+
+
 class Run:
     def __init__(self, proc, workdir):
         self.returncode = proc.returncode
@@ -22,22 +42,7 @@ class Run:
 
     def thermo(self):
         """Rows of every thermo block as dicts (column name -> float)."""
-        rows, header = [], None
-        for line in self.stdout.splitlines():
-            tok = line.split()
-            if tok and tok[0] == "Step":
-                header = tok
-                continue
-            if header and len(tok) == len(header):
-                try:
-                    vals = [float(t) for t in tok]
-                except ValueError:
-                    header = None
-                    continue
-                rows.append(dict(zip(header, vals)))
-            elif header and tok and tok[0] == "Loop":
-                header = None
-        return rows
+        return thermo_rows(self.stdout)
 
     def dump(self, name):
         """Last snapshot of a LIGGGHTS custom dump: dict column -> list, sorted by id."""

@@ -8,20 +8,9 @@ import h5py
 import numpy as np
 import pytest
 
-from harness import ROOT
+from harness import ROOT, thermo_rows
 
 QSAT = 2.7e-5 * math.pi * 60e-6 ** 2
-
-
-def thermo_rows(log):
-    rows, head = [], None
-    for line in log.splitlines():
-        t = line.split()
-        if t[:2] == ["Step", "simtime"]:
-            head = t
-        elif head and len(t) == len(head) and re.match(r"^\d+$", t[0]):
-            rows.append(dict(zip(head, map(float, t))))
-    return rows
 
 
 def test_tiny_coupled_duct_with_images(tmp_path):
