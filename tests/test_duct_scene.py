@@ -63,6 +63,8 @@ def test_tiny_coupled_duct_with_images(tmp_path):
     (["ddt", "2"], "variable 'ddt' expects 0 or 1, got '2'"),
     (["dt", "7e-8"], "dt 7e-8 does not divide the coupling interval"),
     (["alpha"], "variable 'alpha' has no value"),
+    (["tend", "abc"], "variable 'tend' expects a positive time in s, got 'abc'"),
+    (["lz", "-1"], "variable 'lz' expects a positive length in m, got '-1'"),
     (["restart", "1e-5"], "variable 'restart' expects 0 or a positive multiple of the coupling interval"),
     (["resume", "yes"], "variable 'resume' expects 0 or 1, got 'yes'"),
 ])

@@ -20,41 +20,51 @@ while [ $# -gt 0 ]; do
   var[$1]=$2; shift 2
 done
 py=/usr/bin/python3
-# a whole number of coupling intervals (1.5e-5 s: one CFD step, a whole number of DEM steps)
-var[tend]=$($py -c "print(repr(max(1, round(${var[tend]} / 1.5e-5)) * 1.5e-5))")
-$py -c "import sys; n = 1.5e-5 / ${var[dt]}; sys.exit(0 if n >= 1 and abs(n - round(n)) < 1e-6 * n else 1)" ||
-  { echo "run.sh: dt ${var[dt]} does not divide the coupling interval 1.5e-5 s" >&2; exit 2; }
-# restart points: a whole number of coupling intervals (DEM restart file and gas time directory)
-rint=$($py -c "
+# The numbers, checked before anything runs (passed as arguments, never pasted into code), and
+# what follows from them: tend as a whole number of coupling intervals (1.5e-5 s: one CFD step, a
+# whole number of DEM steps), the gas cells along the duct, the restart interval (intervals, steps).
+derived=$($py - "${var[tend]}" "${var[dt]}" "${var[lz]}" "${var[dzcell]}" "${var[restart]}" <<'PY'
+import math
 import sys
-try:
-    T = float('${var[restart]}')
-except ValueError:
-    T = -1.0
-n = round(T / 1.5e-5) if T > 0 else 0
-if T < 0 or (T > 0 and (n < 1 or abs(n * 1.5e-5 - T) > 1e-9 * T)):
-    sys.exit(\"run.sh: variable 'restart' expects 0 or a positive multiple of the coupling interval 1.5e-5 s, got '${var[restart]}'\")
-print(n)")
-rsteps=$($py -c "print(int(round($rint * 1.5e-5 / ${var[dt]})))")
-case "${var[resume]}" in 0|1) ;; *) echo "run.sh: variable 'resume' expects 0 or 1, got '${var[resume]}'" >&2; exit 2 ;; esac
-export PYTHONPATH="$root/postproc${PYTHONPATH:+:$PYTHONPATH}"
-"$root/cfd-coupler/setup-coupling.sh" >/dev/null
-# the gas: by default 10 x 10 cells across (200 um = 3.3 particle diameters), 500 um along the
-# duct (Courant number 0.6 at the 20 m/s centre velocity and the CFD step 1.5e-5 s)
+TC = 1.5e-5  # the coupling interval, s
+
+
+def num(name, text, ok, want):
+    try:
+        v = float(text)
+    except ValueError:
+        v = math.nan
+    if not (math.isfinite(v) and ok(v)):
+        sys.exit(f"run.sh: variable '{name}' expects {want}, got '{text}'")
+    return v
+
+
+tend = num("tend", sys.argv[1], lambda v: v > 0, "a positive time in s")
+dt = num("dt", sys.argv[2], lambda v: v > 0, "a positive time step in s")
+n = TC / dt
+if not (n >= 1 and abs(n - round(n)) < 1e-6 * n):
+    sys.exit(f"run.sh: dt {sys.argv[2]} does not divide the coupling interval 1.5e-5 s")
+lz = num("lz", sys.argv[3], lambda v: v > 0, "a positive length in m")
+dz = num("dzcell", sys.argv[4], lambda v: v > 0, "a positive length in m")
+T = num("restart", sys.argv[5],
+        lambda v: v == 0 or (v > 0 and round(v / TC) >= 1 and abs(round(v / TC) * TC - v) <= 1e-9 * v),
+        "0 or a positive multiple of the coupling interval 1.5e-5 s")
+rint = round(T / TC)
+print(repr(max(1, round(tend / TC)) * TC), max(1, round(lz / dz)), rint, int(round(rint * TC / dt)))
+PY
+) || exit 2
+read -r tend_whole nz rint rsteps <<< "$derived"
+var[tend]=$tend_whole
 [[ "${var[cells]}" =~ ^[1-9][0-9]*$ ]] || { echo "run.sh: variable 'cells' expects a positive integer, got '${var[cells]}'" >&2; exit 2; }
-nxy=${var[cells]}
-nz=$($py -c "
-import sys
-try:
-    dz = float('${var[dzcell]}')
-except ValueError:
-    dz = -1.0
-if not dz > 0: sys.exit(\"run.sh: variable 'dzcell' expects a positive length in m, got '${var[dzcell]}'\")
-print(max(1, round(${var[lz]} / dz)))")
+nxy=${var[cells]}   # gas cells across the duct, each way (default 10: 200 um = 3.3 particle
+                    # diameters; 500 um along it: Courant 0.6 at the 20 m/s centre velocity)
+case "${var[resume]}" in 0|1) ;; *) echo "run.sh: variable 'resume' expects 0 or 1, got '${var[resume]}'" >&2; exit 2 ;; esac
 case "${var[ddt]}" in
   0) ddt=off ;; 1) ddt=on ;;
   *) echo "run.sh: variable 'ddt' expects 0 or 1, got '${var[ddt]}'" >&2; exit 2 ;;
 esac
+export PYTHONPATH="$root/postproc${PYTHONPATH:+:$PYTHONPATH}"
+"$root/cfd-coupler/setup-coupling.sh" >/dev/null
 dvars=(--dem-var restartevery "$rsteps")
 if [ "${var[resume]}" = 0 ]; then
   rm -rf "$out/case" "$out"/restart.* "$out/finished" && cp -r "$here/case" "$out/case"
