@@ -479,11 +479,9 @@ struct LegState {
   v2d Q0, Q1, S0, S1;     // Q_{l-2}, Q_{l-1} and their s-derivatives
   v2d accQ, accS, accD;   // sum 2 Z_l Q_l, sum 2 Z_l dQ_l/ds, sum 2 Z_l l Q_{l-1}
 };
-// one even order l with compile-time coefficients (fully inlined and unrolled)
-template <int l>
-TRIBO_PLATE_INLINE void leg_step(LegState& st) {
-  constexpr double c1e = kNear.c1[l], c2e = kNear.c2[l], c1o = kNear.c1[l + 1], c2o = kNear.c2[l + 1];
-  constexpr double Z2 = 2.0 * kNear.Z[l], dl = 2.0 * kNear.Z[l] * l;
+// one even order l and the odd order l+1 of the recurrence, from their coefficients
+TRIBO_PLATE_INLINE void leg_pair(LegState& st, double c1e, double c2e, double c1o, double c2o, double Z2,
+                                 double dl) {
   const v2d Q2 = v2(c1e, c1e) * st.c * st.Q1 - v2(c2e, c2e) * st.r2 * st.Q0;
   const v2d S2 = v2(c1e, c1e) * st.c * st.S1 - v2(c2e, c2e) * (st.two_s * st.Q0 + st.r2 * st.S0);
   st.accQ = st.accQ + v2(Z2, Z2) * Q2;
@@ -495,6 +493,12 @@ TRIBO_PLATE_INLINE void leg_step(LegState& st) {
   st.Q1 = Q3;
   st.S0 = S2;
   st.S1 = S3;
+}
+// order l with compile-time coefficients (fully inlined and unrolled)
+template <int l>
+TRIBO_PLATE_INLINE void leg_step(LegState& st) {
+  constexpr double Z2 = 2.0 * kNear.Z[l];
+  leg_pair(st, kNear.c1[l], kNear.c2[l], kNear.c1[l + 1], kNear.c2[l + 1], Z2, Z2 * l);
 }
 // orders l0, l0+2, ..., L
 template <int l0, int L>
@@ -506,19 +510,8 @@ TRIBO_PLATE_INLINE void leg_seq(LegState& st) {
 }
 // runtime-coefficient order (rare extension path)
 inline void leg_step_rt(LegState& st, int l) {
-  const double c1e = kNear.c1[l], c2e = kNear.c2[l], c1o = kNear.c1[l + 1], c2o = kNear.c2[l + 1];
-  const double Z2 = 2.0 * kNear.Z[l], dl = Z2 * l;
-  const v2d Q2 = v2(c1e, c1e) * st.c * st.Q1 - v2(c2e, c2e) * st.r2 * st.Q0;
-  const v2d S2 = v2(c1e, c1e) * st.c * st.S1 - v2(c2e, c2e) * (st.two_s * st.Q0 + st.r2 * st.S0);
-  st.accQ = st.accQ + v2(Z2, Z2) * Q2;
-  st.accS = st.accS + v2(Z2, Z2) * S2;
-  st.accD = st.accD + v2(dl, dl) * st.Q1;
-  const v2d Q3 = v2(c1o, c1o) * st.c * Q2 - v2(c2o, c2o) * st.r2 * st.Q1;
-  const v2d S3 = v2(c1o, c1o) * st.c * S2 - v2(c2o, c2o) * (st.two_s * st.Q1 + st.r2 * st.S1);
-  st.Q0 = Q2;
-  st.Q1 = Q3;
-  st.S0 = S2;
-  st.S1 = S3;
+  const double Z2 = 2.0 * kNear.Z[l];
+  leg_pair(st, kNear.c1[l], kNear.c2[l], kNear.c1[l + 1], kNear.c2[l + 1], Z2, Z2 * l);
 }
 // Rare path: add orders until the remainder bound passes (state copied to keep the
 // hot path's state in registers).
