@@ -13,6 +13,10 @@ peer LAMMPS (Debian `lammps`, pair_style coul/cut, units si) on the same
 particles.
 
   bench/electro_accuracy.py [--n 5000] [--out docs]   -> electro-accuracy.{csv,png}
+  bench/electro_accuracy.py --only peer [--instructions]  -> the peer rows alone (no files),
+      with --instructions also the instructions per step of both under valgrind
+
+The driver is build/bin/liggghts-tribo, or $TRIBO_LIGGGHTS.
 """
 import argparse
 import csv
@@ -107,11 +111,93 @@ def errors(f, ref):
     return float(np.sqrt(np.mean(e ** 2))), float(e.max())
 
 
+def lammps_script(x, q, rc, steps, dump):
+    """The peer's run: the same charges, pair_style coul/cut, units si."""
+    lmp = ["units si", "atom_style charge", "boundary f f f", "atom_modify map array",
+           f"region reg block {-W / 2} {W / 2} {-0.1 * L} {1.1 * L} {-0.01 * LEN} {1.01 * LEN} units box",
+           "create_box 1 reg", "mass 1 1.0e-9", f"pair_style coul/cut {rc}", "pair_coeff * *",
+           "neighbor 1e-5 bin", "neigh_modify one 20000 page 200000"]
+    for k, p in enumerate(x, 1):
+        lmp.append(f"create_atoms 1 single {p[0]!r} {p[1]!r} {p[2]!r}")
+    for k, qk in enumerate(q, 1):
+        lmp.append(f"set atom {k} charge {qk!r}")
+    if dump:
+        lmp += ["dump d all custom 1 f_lmp.txt id fx fy fz", 'dump_modify d format line "%d %.17g %.17g %.17g"',
+                "run 0", "undump d"]
+    lmp += ["fix nve all nve", f"run {steps}"]
+    return "\n".join(lmp) + "\n"
+
+
+def callgrind(cmd, work, toggle):
+    """Instructions executed inside the functions matching `toggle` (valgrind callgrind)."""
+    out = work / "callgrind.out"
+    p = subprocess.run(["valgrind", "--tool=callgrind", f"--callgrind-out-file={out}",
+                        f"--toggle-collect={toggle}"] + cmd, cwd=work, stdout=subprocess.PIPE,
+                       stderr=subprocess.STDOUT, text=True, errors="replace", timeout=3600)
+    if p.returncode != 0 or "ERROR" in p.stdout:
+        raise SystemExit(f"valgrind run failed ({' '.join(cmd)}):\n{p.stdout[-2000:]}")
+    m = re.search(r"^summary:\s*(\d+)", out.read_text(), re.M)
+    return int(m.group(1))
+
+
+def peer_instructions(work, base, x, q, rc, steps):
+    """Instructions per step of the pair force: ours (the fix's whole evaluation: the sources,
+    the list check and the pairs) and LAMMPS' pair style (PairCoulCut::compute, without its
+    neighbour lists), each the difference of a run of `steps` steps and one of none (the
+    list build at setup cancels)."""
+    res = {}
+    for name, toggle in (("ours", "LAMMPS_NS::FixElectroBase::evaluate*"),
+                         ("lammps", "LAMMPS_NS::PairCoulCut::compute*")):
+        ir = []
+        for n in (0, steps):
+            if name == "ours":
+                (work / "in.ir").write_text(base + f"fix el all electro/coulomb cutoff {rc}\n"
+                                            f"fix integr all nve/sphere\nrun {n}\n")
+                cmd = [str(electro_run.DRIVER), "-in", "in.ir", "-log", "none", "-echo", "none"]
+            else:
+                (work / "in.ir").write_text(lammps_script(x, q, rc, n, False))
+                cmd = ["lmp", "-in", "in.ir", "-log", "none", "-echo", "none"]
+            ir.append(callgrind(cmd, work, toggle))
+        res[name] = (ir[1] - ir[0]) / steps
+    return res["ours"], res["lammps"]
+
+
+def peer(a, work, base, x, q):
+    """Free-space Coulomb against LAMMPS coul/cut on the same charges: the row of the table."""
+    rc = 3 * L
+    t_ours, _ = run_fix(work, base, f"fix el all electro/coulomb cutoff {rc}", a.timing_steps, "coul_t")
+    out, _ = electro_run.run_fix(work, base, f"fix el all electro/coulomb cutoff {rc}", 0, "coul", 1)
+    ours = read_forces(work / "f_coul.txt")[0]
+    (work / "in.lmp").write_text(lammps_script(x, q, rc, a.timing_steps, True))
+    lo = subprocess.run(["lmp", "-in", "in.lmp", "-log", "none", "-echo", "none"], cwd=work,
+                        stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, timeout=3600).stdout
+    pair_t = [float(v) for v in re.findall(r"^Pair\s*\|\s*\S+\s*\|\s*(\S+)", lo, re.M)]
+    loop = float(re.findall(r"Loop time of (\S+)", lo)[-1])
+    t_lmp = (pair_t[-1] if pair_t else loop) / a.timing_steps
+    t_lmp_all = loop / a.timing_steps
+    theirs = read_forces(work / "f_lmp.txt")[0]
+    diff = np.abs(ours - theirs).max() / np.abs(theirs).max()
+    print(f"peer: electro/coulomb vs LAMMPS coul/cut ({a.n} charges, cutoff {rc / L:g} L): "
+          f"max force difference {diff:.3e} (relative to the largest force)")
+    print(f"peer: time per step: ours {t_ours * 1e3:.3f} ms (sources re-sent and the listed pairs summed at "
+          f"each step), LAMMPS pair {t_lmp * 1e3:.3f} ms, LAMMPS whole step (pair + neighbour lists + "
+          f"integration) {t_lmp_all * 1e3:.3f} ms")
+    print(f"peer: ratio ours/LAMMPS pair = {t_ours / t_lmp:.3f}, ours/LAMMPS step = {t_ours / t_lmp_all:.3f}")
+    if a.instructions:
+        i_ours, i_lmp = peer_instructions(work, base, x, q, rc, 4)
+        print(f"peer: instructions per step: ours {i_ours:.4g}, LAMMPS pair {i_lmp:.4g}: "
+              f"ratio ours/LAMMPS pair = {i_ours / i_lmp:.3f}")
+    return ("peer", "coulomb vs LAMMPS", rc / L, diff, diff, t_ours * 1e3)
+
+
 def main():
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawTextHelpFormatter)
     ap.add_argument("--n", type=int, default=5000)
     ap.add_argument("--out", default=str(ROOT / "docs"))
     ap.add_argument("--timing-steps", type=int, default=20)
+    ap.add_argument("--only", choices=["peer"], help="run only the peer comparison (writes no files)")
+    ap.add_argument("--instructions", action="store_true",
+                    help="also count the peer row's instructions per step under valgrind (a loaded machine)")
     a = ap.parse_args()
     out = Path(a.out)
     x, q = configuration(a.n)
@@ -119,6 +205,9 @@ def main():
     with tempfile.TemporaryDirectory() as tmp:
         work = Path(tmp)
         base = head(x, q)
+        if a.only == "peer":
+            peer(a, work, base, x, q)
+            return
         plates = f"fix el all electro/plates axis y lo 0 hi {L}"
         run_fix(work, base, f"{plates} method converged tol 1e-12 cutoff {10 * L}", 0, "ref", 1)
         ref = read_forces(work / "f_ref.txt")[0]
@@ -151,38 +240,7 @@ def main():
             rows.append(("converged", f"every={every}", float("nan"), rms, mx, per_step))
             print(f"converged every {every:3d} (tol 1e-6, moving): rms {rms:9.3e} max {mx:9.3e} "
                   f"{per_step:8.3f} ms/step", flush=True)
-        # the peer: free-space Coulomb against LAMMPS coul/cut
-        rc = 3 * L
-        t_ours, _ = run_fix(work, base, f"fix el all electro/coulomb cutoff {rc}", a.timing_steps, "coul_t")
-        run_fix(work, base, f"fix el all electro/coulomb cutoff {rc}", 0, "coul", 1)
-        ours = read_forces(work / "f_coul.txt")[0]
-        lmp = ["units si", "atom_style charge", "boundary f f f", "atom_modify map array",
-               f"region reg block {-W / 2} {W / 2} {-0.1 * L} {1.1 * L} {-0.01 * LEN} {1.01 * LEN} units box",
-               "create_box 1 reg", "mass 1 1.0e-9", f"pair_style coul/cut {rc}", "pair_coeff * *",
-               "neighbor 1e-5 bin", "neigh_modify one 20000 page 200000"]
-        for k, p in enumerate(x, 1):
-            lmp.append(f"create_atoms 1 single {p[0]!r} {p[1]!r} {p[2]!r}")
-        for k, qk in enumerate(q, 1):
-            lmp.append(f"set atom {k} charge {qk!r}")
-        lmp += ["dump d all custom 1 f_lmp.txt id fx fy fz", 'dump_modify d format line "%d %.17g %.17g %.17g"',
-                "run 0", "undump d", "fix nve all nve", f"run {a.timing_steps}"]
-        (work / "in.lmp").write_text("\n".join(lmp) + "\n")
-        lo = subprocess.run(["lmp", "-in", "in.lmp", "-log", "none", "-echo", "none"], cwd=work,
-                            stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, timeout=3600).stdout
-        pair_t = [float(v) for v in re.findall(r"^Pair\s*\|\s*\S+\s*\|\s*(\S+)", lo, re.M)]
-        neigh_t = [float(v) for v in re.findall(r"^Neigh\s*\|\s*\S+\s*\|\s*(\S+)", lo, re.M)]
-        loop = float(re.findall(r"Loop time of (\S+)", lo)[-1])
-        t_lmp = (pair_t[-1] if pair_t else loop) / a.timing_steps
-        t_lmp_all = loop / a.timing_steps
-        theirs = read_forces(work / "f_lmp.txt")[0]
-        diff = np.abs(ours - theirs).max() / np.abs(theirs).max()
-        print(f"peer: electro/coulomb vs LAMMPS coul/cut ({a.n} charges, cutoff {rc / L:g} L): "
-              f"max force difference {diff:.3e} (relative to the largest force)")
-        print(f"peer: time per step: ours {t_ours * 1e3:.3f} ms (gathering, cells and pairs, every step), "
-              f"LAMMPS pair {t_lmp * 1e3:.3f} ms, LAMMPS whole step (pair + neighbour lists + integration) "
-              f"{t_lmp_all * 1e3:.3f} ms")
-        print(f"peer: ratio ours/LAMMPS pair = {t_ours / t_lmp:.3f}, ours/LAMMPS step = {t_ours / t_lmp_all:.3f}")
-        rows.append(("peer", "coulomb vs LAMMPS", rc / L, diff, diff, t_ours * 1e3))
+        rows.append(peer(a, work, base, x, q))
     out.mkdir(parents=True, exist_ok=True)
     with open(out / "electro-accuracy.csv", "w", newline="") as fh:
         w = csv.writer(fh)

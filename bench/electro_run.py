@@ -1,12 +1,13 @@
 """One electrostatics run for the accuracy benches (bench/electro_accuracy.py,
 bench/ewald_accuracy.py): a head script plus one electro fix, optionally a force dump
 (f_<tag>.txt, full precision) and integration, run by liggghts-tribo in `work`."""
+import os
 import re
 import subprocess
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parent.parent
-DRIVER = ROOT / "build" / "bin" / "liggghts-tribo"
+DRIVER = Path(os.environ.get("TRIBO_LIGGGHTS", ROOT / "build" / "bin" / "liggghts-tribo"))
 
 
 def run_fix(work, base, fix, steps, tag, dump_every=None):

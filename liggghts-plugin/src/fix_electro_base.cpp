@@ -30,7 +30,15 @@ FixElectroBase::FixElectroBase(LAMMPS *lmp, int narg, char **arg)
       npairs_(0),
       rc_lo_(0.0),
       rc_hi_(0.0),
-      last_eval_(-1) {
+      last_eval_(-1),
+      skin_user_(-1.0),
+      nbuilds_(0),
+      npairs_list_(0),
+      nlocal_src_(0),
+      rc_built_(0.0),
+      skin_built_(0.0),
+      rebuild_(true) {
+  prd_built_[0] = prd_built_[1] = prd_built_[2] = 0.0;
   if (strcmp(update->unit_style, "si") != 0)
     fail(error, cmd_, fmt("requires 'units si', got units '%s'", update->unit_style));
   if (!atom->q_flag)
@@ -62,6 +70,16 @@ bool FixElectroBase::parse_common(tribo::StyleArgs &a) {
     every_ = (int)a.integer_in(1, 2147483647L, "1..2147483647");
     return true;
   }
+  if (a.key("skin")) {
+    a.need(1);
+    if (!strcmp(a.peek(), "auto")) {
+      a.word();
+      skin_user_ = -1.0;
+    } else {
+      skin_user_ = a.at_least(0.0, "'auto' or a distance >= 0 in m");
+    }
+    return true;
+  }
   return false;
 }
 
@@ -74,13 +92,18 @@ void FixElectroBase::finish_parse() {
 
 int FixElectroBase::setmask() { return POST_FORCE | POST_RUN; }
 
-void FixElectroBase::init() { init_style(); }
+void FixElectroBase::init() {
+  init_style();
+  rebuild_ = true;
+}
 
 void FixElectroBase::setup(int) {
   time_ = 0.0;
   nevals_ = 0;
   rc_lo_ = 1e300;
   rc_hi_ = 0.0;
+  nbuilds_ = 0;
+  rebuild_ = true;  // the atoms were exchanged and sorted; the box may have changed
   // held forces restored from a restart file stay valid until the next evaluation
   bigint due = update->ntimestep - update->ntimestep % every_;
   bool restored = atom->nlocal > 0;
@@ -113,121 +136,262 @@ void FixElectroBase::post_run() {
     std::string rc = rc_lo_ == rc_hi_ ? fmt("cutoff %g m", rc_hi_)
                                       : fmt("cutoff %g .. %g m (it follows the charged particles)",
                                             rc_lo_, rc_hi_);
-    std::string m = fmt("%s: %.6g s in %ld evaluations (%.4g ms each, slowest rank), %s\n",
-                        cmd_.c_str(), tmax, nevals_, 1e3 * tmax / nevals_, rc.c_str());
+    std::string m = fmt("%s: %.6g s in %ld evaluations (%.4g ms each, slowest rank), %ld pair-list "
+                        "builds (skin %g m), %s\n",
+                        cmd_.c_str(), tmax, nevals_, 1e3 * tmax / nevals_, nbuilds_, skin_built_,
+                        rc.c_str());
     if (screen) fputs(m.c_str(), screen);
     if (logfile) fputs(m.c_str(), logfile);
   }
 }
 
-/* Sources of this rank: its own charged particles, then every charged particle
- * (of any rank, including this one's periodic images) within rc of this
- * rank's sub-domain, measured as the cutoff is: in 3-D, or in the plane of the
- * plates (a source far along the normal is still within an in-plane cutoff).  Each rank sends each other rank what lies near that
- * rank's box: O(own charged particles x ranks), no rank holds all particles. */
-void FixElectroBase::gather_sources(const std::vector<int> &own, double rc) {
-  double **x = atom->x, *q = atom->q, *radius = atom->radius;
-  const int np = comm->nprocs, me = comm->me;
-  const int ax = plate_axis();
-  double mybox[6] = {domain->sublo[0], domain->sublo[1], domain->sublo[2],
-                     domain->subhi[0], domain->subhi[1], domain->subhi[2]};
-  std::vector<double> boxes(6 * np);
-  MPI_Allgather(mybox, 6, MPI_DOUBLE, boxes.data(), 6, MPI_DOUBLE, world);
-  int nimg[3];
-  for (int d = 0; d < 3; ++d)
-    nimg[d] = domain->periodicity[d] ? (int)ceil(rc / domain->prd[d]) : 0;
-  std::vector<std::vector<double> > out(np);
-  for (size_t k = 0; k < own.size(); ++k) {
-    const int i = own[k];
-    for (int sx = -nimg[0]; sx <= nimg[0]; ++sx)
-      for (int sy = -nimg[1]; sy <= nimg[1]; ++sy)
-        for (int sz = -nimg[2]; sz <= nimg[2]; ++sz) {
-          const bool shifted = sx || sy || sz;
-          double p[3] = {x[i][0] + sx * domain->prd[0], x[i][1] + sy * domain->prd[1],
-                         x[i][2] + sz * domain->prd[2]};
-          for (int r = 0; r < np; ++r) {
-            if (r == me && !shifted) continue;
-            const double *b = &boxes[6 * r];
-            double d2 = 0.0;
-            for (int d = 0; d < 3; ++d) {
-              if (d == ax) continue;  // the plates' cutoff is in-plane
-              double g = p[d] < b[d] ? b[d] - p[d] : (p[d] > b[3 + d] ? p[d] - b[3 + d] : 0.0);
-              d2 += g * g;
-            }
-            if (d2 >= rc * rc) continue;
-            double rec[5] = {p[0], p[1], p[2], q[i], radius[i]};
-            out[r].insert(out[r].end(), rec, rec + 5);
-          }
-        }
-  }
-  std::vector<int> scount(np), rcount(np), sdisp(np), rdisp(np);
-  for (int r = 0; r < np; ++r) scount[r] = (int)out[r].size();
-  MPI_Alltoall(scount.data(), 1, MPI_INT, rcount.data(), 1, MPI_INT, world);
-  int stot = 0, rtot = 0;
-  for (int r = 0; r < np; ++r) {
-    sdisp[r] = stot;
-    rdisp[r] = rtot;
-    stot += scount[r];
-    rtot += rcount[r];
-  }
-  std::vector<double> sbuf(stot > 0 ? stot : 1);
-  for (int r = 0; r < np; ++r)
-    if (scount[r]) memcpy(&sbuf[sdisp[r]], out[r].data(), sizeof(double) * scount[r]);
-  src_.resize(5 * own.size() + rtot);
-  for (size_t k = 0; k < own.size(); ++k) {
-    const int i = own[k];
-    double rec[5] = {x[i][0], x[i][1], x[i][2], q[i], radius[i]};
-    memcpy(&src_[5 * k], rec, sizeof(rec));
-  }
-  nlocal_src_ = (int)own.size();
-  MPI_Alltoallv(sbuf.data(), scount.data(), sdisp.data(), MPI_DOUBLE,
-                rtot ? &src_[5 * own.size()] : NULL, rcount.data(), rdisp.data(), MPI_DOUBLE, world);
+/* The skin of the pair list: given, or LIGGGHTS' neighbour skin but at least
+ * 5 % of the cutoff (a list 16 % longer than the pairs within the cutoff,
+ * rebuilt when a particle has moved 2.5 % of the cutoff). */
+double FixElectroBase::skin(double rc) const {
+  if (skin_user_ >= 0.0) return skin_user_;
+  return fmax(neighbor->skin, 0.05 * rc);
 }
 
-/* Cells of edge >= rc over the sources (in the plane of plates, if any). */
-void FixElectroBase::build_cells(double rc) {
+/* Whether the list of the last build still holds every pair within rc (this
+ * rank's part; the caller reduces over ranks): the same charged particles
+ * (their local indices may have changed with LIGGGHTS' sorting and exchange:
+ * own_ is then remapped by tag), none moved more than skin/2, the cutoff not
+ * grown, the periodic box unchanged. */
+bool FixElectroBase::list_valid(const std::vector<int> &charged, double rc) {
+  if (rebuild_ || rc > rc_built_ || (rc_built_ > 0.0 && !(rc > 0.0))) return false;
+  for (int d = 0; d < 3; ++d)
+    if (domain->periodicity[d] && domain->prd[d] != prd_built_[d]) return false;
+  if (charged.size() != own_.size()) return false;
+  const int *tag = atom->tag;
+  if (charged != own_) {
+    // the same atoms in other local slots (sorting, exchange) or other atoms
+    for (size_t n = 0; n < charged.size(); ++n) {
+      const int i = charged[n];
+      std::unordered_map<int, int>::const_iterator it = slot_of_.find(tag[i]);
+      if (it == slot_of_.end()) return false;
+      own_[it->second] = i;
+    }
+    // each slot taken exactly once: the tags of the slots are those of the build
+    for (size_t k = 0; k < own_.size(); ++k)
+      if (own_[k] >= atom->nlocal || tag[own_[k]] != tag_[k]) return false;
+  } else {
+    for (size_t k = 0; k < own_.size(); ++k)
+      if (tag[own_[k]] != tag_[k]) return false;
+  }
+  const double lim = 0.25 * skin_built_ * skin_built_;
+  double **x = atom->x;
+  for (size_t k = 0; k < own_.size(); ++k) {
+    const double *xb = &xbuild_[3 * k], *xi = x[own_[k]];
+    const double dx = xi[0] - xb[0], dy = xi[1] - xb[1], dz = xi[2] - xb[2];
+    if (dx * dx + dy * dy + dz * dz > lim) return false;
+  }
+  return true;
+}
+
+/* Which own sources (and periodic images of them) each rank needs until the
+ * next build: those within `reach` (cutoff + skin) of the bounding box of that
+ * rank's charged particles, measured as the cutoff is: in 3-D, or in the plane
+ * of the plates (a source far along the normal is still within an in-plane
+ * cutoff).  While no particle moves more than skin/2, every pair within the
+ * cutoff was within the reach at the build.  O(own charged particles x ranks),
+ * no rank holds all particles. */
+void FixElectroBase::choose_sends(double reach) {
+  double **x = atom->x;
+  const int np = comm->nprocs, me = comm->me;
   const int ax = plate_axis();
-  const int ns = (int)(src_.size() / 5);
+  double mybox[6] = {1e300, 1e300, 1e300, -1e300, -1e300, -1e300};
+  for (size_t k = 0; k < own_.size(); ++k)
+    for (int d = 0; d < 3; ++d) {
+      mybox[d] = fmin(mybox[d], x[own_[k]][d]);
+      mybox[3 + d] = fmax(mybox[3 + d], x[own_[k]][d]);
+    }
+  std::vector<double> boxes(6 * np);
+  if (np > 1)
+    MPI_Allgather(mybox, 6, MPI_DOUBLE, boxes.data(), 6, MPI_DOUBLE, world);
+  else
+    memcpy(boxes.data(), mybox, sizeof(mybox));
+  int nimg[3];
+  for (int d = 0; d < 3; ++d)
+    nimg[d] = domain->periodicity[d] && reach > 0.0 ? (int)ceil(reach / domain->prd[d]) : 0;
+  send_.assign(np, std::vector<int>());
+  if (reach > 0.0)
+    for (size_t k = 0; k < own_.size(); ++k) {
+      const int i = own_[k];
+      for (int sx = -nimg[0]; sx <= nimg[0]; ++sx)
+        for (int sy = -nimg[1]; sy <= nimg[1]; ++sy)
+          for (int sz = -nimg[2]; sz <= nimg[2]; ++sz) {
+            const bool shifted = sx || sy || sz;
+            double p[3] = {x[i][0] + sx * domain->prd[0], x[i][1] + sy * domain->prd[1],
+                           x[i][2] + sz * domain->prd[2]};
+            for (int r = 0; r < np; ++r) {
+              if (r == me && !shifted) continue;
+              const double *b = &boxes[6 * r];
+              if (b[0] > b[3]) continue;  // no charged particle there
+              double d2 = 0.0;
+              for (int d = 0; d < 3; ++d) {
+                if (d == ax) continue;  // the plates' cutoff is in-plane
+                double g = p[d] < b[d] ? b[d] - p[d] : (p[d] > b[3 + d] ? p[d] - b[3 + d] : 0.0);
+                d2 += g * g;
+              }
+              if (d2 >= reach * reach) continue;
+              const int rec[4] = {(int)k, sx, sy, sz};
+              send_[r].insert(send_[r].end(), rec, rec + 4);
+            }
+          }
+    }
+  scount_.assign(np, 0);
+  rcount_.assign(np, 0);
+  sdisp_.assign(np, 0);
+  rdisp_.assign(np, 0);
+  for (int r = 0; r < np; ++r) scount_[r] = 5 * (int)(send_[r].size() / 4);
+  if (np > 1)
+    MPI_Alltoall(scount_.data(), 1, MPI_INT, rcount_.data(), 1, MPI_INT, world);
+  else
+    rcount_[0] = scount_[0];
+  int stot = 0, rtot = 0;
+  for (int r = 0; r < np; ++r) {
+    sdisp_[r] = stot;
+    rdisp_[r] = rtot;
+    stot += scount_[r];
+    rtot += rcount_[r];
+  }
+  sbuf_.assign(stot > 0 ? stot : 1, 0.0);
+  src_.assign(5 * own_.size() + rtot, 0.0);
+}
+
+/* The sources of this evaluation: the own ones from the atoms, the others as
+ * chosen at the last build, with their present positions, charges and radii. */
+void FixElectroBase::send_sources() {
+  double **x = atom->x, *q = atom->q, *radius = atom->radius;
+  const int np = comm->nprocs;
+  const size_t nown = own_.size();
+  for (size_t k = 0; k < nown; ++k) {
+    const int i = own_[k];
+    double *s = &src_[5 * k];
+    s[0] = x[i][0];
+    s[1] = x[i][1];
+    s[2] = x[i][2];
+    s[3] = q[i];
+    s[4] = radius[i];
+  }
+  nlocal_src_ = (int)nown;
+  const double *prd = domain->prd;
+  for (int r = 0; r < np; ++r) {
+    const std::vector<int> &sl = send_[r];
+    double *b = &sbuf_[sdisp_[r]];
+    for (size_t n = 0; n < sl.size(); n += 4) {
+      const int i = own_[sl[n]];
+      b[0] = x[i][0] + sl[n + 1] * prd[0];
+      b[1] = x[i][1] + sl[n + 2] * prd[1];
+      b[2] = x[i][2] + sl[n + 3] * prd[2];
+      b[3] = q[i];
+      b[4] = radius[i];
+      b += 5;
+    }
+  }
+  double *recv = src_.size() > 5 * nown ? &src_[5 * nown] : NULL;
+  if (np > 1)
+    MPI_Alltoallv(sbuf_.data(), scount_.data(), sdisp_.data(), MPI_DOUBLE, recv, rcount_.data(),
+                  rdisp_.data(), MPI_DOUBLE, world);
+  else if (scount_[0])
+    memcpy(recv, sbuf_.data(), sizeof(double) * scount_[0]);
+}
+
+/* The pair list: cells of edge >= reach over the sources (in the plane of
+ * plates, if any), and for each own source its partners closer than reach. */
+void FixElectroBase::build_list(double reach) {
+  const int ax = plate_axis();
+  const int ns = nsources(), nown = nlocal_src_;
+  const bool half = symmetric_pairs();
+  first_.assign(nown + 1, 0);
+  nbr_.clear();
+  npairs_list_ = 0;
+  if (!(reach > 0.0) || ns < 2) return;
   double lo[3] = {1e300, 1e300, 1e300}, hi[3] = {-1e300, -1e300, -1e300};
   for (int k = 0; k < ns; ++k)
     for (int d = 0; d < 3; ++d) {
       lo[d] = fmin(lo[d], src_[5 * k + d]);
       hi[d] = fmax(hi[d], src_[5 * k + d]);
     }
+  int ncell[3];
+  double cinv[3];
   long total = 1;
   for (int d = 0; d < 3; ++d) {
     double ext = hi[d] - lo[d];
-    // cells no smaller than rc, so that the 27 (9) neighbour cells hold every partner
-    int n = (d == ax || rc <= 0.0 || !(ext > 0.0)) ? 1 : (int)fmax(1.0, fmin(floor(ext / rc), 1e6));
-    ncell_[d] = n;
-    cell_lo_[d] = lo[d];
-    cell_inv_[d] = n > 1 ? n / (ext * (1.0 + 1e-12)) : 0.0;
+    // cells no smaller than the reach, so that the 27 (9) neighbour cells hold every partner
+    int n = (d == ax || !(ext > 0.0)) ? 1 : (int)fmax(1.0, fmin(floor(ext / reach), 1e6));
+    ncell[d] = n;
+    cinv[d] = n > 1 ? n / (ext * (1.0 + 1e-12)) : 0.0;
     total *= n;
   }
   // never more cells than a few per source
   while (total > 8 * (long)ns + 27) {
     total = 1;
     for (int d = 0; d < 3; ++d) {
-      if (ncell_[d] > 1) {
-        double ext = ncell_[d] / cell_inv_[d];
-        ncell_[d] /= 2;
-        cell_inv_[d] = ncell_[d] / ext;
+      if (ncell[d] > 1) {
+        double ext = ncell[d] / cinv[d];
+        ncell[d] /= 2;
+        cinv[d] = ncell[d] / ext;
       }
-      total *= ncell_[d];
+      total *= ncell[d];
     }
   }
-  cell_head_.assign(total, -1);
-  cell_next_.assign(ns, -1);
-  for (int k = 0; k < ns; ++k) {
-    int c[3];
+  std::vector<int> head(total, -1), next(ns, -1), cell(3 * (size_t)ns);
+  // sources enter their cells in descending order, so that each cell lists them ascending
+  for (int k = ns - 1; k >= 0; --k) {
+    int *c = &cell[3 * (size_t)k];
     for (int d = 0; d < 3; ++d) {
-      c[d] = (int)((src_[5 * k + d] - cell_lo_[d]) * cell_inv_[d]);
-      if (c[d] >= ncell_[d]) c[d] = ncell_[d] - 1;
+      c[d] = (int)((src_[5 * k + d] - lo[d]) * cinv[d]);
+      if (c[d] >= ncell[d]) c[d] = ncell[d] - 1;
       if (c[d] < 0) c[d] = 0;
     }
-    int idx = (c[2] * ncell_[1] + c[1]) * ncell_[0] + c[0];
-    cell_next_[k] = cell_head_[idx];
-    cell_head_[idx] = k;
+    int idx = (c[2] * ncell[1] + c[1]) * ncell[0] + c[0];
+    next[k] = head[idx];
+    head[idx] = k;
+  }
+  const double r2 = reach * reach;
+  for (int k = 0; k < nown; ++k) {
+    const double *xi = &src_[5 * k];
+    const int *c = &cell[3 * (size_t)k];
+    for (int cz = c[2] - 1; cz <= c[2] + 1; ++cz) {
+      if (cz < 0 || cz >= ncell[2]) continue;
+      for (int cy = c[1] - 1; cy <= c[1] + 1; ++cy) {
+        if (cy < 0 || cy >= ncell[1]) continue;
+        for (int cx = c[0] - 1; cx <= c[0] + 1; ++cx) {
+          if (cx < 0 || cx >= ncell[0]) continue;
+          for (int j = head[(cz * ncell[1] + cy) * ncell[0] + cx]; j >= 0; j = next[j]) {
+            if (j == k || (half && j < nown && j < k)) continue;
+            const double *xj = &src_[5 * j];
+            double d2 = 0.0;
+            for (int d = 0; d < 3; ++d) {
+              if (d == ax) continue;
+              const double g = xi[d] - xj[d];
+              d2 += g * g;
+            }
+            if (d2 < r2) nbr_.push_back(j);
+          }
+        }
+      }
+    }
+    first_[k + 1] = (int)nbr_.size();
+  }
+  npairs_list_ = 0;
+  for (size_t n = 0; n < nbr_.size(); ++n) npairs_list_ += half && nbr_[n] < nown ? 2 : 1;
+}
+
+void FixElectroBase::compute_pairs() {
+  const bool half = symmetric_pairs();
+  for (int k = 0; k < nlocal_src_; ++k) {
+    double *fi = fstore_[own_[k]];
+    const int i = own_[k];
+    for (int n = first_[k]; n < first_[k + 1]; ++n) {
+      const int j = nbr_[n];
+      if (half && j < nlocal_src_)
+        pair_force_both(k, j, fi, fstore_[own_[j]]);
+      else
+        pair_force(i, k, j, fi);
+    }
   }
 }
 
@@ -235,15 +399,15 @@ void FixElectroBase::evaluate() {
   const int nlocal = atom->nlocal;
   double *q = atom->q;
   int *mask = atom->mask;
-  std::vector<int> own;
+  std::vector<int> charged;
   for (int i = 0; i < nlocal; ++i)
-    if (q[i] != 0.0 && (mask[i] & groupbit)) own.push_back(i);
+    if (q[i] != 0.0 && (mask[i] & groupbit)) charged.push_back(i);
   for (int i = 0; i < nlocal; ++i) fstore_[i][0] = fstore_[i][1] = fstore_[i][2] = 0.0;
   if (dynamic_cutoff()) {
     // one reduction: max |q|, max r, min m (the min as the maximum of the negatives)
     double loc[3] = {0.0, 0.0, -1e300}, glob[3];
-    for (size_t k = 0; k < own.size(); ++k) {
-      const int i = own[k];
+    for (size_t k = 0; k < charged.size(); ++k) {
+      const int i = charged[k];
       loc[0] = fmax(loc[0], fabs(q[i]));
       loc[1] = fmax(loc[1], atom->radius[i]);
       if (atom->rmass_flag) loc[2] = fmax(loc[2], -atom->rmass[i]);
@@ -259,48 +423,39 @@ void FixElectroBase::evaluate() {
   const double rc = cutoff();
   rc_lo_ = fmin(rc_lo_, rc);
   rc_hi_ = fmax(rc_hi_, rc);
-  gather_sources(own, rc);
-  prepare_sources();
-  build_cells(rc);
-  long npairs = 0;
-  const bool half = symmetric_pairs();
-  for (int k = 0; k < nlocal_src_; ++k) {
-    const int i = own[k];
-    double *fi = fstore_[i];
-    const double *xi = &src_[5 * k];
-    int c[3];
-    for (int d = 0; d < 3; ++d) {
-      c[d] = (int)((xi[d] - cell_lo_[d]) * cell_inv_[d]);
-      if (c[d] >= ncell_[d]) c[d] = ncell_[d] - 1;
-      if (c[d] < 0) c[d] = 0;
+  int stale = list_valid(charged, rc) ? 0 : 1, any = stale;
+  if (comm->nprocs > 1) MPI_Allreduce(&stale, &any, 1, MPI_INT, MPI_MAX, world);
+  if (any) {
+    // a new list: the own sources in the order of the local atoms
+    own_.swap(charged);
+    const double sk = rc > 0.0 ? skin(rc) : 0.0;
+    const double reach = rc > 0.0 ? rc + sk : 0.0;
+    choose_sends(reach);
+    send_sources();
+    build_list(reach);
+    tag_.resize(own_.size());
+    xbuild_.resize(3 * own_.size());
+    slot_of_.clear();
+    for (size_t k = 0; k < own_.size(); ++k) {
+      const int i = own_[k];
+      tag_[k] = atom->tag[i];
+      slot_of_[tag_[k]] = (int)k;
+      for (int d = 0; d < 3; ++d) xbuild_[3 * k + d] = atom->x[i][d];
     }
-    for (int cz = c[2] - 1; cz <= c[2] + 1; ++cz) {
-      if (cz < 0 || cz >= ncell_[2]) continue;
-      for (int cy = c[1] - 1; cy <= c[1] + 1; ++cy) {
-        if (cy < 0 || cy >= ncell_[1]) continue;
-        for (int cx = c[0] - 1; cx <= c[0] + 1; ++cx) {
-          if (cx < 0 || cx >= ncell_[0]) continue;
-          for (int j = cell_head_[(cz * ncell_[1] + cy) * ncell_[0] + cx]; j >= 0;
-               j = cell_next_[j]) {
-            if (j == k) continue;
-            if (half && j < nlocal_src_) {
-              // a pair of own sources: once, from the lower index (counted both ways)
-              if (j < k) continue;
-              pair_force_both(k, j, fi, fstore_[own[j]]);
-              npairs += 2;
-            } else {
-              pair_force(i, k, j, fi);
-              ++npairs;
-            }
-          }
-        }
-      }
-    }
-    self_force(i, k, fi);
+    rc_built_ = rc;
+    skin_built_ = sk;
+    for (int d = 0; d < 3; ++d) prd_built_[d] = domain->prd[d];
+    rebuild_ = false;
+    ++nbuilds_;
+  } else {
+    send_sources();
   }
+  prepare_sources();
+  compute_pairs();
+  for (int k = 0; k < nlocal_src_; ++k) self_force(own_[k], k, fstore_[own_[k]]);
   const double now = (double)update->ntimestep;
   for (int i = 0; i < nlocal; ++i) fstore_[i][3] = now;
-  npairs_ = npairs;
+  npairs_ = npairs_list_;
   last_eval_ = update->ntimestep;
   ++nevals_;
 }
@@ -349,4 +504,7 @@ void FixElectroBase::unpack_restart(int nlocal, int nth) {
   memcpy(fstore_[nlocal], &extra[nlocal][m + 1], 4 * sizeof(double));
 }
 
-double FixElectroBase::memory_usage() { return (double)atom->nmax * 4 * sizeof(double); }
+double FixElectroBase::memory_usage() {
+  return (double)atom->nmax * 4 * sizeof(double) + sizeof(int) * (double)(nbr_.size() + first_.size()) +
+         sizeof(double) * (double)(src_.size() + sbuf_.size() + xbuild_.size());
+}

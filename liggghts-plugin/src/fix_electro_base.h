@@ -1,20 +1,28 @@
 /* FixElectroBase: what every electrostatics style shares.
  *
- * Charged particles only (an uncharged particle costs nothing): each
- * evaluation gathers the sources, i.e. the charged local particles plus the
- * charged particles of other ranks and periodic images that lie within the
- * cutoff of this rank's sub-domain (an exchange of its own: LIGGGHTS' ghost
- * atoms would have to reach the whole cutoff, and its neighbour bins span the
- * ghost region, which explodes for cutoffs of several millimetres), bins them
- * in cells of the cutoff, and asks the derived style for the force on each
- * charged local particle from every source within the cutoff and from itself
- * (images).  Forces are recomputed every `every` steps and held in between
- * (multiple time stepping); they are added to atom->f at post_force.  The
- * result does not depend on the number of ranks. */
+ * Charged particles only (an uncharged particle costs nothing): the sources
+ * are the charged local particles plus the charged particles of other ranks
+ * and periodic images that may come within the cutoff of this rank's charged
+ * particles (an exchange of its own: LIGGGHTS' ghost atoms would have to reach
+ * the whole cutoff, and its neighbour bins span the ghost region, which
+ * explodes for cutoffs of several millimetres).  A Verlet list of source
+ * pairs closer than the cutoff plus a skin is kept across evaluations (a half
+ * list for the pairs of own sources, Newton's third law; a pair with a source
+ * of another rank is summed on each side) and rebuilt, with the set of
+ * sources each rank sends, only when some charged particle moved more than
+ * skin/2 since the build, the set of charged particles of a rank changed
+ * (insertion, deletion, charging from or to zero, exchange between ranks),
+ * the cutoff grew or the periodic box changed; in between, each evaluation
+ * only re-sends the positions and charges of the same sources.  The derived
+ * style gives the force of each listed pair within its cutoff and each
+ * particle's own part (images).  Forces are recomputed every `every` steps and
+ * held in between (multiple time stepping); they are added to atom->f at
+ * post_force.  The result does not depend on the number of ranks. */
 #ifndef TRIBO_FIX_ELECTRO_BASE_H
 #define TRIBO_FIX_ELECTRO_BASE_H
 
 #include <string>
+#include <unordered_map>
 #include <vector>
 
 #include "fix.h"
@@ -46,7 +54,7 @@ class FixElectroBase : public Fix {
   double memory_usage();
 
  protected:
-  /* The keywords every electro style shares (every N): if the current token of
+  /* The keywords every electro style shares (every N, skin D|auto): if the current token of
    * a is one, consumes it with its values and returns true. */
   bool parse_common(tribo::StyleArgs &a);
   void finish_parse();
@@ -71,7 +79,8 @@ class FixElectroBase : public Fix {
   virtual int plate_axis() const { return -1; }
   /* Called once per evaluation after the sources are known (src(k): x, y, z,
    * q, radius; the first nlocal_src() are this rank's particles, source k
-   * being the charged local atom own(k)). */
+   * being the charged local atom own_atom(k): the order of the own sources is
+   * kept from one list build to the next, it is not that of the local atoms). */
   virtual void prepare_sources() {}
   /* Force on local atom i (source ki) from source kj != ki, added to f
    * (images of i across periodic boundaries are other sources). */
@@ -81,7 +90,13 @@ class FixElectroBase : public Fix {
    * sources is then evaluated once (forces on ki and kj added to fi and fj). */
   virtual bool symmetric_pairs() const { return false; }
   virtual void pair_force_both(int ki, int kj, double *fi, double *fj) { (void)ki; (void)kj; (void)fi; (void)fj; }
+  /* The sum over the listed pairs: the default calls pair_force_both (own
+   * pairs, symmetric styles) and pair_force for every pair of the list; styles
+   * override it with an inlined loop of the same pairs (the order of a
+   * source's partners is that of the list, the sum identical). */
+  virtual void compute_pairs();
   const double *src(int k) const { return &src_[5 * k]; }
+  int own_atom(int k) const { return own_[k]; }
   int nsources() const { return (int)(src_.size() / 5); }
   int nlocal_src() const { return nlocal_src_; }
   /* Force on local atom i (source k) from its own images (and walls), added to f. */
@@ -94,18 +109,36 @@ class FixElectroBase : public Fix {
   long nevals_, npairs_;
   double rc_lo_, rc_hi_;   // smallest and largest cutoff of this run's evaluations, m
   bigint last_eval_;
+  double skin_user_;       // m; < 0: automatic
+  long nbuilds_;           // list builds in this run
+  long npairs_list_;       // pairs in the list (own pairs counted for both partners)
+  // the pair list: partners of own source k are nbr_[first_[k] .. first_[k + 1] - 1]; an own
+  // partner j < nlocal_src() is listed only with j > k by symmetric styles (once per pair)
+  std::vector<int> first_, nbr_;
 
  private:
   void evaluate();
-  void gather_sources(const std::vector<int> &charged, double rc);
-  void build_cells(double rc);
+  double skin(double rc) const;
+  bool list_valid(const std::vector<int> &charged, double rc);
+  void choose_sends(double reach);
+  void send_sources();
+  void build_list(double reach);
   // sources: x, y, z, q, radius (5 doubles each); the first nlocal_src_ are
-  // this rank's own charged particles, in the order of charged_
+  // this rank's own charged particles, source k the local atom own_[k]
   std::vector<double> src_;
   int nlocal_src_;
-  std::vector<int> cell_head_, cell_next_;
-  int ncell_[3];
-  double cell_lo_[3], cell_inv_[3];
+  std::vector<int> own_;
+  // at the last list build: tags, positions of the own sources, slot of each tag,
+  // the cutoff and list radius, the periodic lengths
+  std::vector<int> tag_;
+  std::vector<double> xbuild_;
+  std::unordered_map<int, int> slot_of_;
+  double rc_built_, skin_built_, prd_built_[3];
+  bool rebuild_;           // forced at the next evaluation (setup)
+  // what is sent to each rank at each evaluation: own source and periodic shift
+  std::vector<std::vector<int> > send_;  // per rank: (slot, sx, sy, sz) quadruples
+  std::vector<int> scount_, rcount_, sdisp_, rdisp_;
+  std::vector<double> sbuf_;
 };
 
 }  // namespace LAMMPS_NS

@@ -102,6 +102,58 @@ void FixElectroCoulomb::pair_force_both(int ki, int kj, double *fi, double *fj) 
   }
 }
 
+/* The listed pairs with the kernel of pair() inlined (the same force per pair,
+ * electro/coulomb.h); RADII: the cutoff F (r_i + r_j) of each pair. */
+template <bool RADII>
+void FixElectroCoulomb::sum_pairs() {
+  const int nown = nlocal_src();
+  const double F = rc_radii_, rc2 = rc_ * rc_;
+  const int *nb = nbr_.data();
+  const double *s = src(0);
+  for (int k = 0; k < nown; ++k) {
+    const double *xi = s + 5 * k;
+    const double xk = xi[0], yk = xi[1], zk = xi[2], kq = el::kCoulomb * xi[3], rk = xi[4];
+    double *fi = fstore_[own_atom(k)];
+    double fx = 0.0, fy = 0.0, fz = 0.0;
+    for (int n = first_[k], end = first_[k + 1]; n < end; ++n) {
+      const int j = nb[n];
+      const double *xj = s + 5 * j;
+      const double dx = xk - xj[0], dy = yk - xj[1], dz = zk - xj[2];
+      const double rsq = dx * dx + dy * dy + dz * dz;
+      const double rsum = rk + xj[4];
+      double lim = rc2;
+      if (RADII) {
+        const double rc = F * rsum;
+        lim = rc * rc;
+      }
+      // beyond the cutoff, coincident, or not finite: no force
+      if (!(rsq < lim) || !(rsq > 0.0)) continue;
+      const double c = el::coulomb_scale(kq, xj[3], rsq, rsum);
+      const double fxx = c * dx, fyy = c * dy, fzz = c * dz;
+      fx += fxx;
+      fy += fyy;
+      fz += fzz;
+      if (j < nown) {
+        double *fj = fstore_[own_atom(j)];
+        fj[0] -= fxx;
+        fj[1] -= fyy;
+        fj[2] -= fzz;
+      }
+    }
+    fi[0] += fx;
+    fi[1] += fy;
+    fi[2] += fz;
+  }
+}
+
+void FixElectroCoulomb::compute_pairs() {
+  if (nlocal_src() == 0) return;
+  if (rc_radii_ > 0.0)
+    sum_pairs<true>();
+  else
+    sum_pairs<false>();
+}
+
 /* Eq. 18: the image in a grounded plane pulls with q^2/(4 pi eps0 (2d)^2);
  * d is clamped at the radius (a particle touching or overlapping the wall).
  * Within reach as a pair of the particle and its image: 2 d < RC, or with

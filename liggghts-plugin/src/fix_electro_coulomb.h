@@ -23,6 +23,8 @@ class FixElectroCoulomb : public FixElectroBase {
   void pair_force(int i, int ki, int kj, double *f);
   bool symmetric_pairs() const { return true; }
   void pair_force_both(int ki, int kj, double *fi, double *fj);
+  void compute_pairs();
+  template <bool RADII> void sum_pairs();
   bool pair(int ki, int kj, double F[3]) const;
   void self_force(int i, int k, double *f);
 

@@ -492,11 +492,7 @@ void FixElectroEwald::prepare_sources() {
   e_local_ = 0.0;
   const int nlocal = atom->nlocal;
   kof_.assign(nlocal, -1);
-  int k = 0;
-  for (int i = 0; i < nlocal; ++i)
-    if (atom->q[i] != 0.0 && (atom->mask[i] & groupbit)) kof_[i] = k++;
-  if (k != nlocal_src())
-    tribo::fail_one(error, cmd_, "internal: own sources do not match the charged atoms");
+  for (int k = 0; k < nlocal_src(); ++k) kof_[own_atom(k)] = k;
   bool changed = false;
   for (int d = 0; d < 3; ++d)
     if (domain->prd[d] != prd_[d] || domain->boxlo[d] != boxlo_[d]) changed = true;

@@ -13,15 +13,21 @@ namespace electro {
 
 inline constexpr double kCoulomb = 1.0 / (4.0 * phys::pi * phys::eps0);  // 1/(4 pi eps0), N m^2/C^2
 
+// k_e q_i q_j / (max(d, d_min)^2 d), d = sqrt(d2) > 0 finite, kqi = k_e q_i: the force on i
+// due to j is this times x_i - x_j (the pair loop of fix electro/coulomb calls it directly).
+inline double coulomb_scale(double kqi, double qj, double d2, double d_min) {
+  const double d = std::sqrt(d2);
+  const double de = d > d_min ? d : d_min;  // a comparison: std::fmax is a library call
+  return kqi * qj / (de * de * d);
+}
+
 // Free-space Coulomb force on i due to j; (dx,dy,dz) = x_i - x_j. Distances below d_min
 // are evaluated at d_min along the same direction (zero force if the direction is undefined).
 inline void coulomb_pair(double qi, double qj, double dx, double dy, double dz, double d_min, double F[3]) {
   const double d2 = dx * dx + dy * dy + dz * dz;
   F[0] = F[1] = F[2] = 0.0;
   if (!(d2 > 0.0) || !std::isfinite(d2)) return;
-  const double d = std::sqrt(d2);
-  const double de = std::fmax(d, d_min);
-  const double c = kCoulomb * qi * qj / (de * de * d);  // times (dx,dy,dz)/d * 1/de^2
+  const double c = coulomb_scale(kCoulomb * qi, qj, d2, d_min);  // times (dx,dy,dz)/d * 1/de^2
   F[0] = c * dx;
   F[1] = c * dy;
   F[2] = c * dz;
