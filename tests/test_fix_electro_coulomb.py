@@ -1,6 +1,8 @@
 """fix electro/coulomb (disperser paper Eqs. 17-19) against Coulomb's law and
 the method of images; hard cases stay finite."""
 import math
+import re
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -257,6 +259,8 @@ thermo 20000"""
     ("electro/coulomb cutoff radii 0.5", "keyword 'cutoff radii' expects a factor >= 1, got '0.5'"),
     ("electro/coulomb cutoff radii", "keyword 'cutoff radii' expects 2 value(s), got 1"),
     ("electro/coulomb cutoff 1e-3 image", "keyword 'image' expects 1 value(s), got 0"),
+    ("electro/coulomb cutoff 1e-3 skin -1", "keyword 'skin' expects 'auto' or a distance >= 0 in m, got '-1'"),
+    ("electro/coulomb cutoff 1e-3 skin 1e-5m", "keyword 'skin' expects a finite number, got '1e-5m'"),
     ("electro/coulomb every 2", "needs keyword 'cutoff RC' (m) or 'cutoff radii F'"),
     # the keyword of every electro style (FixElectroBase), through both kinds of keyword loop
     ("electro/coulomb cutoff 1e-3 every 0", "keyword 'every' expects 1..2147483647, got '0'"),
@@ -270,3 +274,88 @@ def test_bad_input_is_named_and_exits(tmp_path, fix, msg):
     assert out.returncode != 0
     cmd = "fix el " + fix.split()[0] + ": "
     assert any(cmd + msg in line for line in out.stdout.splitlines()), out.stdout[-2000:]
+
+
+def snapshots(path):
+    """{step: (ids, array (N, 6) of x y z fx fy fz)} of every snapshot of ELECTRO_DUMP."""
+    lines, snaps, k = Path(path).read_text().splitlines(), {}, 0
+    while k < len(lines):
+        if lines[k].startswith("ITEM: TIMESTEP"):
+            step, n = int(lines[k + 1]), int(lines[k + 3])
+            rows = np.array([[float(v) for v in l.split()] for l in lines[k + 9:k + 9 + n]]).reshape(-1, 7)
+            rows = rows[np.argsort(rows[:, 0])]
+            snaps[step] = (rows[:, 0].astype(int), rows[:, 1:])
+            k += 9 + n
+        else:
+            k += 1
+    return snaps
+
+
+def moving_scene(skin, procs=""):
+    """60 charges moved by prescribed paths (fix move: the same positions whatever the forces,
+    so that runs can be compared at every step) with speeds up to 20 m/s, some crossing the
+    cuts x = 0 and y = 0 and the periodic boundary x = +-1 mm, in a LIGGGHTS neighbour skin of
+    0.1 um (LIGGGHTS re-neighbours, sorts and exchanges every few steps), and 8-9 charged spheres
+    inserted by fix duct/inlet every 50 steps."""
+    rng = np.random.default_rng(11)
+    atoms = [(*rng.uniform(-9e-4, 9e-4, 3), 5e-5, float(rng.choice([-1, 1]) * rng.uniform(0.2, 1) * 1e-13))
+             for _ in range(44)]
+    atoms += [(float(rng.uniform(-3e-6, 3e-6)), *rng.uniform(-9e-4, 9e-4, 2), 5e-5, 1e-13) for _ in range(8)]
+    atoms += [(float(rng.uniform(-9e-4, 9e-4)), float(rng.uniform(-3e-6, 3e-6)), float(rng.uniform(-9e-4, 9e-4)),
+               5e-5, -1e-13) for _ in range(4)]
+    atoms += [(float(s * rng.uniform(9.97e-4, 9.99e-4)), *rng.uniform(-9e-4, 9e-4, 2), 5e-5, 1e-13)
+              for s in (-1, 1, -1, 1)]
+    D, n, every = 1e-4, 8, 50
+    mdot = (n + 0.5) * 2500 * math.pi / 6 * D ** 3 / (1e-9 * every)
+    skin_kw = f" skin {skin}" if skin is not None else ""
+    extra = f"""group movers id <= {len(atoms)}
+variable dx atom 2e1*sin(12.9898*id)*step*dt
+variable dy atom 2e1*sin(78.233*id)*step*dt
+variable dz atom 2e1*sin(37.719*id)*step*dt
+fix mv movers move variable v_dx v_dy v_dz NULL NULL NULL
+fix ins all duct/inlet type 1 diameter {D} density 2500 massrate {mdot!r} xlo -3e-4 xhi 3e-4 ylo -3e-4 yhi 3e-4 z0 -3e-4 zout 9e-4 umean 1e-3 seed 4711 every {every} slab 3e-4 charge 2e-13"""
+    s = scene(atoms, f"fix el all electro/coulomb cutoff 4e-4{skin_kw}", bnd="p f f", steps=200, extra=extra)
+    s = s.replace("neighbor 1e-5 bin", "neighbor 1e-7 bin\nneigh_modify delay 0")
+    return s.replace("create_box", f"{procs}\ncreate_box") if procs else s
+
+
+def list_builds(out):
+    return int(re.search(r"(\d+) pair-list builds", out.stdout).group(1))
+
+
+def test_pair_list_exact_while_moving(tmp_path):
+    """The pair list kept across evaluations gives the forces of a list rebuilt at every
+    evaluation (skin 0) to round-off at every step, with particles moving up to 20 m/s (a
+    skin of 2 um: rebuilt every ~50 steps; a skin of 10 nm, less than one step's motion:
+    rebuilt at every step, the hard case), across LIGGGHTS' re-neighbouring and exchange, an
+    insertion, the periodic boundary, and on 2 ranks cut along x and along y."""
+    runs = {}
+    for tag, skin, procs, nprocs in (("ref", 0, "", 1), ("list", 2e-6, "", 1), ("fast", 1e-8, "", 1),
+                                     ("auto", None, "", 1), ("cutx", 2e-6, "processors 2 1 1", 2),
+                                     ("cuty", 2e-6, "processors 1 2 1", 2)):
+        out = run(moving_scene(skin, procs), tmp_path / tag, nprocs=nprocs)
+        assert out.returncode == 0, out.stdout[-3000:]
+        runs[tag] = (out, snapshots(tmp_path / tag / "dump.el"))
+    ref = runs["ref"][1]
+    steps = sorted(ref)
+    # inserted at steps 50, 100, 150 and 200
+    assert len(steps) == 201 and [len(ref[s][0]) for s in (49, 50, 99, 100, 200)] == [60, 68, 68, 77, 94]
+    # the reference rebuilt at every evaluation; the list only now and then; the hard case always
+    assert list_builds(runs["ref"][0]) == 201 and list_builds(runs["fast"][0]) == 201
+    assert 3 <= list_builds(runs["list"][0]) <= 20
+    # the case can fail: particles crossed the cuts and the periodic boundary, pairs across them
+    x0, x1 = ref[0][1][:60, :3], ref[200][1][:60, :3]
+    assert np.any(np.sign(x0[:, 0]) != np.sign(x1[:, 0])) and np.any(np.sign(x0[:, 1]) != np.sign(x1[:, 1]))
+    assert np.any(np.abs(x1[:, 0] - x0[:, 0]) > 1e-3)
+    for tag in ("list", "fast", "auto", "cutx", "cuty"):
+        snaps = runs[tag][1]
+        assert sorted(snaps) == steps
+        worst = 0.0
+        for s in steps:
+            ids, a = ref[s]
+            ids2, b = snaps[s]
+            assert np.array_equal(ids, ids2) and np.array_equal(a[:, :3], b[:, :3])
+            scale = np.abs(a[:, 3:]).max()
+            assert scale > 0
+            worst = max(worst, np.abs(a[:, 3:] - b[:, 3:]).max() / scale)
+        assert worst <= 1e-12, (tag, worst)
