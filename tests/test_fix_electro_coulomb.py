@@ -292,14 +292,14 @@ def snapshots(path):
 
 
 def moving_scene(skin, procs=""):
-    """60 charges moved by prescribed paths (fix move: the same positions whatever the forces,
+    """120 charges moved by prescribed paths (fix move: the same positions whatever the forces,
     so that runs can be compared at every step) with speeds up to 20 m/s, some crossing the
     cuts x = 0 and y = 0 and the periodic boundary x = +-1 mm, in a LIGGGHTS neighbour skin of
     0.1 um (LIGGGHTS re-neighbours, sorts and exchanges every few steps), and 8-9 charged spheres
     inserted by fix duct/inlet every 50 steps."""
     rng = np.random.default_rng(11)
     atoms = [(*rng.uniform(-9e-4, 9e-4, 3), 5e-5, float(rng.choice([-1, 1]) * rng.uniform(0.2, 1) * 1e-13))
-             for _ in range(44)]
+             for _ in range(104)]
     atoms += [(float(rng.uniform(-3e-6, 3e-6)), *rng.uniform(-9e-4, 9e-4, 2), 5e-5, 1e-13) for _ in range(8)]
     atoms += [(float(rng.uniform(-9e-4, 9e-4)), float(rng.uniform(-3e-6, 3e-6)), float(rng.uniform(-9e-4, 9e-4)),
                5e-5, -1e-13) for _ in range(4)]
@@ -314,7 +314,7 @@ variable dy atom 2e1*sin(78.233*id)*step*dt
 variable dz atom 2e1*sin(37.719*id)*step*dt
 fix mv movers move variable v_dx v_dy v_dz NULL NULL NULL
 fix ins all duct/inlet type 1 diameter {D} density 2500 massrate {mdot!r} xlo -3e-4 xhi 3e-4 ylo -3e-4 yhi 3e-4 z0 -3e-4 zout 9e-4 umean 1e-3 seed 4711 every {every} slab 3e-4 charge 2e-13"""
-    s = scene(atoms, f"fix el all electro/coulomb cutoff 4e-4{skin_kw}", bnd="p f f", steps=200, extra=extra)
+    s = scene(atoms, f"fix el all electro/coulomb cutoff 8e-4{skin_kw}", bnd="p f f", steps=200, extra=extra)
     s = s.replace("neighbor 1e-5 bin", "neighbor 1e-7 bin\nneigh_modify delay 0")
     return s.replace("create_box", f"{procs}\ncreate_box") if procs else s
 
@@ -325,26 +325,27 @@ def list_builds(out):
 
 def test_pair_list_exact_while_moving(tmp_path):
     """The pair list kept across evaluations gives the forces of a list rebuilt at every
-    evaluation (skin 0) to round-off at every step, with particles moving up to 20 m/s (a
-    skin of 2 um: rebuilt every ~50 steps; a skin of 10 nm, less than one step's motion:
+    evaluation (skin 0) to round-off at every step, with particles moving up to 35 m/s (a
+    skin of 0.5 um: rebuilt every few steps; a skin of 10 nm, less than one step's motion:
     rebuilt at every step, the hard case), across LIGGGHTS' re-neighbouring and exchange, an
     insertion, the periodic boundary, and on 2 ranks cut along x and along y."""
     runs = {}
-    for tag, skin, procs, nprocs in (("ref", 0, "", 1), ("list", 2e-6, "", 1), ("fast", 1e-8, "", 1),
-                                     ("auto", None, "", 1), ("cutx", 2e-6, "processors 2 1 1", 2),
-                                     ("cuty", 2e-6, "processors 1 2 1", 2)):
+    for tag, skin, procs, nprocs in (("ref", 0, "", 1), ("list", 5e-7, "", 1), ("fast", 1e-8, "", 1),
+                                     ("auto", None, "", 1), ("cutx", 5e-7, "processors 2 1 1", 2),
+                                     ("cuty", 5e-7, "processors 1 2 1", 2)):
         out = run(moving_scene(skin, procs), tmp_path / tag, nprocs=nprocs)
         assert out.returncode == 0, out.stdout[-3000:]
         runs[tag] = (out, snapshots(tmp_path / tag / "dump.el"))
     ref = runs["ref"][1]
     steps = sorted(ref)
     # inserted at steps 50, 100, 150 and 200
-    assert len(steps) == 201 and [len(ref[s][0]) for s in (49, 50, 99, 100, 200)] == [60, 68, 68, 77, 94]
+    assert len(steps) == 201 and [len(ref[s][0]) for s in (49, 50, 99, 100, 200)] == [120, 128, 128, 137, 154]
     # the reference rebuilt at every evaluation; the list only now and then; the hard case always
     assert list_builds(runs["ref"][0]) == 201 and list_builds(runs["fast"][0]) == 201
-    assert 3 <= list_builds(runs["list"][0]) <= 20
+    # (between two insertions particles move further than the skin: the list must be rebuilt)
+    assert 5 <= list_builds(runs["list"][0]) <= 100
     # the case can fail: particles crossed the cuts and the periodic boundary, pairs across them
-    x0, x1 = ref[0][1][:60, :3], ref[200][1][:60, :3]
+    x0, x1 = ref[0][1][:120, :3], ref[200][1][:120, :3]
     assert np.any(np.sign(x0[:, 0]) != np.sign(x1[:, 0])) and np.any(np.sign(x0[:, 1]) != np.sign(x1[:, 1]))
     assert np.any(np.abs(x1[:, 0] - x0[:, 0]) > 1e-3)
     for tag in ("list", "fast", "auto", "cutx", "cuty"):
