@@ -1,0 +1,183 @@
+#!/usr/bin/env python3
+"""How the time per step grows with the number of charged particles and with ranks.
+
+Each electrostatics method on the duct-like configuration of bench/electro_accuracy.py at its
+density (60 um particles, |q| = 0.2..1 q_sat, 80 % of one sign, gap L = 2 mm, width 2 mm,
+5000 particles per 80 mm of length): the length grows with the number of particles N, so
+that the particles within a cutoff stay the same.  Methods: fix electro/coulomb (cutoff
+3 L), fix electro/plates method paper (nim 2) and method converged (tol 1e-6), fix
+electro/ewald (the same box periodic, accuracy 1e-11 N, about 0.5 % of the mean force,
+cutoff 1 mm).  Time per step is the fix's own timer per evaluation (slowest rank), the pair
+list built once at setup and kept (the particles do not move: no time integration), on 1
+and 2 ranks (cut along the duct).  Then the coupler (the real tribocoupler daemon, analytic
+gas, divided void fraction) per coupling interval against the number of particles, by
+bench/coupling_bench.py.  Prints the times, the ratios 2 ranks / 1 rank and the growth
+exponent b of t = a N^b (least squares over the measured N) of each.
+
+  bench/electro_scaling.py [--quick] [--out docs]   -> electro-scaling.{csv,png}
+     --quick: N = 1e3, 3e3, 1e4 (2 ranks at 1e4 only), coupler 1e3 and 1e4
+     default: N = 1e3 .. 1e5, 2 ranks at each N, coupler 1e3 .. 1e5
+
+The driver is build/bin/liggghts-tribo, or $TRIBO_LIGGGHTS.
+"""
+import argparse
+import csv
+import re
+import subprocess
+import tempfile
+from pathlib import Path
+
+import numpy as np
+
+import electro_run  # noqa: E402  (the driver of the electro benches)
+
+ROOT = Path(__file__).resolve().parent.parent
+L, W, LEN5000, R, QSAT = 2e-3, 2e-3, 80e-3, 30e-6, 3.05e-13
+
+METHODS = [
+    ("coulomb", "fix el all electro/coulomb cutoff {rc}".format(rc=3 * L), "f"),
+    ("plates paper", f"fix el all electro/plates axis y lo 0 hi {L} method paper", "f"),
+    ("plates converged", f"fix el all electro/plates axis y lo 0 hi {L} method converged tol 1e-6", "f"),
+    ("ewald", "fix el all electro/ewald accuracy 1e-11 cutoff 1e-3", "p"),
+]
+
+
+def data_file(path, n, seed=1):
+    """n particles at random in a duct of length 80 mm n / 5000 (overlaps allowed: nothing
+    moves, the forces of overlapping pairs are clamped at contact); a LAMMPS data file."""
+    rng = np.random.default_rng(seed)
+    length = LEN5000 * n / 5000
+    x = rng.uniform([-W / 2 + R, R, 0.0], [W / 2 - R, L - R, length], (n, 3))
+    q = QSAT * rng.uniform(0.2, 1.0, n) * rng.choice([-1, 1], n, p=[0.2, 0.8])
+    lines = ["duct-like charges", "", f"{n} atoms", "1 atom types", "",
+             f"{-W / 2} {W / 2} xlo xhi", f"{-0.1 * L} {1.1 * L} ylo yhi",
+             f"{-0.01 * length} {1.01 * length} zlo zhi", "", "Atoms", ""]
+    lines += [f"{k + 1} 1 {p[0]!r} {p[1]!r} {p[2]!r} {2 * R} 1050 {qk!r}" for k, (p, qk) in enumerate(zip(x, q))]
+    path.write_text("\n".join(lines) + "\n")
+
+
+def script(data, fix, bnd, steps, procs):
+    return f"""atom_style hybrid granular charge
+atom_modify map array
+boundary {bnd} {bnd} {bnd}
+newton off
+communicate single vel yes
+units si
+hard_particles yes
+{procs}
+read_data {data}
+neighbor 2e-5 bin
+neigh_modify delay 0
+fix m1 all property/global youngsModulus peratomtype 3e9
+fix m2 all property/global poissonsRatio peratomtype 0.35
+fix m3 all property/global coefficientRestitution peratomtypepair 1 0.97
+fix m4 all property/global coefficientFriction peratomtypepair 1 0.46
+pair_style gran model hertz tangential history
+pair_coeff * *
+timestep 1e-7
+{fix}
+run {steps}
+"""
+
+
+def time_per_step(work, n, fix, bnd, steps, nprocs):
+    """The fix's time per evaluation, s (slowest rank), and its pair-list builds."""
+    tag = f"{n}_{nprocs}_{abs(hash(fix)) % 10**6}"
+    (work / f"in.{tag}").write_text(script(f"data.{n}", fix, bnd, steps,
+                                           "processors 1 1 2" if nprocs == 2 else ""))
+    cmd = [str(electro_run.DRIVER), "-in", f"in.{tag}", "-log", "none", "-echo", "none"]
+    if nprocs > 1:
+        cmd = ["mpirun", "--allow-run-as-root", "--oversubscribe", "-np", str(nprocs)] + cmd
+    out = subprocess.run(cmd, cwd=work, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
+                         errors="replace", timeout=7200).stdout
+    m = re.search(r"electro/\w+: (\S+) s in (\d+) evaluations.*?(\d+) pair-list builds", out)
+    if "ERROR" in out or not m:
+        raise SystemExit(f"run failed ({fix}, N {n}, {nprocs} ranks):\n{out[-3000:]}")
+    return float(m.group(1)) / int(m.group(2)), int(m.group(3))
+
+
+def exponent(ns, ts):
+    ns, ts = np.asarray(ns, float), np.asarray(ts, float)
+    ok = np.isfinite(ts) & (ts > 0)
+    if ok.sum() < 2:
+        return float("nan")
+    return float(np.polyfit(np.log(ns[ok]), np.log(ts[ok]), 1)[0])
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawTextHelpFormatter)
+    ap.add_argument("--quick", action="store_true")
+    ap.add_argument("--out", default=str(ROOT / "docs"))
+    ap.add_argument("--steps", type=int, default=3, help="timed steps per run (default 3)")
+    a = ap.parse_args()
+    ns = [1000, 3000, 10000] if a.quick else [1000, 3000, 10000, 30000, 100000]
+    two_at = ns[-1:] if a.quick else ns
+    rows = []
+    with tempfile.TemporaryDirectory() as tmp:
+        work = Path(tmp)
+        for n in ns:
+            data_file(work / f"data.{n}", n)
+        print(f"{'method':18s} {'N':>7s} {'ranks':>5s} {'ms/step':>10s} {'us/particle':>12s} "
+              f"{'2 ranks/1':>9s}", flush=True)
+        for name, fix, bnd in METHODS:
+            for n in ns:
+                t1, _ = time_per_step(work, n, fix, bnd, a.steps, 1)
+                rows.append((name, n, 1, t1 * 1e3))
+                line = f"{name:18s} {n:7d} {1:5d} {t1 * 1e3:10.3f} {t1 / n * 1e6:12.3f}"
+                if n in two_at:
+                    t2, _ = time_per_step(work, n, fix, bnd, a.steps, 2)
+                    rows.append((name, n, 2, t2 * 1e3))
+                    line += f"\n{name:18s} {n:7d} {2:5d} {t2 * 1e3:10.3f} {t2 / n * 1e6:12.3f} {t2 / t1:9.3f}"
+                print(line, flush=True)
+        # the coupler, by coupling_bench's measurement (one DEM rank, the real daemon)
+        import coupling_bench
+        cn = [1000, 10000] if a.quick else [1000, 10000, 100000]
+        for n in cn:
+            sub = work / f"cpl{n}"
+            sub.mkdir()
+            rt, tc = coupling_bench.coupler_per_interval(n, "divided", sub, nint=20 if n <= 10000 else 6)
+            rows.append(("coupler", n, 1, rt * 1e3))
+            print(f"{'coupler':18s} {n:7d} {1:5d} {rt * 1e3:10.3f} {rt / n * 1e6:12.3f}   "
+                  f"(per coupling interval; daemon compute {tc * 1e3:.3f} ms)", flush=True)
+    print("growth exponent b of t = a N^b (1 rank):")
+    expo = {}
+    for name in [m[0] for m in METHODS] + ["coupler"]:
+        sel = [r for r in rows if r[0] == name and r[2] == 1]
+        expo[name] = exponent([r[1] for r in sel], [r[3] for r in sel])
+        sel2 = [r for r in rows if r[0] == name and r[2] == 2]
+        extra = ""
+        if len(sel2) >= 2:
+            extra = f", 2 ranks {exponent([r[1] for r in sel2], [r[3] for r in sel2]):.2f}"
+        print(f"  {name:18s} b = {expo[name]:.2f} (N = {sel[0][1]} .. {sel[-1][1]}){extra}")
+    out = Path(a.out)
+    out.mkdir(parents=True, exist_ok=True)
+    with open(out / "electro-scaling.csv", "w", newline="") as fh:
+        w = csv.writer(fh)
+        w.writerow(["method", "n_particles", "ranks", "ms_per_step"])
+        w.writerows(rows)
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    fig, ax = plt.subplots(figsize=(7, 5))
+    for (name, _, _), marker in zip(METHODS + [("coupler", "", "")], "osD^v"):
+        for ranks, style in ((1, "-"), (2, "--")):
+            sel = [r for r in rows if r[0] == name and r[2] == ranks]
+            if not sel:
+                continue
+            lab = f"{name}, {ranks} rank{'s' if ranks > 1 else ''}"
+            if ranks == 1:
+                lab += f" (b = {expo[name]:.2f})"
+            ax.loglog([r[1] for r in sel], [r[3] for r in sel], marker + style, label=lab,
+                      mfc="none" if ranks == 2 else None)
+    nref = np.array([ns[0], ns[-1]], float)
+    ax.set_xlabel("charged particles N (coupler: particles)")
+    ax.set_ylabel("time per step, ms (coupler: per coupling interval)")
+    ax.legend(fontsize=7)
+    ax.grid(True, which="both", alpha=0.3)
+    ax.set_xlim(nref[0] / 1.5, max(nref[1], 1e5 if not a.quick else nref[1]) * 1.5)
+    fig.tight_layout()
+    fig.savefig(out / "electro-scaling.png", dpi=120)
+
+
+if __name__ == "__main__":
+    main()
