@@ -71,6 +71,26 @@ def electro_forces(out):
     return np.array([d["f_el[1]"], d["f_el[2]"], d["f_el[3]"]]).T
 
 
+def electro_snapshots(path):
+    """{step: (ids, array (N, 6) of x y z fx fy fz)} of every snapshot of ELECTRO_DUMP, sorted by id."""
+    lines, snaps, k = Path(path).read_text().splitlines(), {}, 0
+    while k < len(lines):
+        if lines[k].startswith("ITEM: TIMESTEP"):
+            step, n = int(lines[k + 1]), int(lines[k + 3])
+            rows = np.array([[float(v) for v in l.split()] for l in lines[k + 9:k + 9 + n]]).reshape(-1, 7)
+            rows = rows[np.argsort(rows[:, 0])]
+            snaps[step] = (rows[:, 0].astype(int), rows[:, 1:])
+            k += 9 + n
+        else:
+            k += 1
+    return snaps
+
+
+def electro_pair_list_builds(out):
+    """The number of pair-list builds an electro fix printed at the end of its run."""
+    return int(re.search(r"(\d+) pair-list builds", out.stdout).group(1))
+
+
 PY = "/usr/bin/python3" if os.path.exists("/usr/bin/python3") else sys.executable
 PNG_MAGIC = b"\x89PNG\r\n\x1a\n"
 

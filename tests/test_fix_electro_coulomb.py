@@ -1,13 +1,12 @@
 """fix electro/coulomb (disperser paper Eqs. 17-19) against Coulomb's law and
 the method of images; hard cases stay finite."""
 import math
-import re
-from pathlib import Path
 
 import numpy as np
 import pytest
 
-from harness import EPS0, ELECTRO_DUMP, electro_forces, materials, rel, run
+from harness import (EPS0, ELECTRO_DUMP, electro_forces, electro_pair_list_builds, electro_snapshots,
+                     materials, rel, run)
 
 K = 1.0 / (4 * math.pi * EPS0)
 
@@ -276,21 +275,6 @@ def test_bad_input_is_named_and_exits(tmp_path, fix, msg):
     assert any(cmd + msg in line for line in out.stdout.splitlines()), out.stdout[-2000:]
 
 
-def snapshots(path):
-    """{step: (ids, array (N, 6) of x y z fx fy fz)} of every snapshot of ELECTRO_DUMP."""
-    lines, snaps, k = Path(path).read_text().splitlines(), {}, 0
-    while k < len(lines):
-        if lines[k].startswith("ITEM: TIMESTEP"):
-            step, n = int(lines[k + 1]), int(lines[k + 3])
-            rows = np.array([[float(v) for v in l.split()] for l in lines[k + 9:k + 9 + n]]).reshape(-1, 7)
-            rows = rows[np.argsort(rows[:, 0])]
-            snaps[step] = (rows[:, 0].astype(int), rows[:, 1:])
-            k += 9 + n
-        else:
-            k += 1
-    return snaps
-
-
 def moving_scene(skin, procs=""):
     """120 charges moved by prescribed paths (fix move: the same positions whatever the forces,
     so that runs can be compared at every step) with speeds up to 20 m/s, some crossing the
@@ -319,10 +303,6 @@ fix ins all duct/inlet type 1 diameter {D} density 2500 massrate {mdot!r} xlo -3
     return s.replace("create_box", f"{procs}\ncreate_box") if procs else s
 
 
-def list_builds(out):
-    return int(re.search(r"(\d+) pair-list builds", out.stdout).group(1))
-
-
 def test_pair_list_exact_while_moving(tmp_path):
     """The pair list kept across evaluations gives the forces of a list rebuilt at every
     evaluation (skin 0) to round-off at every step, with particles moving up to 35 m/s (a
@@ -335,15 +315,15 @@ def test_pair_list_exact_while_moving(tmp_path):
                                      ("cuty", 5e-7, "processors 1 2 1", 2)):
         out = run(moving_scene(skin, procs), tmp_path / tag, nprocs=nprocs)
         assert out.returncode == 0, out.stdout[-3000:]
-        runs[tag] = (out, snapshots(tmp_path / tag / "dump.el"))
+        runs[tag] = (out, electro_snapshots(tmp_path / tag / "dump.el"))
     ref = runs["ref"][1]
     steps = sorted(ref)
     # inserted at steps 50, 100, 150 and 200
     assert len(steps) == 201 and [len(ref[s][0]) for s in (49, 50, 99, 100, 200)] == [120, 128, 128, 137, 154]
     # the reference rebuilt at every evaluation; the list only now and then; the hard case always
-    assert list_builds(runs["ref"][0]) == 201 and list_builds(runs["fast"][0]) == 201
+    assert electro_pair_list_builds(runs["ref"][0]) == 201 and electro_pair_list_builds(runs["fast"][0]) == 201
     # (between two insertions particles move further than the skin: the list must be rebuilt)
-    assert 5 <= list_builds(runs["list"][0]) <= 100
+    assert 5 <= electro_pair_list_builds(runs["list"][0]) <= 100
     # the case can fail: particles crossed the cuts and the periodic boundary, pairs across them
     x0, x1 = ref[0][1][:120, :3], ref[200][1][:120, :3]
     assert np.any(np.sign(x0[:, 0]) != np.sign(x1[:, 0])) and np.any(np.sign(x0[:, 1]) != np.sign(x1[:, 1]))

@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 from ewald_ref import KE, ewald, image_sum, surface_term
-from harness import ELECTRO_DUMP, electro_forces, materials, run
+from harness import ELECTRO_DUMP, electro_forces, electro_pair_list_builds, electro_snapshots, materials, run
 
 L = 1e-3
 
@@ -299,3 +299,38 @@ def test_held_mesh_forces_migrate_with_atoms(tmp_path):
 
 def rng_offsets(n):
     return np.linspace(1e-6, 1.5e-5, n)
+
+
+def test_real_space_pair_list_exact_while_moving(tmp_path):
+    """The real-space pair list kept across evaluations: with 40 charges moving on prescribed
+    paths (fix move, up to 35 m/s, 0.35 um per step) through the periodic boundaries, the forces
+    with a skin of 1 um (rebuilt every few steps) equal those of a list rebuilt at every
+    evaluation (skin 0) to round-off at every step, on 1 rank and on 2 ranks cut along y."""
+    x, q = charges(40, 21)
+    x[:8, 1] = 0.5 * L + np.linspace(-3e-6, 3e-6, 8)      # across the cut y = L/2
+    fwd = [k for k in range(8, 40) if math.sin(12.9898 * (k + 1)) > 0.5][:4]   # moving along +x
+    x[fwd, 0] = L - np.linspace(1e-6, 4e-6, len(fwd))      # across the periodic boundary x = L
+    extra = """variable dx atom 2e1*sin(12.9898*id)*step*dt
+variable dy atom 2e1*sin(78.233*id)*step*dt
+variable dz atom 2e1*sin(37.719*id)*step*dt
+fix mv all move variable v_dx v_dy v_dz NULL NULL NULL
+neigh_modify delay 0"""
+    runs = {}
+    for tag, skin, procs, nprocs in (("ref", 0, "", 1), ("list", 1e-6, "", 1),
+                                     ("cuty", 1e-6, "processors 1 2 1", 2)):
+        fix = f"fix el all electro/ewald accuracy 1e-12 cutoff 2.5e-4 skin {skin}"
+        out = ok(run(scene(x, q, fix, steps=60, extra=extra, procs=procs), tmp_path / tag, nprocs=nprocs))
+        runs[tag] = (out, electro_snapshots(tmp_path / tag / "dump.el"))
+    ref = runs["ref"][1]
+    assert electro_pair_list_builds(runs["ref"][0]) == 61
+    assert 5 <= electro_pair_list_builds(runs["list"][0]) <= 40
+    x0, x1 = ref[0][1][:, :3], ref[60][1][:, :3]
+    assert np.any(np.sign(x0[:8, 1] - 0.5 * L) != np.sign(x1[:8, 1] - 0.5 * L))
+    assert np.any(np.abs(x1[fwd, 0] - x0[fwd, 0]) > 0.5 * L)  # wrapped
+    for tag in ("list", "cuty"):
+        snaps = runs[tag][1]
+        assert sorted(snaps) == sorted(ref)
+        for s in sorted(ref):
+            a, b = ref[s][1], snaps[s][1]
+            assert np.array_equal(a[:, :3], b[:, :3])
+            assert np.abs(a[:, 3:] - b[:, 3:]).max() <= 1e-12 * np.abs(a[:, 3:]).max(), (tag, s)
