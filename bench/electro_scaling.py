@@ -15,6 +15,10 @@ bench/coupling_bench.py.  Prints the times, the ratios 2 ranks / 1 rank and the 
 exponent b of t = a N^b (least squares over the measured N) of each.
 
   bench/electro_scaling.py [--quick] [--out docs]   -> electro-scaling.{csv,png}
+  bench/electro_scaling.py --instructions [--nmax 10000] [--out docs] -> electro-scaling-ir.csv
+     instructions per evaluation under valgrind instead of time (a loaded machine): the
+     difference of a run of one step and one of none (the list build at setup cancels), on 1
+     rank and on 2 ranks (the larger rank) at the largest N; no coupler
      --quick: N = 1e3, 3e3, 1e4 (2 ranks at 1e4 only), coupler 1e3 and 1e4
      default: N = 1e3 .. 1e5, 2 ranks at each N, coupler 1e3 .. 1e5
 
@@ -96,6 +100,63 @@ def time_per_step(work, n, fix, bnd, steps, nprocs):
     return float(m.group(1)) / int(m.group(2)), int(m.group(3))
 
 
+def instructions_per_step(work, n, fix, bnd, nprocs):
+    """Instructions of one evaluation of the fix (the larger rank), by valgrind callgrind."""
+    ir = []
+    for steps in (0, 1):
+        tag = f"ir{n}_{nprocs}_{steps}_{abs(hash(fix)) % 10**6}"
+        (work / f"in.{tag}").write_text(script(f"data.{n}", fix, bnd, steps,
+                                               "processors 1 1 2" if nprocs == 2 else ""))
+        cmd = ["valgrind", "--tool=callgrind", f"--callgrind-out-file=cg.{tag}.%p",
+               "--toggle-collect=LAMMPS_NS::FixElectroBase::evaluate*",
+               str(electro_run.DRIVER), "-in", f"in.{tag}", "-log", "none", "-echo", "none"]
+        if nprocs > 1:
+            cmd = ["mpirun", "--allow-run-as-root", "--oversubscribe", "-np", str(nprocs)] + cmd
+        p = subprocess.run(cmd, cwd=work, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
+                           errors="replace", timeout=7200)
+        if p.returncode != 0 or "ERROR" in p.stdout:
+            raise SystemExit(f"valgrind run failed ({fix}, N {n}):\n{p.stdout[-3000:]}")
+        per_rank = []
+        for f in sorted(work.glob(f"cg.{tag}.*")):
+            m = re.search(r"^summary:\s*(\d+)", f.read_text(), re.M)
+            per_rank.append(int(m.group(1)))
+            f.unlink()
+        ir.append(per_rank)
+    return max(b - a for a, b in zip(sorted(ir[0]), sorted(ir[1])))
+
+
+def instructions_main(a):
+    ns = [n for n in (1000, 3000, 10000, 30000, 100000) if n <= a.nmax]
+    rows = []
+    with tempfile.TemporaryDirectory() as tmp:
+        work = Path(tmp)
+        for n in ns:
+            data_file(work / f"data.{n}", n)
+        print(f"{'method':18s} {'N':>7s} {'ranks':>5s} {'instructions':>14s} {'per particle':>13s} "
+              f"{'2 ranks/1':>9s}", flush=True)
+        for name, fix, bnd in METHODS:
+            for n in ns:
+                i1 = instructions_per_step(work, n, fix, bnd, 1)
+                rows.append((name, n, 1, i1))
+                line = f"{name:18s} {n:7d} {1:5d} {i1:14.4g} {i1 / n:13.4g}"
+                if n == ns[-1]:
+                    i2 = instructions_per_step(work, n, fix, bnd, 2)
+                    rows.append((name, n, 2, i2))
+                    line += f"\n{name:18s} {n:7d} {2:5d} {i2:14.4g} {i2 / n:13.4g} {i2 / i1:9.3f}"
+                print(line, flush=True)
+    print("growth exponent b of instructions = a N^b (1 rank):")
+    for name, _, _ in METHODS:
+        sel = [r for r in rows if r[0] == name and r[2] == 1]
+        print(f"  {name:18s} b = {exponent([r[1] for r in sel], [r[3] for r in sel]):.2f} "
+              f"(N = {sel[0][1]} .. {sel[-1][1]})")
+    out = Path(a.out)
+    out.mkdir(parents=True, exist_ok=True)
+    with open(out / "electro-scaling-ir.csv", "w", newline="") as fh:
+        w = csv.writer(fh)
+        w.writerow(["method", "n_particles", "ranks", "instructions_per_step"])
+        w.writerows(rows)
+
+
 def exponent(ns, ts):
     ns, ts = np.asarray(ns, float), np.asarray(ts, float)
     ok = np.isfinite(ts) & (ts > 0)
@@ -109,7 +170,12 @@ def main():
     ap.add_argument("--quick", action="store_true")
     ap.add_argument("--out", default=str(ROOT / "docs"))
     ap.add_argument("--steps", type=int, default=3, help="timed steps per run (default 3)")
+    ap.add_argument("--instructions", action="store_true", help="count instructions under valgrind")
+    ap.add_argument("--nmax", type=int, default=10000, help="--instructions: the largest N (default 1e4)")
     a = ap.parse_args()
+    if a.instructions:
+        instructions_main(a)
+        return
     ns = [1000, 3000, 10000] if a.quick else [1000, 3000, 10000, 30000, 100000]
     two_at = ns[-1:] if a.quick else ns
     rows = []
