@@ -1,5 +1,6 @@
 #include "fix_electro_base.h"
 
+#include <algorithm>
 #include <cmath>
 #include <cstring>
 
@@ -380,6 +381,33 @@ void FixElectroBase::build_list(double reach) {
   for (size_t n = 0; n < nbr_.size(); ++n) npairs_list_ += half && nbr_[n] < nown ? 2 : 1;
 }
 
+/* The own sources of a new list in the order of cells of half the reach (z, then y, then
+ * x), so that the partners of a source lie close in memory (the order of the local atoms
+ * is that of their creation or of LIGGGHTS' sorting). */
+void FixElectroBase::sort_own(double reach) {
+  const size_t n = own_.size();
+  if (n < 2 || !(reach > 0.0)) return;
+  double **x = atom->x;
+  double lo[3] = {1e300, 1e300, 1e300}, hi[3] = {-1e300, -1e300, -1e300};
+  for (size_t k = 0; k < n; ++k)
+    for (int d = 0; d < 3; ++d) {
+      lo[d] = fmin(lo[d], x[own_[k]][d]);
+      hi[d] = fmax(hi[d], x[own_[k]][d]);
+    }
+  const double h = 0.5 * reach;
+  double nc[3];
+  for (int d = 0; d < 3; ++d) nc[d] = fmin(floor((hi[d] - lo[d]) / h) + 1.0, 1e5);
+  std::vector<std::pair<double, int> > key(n);
+  for (size_t k = 0; k < n; ++k) {
+    const double *p = x[own_[k]];
+    double c[3];
+    for (int d = 0; d < 3; ++d) c[d] = fmin(floor((p[d] - lo[d]) / h), nc[d] - 1.0);
+    key[k] = std::make_pair((c[2] * nc[1] + c[1]) * nc[0] + c[0], own_[k]);
+  }
+  std::sort(key.begin(), key.end());
+  for (size_t k = 0; k < n; ++k) own_[k] = key[k].second;
+}
+
 void FixElectroBase::compute_pairs() {
   const bool half = symmetric_pairs();
   for (int k = 0; k < nlocal_src_; ++k) {
@@ -426,10 +454,10 @@ void FixElectroBase::evaluate() {
   int stale = list_valid(charged, rc) ? 0 : 1, any = stale;
   if (comm->nprocs > 1) MPI_Allreduce(&stale, &any, 1, MPI_INT, MPI_MAX, world);
   if (any) {
-    // a new list: the own sources in the order of the local atoms
     own_.swap(charged);
     const double sk = rc > 0.0 ? skin(rc) : 0.0;
     const double reach = rc > 0.0 ? rc + sk : 0.0;
+    sort_own(reach);
     choose_sends(reach);
     send_sources();
     build_list(reach);

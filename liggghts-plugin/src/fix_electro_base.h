@@ -120,6 +120,7 @@ class FixElectroBase : public Fix {
   void evaluate();
   double skin(double rc) const;
   bool list_valid(const std::vector<int> &charged, double rc);
+  void sort_own(double reach);
   void choose_sends(double reach);
   void send_sources();
   void build_list(double reach);
