@@ -32,6 +32,7 @@ bench: bench-setup
 	@for w in condenser area log; do $(PY) bench/overhead.py $$w || exit 1; done
 	@g++ -O2 -std=c++17 -Iliggghts-plugin/src -o $(BUILD)/bench_plate_green bench/bench_plate_green.cpp && $(BUILD)/bench_plate_green 3000
 	@$(PY) bench/electro_accuracy.py --out $(CURDIR)/out/bench
+	@$(PY) bench/electro_scaling.py --quick --out $(CURDIR)/out/bench
 	@$(PY) bench/ewald_accuracy.py --out $(CURDIR)/out/bench
 	@$(PY) bench/charging_timestep.py --out $(CURDIR)/out/bench
 	@$(PY) bench/contact_timestep.py --out $(CURDIR)/out/bench
