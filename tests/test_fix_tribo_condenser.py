@@ -400,12 +400,13 @@ def write_box_stl(path, h):
     Path(path).write_text("\n".join(out) + "\n")
 
 
-def detection_script(packing, walls, detect, workdir, n=8, steps=3000):
+def detection_script(packing, walls, detect, workdir, n=8, steps=3000, runs=1):
     """n^3 spheres (two materials) in a closed box with random velocities:
     `dense` - a lattice of spacing 1.02 d under gravity (a packed bed with
     long-lasting and repeated contacts); `dilute` - spacing 3 d, a gas.
     Walls: six primitive planes or one STL mesh box.  Condenser charging at
-    pair and wall contacts, with the overlap area (so delta_max matters)."""
+    pair and wall contacts, with the overlap area (so delta_max matters).
+    runs: the steps as that many consecutive `run` commands."""
     d = 100e-6
     a = (1.02 if packing == "dense" else 3.0) * d
     h = n * a / 2
@@ -447,8 +448,7 @@ dump_modify d format "%d %.17g %.17g %.17g"
 thermo_style custom step atoms v_npp v_npw
 thermo_modify format float %.17g
 thermo {steps}
-run {steps}
-"""
+""" + "".join(f"run {steps // runs}\n" for _ in range(runs))
 
 
 @pytest.mark.parametrize("walls", ["primitive", "mesh"])
@@ -473,3 +473,22 @@ def test_pair_style_contacts_equal_a_distance_pass(tmp_path, packing, walls):
         t = runs["distance"].thermo()[-1]
         assert t["npp"] > (1000 if packing == "dense" else 30) and t["npw"] > 30, t
         assert_same_charges(runs["pair"], runs["distance"])
+
+
+def test_pair_style_contacts_across_runs(tmp_path):
+    """The detector zeroes the partner counts of the pair style's contact store
+    itself between neighbour-list builds (only the atoms it saw with partners;
+    the store's own reset clears all atoms every step) and hands the reset back
+    at the end of each run.  A flow split into three runs (each run's setup
+    rebuilds the lists and the store) gives the collisions and charges of the
+    distance pass every step, split the same way."""
+    runs = {}
+    for name, detect in (("pair", ""), ("distance", "detect distance detect_skin 1e-9")):
+        wd = tmp_path / name
+        wd.mkdir()
+        runs[name] = out = run(detection_script("dense", "primitive", detect, wd, runs=3), wd)
+        assert out.returncode == 0, out.stdout[-3000:]
+        assert out.stdout.count("Loop time") == 3
+    t = runs["distance"].thermo()[-1]
+    assert t["npp"] > 1000 and t["npw"] > 30, t
+    assert_same_charges(runs["pair"], runs["distance"])

@@ -1,11 +1,14 @@
-/* Read access to members of LIGGGHTS classes that the charging detector needs
- * and the library keeps non-public (explicit-instantiation access idiom: an
- * explicit template instantiation may name private members).  Read only.
+/* Access to members of LIGGGHTS classes that the charging detector needs and
+ * the library keeps non-public (explicit-instantiation access idiom: an
+ * explicit template instantiation may name private members).  Read only, but
+ * for the per-step reset of the pair style's contact store, which the detector
+ * may take over (FixTriboBase::pre_force).
  * Internal to liggghts-plugin/src/fix_tribo_*.cpp. */
 #ifndef TRIBO_FIX_TRIBO_ACCESS_H
 #define TRIBO_FIX_TRIBO_ACCESS_H
 
 #include "fix_contact_history.h"
+#include "fix_contact_property_atom.h"
 #include "primitive_wall.h"
 
 namespace tribo_access {
@@ -34,7 +37,17 @@ struct WallParamTag {
 };
 template struct Grant<WallParamTag, &LAMMPS_NS::PrimitiveWall::param>;
 
+// FixContactPropertyAtom::reset_each_ts_: whether its pre_force clears the store
+struct ResetTag {
+  typedef bool LAMMPS_NS::FixContactPropertyAtom::*type;
+  friend type member_of(ResetTag);
+};
+template struct Grant<ResetTag, &LAMMPS_NS::FixContactPropertyAtom::reset_each_ts_>;
+
 inline const int *npartner(LAMMPS_NS::FixContactHistory *f) { return f->*member_of(NPartnerTag()); }
+/* The partner counts, writable: only for the reset FixTriboBase::pre_force takes over. */
+inline int *npartner_rw(LAMMPS_NS::FixContactHistory *f) { return f->*member_of(NPartnerTag()); }
+inline bool &reset_each_step(LAMMPS_NS::FixContactPropertyAtom *f) { return f->*member_of(ResetTag()); }
 /* Axis (0, 1, 2) of a plane wall and its position; -1 for other primitives. */
 inline int plane_axis(LAMMPS_NS::PrimitiveWall *w, double &pos) {
   const int t = (int)(w->*member_of(WallTypeTag()));

@@ -60,6 +60,9 @@ FixTriboBase::FixTriboBase(LAMMPS *lmp, int narg, char **arg, int nextra)
       log_append_(false),
       detect_pair_style_(true),
       pair_contacts_(NULL),
+      nbusy_(0),
+      busy_valid_(false),
+      own_reset_(false),
       wall_cand_valid_(false),
       detect_skin_(0.1),
       skin_c_(0.0),
@@ -107,7 +110,7 @@ void FixTriboBase::request_pair_contacts() {
   if (p) static_cast<PairGran *>(p)->do_store_contact_forces();
 }
 
-int FixTriboBase::setmask() { return POST_FORCE | POST_RUN; }
+int FixTriboBase::setmask() { return PRE_FORCE | POST_FORCE | POST_RUN; }
 
 void FixTriboBase::init() {
   if (force->newton_pair)
@@ -127,12 +130,14 @@ void FixTriboBase::init() {
   // requested in finish_parse(); absent if the pair style was defined after
   // this fix, then the distance pass finds the pair contacts.
   pair_contacts_ = NULL;
+  own_reset_ = busy_valid_ = false;
   if (pair_charging_ && detect_pair_style_) {
     PairGran *pg = static_cast<PairGran *>(pair_);
     if (pg->storeContactForces() && pg->storeContactForcesEvery() == 1)
       pair_contacts_ = pg->fix_contact_forces();
     else
       request_pair_contacts();
+    take_over_reset();
     if (!pair_contacts_ && comm->me == 0) {
       std::string m = cmd_ + ": pair contacts by a distance pass this run (the pair style "
                       "was defined after the fix)\n";
@@ -169,6 +174,7 @@ void FixTriboBase::post_force(int) {
 
 /* The fix's own cost, so that its overhead can be read off any run. */
 void FixTriboBase::post_run() {
+  give_back_reset();
   if (log_) log_->flush();
   double tmax = 0.0;
   MPI_Allreduce(&time_, &tmax, 1, MPI_DOUBLE, MPI_MAX, world);

@@ -49,6 +49,7 @@ class FixTriboBase : public Fix {
   int setmask();
   void init();
   void setup(int);
+  void pre_force(int);
   void post_force(int);
   void post_run();
   double compute_vector(int);
@@ -178,8 +179,12 @@ class FixTriboBase : public Fix {
   bool log_append_;
   bool detect_pair_style_;    // pair contacts from the pair style's contact list (else a distance pass)
   class FixContactPropertyAtom *pair_contacts_;  // the pair style's touching partners, or NULL
-  std::vector<int> busy_;     // local atoms with partners this step
-  std::vector<std::vector<int> > wall_cand_;  // per wall: (atom, triangle) that can touch before the next build
+  std::vector<int> busy_;     // atoms (local and ghost) with partners in the store this step
+  int nbusy_;                 // entries of busy_
+  bool busy_valid_;           // busy_ lists every atom with partners after this step's pair loop
+  bool own_reset_;            // this fix resets the store's partner counts (pre_force)
+  std::vector<std::vector<int> > wall_cand_;  // per wall: the atoms (primitive) or (atom, triangle)
+                                              // pairs (mesh) that can touch before the next build
   bool wall_cand_valid_;
   double detect_skin_;        // skin of the candidate pairs, in units of the smallest radius
   double skin_c_;             // m
@@ -202,6 +207,8 @@ class FixTriboBase : public Fix {
   void resolve_walls();
   void parse_wall(tribo::StyleArgs &a);
   void request_pair_contacts();
+  void take_over_reset();
+  void give_back_reset();
 };
 
 }  // namespace LAMMPS_NS

@@ -7,6 +7,7 @@
 
 #include <cmath>
 #include <cstring>
+#include <immintrin.h>
 
 #include "atom.h"
 #include "comm.h"
@@ -34,6 +35,51 @@ using namespace LAMMPS_NS;
 using namespace tribo_row;
 using tribo::fail;
 using tribo::fmt;
+
+namespace {
+/* The indices k < n of the non-zero v[k], ascending, into out; returns their
+ * number.  Blocks of 16 (SSE2) or 32 (AVX2, where the CPU has it) compared with
+ * zero at once, the set bits of the mask walked. */
+int nonzero_ints_sse2(const int *v, int n, int *out) {
+  const __m128i z = _mm_setzero_si128();
+  int nb = 0, k = 0;
+  for (; k + 16 <= n; k += 16) {
+    const __m128i *p = reinterpret_cast<const __m128i *>(v + k);
+    unsigned m = (unsigned)_mm_movemask_ps(_mm_castsi128_ps(_mm_cmpeq_epi32(_mm_loadu_si128(p), z))) |
+                 (unsigned)_mm_movemask_ps(_mm_castsi128_ps(_mm_cmpeq_epi32(_mm_loadu_si128(p + 1), z))) << 4 |
+                 (unsigned)_mm_movemask_ps(_mm_castsi128_ps(_mm_cmpeq_epi32(_mm_loadu_si128(p + 2), z))) << 8 |
+                 (unsigned)_mm_movemask_ps(_mm_castsi128_ps(_mm_cmpeq_epi32(_mm_loadu_si128(p + 3), z))) << 12;
+    m ^= 0xffffu;
+    for (; m; m &= m - 1) out[nb++] = k + __builtin_ctz(m);
+  }
+  for (; k < n; ++k)
+    if (v[k]) out[nb++] = k;
+  return nb;
+}
+
+__attribute__((target("avx2"))) int nonzero_ints_avx2(const int *v, int n, int *out) {
+  const __m256i z = _mm256_setzero_si256();
+  int nb = 0, k = 0;
+  for (; k + 32 <= n; k += 32) {
+    const __m256i *p = reinterpret_cast<const __m256i *>(v + k);
+    unsigned m =
+        (unsigned)_mm256_movemask_ps(_mm256_castsi256_ps(_mm256_cmpeq_epi32(_mm256_loadu_si256(p), z))) |
+        (unsigned)_mm256_movemask_ps(_mm256_castsi256_ps(_mm256_cmpeq_epi32(_mm256_loadu_si256(p + 1), z))) << 8 |
+        (unsigned)_mm256_movemask_ps(_mm256_castsi256_ps(_mm256_cmpeq_epi32(_mm256_loadu_si256(p + 2), z))) << 16 |
+        (unsigned)_mm256_movemask_ps(_mm256_castsi256_ps(_mm256_cmpeq_epi32(_mm256_loadu_si256(p + 3), z))) << 24;
+    m = ~m;
+    for (; m; m &= m - 1) out[nb++] = k + __builtin_ctz(m);
+  }
+  for (; k < n; ++k)
+    if (v[k]) out[nb++] = k;
+  return nb;
+}
+
+int nonzero_ints(const int *v, int n, int *out) {
+  static const bool avx2 = __builtin_cpu_supports("avx2");
+  return avx2 ? nonzero_ints_avx2(v, n, out) : nonzero_ints_sse2(v, n, out);
+}
+}  // namespace
 
 /* ---------------------------------------------------------------------- */
 
@@ -304,6 +350,45 @@ void FixTriboBase::detect_pairs() {
   }
 }
 
+/* The store clears all atoms' partner counts in its pre_force every step
+ * (FixContactPropertyAtom::clear, a memset over local and ghost atoms) and,
+ * after a neighbour-list build, also lays out its pages.  Between builds this
+ * fix knows every atom with partners (busy_, from the scan of the previous
+ * step's store), so it can zero just those: the store is then the same for
+ * every reader at every point of the step.  Only if this fix's pre_force runs
+ * before the store's (fixes run in the order they were defined; the pair style
+ * defines the store at its first init, after this fix). */
+void FixTriboBase::take_over_reset() {
+  own_reset_ = false;
+  busy_valid_ = false;
+  if (!pair_contacts_) return;
+  tribo_access::reset_each_step(pair_contacts_) = true;
+  int mine = -1, store = -1;
+  for (int k = 0; k < modify->nfix; ++k) {
+    if (modify->fix[k] == this) mine = k;
+    if (modify->fix[k] == pair_contacts_) store = k;
+  }
+  own_reset_ = mine >= 0 && store > mine;
+}
+
+void FixTriboBase::pre_force(int) {
+  if (!own_reset_) return;
+  const bool full = !busy_valid_ || neighbor->ago == 0;
+  tribo_access::reset_each_step(pair_contacts_) = full;
+  if (!full) {
+    int *np = tribo_access::npartner_rw(pair_contacts_);
+    const int *bz = busy_.data();
+    for (int b = 0; b < nbusy_; ++b) np[bz[b]] = 0;
+  }
+  busy_valid_ = false;
+}
+
+/* The store resets itself again (e.g. in a minimisation, or after this fix is gone). */
+void FixTriboBase::give_back_reset() {
+  if (own_reset_ && pair_contacts_) tribo_access::reset_each_step(pair_contacts_) = true;
+  busy_valid_ = false;
+}
+
 /* Pair contacts from the pair style's force loop of this step: it lists, for
  * every atom (local and ghost), the IDs of the partners it has a force with -
  * every pair of its neighbour list closer than the sum of the radii (and, for
@@ -311,46 +396,26 @@ void FixTriboBase::detect_pairs() {
  * drops).  Exact as the distance pass: the same pairs, the same positions.
  * Cost: O(local atoms) integer reads plus O(contacts), no distance pass. */
 void FixTriboBase::detect_pairs_from_pair_style() {
-  const int nlocal = atom->nlocal;
+  const int nlocal = atom->nlocal, nall = nlocal + atom->nghost;
   const int *tag = atom->tag;
   const double *xx = atom->x[0];
   const double *radius = atom->radius;
   FixContactPropertyAtom *pc = pair_contacts_;
-  // a tight scan first (no calls, vectorisable), then the few atoms in contact
-  if ((int)busy_.size() < nlocal) busy_.resize(nlocal);
-  int *bz = busy_.data();
-  int nbusy = 0;
-  const int *np = tribo_access::npartner(pc);
-  // blocks of 16 atoms without partners: 4 vector loads and ORs
-  typedef int v4i __attribute__((vector_size(16)));
-  const int B = 16;
-  int i0 = 0;
-  for (; i0 + B <= nlocal; i0 += B) {
-    v4i a, b, c, d;
-    memcpy(&a, np + i0, 16);
-    memcpy(&b, np + i0 + 4, 16);
-    memcpy(&c, np + i0 + 8, 16);
-    memcpy(&d, np + i0 + 12, 16);
-    const v4i o = (a | b) | (c | d);
-    if ((o[0] | o[1] | o[2] | o[3]) == 0) continue;
-    const v4i q[4] = {a, b, c, d};
-    for (int g = 0; g < 4; ++g) {
-      if ((q[g][0] | q[g][1] | q[g][2] | q[g][3]) == 0) continue;
-      for (int i = i0 + 4 * g; i < i0 + 4 * g + 4; ++i)
-        if (np[i]) bz[nbusy++] = i;
-    }
-  }
-  for (int i = i0; i < nlocal; ++i)
-    if (np[i]) bz[nbusy++] = i;
-  for (int b = 0; b < nbusy; ++b) {
+  // the atoms with partners (local and ghost: all of them are reset next step)
+  if ((int)busy_.size() < nall) busy_.resize(nall);
+  nbusy_ = nonzero_ints(tribo_access::npartner(pc), nall, busy_.data());
+  busy_valid_ = true;
+  const bool periodic = domain->xperiodic || domain->yperiodic || domain->zperiodic;
+  for (int b = 0; b < nbusy_; ++b) {
     const int i = busy_[b];
+    if (i >= nlocal) break;  // busy_ is in ascending order: ghosts only from here on
     const int n = pc->get_npartners(i);
     for (int p = 0; p < n; ++p) {
       const int t = pc->partner(i, p);
       if (t <= tag[i]) continue;  // owned by the partner, whose own list names i
       int j = atom->map(t);
       if (j < 0) continue;
-      j = domain->closest_image(i, j);
+      if (periodic) j = domain->closest_image(i, j);  // else an atom has one copy per rank
       const double dx = xx[3 * i] - xx[3 * j], dy = xx[3 * i + 1] - xx[3 * j + 1],
                    dz = xx[3 * i + 2] - xx[3 * j + 2];
       const double rsq = dx * dx + dy * dy + dz * dz;
@@ -418,17 +483,30 @@ void FixTriboBase::detect_and_charge() {
     if (cand && !build) {
       double pos;
       const int axis = wl.prim ? tribo_access::plane_axis(wl.prim, pos) : -1;
+      const int *c = cl_w.data();
+      const int nc = (int)cl_w.size();
       if (axis >= 0) {
-        // a plane: the gap of PrimitiveWall::resolveContact, |x - pos| - r, inline;
-        // the contact itself goes through resolveContact
+        // a plane: the gap of PrimitiveWall::resolveContact, |x - pos| - r < 0, inline
+        // (|x - pos| < r: the same test); the contact itself goes through resolveContact.
+        // Four candidates per branch: nearly none touches.
         const double *xa = atom->x[0] + axis, *rad = atom->radius;
-        const int *c = cl_w.data(), *ce = c + cl_w.size();
-        for (; c < ce; c += 2) {
-          const double xi = xa[3 * c[0]];
-          if ((xi > pos ? xi - pos : pos - xi) - rad[c[0]] < 0.0) wall_gap(w, c[0], -1);
+        int k = 0;
+        for (; k + 4 <= nc; k += 4) {
+          const int i0 = c[k], i1 = c[k + 1], i2 = c[k + 2], i3 = c[k + 3];
+          const bool t0 = fabs(xa[3 * i0] - pos) < rad[i0], t1 = fabs(xa[3 * i1] - pos) < rad[i1],
+                     t2 = fabs(xa[3 * i2] - pos) < rad[i2], t3 = fabs(xa[3 * i3] - pos) < rad[i3];
+          if (!(t0 | t1 | t2 | t3)) continue;
+          if (t0) wall_gap(w, i0, -1);
+          if (t1) wall_gap(w, i1, -1);
+          if (t2) wall_gap(w, i2, -1);
+          if (t3) wall_gap(w, i3, -1);
         }
+        for (; k < nc; ++k)
+          if (fabs(xa[3 * c[k]] - pos) < rad[c[k]]) wall_gap(w, c[k], -1);
+      } else if (wl.prim) {
+        for (int k = 0; k < nc; ++k) wall_gap(w, c[k], -1);
       } else {
-        for (size_t k = 0; k < cl_w.size(); k += 2) wall_gap(w, cl_w[k], cl_w[k + 1]);
+        for (int k = 0; k < nc; k += 2) wall_gap(w, c[k], c[k + 1]);
       }
       continue;
     }
@@ -439,7 +517,7 @@ void FixTriboBase::detect_and_charge() {
       for (int k = 0; k < n; ++k) {
         const int i = nb[k];
         if (i >= nlocal || !(mask[i] & groupbit)) continue;
-        if (wall_gap(w, i, -1) < reach && cand) cl_w.push_back(i), cl_w.push_back(-1);
+        if (wall_gap(w, i, -1) < reach && cand) cl_w.push_back(i);
       }
     } else {
       TriMesh *mesh = wl.mesh->triMesh();
