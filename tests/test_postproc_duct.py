@@ -363,3 +363,92 @@ def test_docs_describe_duct_subcommands():
     for sub in ("duct-pdfs", "duct-mean-charge", "duct-picture"):
         assert re.search(rf"^{sub}\s", syntax, re.M), sub
         assert f"**{sub}**" in text, sub
+
+
+# --------------------------------------------------------------------------- time series (issue 15)
+
+from tribopost import duct  # noqa: E402
+
+
+def test_snapshot_measures_hand_values():
+    """Four particles in a 2 mm x 2 mm duct: every measure by hand."""
+    q = np.array([0.0, 0.5, 0.95, 1.0]) * QSAT
+    y = np.array([-0.95, 0.0, 0.5, 0.95]) * 1e-3
+    x = np.array([0.0, 0.95, -0.2, 0.3]) * 1e-3
+    m = duct.snapshot_measures(q, x, y, QSAT, (-1e-3, 1e-3), (-1e-3, 1e-3))
+    assert m["n"] == 4
+    assert m["mean_q"] == pytest.approx(2.45 / 4 * QSAT, rel=1e-12)
+    assert m["sem_q"] == pytest.approx(np.std(q, ddof=1) / 2, rel=1e-12)
+    assert m["at_qsat"] == 0.25 and m["near_qsat"] == 0.5           # q >= 0.99 and >= 0.9 q_sat
+    assert m["near_plates"] == 0.5 and m["near_walls"] == 0.25       # within 0.1 mm
+    assert m["near_plates_sem"] == pytest.approx(0.25)               # sqrt(0.5 * 0.5 / 4)
+    assert m["near_walls_sem"] == pytest.approx(np.sqrt(0.25 * 0.75 / 4))
+    # <y^2> = 2.055/4, <x^2> = 1.0325/4 (mm^2)
+    assert m["y2_x2"] == pytest.approx(2.055 / 1.0325 - 1, rel=1e-12)
+    # the axis is the middle of the limits: shifted limits and positions give the same
+    m2 = duct.snapshot_measures(q, x + 1e-3, y + 1e-3, QSAT, (0, 2e-3), (0, 2e-3))
+    assert m2["y2_x2"] == pytest.approx(m["y2_x2"], rel=1e-9) and m2["near_plates"] == 0.5
+    empty = duct.snapshot_measures([], [], [], QSAT, (0, 1), (0, 1))
+    assert empty["n"] == 0 and np.isnan(empty["mean_q"]) and np.isnan(empty["y2_x2"])
+
+
+def test_y2_x2_standard_error_matches_the_scatter():
+    """The delta-method standard error of <y^2>/<x^2> - 1 against the scatter of the measure
+    over 400 independent snapshots of 500 uniform particles (expected value 0)."""
+    rng = np.random.default_rng(12345)
+    vals, sems = [], []
+    for _ in range(400):
+        x, y = rng.uniform(-1e-3, 1e-3, (2, 500))
+        m = duct.snapshot_measures(np.zeros(500), x, y, QSAT, (-1e-3, 1e-3), (-1e-3, 1e-3))
+        vals.append(m["y2_x2"])
+        sems.append(m["y2_x2_sem"])
+    # uniform: var(u^2)/<u^2>^2 = 4/5, so the SE of the ratio is sqrt(2 * 0.8 / 500) = 0.0566
+    assert np.mean(sems) == pytest.approx(np.sqrt(1.6 / 500), rel=0.05)
+    assert np.std(vals, ddof=1) == pytest.approx(np.mean(sems), rel=0.1)
+    assert abs(np.mean(vals)) < 3 * np.mean(sems) / np.sqrt(400) + 0.01
+
+
+def test_block_mean_hand_values():
+    t = np.arange(10) * 1e-3                  # 0 .. 9 ms
+    v = np.arange(10, dtype=float)
+    mean, sem, n, nb = duct.block_mean(t, v, 0.0, 10e-3, 2e-3)
+    # blocks {0,1}, {2,3}, ...: means 0.5, 2.5, 4.5, 6.5, 8.5: std sqrt(10), sem sqrt(10/5)
+    assert (mean, n, nb) == (4.5, 10, 5) and sem == pytest.approx(np.sqrt(2.0), rel=1e-12)
+    v[3] = np.nan                             # left out: block {2} has mean 2
+    mean, sem, n, nb = duct.block_mean(t, v, 2e-3, 6e-3, 2e-3)
+    assert (mean, n, nb) == (pytest.approx((2 + 4 + 5) / 3), 3, 2)
+    assert sem == pytest.approx(np.std([2.0, 4.5], ddof=1) / np.sqrt(2))
+    assert np.isnan(duct.block_mean(t, v, 0, 1e-3, 1e-3)[1])   # one block: no error
+    assert duct.block_mean(t, v, 20e-3, 30e-3, 1e-3)[2] == 0
+
+
+def test_duct_series_cli(tmp_path):
+    """tribopost duct-series on a text dump of two snapshots: the series, window and y-PDF tables
+    by hand, and the figures."""
+    n = 100
+    first = particles(uniform_charges(n), flat_y(n))                  # uniform q on [0, q_sat], flat y
+    second = particles(np.full(n, QSAT), near_lower_plate(n), seed=2)  # all saturated, at the lower plate
+    write_dump(tmp_path / "dump.duct", [(1000, first), (3000, second)])
+    p = cli("duct-series", "--run", f"a:{tmp_path / 'dump.duct'}", "--qsat", QSAT, "--dt", 1e-6,
+            "--window", 2e-3, "--block", 1e-3, "--ybins", 10, "-o", "out/s.png", cwd=tmp_path)
+    assert "wrote" in p.stdout
+    for f in ("s.png", "s_ypdf.png"):
+        png_shape(tmp_path / "out" / f)
+    s, units = read_csv(tmp_path / "out" / "s.csv")
+    assert units["time"] == "s" and units["mean_q"] == "C"
+    assert list(s["time"]) == pytest.approx([1e-3, 3e-3])
+    assert s["mean_q"] == pytest.approx([0.5 * QSAT, QSAT])
+    assert s["at_qsat"] == pytest.approx([0.01, 1.0])                  # of 100 evenly spread charges: 1 >= 0.99
+    assert s["near_qsat"] == pytest.approx([0.1, 1.0])
+    assert s["near_plates"] == pytest.approx([0.1, 0.5])               # y within 0.1 mm of 0 or 2 mm
+    w, _ = read_csv(tmp_path / "out" / "s_windows.csv")
+    assert list(w["t_lo"]) == pytest.approx([0.0, 2e-3])
+    assert w["mean_q"] == pytest.approx([0.5 * QSAT, QSAT]) and list(w["n_snapshots"]) == [1, 1]
+    y, yu = read_csv(tmp_path / "out" / "s_ypdf.csv")
+    assert yu["density"] == "1/m"
+    late = y["t_lo"] == 2e-3
+    assert y["density"][late][0] == pytest.approx(1 / (0.1 * LY))      # all in the lowest tenth
+    assert y["density"][~late] == pytest.approx(np.full(10, 1 / LY))   # flat
+    bad = cli("duct-series", "--run", f"a:{tmp_path / 'dump.duct'}", "--qsat", QSAT, "-o", "x.png",
+              cwd=tmp_path, check=False)
+    assert bad.returncode != 0 and "--dt" in bad.stderr

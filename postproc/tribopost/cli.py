@@ -10,7 +10,7 @@ from . import __version__
 from . import analysis as A
 from . import duct
 from . import output as O
-from .dump import dump_to_hdf5, iter_snapshots, pool_snapshots, read_snapshot, _is_hdf5
+from .dump import dump_to_hdf5, iter_h5_snapshots, iter_snapshots, pool_snapshots, read_snapshot, _is_hdf5
 from .events import read_event_logs
 from .units import impact_columns
 
@@ -463,6 +463,82 @@ def cmd_duct_mean_charge(args):
     _log(f"wrote {args.output} and {csv}")
 
 
+def _series_snapshots(path, dt):
+    """(step, time, {'q','x','y'}) of each snapshot of a dump (text: time = step dt) or dump2h5 file."""
+    h5 = _is_hdf5(path)
+    if not h5 and dt is None:
+        raise SystemExit(f"tribopost: {path} is a text dump: give --dt (or convert it with dump2h5 --dt)")
+    out, box = [], None
+    for snap in (iter_h5_snapshots(path) if h5 else iter_snapshots(path)):
+        t = snap.time if (h5 and snap.time is not None) else (None if dt is None else snap.step * dt)
+        if t is None:
+            raise SystemExit(f"tribopost: {path} has no snapshot times: give --dt")
+        if snap.natoms:
+            out.append((snap.step, float(t), {c: np.asarray(snap[c], float) for c in ("q", "x", "y")}))
+        else:
+            out.append((snap.step, float(t), {c: np.zeros(0) for c in ("q", "x", "y")}))
+        if snap.box is not None:
+            box = snap.box
+    return out, box
+
+
+def cmd_duct_series(args):
+    from . import plots
+    runs = []
+    for t in args.run:
+        try:
+            runs.append(A.parse_run(t, ["label", "dump"]))
+        except ValueError as e:
+            raise SystemExit(f"tribopost: --run {e}")
+    series, ypdfs = {}, []
+    tmax = 0.0
+    loaded = []
+    for r in runs:
+        snaps, box = _series_snapshots(r["dump"], args.dt)
+        if not snaps:
+            raise SystemExit(f"tribopost: {r['dump']}: no snapshot")
+        xlim = tuple(args.xlim) if args.xlim else (None if box is None else (float(box[0][0]), float(box[0][1])))
+        ylim = tuple(args.ylim) if args.ylim else (None if box is None else (float(box[1][0]), float(box[1][1])))
+        if xlim is None or ylim is None:
+            raise SystemExit(f"tribopost: {r['dump']} has no box bounds: give --xlim and --ylim")
+        if not (xlim[1] > xlim[0] and ylim[1] > ylim[0]):
+            raise SystemExit(f"tribopost: empty duct cross-section x {xlim}, y {ylim}")
+        series[r["label"]] = duct.time_series(snaps, args.qsat, xlim, ylim, r["label"], args.band)
+        tmax = max(tmax, max(s[1] for s in snaps))
+        loaded.append((r["label"], snaps, ylim))
+    if args.window <= 0 or args.block <= 0:
+        raise SystemExit(f"tribopost: --window {args.window} and --block {args.block} must be positive (s)")
+    edges = np.arange(0.0, tmax + args.window, args.window)
+    if edges[-1] <= tmax:
+        edges = np.append(edges, edges[-1] + args.window)
+    wrows, wunits = duct.window_table(series, edges, args.block)
+    windows = list(zip(edges[:-1], edges[1:]))
+    yrows = {k: [] for k in duct.YPDF_UNITS}
+    for label, snaps, ylim in loaded:
+        yedges = np.linspace(ylim[0], ylim[1], args.ybins + 1)
+        rows, curves = duct.y_pdf_windows(snaps, yedges, windows, ylim[0], label)
+        for k in yrows:
+            yrows[k] += rows[k]
+        ypdfs.append((label, yedges - ylim[0], curves))
+    for k, run in enumerate(wrows["run"]):
+        if wrows["n_snapshots"][k]:
+            _log(f"{run}: t {1e3 * wrows['t_lo'][k]:g}-{1e3 * wrows['t_hi'][k]:g} ms: mean q "
+                 f"{wrows['mean_q'][k]:.4g} +- {wrows['mean_q_sem'][k]:.2g} C, at q_sat "
+                 f"{100 * wrows['at_qsat'][k]:.2f} %, near q_sat {100 * wrows['near_qsat'][k]:.2f} %, near the plates "
+                 f"{100 * wrows['near_plates'][k]:.2f} +- {100 * wrows['near_plates_sem'][k]:.2f} % (inert walls "
+                 f"{100 * wrows['near_walls'][k]:.2f} %), <y2>/<x2> - 1 {100 * wrows['y2_x2'][k]:.2f} +- "
+                 f"{100 * wrows['y2_x2_sem'][k]:.2f} %")
+    plots.duct_series(series, _out(args.output), args.qsat, args.title)
+    yfig = O.sibling(args.output, ".png", "_ypdf")
+    plots.duct_ypdf_windows(ypdfs, yfig, args.title)
+    allrows = {k: sum((list(s[k]) for s in series.values()), []) for k in duct.SERIES_UNITS}
+    csv, wcsv, ycsv = (O.sibling(args.output, ".csv", t) for t in ("", "_windows", "_ypdf"))
+    O.write_table(csv, allrows, duct.SERIES_UNITS)
+    O.write_table(wcsv, wrows, wunits)
+    O.write_table(ycsv, yrows, duct.YPDF_UNITS)
+    _log(f"wrote {args.output}, {yfig}, {csv}, {wcsv} and {ycsv}")
+
+
 def cmd_duct_picture(args):
     from . import plots
     snap = _snapshot(args.dump, args.snapshot, args.types)
@@ -639,6 +715,22 @@ def build_parser():
     pool(s)
     fig(s)
     s.set_defaults(func=cmd_duct_mean_charge)
+
+    s = sub.add_parser("duct-series", help="mean charge, fraction at q_sat, near-plate fraction and y PDF against "
+                       "time of duct runs (issue 15)")
+    s.add_argument("--run", nargs="+", action="extend", required=True, metavar="LABEL:DUMP",
+                   help="one run: its label and its dump2h5 file (or text dump with --dt)")
+    s.add_argument("--qsat", type=float, required=True, help="saturation charge (C)")
+    s.add_argument("--dt", type=float, help="DEM step (s) of text dumps (dump2h5 files carry their times)")
+    s.add_argument("--xlim", type=float, nargs=2, metavar=("LO", "HI"), help="inert walls x (m); default: the box")
+    s.add_argument("--ylim", type=float, nargs=2, metavar=("LO", "HI"), help="plates y (m); default: the box")
+    s.add_argument("--band", type=float, default=0.05, help="near a plate/wall: within BAND L (default 0.05)")
+    s.add_argument("--window", type=float, default=5e-3, help="window of the averages and y PDFs (s, default 5e-3)")
+    s.add_argument("--block", type=float, default=1e-3,
+                   help="block of the standard errors (s, default 1e-3: longer than the snapshots' correlation)")
+    s.add_argument("--ybins", type=int, default=20, help="bins of the y PDFs (default 20)")
+    fig(s)
+    s.set_defaults(func=cmd_duct_series)
 
     s = sub.add_parser("duct-picture", help="particles in the duct coloured by charge (PNG) and a VTK file")
     s.add_argument("dump")

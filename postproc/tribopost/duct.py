@@ -71,3 +71,145 @@ def mean_charge_table(groups):
                 rows[k].append(v)
         series.append((mdot, images, np.array(alphas), np.array(means), np.array(sems)))
     return rows, series
+
+
+# --------------------------------------------------------------------------- time series (issue 15)
+
+SERIES_UNITS = {"run": "", "step": "1", "time": "s", "n": "1", "mean_q": "C", "sem_q": "C",
+                "at_qsat": "1", "at_qsat_sem": "1", "near_qsat": "1", "near_qsat_sem": "1",
+                "near_plates": "1", "near_plates_sem": "1", "near_walls": "1", "near_walls_sem": "1",
+                "y2_x2": "1", "y2_x2_sem": "1"}
+WINDOW_UNITS = {"run": "", "t_lo": "s", "t_hi": "s", "n_snapshots": "1", "n_blocks": "1"}
+# the measures of a snapshot that the windows average (each with a block standard error)
+MEASURES = ("mean_q", "at_qsat", "near_qsat", "near_plates", "near_walls", "y2_x2")
+MEASURE_UNITS = {"mean_q": "C", "at_qsat": "1", "near_qsat": "1", "near_plates": "1", "near_walls": "1",
+                 "y2_x2": "1"}
+AT_QSAT = 0.99       # "at q_sat": q >= 0.99 q_sat
+NEAR_QSAT = 0.9      # "near q_sat": q >= 0.9 q_sat
+
+
+def _fraction(mask):
+    n = mask.size
+    p = float(np.mean(mask))
+    return p, float(np.sqrt(p * (1.0 - p) / n)) if n > 1 else float("nan")
+
+
+def snapshot_measures(q, x, y, qsat, xlim, ylim, band=0.05):
+    """The measures of one snapshot of the duct (conducting plates at y = ylim, inert walls at
+    x = xlim): n, the mean charge and its standard error, the fractions at q_sat (q >= 0.99 q_sat)
+    and near it (>= 0.9 q_sat), within band * L_y of a plate and within band * L_x of an inert
+    wall (binomial standard errors), and <y'^2>/<x'^2> - 1 about the duct axis (the gathering at
+    the plates beyond what the walls do to both directions), its standard error by the delta
+    method.  Returns a dict; NaN for the measures of an empty snapshot."""
+    q, x, y = (np.asarray(a, float) for a in (q, x, y))
+    n = q.size
+    out = {"n": n}
+    if n == 0:
+        for k in SERIES_UNITS:
+            if k not in ("run", "step", "time", "n"):
+                out[k] = float("nan")
+        return out
+    out["mean_q"] = float(np.mean(q))
+    out["sem_q"] = float(np.std(q, ddof=1) / np.sqrt(n)) if n > 1 else float("nan")
+    out["at_qsat"], out["at_qsat_sem"] = _fraction(q >= AT_QSAT * qsat)
+    out["near_qsat"], out["near_qsat_sem"] = _fraction(q >= NEAR_QSAT * qsat)
+    wy, wx = band * (ylim[1] - ylim[0]), band * (xlim[1] - xlim[0])
+    out["near_plates"], out["near_plates_sem"] = _fraction((y < ylim[0] + wy) | (y > ylim[1] - wy))
+    out["near_walls"], out["near_walls_sem"] = _fraction((x < xlim[0] + wx) | (x > xlim[1] - wx))
+    a = (y - 0.5 * (ylim[0] + ylim[1])) ** 2
+    b = (x - 0.5 * (xlim[0] + xlim[1])) ** 2
+    A_, B_ = a.mean(), b.mean()
+    r = A_ / B_
+    out["y2_x2"] = float(r - 1.0)
+    if n > 1:
+        cov = np.cov(a, b, ddof=1)
+        var = r * r / n * (cov[0, 0] / A_ ** 2 + cov[1, 1] / B_ ** 2 - 2.0 * cov[0, 1] / (A_ * B_))
+        out["y2_x2_sem"] = float(np.sqrt(max(var, 0.0)))
+    else:
+        out["y2_x2_sem"] = float("nan")
+    return out
+
+
+def time_series(snapshots, qsat, xlim, ylim, run="", band=0.05):
+    """snapshots: iterable of (step, time s, dict with 'q', 'x', 'y') -> table (SERIES_UNITS),
+    one row per snapshot."""
+    rows = {k: [] for k in SERIES_UNITS}
+    for step, time, d in snapshots:
+        m = snapshot_measures(d["q"], d["x"], d["y"], qsat, xlim, ylim, band)
+        m.update(run=run, step=int(step), time=float(time))
+        for k in SERIES_UNITS:
+            rows[k].append(m[k])
+    return rows
+
+
+def block_mean(t, v, t_lo, t_hi, block):
+    """Mean of the values v(t) with t_lo <= t < t_hi (NaN values left out) and its standard
+    error from the means of consecutive blocks of `block` seconds (the snapshots are
+    correlated over about a residence time: the blocks should be longer). Returns
+    (mean, sem, n_values, n_blocks); sem is NaN with fewer than two blocks."""
+    t, v = np.asarray(t, float), np.asarray(v, float)
+    sel = (t >= t_lo) & (t < t_hi) & np.isfinite(v)
+    t, v = t[sel], v[sel]
+    if v.size == 0:
+        return float("nan"), float("nan"), 0, 0
+    k = np.floor((t - t_lo) / block + 1e-9).astype(int)
+    means = np.array([v[k == j].mean() for j in np.unique(k)])
+    nb = means.size
+    sem = float(np.std(means, ddof=1) / np.sqrt(nb)) if nb > 1 else float("nan")
+    return float(v.mean()), sem, int(v.size), int(nb)
+
+
+def window_table(series, edges, block):
+    """series: {run: table of time_series}; edges: window bounds in s.  Returns the table of the
+    window means with block standard errors (WINDOW_UNITS + MEASURE and MEASURE_sem columns)."""
+    units = dict(WINDOW_UNITS)
+    for m in MEASURES:
+        units[m] = MEASURE_UNITS[m]
+        units[m + "_sem"] = MEASURE_UNITS[m]
+    rows = {k: [] for k in units}
+    for run, s in series.items():
+        for lo, hi in zip(edges[:-1], edges[1:]):
+            nsnap = nblk = 0
+            for m in MEASURES:
+                mean, sem, nsnap, nblk = block_mean(s["time"], s[m], lo, hi, block)
+                rows[m].append(mean)
+                rows[m + "_sem"].append(sem)
+            rows["run"].append(run)
+            rows["t_lo"].append(lo)
+            rows["t_hi"].append(hi)
+            rows["n_snapshots"].append(nsnap)
+            rows["n_blocks"].append(nblk)
+    return rows, units
+
+
+YPDF_UNITS = {"run": "", "t_lo": "s", "t_hi": "s", "n_samples": "1", "bin_lo": "m", "bin_hi": "m", "density": "1/m"}
+
+
+def y_pdf_windows(snapshots, edges, windows, ylo, run=""):
+    """The y distribution against time: snapshots as for time_series; the pooled PDF of y - ylo
+    on `edges` (absolute y) in each window [t_lo, t_hi) of `windows`.  Returns (table of
+    YPDF_UNITS, [(t_lo, t_hi, density or None)])."""
+    edges = np.asarray(edges, float)
+    pooled = [[] for _ in windows]
+    for _, time, d in snapshots:
+        for k, (lo, hi) in enumerate(windows):
+            if lo <= time < hi:
+                pooled[k].append(np.asarray(d["y"], float))
+    rows = {k: [] for k in YPDF_UNITS}
+    curves = []
+    for (lo, hi), ys in zip(windows, pooled):
+        y = np.concatenate(ys) if ys else np.zeros(0)
+        if y.size == 0:
+            curves.append((lo, hi, None))
+            continue
+        dens, _, _ = A.pdf_on_edges(y, edges)
+        curves.append((lo, hi, dens))
+        nb = len(dens)
+        rows["run"] += [run] * nb
+        rows["t_lo"] += [lo] * nb
+        rows["t_hi"] += [hi] * nb
+        rows["n_samples"] += [int(y.size)] * nb
+        rows["bin_lo"] += list(edges[:-1] - ylo)
+        rows["bin_hi"] += list(edges[1:] - ylo)
+        rows["density"] += list(dens)
+    return rows, curves

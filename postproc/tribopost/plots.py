@@ -203,6 +203,66 @@ def duct_mean_charge(series, path, title=None):
     return _save(fig, path, title)
 
 
+def duct_series(series, path, qsat=None, title=None):
+    """Issue 15: per run against time, the mean charge, the fractions at and near q_sat, the
+    fraction within L/20 of a plate (dashed: of an inert wall) and <y'^2>/<x'^2> - 1, with
+    bands of one standard error.  series: {label: table of tribopost.duct.time_series}."""
+    fig = Figure(figsize=(11.0, 7.5), layout="constrained")
+    FigureCanvasAgg(fig)
+    axes = [fig.add_subplot(2, 2, k + 1) for k in range(4)]
+    for k, (label, s) in enumerate(series.items()):
+        col = COLORS[k % len(COLORS)]
+        t = np.asarray(s["time"], float) * MS
+        for ax, key, sem, scale in ((axes[0], "mean_q", "sem_q", PC), (axes[1], "near_qsat", "near_qsat_sem", 100),
+                                    (axes[2], "near_plates", "near_plates_sem", 100),
+                                    (axes[3], "y2_x2", "y2_x2_sem", 100)):
+            v, e = np.asarray(s[key], float) * scale, np.asarray(s[sem], float) * scale
+            ax.plot(t, v, color=col, lw=1.2, label=label)
+            ax.fill_between(t, v - e, v + e, color=col, alpha=0.2, lw=0)
+        axes[1].plot(t, np.asarray(s["at_qsat"], float) * 100, color=col, lw=0.8, ls=":")
+        axes[2].plot(t, np.asarray(s["near_walls"], float) * 100, color=col, lw=0.8, ls="--")
+    if qsat is not None:
+        axes[0].axhline(qsat * PC, color="k", ls="--", lw=0.8, label=r"$q_{sat}$")
+    axes[0].set_ylabel("mean charge per particle (pC)")
+    axes[1].set_ylabel(r"% with q >= 0.9 $q_{sat}$ (dotted: >= 0.99 $q_{sat}$)")
+    axes[2].set_ylabel(r"% within $L_y$/20 of a plate (dashed: $L_x$/20 of an inert wall)")
+    axes[3].set_ylabel(r"$\langle y^2\rangle / \langle x^2\rangle$ - 1 (%)")
+    axes[3].axhline(0, color="k", lw=0.6)
+    for ax in axes:
+        ax.set_xlabel("time (ms)")
+    axes[0].legend(fontsize="x-small")
+    return _save(fig, path, title)
+
+
+def duct_ypdf_windows(runs, path, title=None):
+    """Issue 15: the PDF of y - ylo per time window, one panel per run.
+    runs: [(label, bin edges of y - ylo (m), [(t_lo, t_hi, density or None)])]."""
+    n = len(runs)
+    ncol = min(n, 4)
+    nrow = (n + ncol - 1) // ncol
+    fig = Figure(figsize=(4.2 * ncol, 3.4 * nrow), layout="constrained")
+    FigureCanvasAgg(fig)
+    for k, (label, edges, curves) in enumerate(runs):
+        ax = fig.add_subplot(nrow, ncol, k + 1)
+        e = np.asarray(edges) * MM
+        shown = [c for c in curves if c[2] is not None]
+        for j, (lo, hi, d) in enumerate(shown):
+            col = _cmap(j / max(1, len(shown) - 1))
+            ax.stairs(np.asarray(d) / MM, e, color=col, lw=1.2, label=f"{lo * MS:g}-{hi * MS:g} ms")
+        ax.set_title(label, fontsize="small")
+        ax.set_xlabel(r"$y - y_{lo}$ (mm)")
+        ax.set_ylabel("PDF (1/mm)")
+        ax.set_xlim(e[0], e[-1])
+        if len(shown) <= 10:
+            ax.legend(fontsize="xx-small")
+    return _save(fig, path, title)
+
+
+def _cmap(x, name="viridis"):
+    import matplotlib
+    return matplotlib.colormaps[name](x)
+
+
 def duct_picture(x, y, z, c, path, clabel, box=None, ylo=None, yhi=None, vmin=None, vmax=None,
                  title=None, cmap="viridis"):
     """Particles in the duct coloured by `c`: side view (z, y) and cross-section (x, y)."""
