@@ -8,7 +8,7 @@
 #   100mg: 100 mg/s, alpha 30 and 300, images on: the correct numerics and the literal ones
 #         without `every` (contact, mirror, axial; electrostatics every 20 steps = 2e-6 s: `every`
 #         costs 10x, see the docs); TEND100 (default 0.016 s);
-#   all:  both; tiny: a 4 mm, 0.45 ms version of two runs (the script's own check).
+#   all:  both; tiny: a 4 mm version of the first two runs, TEND10 default 4.5e-4 s (the script's test).
 # JOBS runs at a time (default 2). Every run writes restart points every 1.5 ms: the same command
 # again skips the runs that reached their end time and resumes the others (also to a later
 # TEND10/TEND100). Then the time series (tribopost duct-series) of each group: OUTDIR/*.png + csv.
@@ -17,6 +17,7 @@ here=$(cd "$(dirname "$0")" && pwd)
 root=$(cd "$here/../.." && pwd)
 out=${1:?usage: verdict.sh OUTDIR [10mg|100mg|all|tiny] [JOBS] [TEND10] [TEND100]}
 stage=${2:-10mg}; jobs=${3:-2}; tend10=${4:-0.05}; tend100=${5:-0.016}
+[ "$stage" = tiny ] && tend10=${4:-4.5e-4}
 [[ "$jobs" =~ ^[1-9][0-9]*$ ]] || { echo "verdict.sh: JOBS '$jobs' is not a positive integer" >&2; exit 2; }
 py=/usr/bin/python3
 for v in "$tend10" "$tend100"; do
@@ -28,7 +29,7 @@ lz=0.02; restart=1.5e-3
 specs=()
 case "$stage" in
   10mg|100mg|all) ;;
-  tiny) lz=0.004; restart=1.5e-4; tend10=4.5e-4 ;;
+  tiny) lz=0.004; restart=1.5e-4 ;;
   *) echo "verdict.sh: stage '$stage' is not '10mg', '100mg', 'all' or 'tiny'" >&2; exit 2 ;;
 esac
 if [ "$stage" = tiny ]; then
@@ -39,9 +40,9 @@ if [ "$stage" = 10mg ] || [ "$stage" = all ]; then
   for sw in all contact mirror axial every; do specs+=("literal-${sw}_m1e-5_i1_a100 1e-5 1 100 $tend10 $sw"); done
 fi
 if [ "$stage" = 100mg ] || [ "$stage" = all ]; then
-  for a in 300 30; do
-    specs+=("correct_m1e-4_i1_a$a 1e-4 1 $a $tend100 -" "literal-contact+mirror+axial_m1e-4_i1_a$a 1e-4 1 $a $tend100 contact,mirror,axial")
-  done
+  # the literal runs first (the correct alpha 300 run repeats docs/duct-scene.md's images pair)
+  for a in 300 30; do specs+=("literal-contact+mirror+axial_m1e-4_i1_a$a 1e-4 1 $a $tend100 contact,mirror,axial"); done
+  for a in 30 300; do specs+=("correct_m1e-4_i1_a$a 1e-4 1 $a $tend100 -"); done
 fi
 mkdir -p "$out"; out=$(cd "$out" && pwd)
 export PYTHONPATH="$root/postproc${PYTHONPATH:+:$PYTHONPATH}"
@@ -63,13 +64,15 @@ launch() {
   ( nice -n 10 "$here/run.sh" "$d" lz $lz tend "$tend" mdot "$mdot" images "$images" alpha "$alpha" eevery 20 \
         every $every dt $dt restart $restart "${more[@]}" >> "$d.log" 2>&1 && echo "$tend" > "$d/tend" ) &
 }
-start=$(date +%s); pids=(); names=()
+# a failed run (the paper's contacts can blow a run up) does not stop the others: it is reported
+# and left out of the figures if it wrote no duct.h5 (its text dump can still be read)
+start=$(date +%s); failed=0
 for s in "${specs[@]}"; do
-  while [ "$(jobs -rp | wc -l)" -ge "$jobs" ]; do wait -n || { echo "verdict: a run failed (see $out/*.log)" >&2; exit 1; }; done
+  while [ "$(jobs -rp | wc -l)" -ge "$jobs" ]; do wait -n || failed=$((failed + 1)); done
   launch "$s"
 done
-while [ "$(jobs -rp | wc -l)" -gt 0 ]; do wait -n || { echo "verdict: a run failed (see $out/*.log)" >&2; exit 1; }; done
-echo "verdict: ${#specs[@]} runs in $(( $(date +%s) - start )) s ($jobs at a time)"
+while [ "$(jobs -rp | wc -l)" -gt 0 ]; do wait -n || failed=$((failed + 1)); done
+echo "verdict: ${#specs[@]} runs in $(( $(date +%s) - start )) s ($jobs at a time), $failed failed (see $out/*.log)"
 # the time series, one figure per group of runs
 series() {  # OUTNAME TITLE NAME...
   local fig=$1 title=$2; shift 2
