@@ -449,6 +449,27 @@ def test_duct_series_cli(tmp_path):
     late = y["t_lo"] == 2e-3
     assert y["density"][late][0] == pytest.approx(1 / (0.1 * LY))      # all in the lowest tenth
     assert y["density"][~late] == pytest.approx(np.full(10, 1 / LY))   # flat
+    tr, tu = read_csv(tmp_path / "out" / "s_trend.csv")
+    assert list(tr["measure"]) == ["mean_q", "near_qsat", "near_plates", "y2_x2"] and tu["slope"] == "measure/s"
+    # over both snapshots, blocks of 1 ms: two blocks, the line through them: slope (q_sat - q_sat/2) / 2 ms
+    p = cli("duct-series", "--run", f"a:{tmp_path / 'dump.duct'}", "--qsat", QSAT, "--dt", 1e-6, "--trend", 0, 4e-3,
+            "--trend-block", 1e-3, "-o", "out/t.png", cwd=tmp_path)
+    tr, _ = read_csv(tmp_path / "out" / "t_trend.csv")
+    assert tr["slope"][0] == pytest.approx(0.5 * QSAT / 2e-3) and np.isnan(tr["slope_sem"][0])
     bad = cli("duct-series", "--run", f"a:{tmp_path / 'dump.duct'}", "--qsat", QSAT, "-o", "x.png",
               cwd=tmp_path, check=False)
     assert bad.returncode != 0 and "--dt" in bad.stderr
+
+
+def test_block_trend_hand_values():
+    t = np.arange(12) * 1e-3                  # 0 .. 11 ms, blocks of 3 ms: mean times 1, 4, 7, 10 ms
+    v = np.repeat([1.0, 2.0, 2.0, 4.0], 3)
+    mean, slope, sem, nb = duct.block_trend(t, v, 0.0, 12e-3, 3e-3)
+    # line through (1, 1), (4, 2), (7, 2), (10, 4) ms: S_tt = 45 ms^2, S_tv = 13.5 ms -> 0.3 /ms
+    assert (mean, nb) == (2.25, 4) and slope == pytest.approx(300.0)
+    # intercept 2.25 - 0.3 * 5.5 = 0.6: the line 0.9, 1.8, 2.7, 3.6 at the block times
+    res = np.array([1 - 0.9, 2 - 1.8, 2 - 2.7, 4 - 3.6])
+    assert sem == pytest.approx(np.sqrt(np.sum(res ** 2) / 2 / 45e-6), rel=1e-9)
+    assert duct.block_trend(t, v, 0.0, 6e-3, 3e-3)[2] != duct.block_trend(t, v, 0.0, 6e-3, 3e-3)[2]  # 2 blocks: NaN
+    flat = duct.block_trend(t, np.full(12, 5.0), 0.0, 12e-3, 3e-3)
+    assert flat[1] == pytest.approx(0.0, abs=1e-9) and flat[2] == pytest.approx(0.0, abs=1e-9)

@@ -506,8 +506,9 @@ def cmd_duct_series(args):
         series[r["label"]] = duct.time_series(snaps, args.qsat, xlim, ylim, r["label"], args.band)
         tmax = max(tmax, max(s[1] for s in snaps))
         loaded.append((r["label"], snaps, ylim))
-    if args.window <= 0 or args.block <= 0:
-        raise SystemExit(f"tribopost: --window {args.window} and --block {args.block} must be positive (s)")
+    if args.window <= 0 or args.block <= 0 or args.trend_block <= 0:
+        raise SystemExit(f"tribopost: --window {args.window}, --block {args.block} and --trend-block "
+                         f"{args.trend_block} must be positive (s)")
     edges = np.arange(0.0, tmax + args.window, args.window)
     if edges[-1] <= tmax:
         edges = np.append(edges, edges[-1] + args.window)
@@ -531,12 +532,24 @@ def cmd_duct_series(args):
     plots.duct_series(series, _out(args.output), args.qsat, args.title)
     yfig = O.sibling(args.output, ".png", "_ypdf")
     plots.duct_ypdf_windows(ypdfs, yfig, args.title)
+    tlo, thi = (args.trend if args.trend else (0.5 * tmax, tmax + 1.0))
+    trows = {k: [] for k in duct.TREND_UNITS}
+    for run, s in series.items():
+        for m in ("mean_q", "near_qsat", "near_plates", "y2_x2"):
+            mean, slope, sem, nb = duct.block_trend(s["time"], s[m], tlo, thi, args.trend_block)
+            for k, v in (("run", run), ("measure", m), ("t_lo", tlo), ("t_hi", min(thi, tmax)), ("n_blocks", nb),
+                         ("mean", mean), ("slope", slope), ("slope_sem", sem)):
+                trows[k].append(v)
+            if m == "mean_q":
+                _log(f"{run}: drift of the mean charge over {1e3 * tlo:g}-{1e3 * min(thi, tmax):g} ms: "
+                     f"{slope:.3g} +- {sem:.2g} C/s about {mean:.4g} C ({nb} blocks)")
     allrows = {k: sum((list(s[k]) for s in series.values()), []) for k in duct.SERIES_UNITS}
-    csv, wcsv, ycsv = (O.sibling(args.output, ".csv", t) for t in ("", "_windows", "_ypdf"))
+    csv, wcsv, ycsv, tcsv = (O.sibling(args.output, ".csv", t) for t in ("", "_windows", "_ypdf", "_trend"))
+    O.write_table(tcsv, trows, duct.TREND_UNITS)
     O.write_table(csv, allrows, duct.SERIES_UNITS)
     O.write_table(wcsv, wrows, wunits)
     O.write_table(ycsv, yrows, duct.YPDF_UNITS)
-    _log(f"wrote {args.output}, {yfig}, {csv}, {wcsv} and {ycsv}")
+    _log(f"wrote {args.output}, {yfig}, {csv}, {wcsv}, {ycsv} and {tcsv}")
 
 
 def cmd_duct_picture(args):
@@ -729,6 +742,9 @@ def build_parser():
     s.add_argument("--block", type=float, default=1e-3,
                    help="block of the standard errors (s, default 1e-3: longer than the snapshots' correlation)")
     s.add_argument("--ybins", type=int, default=20, help="bins of the y PDFs (default 20)")
+    s.add_argument("--trend", type=float, nargs=2, metavar=("LO", "HI"),
+                   help="interval of the drift fits (s; default: the second half of the longest run)")
+    s.add_argument("--trend-block", type=float, default=2e-3, help="block of the drift fits (s, default 2e-3)")
     fig(s)
     s.set_defaults(func=cmd_duct_series)
 

@@ -213,3 +213,32 @@ def y_pdf_windows(snapshots, edges, windows, ylo, run=""):
         rows["bin_hi"] += list(edges[1:] - ylo)
         rows["density"] += list(dens)
     return rows, curves
+
+
+TREND_UNITS = {"run": "", "measure": "", "t_lo": "s", "t_hi": "s", "n_blocks": "1", "mean": "measure",
+               "slope": "measure/s", "slope_sem": "measure/s"}
+
+
+def block_trend(t, v, t_lo, t_hi, block):
+    """The drift of v(t) over [t_lo, t_hi): the least-squares line through the means of blocks of
+    `block` seconds (at the blocks' mean times), its slope and the slope's standard error
+    sqrt(SS_res / (n - 2) / S_tt) (NaN with fewer than three blocks).  A runaway shows as a
+    slope many standard errors above zero.  Returns (mean, slope, slope_sem, n_blocks)."""
+    t, v = np.asarray(t, float), np.asarray(v, float)
+    sel = (t >= t_lo) & (t < t_hi) & np.isfinite(v)
+    t, v = t[sel], v[sel]
+    if v.size == 0:
+        return float("nan"), float("nan"), float("nan"), 0
+    k = np.floor((t - t_lo) / block + 1e-9).astype(int)
+    ids = np.unique(k)
+    tb = np.array([t[k == j].mean() for j in ids])
+    vb = np.array([v[k == j].mean() for j in ids])
+    n = ids.size
+    if n < 2:
+        return float(v.mean()), float("nan"), float("nan"), int(n)
+    fit = A.linear_fit(tb, vb)
+    if n < 3:
+        return float(v.mean()), fit["slope"], float("nan"), int(n)
+    res = vb - (fit["slope"] * tb + fit["intercept"])
+    stt = float(np.sum((tb - tb.mean()) ** 2))
+    return float(v.mean()), fit["slope"], float(np.sqrt(np.sum(res ** 2) / (n - 2) / stt)), int(n)
