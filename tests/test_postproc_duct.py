@@ -388,6 +388,9 @@ def test_snapshot_measures_hand_values():
     # the axis is the middle of the limits: shifted limits and positions give the same
     m2 = duct.snapshot_measures(q, x + 1e-3, y + 1e-3, QSAT, (0, 2e-3), (0, 2e-3))
     assert m2["y2_x2"] == pytest.approx(m["y2_x2"], rel=1e-9) and m2["near_plates"] == 0.5
+    assert np.isnan(m["vy_rms"])
+    v = duct.snapshot_measures(q, x, y, QSAT, (-1e-3, 1e-3), (-1e-3, 1e-3), vx=[1, -1, 1, -1], vy=[3, 0, 4, 0])
+    assert v["vx_rms"] == 1.0 and v["vy_rms"] == pytest.approx(2.5)        # sqrt(25 / 4)
     empty = duct.snapshot_measures([], [], [], QSAT, (0, 1), (0, 1))
     assert empty["n"] == 0 and np.isnan(empty["mean_q"]) and np.isnan(empty["y2_x2"])
 
@@ -441,6 +444,7 @@ def test_duct_series_cli(tmp_path):
     assert s["at_qsat"] == pytest.approx([0.01, 1.0])                  # of 100 evenly spread charges: 1 >= 0.99
     assert s["near_qsat"] == pytest.approx([0.1, 1.0])
     assert s["near_plates"] == pytest.approx([0.1, 0.5])               # y within 0.1 mm of 0 or 2 mm
+    assert s["vy_rms"] == pytest.approx([np.sqrt(np.mean(first["vy"] ** 2)), np.sqrt(np.mean(second["vy"] ** 2))])
     w, _ = read_csv(tmp_path / "out" / "s_windows.csv")
     assert list(w["t_lo"]) == pytest.approx([0.0, 2e-3])
     assert w["mean_q"] == pytest.approx([0.5 * QSAT, QSAT]) and list(w["n_snapshots"]) == [1, 1]

@@ -473,10 +473,11 @@ def _series_snapshots(path, dt):
         t = snap.time if (h5 and snap.time is not None) else (None if dt is None else snap.step * dt)
         if t is None:
             raise SystemExit(f"tribopost: {path} has no snapshot times: give --dt")
+        cols = [c for c in ("q", "x", "y", "vx", "vy") if c in snap or c in ("q", "x", "y")]
         if snap.natoms:
-            out.append((snap.step, float(t), {c: np.asarray(snap[c], float) for c in ("q", "x", "y")}))
+            out.append((snap.step, float(t), {c: np.asarray(snap[c], float) for c in cols}))
         else:
-            out.append((snap.step, float(t), {c: np.zeros(0) for c in ("q", "x", "y")}))
+            out.append((snap.step, float(t), {c: np.zeros(0) for c in cols}))
         if snap.box is not None:
             box = snap.box
     return out, box
@@ -528,7 +529,7 @@ def cmd_duct_series(args):
                  f"{100 * wrows['at_qsat'][k]:.2f} %, near q_sat {100 * wrows['near_qsat'][k]:.2f} %, near the plates "
                  f"{100 * wrows['near_plates'][k]:.2f} +- {100 * wrows['near_plates_sem'][k]:.2f} % (inert walls "
                  f"{100 * wrows['near_walls'][k]:.2f} %), <y2>/<x2> - 1 {100 * wrows['y2_x2'][k]:.2f} +- "
-                 f"{100 * wrows['y2_x2_sem'][k]:.2f} %")
+                 f"{100 * wrows['y2_x2_sem'][k]:.2f} %, rms v_y {wrows['vy_rms'][k]:.3g} m/s")
     plots.duct_series(series, _out(args.output), args.qsat, args.title)
     yfig = O.sibling(args.output, ".png", "_ypdf")
     plots.duct_ypdf_windows(ypdfs, yfig, args.title)

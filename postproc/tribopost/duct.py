@@ -78,12 +78,12 @@ def mean_charge_table(groups):
 SERIES_UNITS = {"run": "", "step": "1", "time": "s", "n": "1", "mean_q": "C", "sem_q": "C",
                 "at_qsat": "1", "at_qsat_sem": "1", "near_qsat": "1", "near_qsat_sem": "1",
                 "near_plates": "1", "near_plates_sem": "1", "near_walls": "1", "near_walls_sem": "1",
-                "y2_x2": "1", "y2_x2_sem": "1"}
+                "y2_x2": "1", "y2_x2_sem": "1", "vx_rms": "m/s", "vy_rms": "m/s"}
 WINDOW_UNITS = {"run": "", "t_lo": "s", "t_hi": "s", "n_snapshots": "1", "n_blocks": "1"}
 # the measures of a snapshot that the windows average (each with a block standard error)
-MEASURES = ("mean_q", "at_qsat", "near_qsat", "near_plates", "near_walls", "y2_x2")
+MEASURES = ("mean_q", "at_qsat", "near_qsat", "near_plates", "near_walls", "y2_x2", "vx_rms", "vy_rms")
 MEASURE_UNITS = {"mean_q": "C", "at_qsat": "1", "near_qsat": "1", "near_plates": "1", "near_walls": "1",
-                 "y2_x2": "1"}
+                 "y2_x2": "1", "vx_rms": "m/s", "vy_rms": "m/s"}
 AT_QSAT = 0.99       # "at q_sat": q >= 0.99 q_sat
 NEAR_QSAT = 0.9      # "near q_sat": q >= 0.9 q_sat
 
@@ -94,13 +94,15 @@ def _fraction(mask):
     return p, float(np.sqrt(p * (1.0 - p) / n)) if n > 1 else float("nan")
 
 
-def snapshot_measures(q, x, y, qsat, xlim, ylim, band=0.05):
+def snapshot_measures(q, x, y, qsat, xlim, ylim, band=0.05, vx=None, vy=None):
     """The measures of one snapshot of the duct (conducting plates at y = ylim, inert walls at
     x = xlim): n, the mean charge and its standard error, the fractions at q_sat (q >= 0.99 q_sat)
     and near it (>= 0.9 q_sat), within band * L_y of a plate and within band * L_x of an inert
     wall (binomial standard errors), and <y'^2>/<x'^2> - 1 about the duct axis (the gathering at
     the plates beyond what the walls do to both directions), its standard error by the delta
-    method.  Returns a dict; NaN for the measures of an empty snapshot."""
+    method; with vx and vy, their root mean squares (the transverse granular temperature: the
+    paper's contacts at 1e-7 s return impacts faster than they went in).  Returns a dict; NaN for
+    the measures of an empty snapshot (and for vx_rms, vy_rms without velocities)."""
     q, x, y = (np.asarray(a, float) for a in (q, x, y))
     n = q.size
     out = {"n": n}
@@ -127,15 +129,17 @@ def snapshot_measures(q, x, y, qsat, xlim, ylim, band=0.05):
         out["y2_x2_sem"] = float(np.sqrt(max(var, 0.0)))
     else:
         out["y2_x2_sem"] = float("nan")
+    for k, v in (("vx_rms", vx), ("vy_rms", vy)):
+        out[k] = float(np.sqrt(np.mean(np.asarray(v, float) ** 2))) if v is not None else float("nan")
     return out
 
 
 def time_series(snapshots, qsat, xlim, ylim, run="", band=0.05):
-    """snapshots: iterable of (step, time s, dict with 'q', 'x', 'y') -> table (SERIES_UNITS),
-    one row per snapshot."""
+    """snapshots: iterable of (step, time s, dict with 'q', 'x', 'y' and optionally 'vx', 'vy')
+    -> table (SERIES_UNITS), one row per snapshot."""
     rows = {k: [] for k in SERIES_UNITS}
     for step, time, d in snapshots:
-        m = snapshot_measures(d["q"], d["x"], d["y"], qsat, xlim, ylim, band)
+        m = snapshot_measures(d["q"], d["x"], d["y"], qsat, xlim, ylim, band, d.get("vx"), d.get("vy"))
         m.update(run=run, step=int(step), time=float(time))
         for k in SERIES_UNITS:
             rows[k].append(m[k])

@@ -206,10 +206,10 @@ def duct_mean_charge(series, path, title=None):
 def duct_series(series, path, qsat=None, title=None):
     """Issue 15: per run against time, the mean charge, the fractions at and near q_sat, the
     fraction within L/20 of a plate (dashed: of an inert wall) and <y'^2>/<x'^2> - 1, with
-    bands of one standard error.  series: {label: table of tribopost.duct.time_series}."""
-    fig = Figure(figsize=(11.0, 7.5), layout="constrained")
+    bands of one standard error; the rms transverse velocities and the number of particles.  series: {label: table of tribopost.duct.time_series}."""
+    fig = Figure(figsize=(15.0, 7.5), layout="constrained")
     FigureCanvasAgg(fig)
-    axes = [fig.add_subplot(2, 2, k + 1) for k in range(4)]
+    axes = [fig.add_subplot(2, 3, k + 1) for k in range(6)]
     for k, (label, s) in enumerate(series.items()):
         col = COLORS[k % len(COLORS)]
         t = np.asarray(s["time"], float) * MS
@@ -221,6 +221,9 @@ def duct_series(series, path, qsat=None, title=None):
             ax.fill_between(t, v - e, v + e, color=col, alpha=0.2, lw=0)
         axes[1].plot(t, np.asarray(s["at_qsat"], float) * 100, color=col, lw=0.8, ls=":")
         axes[2].plot(t, np.asarray(s["near_walls"], float) * 100, color=col, lw=0.8, ls="--")
+        axes[4].plot(t, np.asarray(s["vy_rms"], float), color=col, lw=1.2)
+        axes[4].plot(t, np.asarray(s["vx_rms"], float), color=col, lw=0.8, ls="--")
+        axes[5].plot(t, np.asarray(s["n"], float), color=col, lw=1.2)
     if qsat is not None:
         axes[0].axhline(qsat * PC, color="k", ls="--", lw=0.8, label=r"$q_{sat}$")
     axes[0].set_ylabel("mean charge per particle (pC)")
@@ -228,6 +231,8 @@ def duct_series(series, path, qsat=None, title=None):
     axes[2].set_ylabel(r"% within $L_y$/20 of a plate (dashed: $L_x$/20 of an inert wall)")
     axes[3].set_ylabel(r"$\langle y^2\rangle / \langle x^2\rangle$ - 1 (%)")
     axes[3].axhline(0, color="k", lw=0.6)
+    axes[4].set_ylabel(r"rms $v_y$ across the plates (dashed: $v_x$) (m/s)")
+    axes[5].set_ylabel("particles in the duct")
     for ax in axes:
         ax.set_xlabel("time (ms)")
     axes[0].legend(fontsize="x-small")
