@@ -530,7 +530,11 @@ def cmd_duct_series(args):
                  f"{100 * wrows['near_plates'][k]:.2f} +- {100 * wrows['near_plates_sem'][k]:.2f} % (inert walls "
                  f"{100 * wrows['near_walls'][k]:.2f} %), <y2>/<x2> - 1 {100 * wrows['y2_x2'][k]:.2f} +- "
                  f"{100 * wrows['y2_x2_sem'][k]:.2f} %, rms v_y {wrows['vy_rms'][k]:.3g} m/s")
-    plots.duct_series(series, _out(args.output), args.qsat, args.title)
+    if args.smooth < 0:
+        raise SystemExit(f"tribopost: --smooth {args.smooth} must not be negative (s)")
+    spacing = min((float(np.median(np.diff(s["time"]))) for s in series.values() if len(s["time"]) > 1), default=0.0)
+    nsmooth = max(1, int(round(args.smooth / spacing))) if spacing > 0 else 1
+    plots.duct_series(series, _out(args.output), args.qsat, args.title, nsmooth)
     yfig = O.sibling(args.output, ".png", "_ypdf")
     plots.duct_ypdf_windows(ypdfs, yfig, args.title)
     tlo, thi = (args.trend if args.trend else (0.5 * tmax, tmax + 1.0))
@@ -746,6 +750,8 @@ def build_parser():
     s.add_argument("--trend", type=float, nargs=2, metavar=("LO", "HI"),
                    help="interval of the drift fits (s; default: the second half of the longest run)")
     s.add_argument("--trend-block", type=float, default=2e-3, help="block of the drift fits (s, default 2e-3)")
+    s.add_argument("--smooth", type=float, default=0.0,
+                   help="figure only: moving average over this time (s, default 0: the snapshots as they are)")
     fig(s)
     s.set_defaults(func=cmd_duct_series)
 

@@ -203,10 +203,21 @@ def duct_mean_charge(series, path, title=None):
     return _save(fig, path, title)
 
 
-def duct_series(series, path, qsat=None, title=None):
+def _smooth(v, w):
+    """Moving average over w snapshots of the finite values (NaN stay NaN)."""
+    from .analysis import moving_average
+    v = np.asarray(v, float).copy()
+    ok = np.isfinite(v)
+    if w > 1 and ok.any():
+        v[ok] = moving_average(v[ok], w)
+    return v
+
+
+def duct_series(series, path, qsat=None, title=None, smooth=1):
     """Issue 15: per run against time, the mean charge, the fractions at and near q_sat, the
     fraction within L/20 of a plate (dashed: of an inert wall) and <y'^2>/<x'^2> - 1, with
-    bands of one standard error; the rms transverse velocities and the number of particles.  series: {label: table of tribopost.duct.time_series}."""
+    bands of one standard error; the rms transverse velocities and the number of particles.
+    smooth: moving average over this many snapshots (the bands too, not narrowed).  series: {label: table of tribopost.duct.time_series}."""
     fig = Figure(figsize=(15.0, 7.5), layout="constrained")
     FigureCanvasAgg(fig)
     axes = [fig.add_subplot(2, 3, k + 1) for k in range(6)]
@@ -216,22 +227,22 @@ def duct_series(series, path, qsat=None, title=None):
         for ax, key, sem, scale in ((axes[0], "mean_q", "sem_q", PC), (axes[1], "near_qsat", "near_qsat_sem", 100),
                                     (axes[2], "near_plates", "near_plates_sem", 100),
                                     (axes[3], "y2_x2", "y2_x2_sem", 100)):
-            v, e = np.asarray(s[key], float) * scale, np.asarray(s[sem], float) * scale
+            v, e = _smooth(s[key], smooth) * scale, _smooth(s[sem], smooth) * scale
             ax.plot(t, v, color=col, lw=1.2, label=label)
             ax.fill_between(t, v - e, v + e, color=col, alpha=0.2, lw=0)
-        axes[1].plot(t, np.asarray(s["at_qsat"], float) * 100, color=col, lw=0.8, ls=":")
-        axes[2].plot(t, np.asarray(s["near_walls"], float) * 100, color=col, lw=0.8, ls="--")
-        axes[4].plot(t, np.asarray(s["vy_rms"], float), color=col, lw=1.2)
-        axes[4].plot(t, np.asarray(s["vx_rms"], float), color=col, lw=0.8, ls="--")
+        axes[1].plot(t, _smooth(s["at_qsat"], smooth) * 100, color=col, lw=0.8, ls=":")
+        axes[2].plot(t, _smooth(s["near_walls"], smooth) * 100, color=col, lw=0.8, ls="--")
+        axes[4].plot(t, _smooth(s["vy_rms"], smooth), color=col, lw=1.2)
+        axes[4].plot(t, _smooth(s["vx_rms"], smooth), color=col, lw=0.8, ls="--")
         axes[5].plot(t, np.asarray(s["n"], float), color=col, lw=1.2)
     if qsat is not None:
         axes[0].axhline(qsat * PC, color="k", ls="--", lw=0.8, label=r"$q_{sat}$")
     axes[0].set_ylabel("mean charge per particle (pC)")
     axes[1].set_ylabel(r"% with q >= 0.9 $q_{sat}$ (dotted: >= 0.99 $q_{sat}$)")
-    axes[2].set_ylabel(r"% within $L_y$/20 of a plate (dashed: $L_x$/20 of an inert wall)")
+    axes[2].set_ylabel(r"% within L/20 of a plate (dashed: of an inert wall)")
     axes[3].set_ylabel(r"$\langle y^2\rangle / \langle x^2\rangle$ - 1 (%)")
     axes[3].axhline(0, color="k", lw=0.6)
-    axes[4].set_ylabel(r"rms $v_y$ across the plates (dashed: $v_x$) (m/s)")
+    axes[4].set_ylabel(r"rms $v_y$ (dashed: $v_x$) (m/s)")
     axes[5].set_ylabel("particles in the duct")
     for ax in axes:
         ax.set_xlabel("time (ms)")
