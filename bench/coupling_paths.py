@@ -1,15 +1,16 @@
 #!/usr/bin/python3
 """The two data paths of the coupling side by side (docs/tribocoupler.md): the coupler daemon
 holding every particle (`--data-path daemon`) against the ranks exchanging point to point
-(`--data-path direct`), in real coupled runs (liggghts-tribo + triboGasFoam) of a fixed bed of
+(`--data-path direct`) and the overlapped direct path (`--overlap`), in real coupled runs (liggghts-tribo + triboGasFoam) of a fixed bed of
 N particles (8 per cell of 2.5 d), 20 exchanges of 10 DEM steps and 1 CFD step each:
 
  1. time per exchange against N (1e3 to 1e5), 1 DEM + 1 CFD rank;
  2. time per exchange against ranks (1+1, 2+1, 1+2, 2+2 DEM+CFD) at N = 2e4;
 
 the time per exchange is the DEM side's wall time inside the exchanges (fix cfd/coupling
-vector [5], the slowest rank) over the exchanges; printed with the ratio daemon / direct, and
-written to docs/coupling-paths.csv (--out).
+vector [5], the slowest rank) over the exchanges; printed with the ratios daemon / direct and
+direct / overlapped (per exchange and of the whole run's wall time), and written to
+docs/coupling-paths.csv (--out).
 
   /usr/bin/python3 bench/coupling_paths.py [--out docs] [--quick]
 """
@@ -58,7 +59,8 @@ run {nint * steps}
     out = run_coupled(script, tmp / "run", ["--mode", "two-way", "--interval", T, "--drag", "gidaspow",
                                             "--voidfraction", "divided", "--grid", 0, 0, 0, *L, nx, ny, nz,
                                             "--rho-g", RHO_G, "--mu-g", MU, "--timeout", 60,
-                                            "--data-path", path],
+                                            "--data-path", "daemon" if path == "daemon" else "direct"]
+                      + (["--overlap"] if path == "overlap" else []),
                       dem_np=dem_np, cfd_case=case, cfd_np=cfd_np, timeout=1800)
     wall = time.time() - t0
     if out.returncode != 0:
@@ -66,6 +68,17 @@ run {nint * steps}
     last = out.thermo()[-1]
     return dict(n=int(last["Atoms"]), path=path, dem=dem_np, cfd=cfd_np,
                 t_exchange=last["cpl[5]"] / max(last["cpl[1]"], 1), wall=wall)
+
+
+PATHS = ("daemon", "direct", "overlap")
+
+
+def report(r, dn, cn):
+    t = {p: r[p]["t_exchange"] for p in PATHS}
+    print(f"N = {r['direct']['n']:7d}, {dn}+{cn} ranks: per exchange daemon {1e3 * t['daemon']:8.2f} ms, "
+          f"direct {1e3 * t['direct']:8.2f} ms, overlapped {1e3 * t['overlap']:8.2f} ms; ratios daemon/direct "
+          f"{t['daemon'] / t['direct']:5.2f}, direct/overlapped {t['direct'] / t['overlap']:5.2f} "
+          f"(wall {r['direct']['wall'] / r['overlap']['wall']:5.2f})", flush=True)
 
 
 def main():
@@ -79,17 +92,13 @@ def main():
     with tempfile.TemporaryDirectory() as tmp:
         tmp = Path(tmp)
         for n in sizes:
-            r = {p: run(tmp / f"{n}-{p}", n, p, 1, 1) for p in ("daemon", "direct")}
+            r = {p: run(tmp / f"{n}-{p}", n, p, 1, 1) for p in PATHS}
             rows += r.values()
-            print(f"N = {r['direct']['n']:7d}, 1+1 ranks: per exchange daemon {1e3 * r['daemon']['t_exchange']:8.2f} ms, "
-                  f"direct {1e3 * r['direct']['t_exchange']:8.2f} ms, ratio daemon/direct "
-                  f"{r['daemon']['t_exchange'] / r['direct']['t_exchange']:5.2f}", flush=True)
+            report(r, 1, 1)
         for dn, cn in ranks:
-            r = {p: run(tmp / f"r{dn}{cn}-{p}", 20000, p, dn, cn) for p in ("daemon", "direct")}
+            r = {p: run(tmp / f"r{dn}{cn}-{p}", 20000, p, dn, cn) for p in PATHS}
             rows += r.values()
-            print(f"N = {r['direct']['n']:7d}, {dn}+{cn} ranks: per exchange daemon "
-                  f"{1e3 * r['daemon']['t_exchange']:8.2f} ms, direct {1e3 * r['direct']['t_exchange']:8.2f} ms, "
-                  f"ratio {r['daemon']['t_exchange'] / r['direct']['t_exchange']:5.2f}", flush=True)
+            report(r, dn, cn)
     out = Path(a.out)
     out.mkdir(parents=True, exist_ok=True)
     with open(out / "coupling-paths.csv", "w", newline="") as f:

@@ -41,6 +41,7 @@ class Peer:
         self.bye = False
         self.cells = None      # CFD: flat grid indices of its cells
         self.pending = None    # message of the current interval
+        self.early = {}        # direct path: checks of later exchanges (exchange -> header)
 
     def name(self):
         return f"{self.role} rank {self.rank}"
@@ -119,6 +120,7 @@ class Coupler:
                               "nsteps": self.nsteps[p.role], "model": a.model, "mode": a.mode})
         log(f"handshake done: {a.dem_ranks} DEM rank(s), {a.cfd_ranks} CFD rank(s), interval "
             f"{a.interval:g} s = {self.nsteps.get('dem', 0)} DEM steps"
+            + (", data path direct" + (" overlapped" if a.overlap else "") if a.data_path == "direct" else "")
             + (f" = {self.nsteps['cfd']} CFD steps" if a.cfd_ranks else "")
             + f", mode {a.mode}, drag {a.drag}, model {a.model}, voidfraction {a.voidfraction}")
 
@@ -133,7 +135,7 @@ class Coupler:
             owner[p.cells] = p.rank
             local[p.cells] = np.arange(len(p.cells))
         common = {"type": "welcome", "interval": a.interval, "datapath": "direct", "model": a.model,
-                  "mode": a.mode, "vcell": g.vcell, "eps_min": a.eps_min}
+                  "mode": a.mode, "vcell": g.vcell, "eps_min": a.eps_min, "overlap": int(a.overlap)}
         layout = wire.fields_arrays("layout", {"grid": np.array(a.grid, float),
                                                "gravity": np.asarray(a.gravity, float),
                                                "owner": owner, "local": local})
@@ -232,9 +234,9 @@ class Coupler:
     def collect(self, k):
         a = self.a
         deadline = time.time() + a.timeout
-        for p in self.peers.values():
-            p.pending = None
         direct = a.data_path == "direct"
+        for p in self.peers.values():
+            p.pending = p.early.pop(k, None) if direct else None
         while True:
             live = [p for p in self.peers.values() if not p.bye]
             if direct:
@@ -284,7 +286,12 @@ class Coupler:
             if t == "abort":
                 raise Abort(f"{p.name()} aborted: {hdr.get('message', '')}")
             want = "checks" if self.a.data_path == "direct" else "particles" if p.role == "dem" else "gas"
-            if t != want or hdr.get("exchange") != k:
+            ex = hdr.get("exchange")
+            if direct and t == want and isinstance(ex, int) and ex > k and p.pending is not None:
+                # the DEM ranks of the overlapped path run up to one interval ahead of the CFD's
+                p.early[ex] = hdr
+                continue
+            if t != want or ex != k:
                 self.refuse(ident, f"{p.name()}: expected '{want}' of exchange {k}, got '{t}' "
                             f"of exchange {hdr.get('exchange')}",
                             f"protocol error: expected '{want}' of exchange {k}")
@@ -430,6 +437,9 @@ def parse_args(argv=None):
     ap.add_argument("--data-path", choices=("daemon", "direct"), default="daemon",
                     help="daemon: every particle through this process; direct: the DEM and CFD "
                          "ranks exchange point to point, this process only supervises")
+    ap.add_argument("--overlap", action="store_true",
+                    help="direct path: the DEM ranks use the gas of the previous exchange and do not "
+                         "wait for the CFD ranks' answer (explicit in time, one interval of lag)")
     ap.add_argument("--strict-locate", action="store_true",
                     help="abort when a particle is outside the grid")
     ap.add_argument("--log", default="", help="HDF5 file of the per-interval checks")
@@ -463,6 +473,8 @@ def parse_args(argv=None):
         ap.error("--dem-ranks must be >= 1")
     if a.data_path == "direct" and a.mode == "analytic":
         ap.error("--data-path direct needs CFD ranks (the analytic gas runs through the daemon)")
+    if a.overlap and a.data_path != "direct":
+        ap.error("--overlap needs --data-path direct")
     if not (a.interval > 0 and a.rho_g > 0 and a.mu_g > 0 and 0 < a.eps_min < 1):
         ap.error("--interval, --rho-g, --mu-g must be > 0 and 0 < --eps-min < 1")
     return a

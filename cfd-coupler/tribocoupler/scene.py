@@ -114,6 +114,9 @@ SCHEMA = {
         "data_path": k("choice", "daemon", "daemon: every particle through the coupler process; direct: "
                        "DEM and CFD ranks exchange point to point (docs/tribocoupler.md)",
                        choices=("daemon", "direct")),
+        "overlap": k("bool", False, "direct path: the DEM uses the gas of the previous exchange and the CFD "
+                     "interval runs while the DEM runs the next (explicit, one interval of lag; "
+                     "docs/tribocoupler.md)"),
     },
     "particles": {
         "diameter": k("float", REQUIRED, "largest particle diameter, m", POS),
@@ -357,6 +360,9 @@ def _check_relations(s, raw):
             raise SceneError(f"effects.coupling = '{eff['coupling']}' needs cfd.case and cfd.dt > 0")
     elif "gas" not in raw:
         raise SceneError("effects.coupling = 'analytic' needs a [gas] section")
+    if c["overlap"] and (c["data_path"] != "direct" or not gas_needed):
+        raise SceneError("coupling.overlap = true needs coupling.data_path = 'direct' and a CFD gas "
+                         f"(got data_path '{c['data_path']}', effects.coupling '{eff['coupling']}')")
     if whole(c["interval"], dem["dt"]) is None:
         raise SceneError(f"coupling.interval {c['interval']:g} s is not a whole number of DEM steps "
                          f"dem.dt {dem['dt']:g} s (ratio {c['interval'] / dem['dt']:.6g})")
@@ -450,7 +456,8 @@ def daemon_args(s):
                 rho_g=g["density"], mu_g=g["viscosity"], gravity=s["gravity"]["vector"],
                 gas_u=g["velocity"], gas_gradp=g["pressure_gradient"], eps_min=c["eps_min"],
                 strict_locate=c["strict_locate"], timeout=c["timeout"], progress=c["progress"],
-                data_path=c["data_path"] if not analytic else "daemon")
+                data_path=c["data_path"] if not analytic else "daemon",
+                overlap=c["overlap"] and not analytic)
 
 
 def describe():

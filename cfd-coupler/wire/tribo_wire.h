@@ -39,6 +39,12 @@ const int ncol = 8;
 enum Column { cell = 0, ksum = 1, kvx = 2, kvy = 3, kvz = 4, cx = 5, cy = 6, cz = 7 };
 }
 
+// table 'request': one frame of rows x 1 float64 columns
+namespace request {
+const int ncol = 1;
+enum Column { cell = 0 };
+}
+
 // field set 'layout': one frame per field, cells x components float64
 namespace layout {
 const int nframes = 4;
@@ -75,6 +81,9 @@ const char *const senders = "senders";
 const char *const deposit = "deposit";
 const char *const cellvalues = "cellvalues";
 const char *const sources = "sources";
+const char *const prologue = "prologue";
+const char *const overlap = "overlap";
+const char *const fetch = "fetch";
 const char *const checks = "checks";
 const char *const particles = "particles";
 const char *const forces = "forces";

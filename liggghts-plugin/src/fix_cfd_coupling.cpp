@@ -7,6 +7,7 @@
 #include <cstring>
 #include <sstream>
 #include <unordered_map>
+#include <unordered_set>
 #include <vector>
 
 #include "atom.h"
@@ -50,7 +51,9 @@ FixCfdCoupling::FixCfdCoupling(LAMMPS *lmp, int narg, char **arg)
       data_(NULL),
       time_(0.0),
       direct_(false),
-      ncfd_(0) {
+      ncfd_(0),
+      overlap_(false),
+      nfetched_(0) {
   if (strcmp(update->unit_style, "si") != 0)
     fail(error, cmd_, fmt("requires 'units si', got units '%s'", update->unit_style));
   if (!atom->radius_flag || !atom->rmass_flag)
@@ -81,7 +84,7 @@ FixCfdCoupling::FixCfdCoupling(LAMMPS *lmp, int narg, char **arg)
     fail(error, cmd_, "a tcp:// endpoint needs a token ('token T' or TRIBO_COUPLER_TOKEN)");
 
   vector_flag = 1;
-  size_vector = 5;
+  size_vector = 6;
   global_freq = 1;
   extvector = 0;
   peratom_flag = 1;
@@ -138,6 +141,8 @@ void FixCfdCoupling::handshake() {
   connected_ = true;
   direct_ = tc::json_string(rh, "datapath") == "direct";
   if (direct_) {
+    double ov = 0;
+    overlap_ = tc::json_number(rh, "overlap", ov) && ov != 0;
     namespace lw = tribowire::layout;
     model_ = tc::json_string(rh, "model");
     mode_ = tc::json_string(rh, "mode");
@@ -173,7 +178,8 @@ void FixCfdCoupling::handshake() {
   if (comm->me == 0) {
     std::string m = cmd_ + ": coupled to " + endpoint_ + ", interval " + tc::json_num(nsteps_) +
                     " steps, drag " + (implicit_ ? "implicit" : "explicit") +
-                    (direct_ ? ", direct data path to " + tc::json_num(ncfd_) + " CFD rank(s)" : "") + "\n";
+                    (direct_ ? ", direct data path to " + tc::json_num(ncfd_) + " CFD rank(s)" : "") +
+                    (overlap_ ? ", overlapped (gas of the previous exchange)" : "") + "\n";
     if (screen) fputs(m.c_str(), screen);
     if (logfile) fputs(m.c_str(), logfile);
   }
@@ -299,6 +305,11 @@ double FixCfdCoupling::compute_vector(int n) {
     MPI_Allreduce(&time_, &t, 1, MPI_DOUBLE, MPI_MAX, world);
     return t;
   }
+  if (n == 5) {
+    double f = (double)nfetched_, s = 0.0;
+    MPI_Allreduce(&f, &s, 1, MPI_DOUBLE, MPI_SUM, world);
+    return s;
+  }
   return 0.0;
 }
 
@@ -323,116 +334,30 @@ int FixCfdCoupling::unpack_exchange(int nlocal, double *buf) {
 
 double FixCfdCoupling::memory_usage() { return (double)atom->nmax * NCOL * sizeof(double); }
 
-/* The direct data path: this rank locates its particles, sends the solid volume of the cells
- * they touch to the CFD ranks that own them, gets eps, U and grad(p) of those cells back,
- * computes the drag and sends the particle sources; the coupler only gets the checks. */
-void FixCfdCoupling::exchange_direct() {
-  namespace dw = tribowire::deposit;
+/* The drag of this rank's particles (tribocoupler/physics.py, one particle at a time) from the
+ * values of their stencil cells (cv: per stencil slot the cellvalues row, null for no cell),
+ * into the per-atom rows; adds the particle sources to the rows so (per slot, may be null). */
+void FixCfdCoupling::drag_particles(const std::vector<int> &idx, const std::vector<double> &buf,
+                                    const std::vector<tribocpl::Stencil> &st,
+                                    const std::vector<const double *> &cv, const std::vector<double *> &so,
+                                    double pp[3], double &pabs) {
   namespace cw = tribowire::cellvalues;
   namespace sw = tribowire::sources;
-  double t0 = tc::now_s();
   const double pi = tribo::phys::pi;
   double **v = atom->v;
-  std::vector<int> idx;
-  std::vector<double> buf;
-  particle_rows(idx, buf);
-  size_t n = idx.size();
-  std::string err;
-  // 1. stencils, and the cells touched per CFD rank (slot of a cell in that rank's list)
-  struct Slot { int c; int k; double w; };
-  std::vector<tribocpl::Stencil> st(n);
-  std::vector<Slot> slot(8 * n);
-  std::vector<std::vector<double>> dep(ncfd_);            // deposit rows per CFD rank
-  std::vector<std::unordered_map<long, int>> where(ncfd_);  // grid cell -> slot in dep
-  double vp_sum = 0.0, vp_lost = 0.0;
-  long nlost = 0;
-  for (size_t p = 0; p < n; ++p) {
-    const double *row = &buf[pw::ncol * p];
-    double d = row[pw::d];
-    double vp = pi / 6.0 * d * d * d;
-    vp_sum += vp;
-    tribocpl::deposit(grid_, row + pw::x, 0.5 * d, vfmodel_, st[p]);
-    if (!st[p].located) {
-      ++nlost;
-      vp_lost += vp;
-    }
-    for (int b = 0; b < st[p].m; ++b) {
-      Slot &s = slot[8 * p + b];
-      s.w = st[p].w[b];
-      s.c = -1;
-      if (s.w == 0.0) continue;
-      long cell = st[p].cell[b];
-      int c = owner_[cell];
-      auto it = where[c].find(cell);
-      int k;
-      if (it == where[c].end()) {
-        k = (int)where[c].size();
-        where[c][cell] = k;
-        dep[c].push_back((double)local_[cell]);
-        dep[c].push_back(0.0);
-      } else {
-        k = it->second;
-      }
-      dep[c][dw::ncol * k + dw::solid] += s.w * vp;
-      s.c = c;
-      s.k = k;
-    }
-  }
-  // 2. every CFD rank learns how many DEM ranks send to it (rank c hears it from DEM rank c % P)
-  std::vector<int> touch(ncfd_), senders(ncfd_);
-  for (int c = 0; c < ncfd_; ++c) touch[c] = dep[c].empty() ? 0 : 1;
-  MPI_Allreduce(touch.data(), senders.data(), ncfd_, MPI_INT, MPI_SUM, world);
-  std::string ex = tc::json_num(nexchange_);
-  for (int c = comm->me; c < ncfd_; c += comm->nprocs) {
-    std::string h = std::string("{\"type\":\"") + tribowire::msg::senders + "\",\"exchange\":" + ex +
-                    ",\"n\":" + tc::json_num(senders[c]) + "}";
-    if (!client_->send_peer(c, h, std::vector<tc::Frame>(), err)) die(err);
-  }
-  int nwait = 0;
-  for (int c = 0; c < ncfd_; ++c) {
-    if (!touch[c]) continue;
-    ++nwait;
-    std::string h = std::string("{\"type\":\"") + tribowire::msg::deposit + "\",\"exchange\":" + ex +
-                    ",\"rank\":" + tc::json_num(comm->me) + ",\"m\":" + tc::json_num(where[c].size()) + "}";
-    std::vector<tc::Frame> fr(1, tc::Frame{dep[c].data(), dep[c].size() * sizeof(double)});
-    if (!client_->send_peer(c, h, fr, err)) die(err);
-  }
-  // 3. the cells' eps, U, grad(p)
-  std::vector<std::string> vals(ncfd_);
-  for (int got = 0; got < nwait;) {
-    std::string from, rh;
-    std::vector<std::string> in;
-    if (!client_->recv_peer(from, rh, in, timeout_, err))
-      die(fmt("exchange %ld (step " BIGINT_FORMAT "): ", nexchange_, update->ntimestep) + err);
-    int c = atoi(from.c_str());
-    double e = -1, m = -1;
-    if (tc::json_string(rh, "type") != tribowire::msg::cellvalues || !tc::json_number(rh, "exchange", e) ||
-        (long)e != nexchange_ || !tc::json_number(rh, "m", m) || c < 0 || c >= ncfd_ ||
-        (size_t)m != where[c].size() || in.size() != 1 || in[0].size() != where[c].size() * cw::ncol * sizeof(double))
-      die(fmt("exchange %ld: unexpected answer of CFD rank %d: ", nexchange_, c) + rh.substr(0, 200));
-    vals[c] = in[0];
-    ++got;
-  }
-  // 4. drag on the particles (tribocoupler/physics.py, one particle at a time) and the sources
-  std::vector<std::vector<double>> src(ncfd_);
-  for (int c = 0; c < ncfd_; ++c) {
-    src[c].assign(where[c].size() * sw::ncol, 0.0);
-    for (auto &kv : where[c]) src[c][sw::ncol * kv.second + sw::cell] = (double)local_[kv.first];
-  }
-  double pp[3] = {0, 0, 0}, pabs = 0.0;
-  for (size_t p = 0; p < n; ++p) {
+  for (size_t p = 0; p < idx.size(); ++p) {
     const double *row = &buf[pw::ncol * p];
     double *out = data_[idx[p]];
     double d = row[pw::d], vp = pi / 6.0 * d * d * d;
     double epsp = 0.0, u[3] = {0, 0, 0}, gp[3] = {0, 0, 0};
     for (int b = 0; b < st[p].m; ++b) {
-      const Slot &s = slot[8 * p + b];
-      if (s.c < 0) continue;
-      const double *cv = reinterpret_cast<const double *>(vals[s.c].data()) + cw::ncol * s.k;
-      epsp += s.w * cv[cw::eps];
+      const double *c = cv[8 * p + b];
+      if (!c) continue;
+      double w = st[p].w[b];
+      epsp += w * c[cw::eps];
       for (int a = 0; a < 3; ++a) {
-        u[a] += s.w * cv[cw::Ux + a];
-        gp[a] += s.w * cv[cw::gx + a] * rho_g_;
+        u[a] += w * c[cw::Ux + a];
+        gp[a] += w * c[cw::gx + a] * rho_g_;
       }
     }
     if (!st[p].located) epsp = 1.0;
@@ -457,38 +382,307 @@ void FixCfdCoupling::exchange_direct() {
     }
     out[C_VALID] = 1.0;
     for (int b = 0; b < st[p].m; ++b) {
-      const Slot &s = slot[8 * p + b];
-      if (s.c < 0) continue;
-      const double *cv = reinterpret_cast<const double *>(vals[s.c].data()) + cw::ncol * s.k;
-      double kw = s.w * K;
-      double *o = &src[s.c][sw::ncol * s.k];
+      const double *c = cv[8 * p + b];
+      double *o = so[8 * p + b];
+      if (!c || !o) continue;
+      double kw = st[p].w[b] * K;
       o[sw::ksum] += kw;
       for (int a = 0; a < 3; ++a) {
         o[sw::kvx + a] += kw * row[pw::vx + a];
-        o[sw::cx + a] += kw * (cv[cw::Ux + a] - u[a]);
+        o[sw::cx + a] += kw * (c[cw::Ux + a] - u[a]);
       }
     }
   }
-  for (int c = 0; c < ncfd_; ++c) {
-    if (!touch[c]) continue;
-    std::string h = std::string("{\"type\":\"") + tribowire::msg::sources + "\",\"exchange\":" + ex +
-                    ",\"rank\":" + tc::json_num(comm->me) + ",\"m\":" + tc::json_num(where[c].size()) + "}";
-    std::vector<tc::Frame> fr(1, tc::Frame{src[c].data(), src[c].size() * sizeof(double)});
-    if (!client_->send_peer(c, h, fr, err)) die(err);
+}
+
+/* Step 1 of both direct exchanges: the stencils of this rank's particles (rows of
+ * particle_rows) and, per CFD rank, the cells they touch with their deposit rows. */
+void FixCfdCoupling::touch_cells(const std::vector<double> &buf, Touch &t) {
+  namespace dw = tribowire::deposit;
+  const double pi = tribo::phys::pi;
+  size_t n = buf.size() / pw::ncol;
+  t.st.assign(n, tribocpl::Stencil());
+  t.slot.assign(8 * n, Slot{-1, 0});
+  t.dep.assign(ncfd_, std::vector<double>());
+  t.where.assign(ncfd_, std::unordered_map<long, int>());
+  t.vp_sum = t.vp_lost = 0.0;
+  t.nlost = 0;
+  for (size_t p = 0; p < n; ++p) {
+    const double *row = &buf[pw::ncol * p];
+    double d = row[pw::d];
+    double vp = pi / 6.0 * d * d * d;
+    t.vp_sum += vp;
+    tribocpl::deposit(grid_, row + pw::x, 0.5 * d, vfmodel_, t.st[p]);
+    if (!t.st[p].located) {
+      ++t.nlost;
+      t.vp_lost += vp;
+    }
+    for (int b = 0; b < t.st[p].m; ++b) {
+      Slot &s = t.slot[8 * p + b];
+      double w = t.st[p].w[b];
+      s.c = -1;
+      if (w == 0.0) continue;
+      long cell = t.st[p].cell[b];
+      int c = owner_[cell];
+      auto it = t.where[c].find(cell);
+      int k;
+      if (it == t.where[c].end()) {
+        k = (int)t.where[c].size();
+        t.where[c][cell] = k;
+        t.dep[c].push_back((double)local_[cell]);
+        t.dep[c].push_back(0.0);
+      } else {
+        k = it->second;
+      }
+      t.dep[c][dw::ncol * k + dw::solid] += w * vp;
+      s.c = c;
+      s.k = k;
+    }
   }
-  // 5. the checks of this rank to the coupler (it answers nothing; it stops the run if need be)
+}
+
+/* Every CFD rank learns how many DEM ranks send to it this exchange (rank c hears it from DEM
+ * rank c % P). */
+void FixCfdCoupling::send_senders(const std::vector<int> &touch) {
+  std::vector<int> senders(ncfd_);
+  MPI_Allreduce(const_cast<int *>(touch.data()), senders.data(), ncfd_, MPI_INT, MPI_SUM, world);
+  std::string err;
+  for (int c = comm->me; c < ncfd_; c += comm->nprocs) {
+    std::string h = std::string("{\"type\":\"") + tribowire::msg::senders + "\",\"exchange\":" +
+                    tc::json_num(nexchange_) + ",\"n\":" + tc::json_num(senders[c]) + "}";
+    if (!client_->send_peer(c, h, std::vector<tc::Frame>(), err)) die(err);
+  }
+}
+
+/* A "cellvalues" answer of CFD rank c to a request of m cells at exchange ex. */
+void FixCfdCoupling::recv_values(long ex, const std::vector<size_t> &want, std::vector<std::string> &vals) {
+  namespace cw = tribowire::cellvalues;
+  int nwait = 0;
+  for (int c = 0; c < ncfd_; ++c) nwait += want[c] ? 1 : 0;
+  std::string err;
+  for (int got = 0; got < nwait;) {
+    std::string from, rh;
+    std::vector<std::string> in;
+    if (!client_->recv_peer(from, rh, in, timeout_, err))
+      die(fmt("exchange %ld (step " BIGINT_FORMAT "): ", nexchange_, update->ntimestep) + err);
+    int c = atoi(from.c_str());
+    double e = -1, m = -1;
+    if (tc::json_string(rh, "type") != tribowire::msg::cellvalues || !tc::json_number(rh, "exchange", e) ||
+        (long)e != ex || !tc::json_number(rh, "m", m) || c < 0 || c >= ncfd_ || !want[c] ||
+        (size_t)m != want[c] || in.size() != 1 || in[0].size() != want[c] * cw::ncol * sizeof(double))
+      die(fmt("exchange %ld: unexpected answer of CFD rank %d: ", nexchange_, c) + rh.substr(0, 200));
+    vals[c] = in[0];
+    ++got;
+  }
+}
+
+/* The checks of this rank to the coupler (it answers nothing; it stops the run if need be),
+ * then the exchange is done. */
+void FixCfdCoupling::send_checks(const Touch &t, size_t n, const double pp[3], double pabs, double t0,
+                                 const std::string &extra) {
   for (int c = 0; c < 3; ++c)
     if (!std::isfinite(impulse_[c])) die("the drag impulse of this rank is not finite");
   time_ += tc::now_s() - t0;
-  std::string h = std::string("{\"type\":\"") + tribowire::msg::checks + "\",\"exchange\":" + ex +
-                  ",\"role\":\"dem\",\"rank\":" + tc::json_num(comm->me) + ",\"n\":" + tc::json_num(n) +
-                  ",\"n_lost\":" + tc::json_num(nlost) + ",\"v_particles\":" + tc::json_num(vp_sum) +
-                  ",\"v_lost\":" + tc::json_num(vp_lost) + ",\"p_particles\":[" + tc::json_num(pp[0]) + "," +
-                  tc::json_num(pp[1]) + "," + tc::json_num(pp[2]) + "],\"p_abs\":" + tc::json_num(pabs) +
-                  ",\"impulse\":[" + tc::json_num(impulse_[0]) + "," + tc::json_num(impulse_[1]) + "," +
-                  tc::json_num(impulse_[2]) + "],\"t_compute\":" + tc::json_num(tc::now_s() - t0) + "}";
+  std::string err;
+  std::string h = std::string("{\"type\":\"") + tribowire::msg::checks + "\",\"exchange\":" +
+                  tc::json_num(nexchange_) + ",\"role\":\"dem\",\"rank\":" + tc::json_num(comm->me) +
+                  ",\"n\":" + tc::json_num(n) + ",\"n_lost\":" + tc::json_num(t.nlost) +
+                  ",\"v_particles\":" + tc::json_num(t.vp_sum) + ",\"v_lost\":" + tc::json_num(t.vp_lost) +
+                  ",\"p_particles\":[" + tc::json_num(pp[0]) + "," + tc::json_num(pp[1]) + "," +
+                  tc::json_num(pp[2]) + "],\"p_abs\":" + tc::json_num(pabs) + ",\"impulse\":[" +
+                  tc::json_num(impulse_[0]) + "," + tc::json_num(impulse_[1]) + "," + tc::json_num(impulse_[2]) +
+                  "],\"t_compute\":" + tc::json_num(tc::now_s() - t0) + extra + "}";
   if (!client_->send(h, std::vector<tc::Frame>(), err)) die(err);
   impulse_[0] = impulse_[1] = impulse_[2] = 0.0;
   ++nexchange_;
   last_step_ = update->ntimestep;
+}
+
+/* The direct data path: this rank locates its particles, sends the solid volume of the cells
+ * they touch to the CFD ranks that own them, gets eps, U and grad(p) of those cells back,
+ * computes the drag and sends the particle sources; the coupler only gets the checks. */
+void FixCfdCoupling::exchange_direct() {
+  if (overlap_) return exchange_overlap();
+  namespace cw = tribowire::cellvalues;
+  namespace sw = tribowire::sources;
+  double t0 = tc::now_s();
+  std::vector<int> idx;
+  std::vector<double> buf;
+  particle_rows(idx, buf);
+  size_t n = idx.size();
+  std::string err;
+  // 1. stencils, and the cells touched per CFD rank
+  Touch t;
+  touch_cells(buf, t);
+  // 2. the senders, the deposits
+  std::vector<int> touch(ncfd_);
+  std::vector<size_t> want(ncfd_);
+  for (int c = 0; c < ncfd_; ++c) {
+    touch[c] = t.dep[c].empty() ? 0 : 1;
+    want[c] = t.where[c].size();
+  }
+  send_senders(touch);
+  std::string ex = tc::json_num(nexchange_);
+  for (int c = 0; c < ncfd_; ++c) {
+    if (!touch[c]) continue;
+    std::string h = std::string("{\"type\":\"") + tribowire::msg::deposit + "\",\"exchange\":" + ex +
+                    ",\"rank\":" + tc::json_num(comm->me) + ",\"m\":" + tc::json_num(t.where[c].size()) + "}";
+    std::vector<tc::Frame> fr(1, tc::Frame{t.dep[c].data(), t.dep[c].size() * sizeof(double)});
+    if (!client_->send_peer(c, h, fr, err)) die(err);
+  }
+  // 3. the cells' eps, U, grad(p)
+  std::vector<std::string> vals(ncfd_);
+  recv_values(nexchange_, want, vals);
+  // 4. drag on the particles and the sources of their cells
+  std::vector<std::vector<double>> src(ncfd_);
+  for (int c = 0; c < ncfd_; ++c) {
+    src[c].assign(t.where[c].size() * sw::ncol, 0.0);
+    for (auto &kv : t.where[c]) src[c][sw::ncol * kv.second + sw::cell] = (double)local_[kv.first];
+  }
+  std::vector<const double *> cv(8 * n, nullptr);
+  std::vector<double *> so(8 * n, nullptr);
+  for (size_t p = 0; p < n; ++p)
+    for (int b = 0; b < t.st[p].m; ++b) {
+      const Slot &s = t.slot[8 * p + b];
+      if (s.c < 0) continue;
+      cv[8 * p + b] = reinterpret_cast<const double *>(vals[s.c].data()) + cw::ncol * s.k;
+      so[8 * p + b] = &src[s.c][sw::ncol * s.k];
+    }
+  double pp[3] = {0, 0, 0}, pabs = 0.0;
+  drag_particles(idx, buf, t.st, cv, so, pp, pabs);
+  for (int c = 0; c < ncfd_; ++c) {
+    if (!touch[c]) continue;
+    std::string h = std::string("{\"type\":\"") + tribowire::msg::sources + "\",\"exchange\":" + ex +
+                    ",\"rank\":" + tc::json_num(comm->me) + ",\"m\":" + tc::json_num(t.where[c].size()) + "}";
+    std::vector<tc::Frame> fr(1, tc::Frame{src[c].data(), src[c].size() * sizeof(double)});
+    if (!client_->send_peer(c, h, fr, err)) die(err);
+  }
+  // 5. the checks
+  send_checks(t, n, pp, pabs, t0, "");
+}
+
+/* The overlapped direct path (coupling.overlap): the drag of exchange n from the cell values
+ * the CFD ranks sent at exchange n - 1 (the gas one interval earlier: explicit in time); the
+ * deposit, sources and the request of the cells for exchange n + 1 go out without waiting, so
+ * the CFD ranks' interval runs while this rank runs its next one.  Exchange 0 first gets the
+ * values of exchange 0 ("prologue"), so it equals the synchronous path's. */
+void FixCfdCoupling::exchange_overlap() {
+  namespace cw = tribowire::cellvalues;
+  namespace sw = tribowire::sources;
+  double t0 = tc::now_s();
+  std::vector<int> idx;
+  std::vector<double> buf;
+  particle_rows(idx, buf);
+  size_t n = idx.size();
+  std::string err;
+  Touch t;
+  touch_cells(buf, t);
+  // the request: the touched cells and their neighbours (a particle moves less than a cell per
+  // interval), per owner; every owner of a requested cell gets an "overlap" message
+  std::vector<std::vector<long>> req(ncfd_);
+  {
+    std::unordered_set<long> seen;
+    const long nx = grid_.n[0], ny = grid_.n[1];
+    for (int c = 0; c < ncfd_; ++c)
+      for (auto &kv : t.where[c]) {
+        long cell = kv.first, i = cell % nx, j = (cell / nx) % ny, k = cell / (nx * ny);
+        for (long dk = -1; dk <= 1; ++dk)
+          for (long dj = -1; dj <= 1; ++dj)
+            for (long di = -1; di <= 1; ++di) {
+              long q = grid_.flat(i + di, j + dj, k + dk);
+              if (q < 0 || !seen.insert(q).second) continue;
+              req[owner_[q]].push_back(q);
+            }
+      }
+  }
+  std::vector<int> touch(ncfd_);
+  for (int c = 0; c < ncfd_; ++c) touch[c] = req[c].empty() ? 0 : 1;
+  send_senders(touch);
+  std::string ex = tc::json_num(nexchange_), me = tc::json_num(comm->me);
+  std::vector<std::vector<double>> rloc(ncfd_);
+  for (int c = 0; c < ncfd_; ++c)
+    for (long q : req[c]) rloc[c].push_back((double)local_[q]);
+  if (nexchange_ == 0) {
+    for (int c = 0; c < ncfd_; ++c) {
+      if (!touch[c]) continue;
+      std::string h = std::string("{\"type\":\"") + tribowire::msg::prologue + "\",\"exchange\":" + ex +
+                      ",\"rank\":" + me + ",\"m\":" + tc::json_num(t.where[c].size()) +
+                      ",\"r\":" + tc::json_num(req[c].size()) + "}";
+      std::vector<tc::Frame> fr;
+      fr.push_back(tc::Frame{t.dep[c].data(), t.dep[c].size() * sizeof(double)});
+      fr.push_back(tc::Frame{rloc[c].data(), rloc[c].size() * sizeof(double)});
+      if (!client_->send_peer(c, h, fr, err)) die(err);
+    }
+    asked_ = req;
+  }
+  // the values of the last request (the prologue's at exchange 0, else those of exchange n - 1)
+  std::vector<size_t> want(ncfd_);
+  for (int c = 0; c < ncfd_; ++c) want[c] = asked_[c].size();
+  std::vector<std::string> vals(ncfd_);
+  recv_values(nexchange_ == 0 ? 0 : nexchange_ - 1, want, vals);
+  std::unordered_map<long, const double *> cache;
+  for (int c = 0; c < ncfd_; ++c)
+    for (size_t k = 0; k < asked_[c].size(); ++k)
+      cache[asked_[c][k]] = reinterpret_cast<const double *>(vals[c].data()) + cw::ncol * k;
+  // cells not among them (a particle inserted, moved more than a cell or came from another
+  // rank): fetched now, with the values of the same exchange n - 1 (so that the drag does not
+  // depend on which rank asked for which cells)
+  std::vector<std::vector<long>> miss(ncfd_);
+  long nmiss = 0;
+  for (int c = 0; c < ncfd_; ++c)
+    for (auto &kv : t.where[c])
+      if (!cache.count(kv.first)) {
+        miss[c].push_back(kv.first);
+        ++nmiss;
+      }
+  std::vector<std::string> fvals(ncfd_);
+  if (nmiss) {
+    std::vector<size_t> fwant(ncfd_);
+    for (int c = 0; c < ncfd_; ++c) {
+      fwant[c] = miss[c].size();
+      if (miss[c].empty()) continue;
+      std::vector<double> loc;
+      for (long q : miss[c]) loc.push_back((double)local_[q]);
+      std::string h = std::string("{\"type\":\"") + tribowire::msg::fetch + "\",\"exchange\":" + ex +
+                      ",\"rank\":" + me + ",\"r\":" + tc::json_num(loc.size()) + "}";
+      std::vector<tc::Frame> fr(1, tc::Frame{loc.data(), loc.size() * sizeof(double)});
+      if (!client_->send_peer(c, h, fr, err)) die(err);
+    }
+    recv_values(nexchange_ - 1, fwant, fvals);
+    for (int c = 0; c < ncfd_; ++c)
+      for (size_t k = 0; k < miss[c].size(); ++k)
+        cache[miss[c][k]] = reinterpret_cast<const double *>(fvals[c].data()) + cw::ncol * k;
+  }
+  nfetched_ += nmiss;
+  // the drag and the sources
+  std::vector<std::vector<double>> src(ncfd_);
+  for (int c = 0; c < ncfd_; ++c) {
+    src[c].assign(t.where[c].size() * sw::ncol, 0.0);
+    for (auto &kv : t.where[c]) src[c][sw::ncol * kv.second + sw::cell] = (double)local_[kv.first];
+  }
+  std::vector<const double *> cv(8 * n, nullptr);
+  std::vector<double *> so(8 * n, nullptr);
+  for (size_t p = 0; p < n; ++p)
+    for (int b = 0; b < t.st[p].m; ++b) {
+      const Slot &s = t.slot[8 * p + b];
+      if (s.c < 0) continue;
+      cv[8 * p + b] = cache[t.st[p].cell[b]];
+      so[8 * p + b] = &src[s.c][sw::ncol * s.k];
+    }
+  double pp[3] = {0, 0, 0}, pabs = 0.0;
+  drag_particles(idx, buf, t.st, cv, so, pp, pabs);
+  // deposit, sources and the request of exchange n, answered for exchange n + 1
+  for (int c = 0; c < ncfd_; ++c) {
+    if (!touch[c]) continue;
+    std::string h = std::string("{\"type\":\"") + tribowire::msg::overlap + "\",\"exchange\":" + ex +
+                    ",\"rank\":" + me + ",\"m\":" + tc::json_num(t.where[c].size()) +
+                    ",\"r\":" + tc::json_num(req[c].size()) + "}";
+    std::vector<tc::Frame> fr;
+    fr.push_back(tc::Frame{t.dep[c].data(), t.dep[c].size() * sizeof(double)});
+    fr.push_back(tc::Frame{src[c].data(), src[c].size() * sizeof(double)});
+    fr.push_back(tc::Frame{rloc[c].data(), rloc[c].size() * sizeof(double)});
+    if (!client_->send_peer(c, h, fr, err)) die(err);
+  }
+  asked_ = req;
+  send_checks(t, n, pp, pabs, t0, ",\"fetched\":" + tc::json_num(nmiss));
 }

@@ -11,6 +11,7 @@
 #define TRIBO_FIX_CFD_COUPLING_H
 
 #include <string>
+#include <unordered_map>
 #include <vector>
 
 #include "fix.h"
@@ -44,6 +45,23 @@ class FixCfdCoupling : public Fix {
   void handshake();
   void exchange();
   void exchange_direct();
+  void exchange_overlap();
+  struct Slot { int c; int k; };  // a stencil cell: its CFD rank and its row in that rank's list
+  struct Touch {
+    std::vector<tribocpl::Stencil> st;
+    std::vector<Slot> slot;                              // 8 per particle
+    std::vector<std::vector<double>> dep;                // deposit rows per CFD rank
+    std::vector<std::unordered_map<long, int>> where;    // per CFD rank: grid cell -> row
+    double vp_sum, vp_lost;
+    long nlost;
+  };
+  void touch_cells(const std::vector<double> &buf, Touch &t);
+  void send_senders(const std::vector<int> &touch);
+  void recv_values(long ex, const std::vector<size_t> &want, std::vector<std::string> &vals);
+  void send_checks(const Touch &t, size_t n, const double pp[3], double pabs, double t0, const std::string &extra);
+  void drag_particles(const std::vector<int> &idx, const std::vector<double> &buf,
+                      const std::vector<tribocpl::Stencil> &st, const std::vector<const double *> &cv,
+                      const std::vector<double *> &so, double pp[3], double &pabs);
   void particle_rows(std::vector<int> &idx, std::vector<double> &buf);
   [[noreturn]] void die(const std::string &msg);
 
@@ -70,6 +88,9 @@ class FixCfdCoupling : public Fix {
   std::vector<int> owner_;     // per grid cell: the CFD rank that owns it
   std::vector<long> local_;    // per grid cell: its index on that rank
   int ncfd_;
+  bool overlap_;                        // the overlapped direct path (welcome "overlap": 1)
+  std::vector<std::vector<long>> asked_;  // per CFD rank: grid cells of the last request
+  long nfetched_;                       // cells fetched at once (missing from a request)
 };
 
 }  // namespace LAMMPS_NS

@@ -30,6 +30,7 @@ class triboGasCoupler
     scalar timeout_;
     // the direct data path (the coupler's welcome says datapath "direct")
     bool direct_;
+    bool overlap_;
     bool oneWay_;
     bool modelA_;
     label ndem_;
@@ -38,6 +39,9 @@ class triboGasCoupler
     //  and messages of different DEM ranks arrive in any order)
     struct Early { std::string from, header; std::vector<std::string> frames; };
     std::vector<Early> early_;
+    //- The overlapped path: eps, U, grad(p) of every cell at the last exchange (what a fetch
+    //  gets: the values a request of that exchange got, whichever DEM rank asks)
+    std::vector<double> last_;
 
     //- The next message of this exchange from a DEM rank (a later one is kept for later)
     void recvDirect(std::string& from, std::string& rh, std::vector<std::string>& in)
@@ -96,7 +100,7 @@ public:
     triboGasCoupler()
     :
         active_(false), nsteps_(1), count_(0), nexchange_(0), timeout_(30),
-        direct_(false), oneWay_(false), modelA_(true), ndem_(0), vcell_(0), epsMin_(0)
+        direct_(false), overlap_(false), oneWay_(false), modelA_(true), ndem_(0), vcell_(0), epsMin_(0)
     {}
 
     bool active() const { return active_; }
@@ -195,10 +199,13 @@ public:
                 fail("handshake: incomplete direct-path welcome " + rh);
             }
             ndem_ = label(nd + 0.5);
+            double ov = 0;
+            overlap_ = tribocoupler::json_number(rh, "overlap", ov) && ov != 0;
         }
         Info<< "Coupler: connected to " << endpoint.c_str() << ", interval "
             << nsteps_ << " time steps"
-            << (direct_ ? ", direct data path" : "") << nl << endl;
+            << (direct_ ? ", direct data path" : "")
+            << (overlap_ ? ", overlapped" : "") << nl << endl;
     }
 
     //- Called at the start of every time step; exchanges every nsteps_ steps.
@@ -257,6 +264,10 @@ public:
         const volScalarField* rho = nullptr
     )
     {
+        if (overlap_)
+        {
+            return exchangeOverlap(U, p, voidfraction, Ksl, Us, Fexp);
+        }
         if (direct_)
         {
             return exchangeDirect(U, p, voidfraction, Ksl, Us, Fexp);
@@ -344,129 +355,43 @@ public:
         Fexp.correctBoundaryConditions();
     }
 
-    //- The direct data path: the deposits of the DEM ranks that touch this rank's cells,
-    //  eps, U and grad(p) back to each, then their sources (cfd-coupler/wire/wire.toml)
-    void exchangeDirect
+    //- The void fraction of the summed solid volumes (tribocoupler/physics.py)
+    void voidFraction
+    (
+        const std::vector<double>& solid, std::vector<double>& eps, double& vSolid, double& vDropped
+    ) const
+    {
+        const double cap = (1.0 - epsMin_)*vcell_;
+        eps.resize(solid.size());
+        vSolid = vDropped = 0;
+        for (size_t i = 0; i < solid.size(); ++i)
+        {
+            vDropped += std::max(solid[i] - cap, 0.0);
+            eps[i] = 1.0 - std::min(solid[i], cap)/vcell_;
+            vSolid += (1.0 - eps[i])*vcell_;
+        }
+    }
+
+    //- The fields of the gas from eps and the summed particle sources, then the checks of
+    //  this rank to the coupler (both direct paths)
+    void setFields
     (
         const volVectorField& U,
-        const volScalarField& p,
+        const std::vector<double>& eps,
+        const std::vector<double>& ksum,
+        const std::vector<double>& kv,
+        const std::vector<double>& corr,
+        double vSolid,
+        double vDropped,
+        double t0,
         volScalarField& voidfraction,
         volScalarField& Ksl,
         volVectorField& Us,
         volVectorField& Fexp
     )
     {
-        namespace dw = tribowire::deposit;
-        namespace cw = tribowire::cellvalues;
-        namespace sw = tribowire::sources;
-        const double t0 = tribocoupler::now_s();
         const label n = U.mesh().nCells();
-        const volVectorField gradp(fvc::grad(p));
-        std::vector<double> solid(n, 0.0);
-        std::vector<std::string> who;                // routing ids of the depositors
-        std::vector<std::vector<label>> cells;       // their cells, in their order
-        label expected = -1;
         std::string err;
-        auto wrong = [&](const std::string& rh)
-        {
-            fail("exchange " + tribocoupler::json_num(nexchange_)
-               + ": unexpected message of a DEM rank: " + rh.substr(0, 200));
-        };
-        // 1. the deposits (and from one DEM rank how many there are)
-        while (expected < 0 || label(who.size()) < expected)
-        {
-            std::string from, rh;
-            std::vector<std::string> in;
-            recvDirect(from, rh, in);
-            double m = -1;
-            const std::string type = tribocoupler::json_string(rh, "type");
-            if (type == tribowire::msg::senders)
-            {
-                double s = -1;
-                if (expected >= 0 || !tribocoupler::json_number(rh, "n", s)) wrong(rh);
-                expected = label(s + 0.5);
-                continue;
-            }
-            if
-            (
-                type != tribowire::msg::deposit || !tribocoupler::json_number(rh, "m", m)
-             || in.size() != 1 || in[0].size() != size_t(m)*dw::ncol*sizeof(double)
-            )
-            {
-                wrong(rh);
-            }
-            const double* d = reinterpret_cast<const double*>(in[0].data());
-            std::vector<label> c(static_cast<size_t>(m));
-            for (label k = 0; k < label(m); ++k)
-            {
-                c[k] = label(d[dw::ncol*k + dw::cell]);
-                if (c[k] < 0 || c[k] >= n) wrong(rh);
-                solid[c[k]] += d[dw::ncol*k + dw::solid];
-            }
-            who.push_back(from);
-            cells.push_back(c);
-        }
-        // 2. void fraction (tribocoupler/physics.py) and the cells' values to each depositor
-        const double cap = (1.0 - epsMin_)*vcell_;
-        std::vector<double> eps(n);
-        double vSolid = 0, vDropped = 0;
-        for (label i = 0; i < n; ++i)
-        {
-            vDropped += std::max(solid[i] - cap, 0.0);
-            eps[i] = 1.0 - std::min(solid[i], cap)/vcell_;
-            vSolid += (1.0 - eps[i])*vcell_;
-        }
-        for (size_t s = 0; s < who.size(); ++s)
-        {
-            std::vector<double> v(cells[s].size()*cw::ncol);
-            for (size_t k = 0; k < cells[s].size(); ++k)
-            {
-                const label i = cells[s][k];
-                double* o = &v[cw::ncol*k];
-                o[cw::eps] = eps[i];
-                for (int a = 0; a < 3; ++a)
-                {
-                    o[cw::Ux + a] = U[i][a];
-                    o[cw::gx + a] = gradp[i][a];
-                }
-            }
-            std::vector<tribocoupler::Frame> fr(1, tribocoupler::Frame{v.data(), v.size()*sizeof(double)});
-            std::string h = std::string("{\"type\":\"") + tribowire::msg::cellvalues
-              + "\",\"exchange\":" + tribocoupler::json_num(nexchange_)
-              + ",\"m\":" + tribocoupler::json_num(cells[s].size()) + "}";
-            if (!client_.reply_peer(who[s], h, fr, err)) fail(err);
-        }
-        // 3. the sources
-        std::vector<double> ksum(n, 0.0), kv(3*n, 0.0), corr(3*n, 0.0);
-        for (label got = 0; got < label(who.size()); ++got)
-        {
-            std::string from, rh;
-            std::vector<std::string> in;
-            recvDirect(from, rh, in);
-            double m = -1;
-            if
-            (
-                tribocoupler::json_string(rh, "type") != tribowire::msg::sources
-             || !tribocoupler::json_number(rh, "m", m) || in.size() != 1
-             || in[0].size() != size_t(m)*sw::ncol*sizeof(double)
-            )
-            {
-                wrong(rh);
-            }
-            const double* d = reinterpret_cast<const double*>(in[0].data());
-            for (label k = 0; k < label(m); ++k)
-            {
-                const double* r = d + sw::ncol*k;
-                const label i = label(r[sw::cell]);
-                if (i < 0 || i >= n) wrong(rh);
-                ksum[i] += r[sw::ksum];
-                for (int a = 0; a < 3; ++a)
-                {
-                    kv[3*i + a] += r[sw::kvx + a];
-                    corr[3*i + a] += r[sw::cx + a];
-                }
-            }
-        }
         // 4. the fields of the gas (model-A convention; model B divides by eps in the solver)
         scalarField& ef = voidfraction.primitiveFieldRef();
         scalarField& kf = Ksl.primitiveFieldRef();
@@ -518,6 +443,286 @@ public:
           + json_num(pGas[1]) + "," + json_num(pGas[2]) + "],\"t_compute\":"
           + json_num(tribocoupler::now_s() - t0) + "}";
         if (!client_.send(h, std::vector<tribocoupler::Frame>(), err)) fail(err);
+    }
+
+    //- The cells' values (eps, U, kinematic grad(p)) of a request, in its order
+    static std::vector<double> cellValues
+    (
+        const std::vector<label>& cells,
+        const std::vector<double>& eps,
+        const volVectorField& U,
+        const volVectorField& gradp
+    )
+    {
+        namespace cw = tribowire::cellvalues;
+        std::vector<double> v(cells.size()*cw::ncol);
+        for (size_t k = 0; k < cells.size(); ++k)
+        {
+            const label i = cells[k];
+            double* o = &v[cw::ncol*k];
+            o[cw::eps] = eps[i];
+            for (int a = 0; a < 3; ++a)
+            {
+                o[cw::Ux + a] = U[i][a];
+                o[cw::gx + a] = gradp[i][a];
+            }
+        }
+        return v;
+    }
+
+    void replyValues(const std::string& who, label ex, const std::vector<double>& v)
+    {
+        namespace cw = tribowire::cellvalues;
+        std::string err;
+        std::vector<tribocoupler::Frame> fr(1, tribocoupler::Frame{v.data(), v.size()*sizeof(double)});
+        std::string h = std::string("{\"type\":\"") + tribowire::msg::cellvalues
+          + "\",\"exchange\":" + tribocoupler::json_num(ex)
+          + ",\"m\":" + tribocoupler::json_num(v.size()/cw::ncol) + "}";
+        if (!client_.reply_peer(who, h, fr, err)) fail(err);
+    }
+
+    //- The overlapped direct path (coupling.overlap): the deposits, sources and requests of
+    //  the DEM ranks' exchange n in one message each; this rank sets its fields and answers
+    //  the requests with eps, U and grad(p) of exchange n, which the DEM ranks use at n + 1
+    //  (at exchange 0 a prologue first gets the values of exchange 0; a fetch is answered at
+    //  once with the fields at the start of this exchange)
+    void exchangeOverlap
+    (
+        const volVectorField& U,
+        const volScalarField& p,
+        volScalarField& voidfraction,
+        volScalarField& Ksl,
+        volVectorField& Us,
+        volVectorField& Fexp
+    )
+    {
+        namespace dw = tribowire::deposit;
+        namespace sw = tribowire::sources;
+        const double t0 = tribocoupler::now_s();
+        const label n = U.mesh().nCells();
+        const volVectorField gradp(fvc::grad(p));
+        std::vector<double> eps0;
+        std::vector<double> solid(n, 0.0), solid0(n, 0.0);
+        std::vector<double> ksum(n, 0.0), kv(3*n, 0.0), corr(3*n, 0.0);
+        std::vector<std::string> who, who0;
+        std::vector<std::vector<label>> asked, asked0;
+        label expected = -1;
+        const bool prologue = nexchange_ == 0;
+        auto wrong = [&](const std::string& rh)
+        {
+            fail("exchange " + tribocoupler::json_num(nexchange_)
+               + ": unexpected message of a DEM rank: " + rh.substr(0, 200));
+        };
+        auto rows = [&](const std::string& rh, const std::string& f, const char* key, int ncol)
+        {
+            double m = -1;
+            if (!tribocoupler::json_number(rh, key, m) || m < 0 || f.size() != size_t(m)*ncol*sizeof(double))
+            {
+                wrong(rh);
+            }
+            return label(m);
+        };
+        auto cellsOf = [&](const std::string& rh, const std::string& f, label m, int ncol, int col)
+        {
+            const double* d = reinterpret_cast<const double*>(f.data());
+            std::vector<label> c(m);
+            for (label k = 0; k < m; ++k)
+            {
+                c[k] = label(d[ncol*k + col]);
+                if (c[k] < 0 || c[k] >= n) wrong(rh);
+            }
+            return c;
+        };
+        namespace rw = tribowire::request;
+        while (expected < 0 || label(who.size()) < expected)
+        {
+            std::string from, rh;
+            std::vector<std::string> in;
+            recvDirect(from, rh, in);
+            const std::string type = tribocoupler::json_string(rh, "type");
+            if (type == tribowire::msg::senders)
+            {
+                double s = -1;
+                if (expected >= 0 || !tribocoupler::json_number(rh, "n", s)) wrong(rh);
+                expected = label(s + 0.5);
+            }
+            else if (type == tribowire::msg::fetch)
+            {
+                namespace cw = tribowire::cellvalues;
+                if (in.size() != 1 || last_.size() != size_t(n)*cw::ncol) wrong(rh);
+                const label r = rows(rh, in[0], "r", rw::ncol);
+                const std::vector<label> c = cellsOf(rh, in[0], r, rw::ncol, rw::cell);
+                std::vector<double> v(c.size()*cw::ncol);
+                for (size_t k = 0; k < c.size(); ++k)
+                {
+                    std::copy_n(&last_[cw::ncol*c[k]], cw::ncol, &v[cw::ncol*k]);
+                }
+                replyValues(from, nexchange_ - 1, v);
+            }
+            else if (type == tribowire::msg::prologue && prologue)
+            {
+                if (in.size() != 2) wrong(rh);
+                const label m = rows(rh, in[0], "m", dw::ncol);
+                const std::vector<label> c = cellsOf(rh, in[0], m, dw::ncol, dw::cell);
+                const double* d = reinterpret_cast<const double*>(in[0].data());
+                for (label k = 0; k < m; ++k) solid0[c[k]] += d[dw::ncol*k + dw::solid];
+                who0.push_back(from);
+                asked0.push_back(cellsOf(rh, in[1], rows(rh, in[1], "r", rw::ncol), rw::ncol, rw::cell));
+                if (expected >= 0 && label(who0.size()) == expected)
+                {
+                    // every prologue is in: the values of exchange 0 to each
+                    double vs, vd;
+                    voidFraction(solid0, eps0, vs, vd);
+                    for (size_t s = 0; s < who0.size(); ++s)
+                    {
+                        replyValues(who0[s], nexchange_, cellValues(asked0[s], eps0, U, gradp));
+                    }
+                }
+            }
+            else if (type == tribowire::msg::overlap)
+            {
+                if (in.size() != 3 || (prologue && label(who0.size()) != expected)) wrong(rh);
+                const label m = rows(rh, in[0], "m", dw::ncol);
+                const std::vector<label> c = cellsOf(rh, in[0], m, dw::ncol, dw::cell);
+                const double* d = reinterpret_cast<const double*>(in[0].data());
+                for (label k = 0; k < m; ++k) solid[c[k]] += d[dw::ncol*k + dw::solid];
+                if (rows(rh, in[1], "m", sw::ncol) != m) wrong(rh);
+                const double* q = reinterpret_cast<const double*>(in[1].data());
+                for (label k = 0; k < m; ++k)
+                {
+                    const double* r = q + sw::ncol*k;
+                    const label i = label(r[sw::cell]);
+                    if (i < 0 || i >= n) wrong(rh);
+                    ksum[i] += r[sw::ksum];
+                    for (int a = 0; a < 3; ++a)
+                    {
+                        kv[3*i + a] += r[sw::kvx + a];
+                        corr[3*i + a] += r[sw::cx + a];
+                    }
+                }
+                who.push_back(from);
+                asked.push_back(cellsOf(rh, in[2], rows(rh, in[2], "r", rw::ncol), rw::ncol, rw::cell));
+            }
+            else
+            {
+                wrong(rh);
+            }
+        }
+        std::vector<double> eps;
+        double vSolid, vDropped;
+        voidFraction(solid, eps, vSolid, vDropped);
+        setFields(U, eps, ksum, kv, corr, vSolid, vDropped, t0, voidfraction, Ksl, Us, Fexp);
+        for (size_t s = 0; s < who.size(); ++s)
+        {
+            replyValues(who[s], nexchange_, cellValues(asked[s], eps, U, gradp));
+        }
+        std::vector<label> all(n);
+        for (label i = 0; i < n; ++i) all[i] = i;
+        last_ = cellValues(all, eps, U, gradp);
+        ++nexchange_;
+    }
+
+    //- The direct data path: the deposits of the DEM ranks that touch this rank's cells,
+    //  eps, U and grad(p) back to each, then their sources (cfd-coupler/wire/wire.toml)
+    void exchangeDirect
+    (
+        const volVectorField& U,
+        const volScalarField& p,
+        volScalarField& voidfraction,
+        volScalarField& Ksl,
+        volVectorField& Us,
+        volVectorField& Fexp
+    )
+    {
+        namespace dw = tribowire::deposit;
+        namespace sw = tribowire::sources;
+        const double t0 = tribocoupler::now_s();
+        const label n = U.mesh().nCells();
+        const volVectorField gradp(fvc::grad(p));
+        std::vector<double> solid(n, 0.0);
+        std::vector<std::string> who;                // routing ids of the depositors
+        std::vector<std::vector<label>> cells;       // their cells, in their order
+        label expected = -1;
+        std::string err;
+        auto wrong = [&](const std::string& rh)
+        {
+            fail("exchange " + tribocoupler::json_num(nexchange_)
+               + ": unexpected message of a DEM rank: " + rh.substr(0, 200));
+        };
+        // 1. the deposits (and from one DEM rank how many there are)
+        while (expected < 0 || label(who.size()) < expected)
+        {
+            std::string from, rh;
+            std::vector<std::string> in;
+            recvDirect(from, rh, in);
+            double m = -1;
+            const std::string type = tribocoupler::json_string(rh, "type");
+            if (type == tribowire::msg::senders)
+            {
+                double s = -1;
+                if (expected >= 0 || !tribocoupler::json_number(rh, "n", s)) wrong(rh);
+                expected = label(s + 0.5);
+                continue;
+            }
+            if
+            (
+                type != tribowire::msg::deposit || !tribocoupler::json_number(rh, "m", m)
+             || in.size() != 1 || in[0].size() != size_t(m)*dw::ncol*sizeof(double)
+            )
+            {
+                wrong(rh);
+            }
+            const double* d = reinterpret_cast<const double*>(in[0].data());
+            std::vector<label> c(static_cast<size_t>(m));
+            for (label k = 0; k < label(m); ++k)
+            {
+                c[k] = label(d[dw::ncol*k + dw::cell]);
+                if (c[k] < 0 || c[k] >= n) wrong(rh);
+                solid[c[k]] += d[dw::ncol*k + dw::solid];
+            }
+            who.push_back(from);
+            cells.push_back(c);
+        }
+        // 2. void fraction and the cells' values to each depositor
+        std::vector<double> eps;
+        double vSolid = 0, vDropped = 0;
+        voidFraction(solid, eps, vSolid, vDropped);
+        for (size_t s = 0; s < who.size(); ++s)
+        {
+            replyValues(who[s], nexchange_, cellValues(cells[s], eps, U, gradp));
+        }
+        // 3. the sources
+        std::vector<double> ksum(n, 0.0), kv(3*n, 0.0), corr(3*n, 0.0);
+        for (label got = 0; got < label(who.size()); ++got)
+        {
+            std::string from, rh;
+            std::vector<std::string> in;
+            recvDirect(from, rh, in);
+            double m = -1;
+            if
+            (
+                tribocoupler::json_string(rh, "type") != tribowire::msg::sources
+             || !tribocoupler::json_number(rh, "m", m) || in.size() != 1
+             || in[0].size() != size_t(m)*sw::ncol*sizeof(double)
+            )
+            {
+                wrong(rh);
+            }
+            const double* d = reinterpret_cast<const double*>(in[0].data());
+            for (label k = 0; k < label(m); ++k)
+            {
+                const double* r = d + sw::ncol*k;
+                const label i = label(r[sw::cell]);
+                if (i < 0 || i >= n) wrong(rh);
+                ksum[i] += r[sw::ksum];
+                for (int a = 0; a < 3; ++a)
+                {
+                    kv[3*i + a] += r[sw::kvx + a];
+                    corr[3*i + a] += r[sw::cx + a];
+                }
+            }
+        }
+        setFields(U, eps, ksum, kv, corr, vSolid, vDropped, t0, voidfraction, Ksl, Us, Fexp);
         ++nexchange_;
     }
 };

@@ -1,0 +1,114 @@
+#!/usr/bin/python3
+"""A cost model of one exchange of the direct data path per rank, fitted to the measured rows of
+bench/coupling_paths.py (docs/coupling-paths.csv: a fixed bed, 1e3 to 1e5 particles at 1 + 1
+ranks, 2e4 at 1+1, 2+1, 1+2, 2+2 DEM + CFD ranks on this 2-core machine):
+
+    t = o(P, C) (a + b N/P + e N/C) + c m(P, C)
+
+N particles (cells N/8), P DEM ranks, C CFD ranks; b: the per-particle work of a DEM rank
+(locate, deposit, drag), e: the per-cell work of a CFD rank (void fraction, fields, grad p),
+a: the fixed cost of an exchange (the reduction, headers, the wait), c: the cost of one message
+on the busiest DEM rank, m = ceil(C/P) + 3 C messages (senders, deposit, sources out,
+cellvalues in; every DEM rank of the bed touches every CFD rank); o = max(1, (P + C)/cores):
+processes beyond the cores share them (this machine has 2).  Non-negative linear least squares
+in the relative error; prints the parameters, measured against model with the ratio, and the model's
+time per exchange beyond this machine (one core per rank, o = 1); plots docs/coupling-cost-model.png.
+
+  /usr/bin/python3 bench/coupling_cost_model.py [--csv docs/coupling-paths.csv] [--out docs]
+      [--path direct|overlap] [--cores 2]
+"""
+import argparse
+import csv
+import math
+from pathlib import Path
+
+import numpy as np
+
+ROOT = Path(__file__).resolve().parent.parent
+
+
+def messages(P, C):
+    return math.ceil(C / P) + 3 * C
+
+
+def design(N, P, C, cores):
+    o = max(1.0, (P + C) / cores)
+    return [o, o * N / P, o * N / C, messages(P, C)]
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawTextHelpFormatter)
+    ap.add_argument("--csv", default=str(ROOT / "docs" / "coupling-paths.csv"))
+    ap.add_argument("--out", default=str(ROOT / "docs"))
+    ap.add_argument("--path", default="direct")
+    ap.add_argument("--cores", type=int, default=2)
+    a = ap.parse_args()
+    with open(a.csv) as fh:
+        rows = [r for r in csv.DictReader(fh) if r["path"] == a.path]
+    if not rows:
+        raise SystemExit(f"no rows of path {a.path} in {a.csv}")
+    N = np.array([float(r["n"]) for r in rows])
+    P = np.array([int(r["dem"]) for r in rows])
+    C = np.array([int(r["cfd"]) for r in rows])
+    t = np.array([float(r["t_exchange"]) for r in rows])
+    X = np.array([design(n, p, c, a.cores) for n, p, c in zip(N, P, C)])
+    w = 1 / t
+    from scipy.optimize import nnls
+    coef, _ = nnls(X * w[:, None], t * w)   # every cost is >= 0
+    names = ("a (s)", "b (s per particle)", "e (s per particle, CFD side)", "c (s per message)")
+    print(f"cost model of the {a.path} path: t = o (a + b N/P + e N/C) + c m, o = max(1, (P+C)/{a.cores})")
+    for nm, v in zip(names, coef):
+        print(f"  {nm:30s} {v: .3e}")
+    model = X @ coef
+    print(f"{'N':>8s} {'P+C':>5s} {'measured ms':>12s} {'model ms':>9s} {'measured/model':>15s}")
+    for n, p, c, tm, tp in zip(N, P, C, t, model):
+        print(f"{int(n):8d} {p}+{c:<3d} {1e3 * tm:12.2f} {1e3 * tp:9.2f} {tm / tp:15.2f}")
+    rms = math.sqrt(np.mean((t / model - 1) ** 2))
+    print(f"rms relative misfit {rms:.2f}")
+    print("the model beyond this machine (one core per rank), time per exchange:")
+    ext = []
+    for n, p, c in ((1e6, 8, 8), (1e6, 64, 16), (1e7, 64, 16), (1e7, 256, 64), (1e7, 1024, 256)):
+        o = 1.0
+        tt = o * (coef[0] + coef[1] * n / p + coef[2] * n / c) + coef[3] * messages(p, c)
+        ext.append((n, p, c, tt))
+        print(f"  N = {n:8.0e}, {p:5d} DEM + {c:4d} CFD ranks: {1e3 * tt:9.2f} ms "
+              f"(particles {1e3 * coef[1] * n / p:7.2f}, cells {1e3 * coef[2] * n / c:7.2f}, "
+              f"messages {1e3 * coef[3] * messages(p, c):7.2f} ms)")
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    fig, axs = plt.subplots(1, 2, figsize=(11, 4.5))
+    ax = axs[0]
+    sel = (P == 1) & (C == 1)
+    order = np.argsort(N[sel])
+    ax.loglog(N[sel][order], 1e3 * t[sel][order], "o", label="measured, 1 + 1 ranks")
+    nn = np.logspace(3, 7, 50)
+    ax.loglog(nn, [1e3 * (np.array(design(n, 1, 1, a.cores)) @ coef) for n in nn], "-", label="model, 1 + 1")
+    for p, c, ls in ((16, 4, "--"), (256, 64, ":")):
+        ax.loglog(nn, [1e3 * (coef[0] + coef[1] * n / p + coef[2] * n / c + coef[3] * messages(p, c)) for n in nn],
+                  ls, label=f"model, {p} + {c} (one core each)")
+    ax.set_xlabel("particles N")
+    ax.set_ylabel("time per exchange, ms")
+    ax.set_title(f"{a.path} path: t = o (a + b N/P + e N/C) + c m", fontsize=10)
+    ax.legend(fontsize=8)
+    ax.grid(True, which="both", alpha=0.3)
+    ax = axs[1]
+    lab = [f"{int(n / 1000)}k\n{p}+{c}" for n, p, c in zip(N, P, C)]
+    x = np.arange(len(t))
+    ax.bar(x - 0.2, 1e3 * t, 0.4, label="measured")
+    ax.bar(x + 0.2, 1e3 * model, 0.4, label="model")
+    ax.set_xticks(x)
+    ax.set_xticklabels(lab, fontsize=8)
+    ax.set_yscale("log")
+    ax.set_ylabel("time per exchange, ms")
+    ax.set_title(f"fit to the rows of coupling-paths.csv (rms misfit {rms:.0%}; {a.cores} cores)", fontsize=10)
+    ax.legend(fontsize=8)
+    fig.tight_layout()
+    out = Path(a.out)
+    out.mkdir(parents=True, exist_ok=True)
+    fig.savefig(out / "coupling-cost-model.png", dpi=120)
+    print(f"wrote {out / 'coupling-cost-model.png'}")
+
+
+if __name__ == "__main__":
+    main()
