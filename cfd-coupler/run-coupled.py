@@ -207,7 +207,7 @@ def main(argv=None):
     mode = "two-way"
     if "--mode" in coupler_args:
         mode = coupler_args[coupler_args.index("--mode") + 1]
-    ncfd = 0 if mode == "analytic" else a.cfd_np
+    ncfd = 0 if mode in ("analytic", "hit") else a.cfd_np
     if ncfd and not a.cfd_case:
         raise SystemExit(f"run-coupled: mode {mode} needs --cfd-case")
 

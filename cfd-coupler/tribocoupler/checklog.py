@@ -7,7 +7,11 @@ import numpy as np
 CHECK_UNITS = {"interval": "1", "time": "s", "n": "1", "n_located": "1", "n_lost": "1",
                "v_particles": "m^3", "v_solid_cells": "m^3", "v_dropped": "m^3",
                "p_particles": "N", "p_gas": "N", "p_residual": "1",
-               "dem_impulse": "N s", "t_compute": "s"}
+               "dem_impulse": "N s", "t_compute": "s",
+               # --mode hit: the gas state at the exchange
+               "gas_momentum": "kg m/s", "gas_time": "s", "gas_energy": "m^2/s^2",
+               "gas_dissipation": "m^2/s^3"}
+GAS_KEYS = ("gas_momentum", "gas_time", "gas_energy", "gas_dissipation")
 
 
 class CheckLog:
@@ -31,7 +35,7 @@ class CheckLog:
                          "v_solid_cells": chk["v_solid_cells"], "v_dropped": chk["v_dropped"],
                          "p_particles": chk["p_particles"], "p_gas": chk["p_gas"],
                          "p_residual": chk["p_residual"], "dem_impulse": impulse,
-                         "t_compute": twall})
+                         "t_compute": twall, **{g: chk[g] for g in GAS_KEYS if g in chk}})
         if time.time() - self.last_flush > 1.0:
             self.flush()
 

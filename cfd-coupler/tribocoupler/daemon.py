@@ -23,6 +23,7 @@ import numpy as np
 from . import drag as draglaws
 from . import wire
 from .checklog import CheckLog
+from .hitgas import HitGas
 from .grid import VOIDFRACTION_MODELS
 from .physics import Physics
 from .transport import Abort, Transport, log
@@ -33,6 +34,8 @@ EXIT_ABORT = 2
 P_X, P_V, P_D, P_RHO = wire.col("particles", "x"), wire.col("particles", "vx"), \
     wire.col("particles", "d"), wire.col("particles", "rho")
 F_K, F_U, F_F = wire.col("forces", "K"), wire.col("forces", "ux"), wire.col("forces", "fx")
+T_K, T_O = wire.col("torques", "Kr"), wire.col("torques", "Ox")
+NO_CFD = ("analytic", "hit")   # modes whose gas lives in the daemon
 
 
 class Peer:
@@ -54,7 +57,15 @@ def is_multiple(T, dt):
 class Coupler:
     def __init__(self, a):
         self.a = a
-        self.phys = Physics(a)
+        self.gas = None
+        if a.mode == "hit":
+            try:
+                self.gas = HitGas(a)
+            except (ValueError, OSError) as e:
+                raise Abort(f"--mode hit: {e}") from None
+            self.phys = None
+        else:
+            self.phys = Physics(a)
         self.net = Transport(a.endpoint, a.token, a.allow_remote, a.max_message)
         self.peers = {}
         self.checklog = CheckLog(a.log)
@@ -114,9 +125,11 @@ class Coupler:
         if a.data_path == "direct":
             self.welcome_direct()
         else:
+            spin = int(self.gas is not None and self.gas.spin)
             for p in self.peers.values():
                 self.send(p, {"type": "welcome", "interval": a.interval, "datapath": "daemon",
-                              "nsteps": self.nsteps[p.role], "model": a.model, "mode": a.mode})
+                              "nsteps": self.nsteps[p.role], "model": a.model, "mode": a.mode,
+                              "spin": spin})
         log(f"handshake done: {a.dem_ranks} DEM rank(s), {a.cfd_ranks} CFD rank(s), interval "
             f"{a.interval:g} s = {self.nsteps.get('dem', 0)} DEM steps"
             + (f" = {self.nsteps['cfd']} CFD steps" if a.cfd_ranks else "")
@@ -299,13 +312,18 @@ class Coupler:
             return hdr
         if p.role == "dem":
             n = hdr.get("n")
-            if not isinstance(n, int) or n < 0 or len(frames) != 1:
-                raise ValueError(f"particles: expected n = {n} rows of {wire.ncol('particles')} float64")
+            spin = self.gas is not None and self.gas.spin
+            if not isinstance(n, int) or n < 0 or len(frames) != 1 + spin:
+                raise ValueError(f"particles: expected n = {n} rows of {wire.ncol('particles')} float64"
+                                 + (f" and {n} rows of {wire.ncol('spins')} (spins)" if spin else ""))
             data = wire.read_table("particles", frames[0], n)
             if not np.all(np.isfinite(data)) or np.any(data[:, P_D] <= 0) or np.any(data[:, P_RHO] <= 0):
                 raise ValueError("non-finite position/velocity or non-positive diameter/density")
             imp = hdr.get("impulse", [0.0, 0.0, 0.0])
-            return data, np.asarray(imp, float)
+            omega = wire.read_table("spins", frames[1], n) if spin else None
+            if spin and not np.all(np.isfinite(omega)):
+                raise ValueError("non-finite spin")
+            return data, np.asarray(imp, float), omega
         U, gp = wire.read_fields("gas", frames, len(p.cells))
         if not (np.all(np.isfinite(U)) and np.all(np.isfinite(gp))):
             raise ValueError("non-finite gas velocity or pressure gradient")
@@ -314,6 +332,8 @@ class Coupler:
     def exchange(self, k):
         if self.a.data_path == "direct":
             return self.checks_direct(k)
+        if self.gas is not None:
+            return self.exchange_hit(k)
         t0 = time.time()
         ph = self.phys
         dem = sorted((p for p in self.peers.values() if p.role == "dem"), key=lambda p: p.rank)
@@ -341,6 +361,31 @@ class Coupler:
             self.send(p, {"type": "fields", "exchange": k},
                       wire.fields_arrays("fields", {"voidfraction": eps[c], "Ksl": Ksl[c],
                                                     "Us": Us[c], "Fexp": Fexp[c]}))
+        self.checklog.write(k, k * self.a.interval, chk, impulse, tcomp)
+        self.last_chk = chk
+
+    def exchange_hit(self, k):
+        """--mode hit: the gas of the daemon (tribocoupler.hitgas) advanced to this exchange."""
+        t0 = time.time()
+        dem = sorted((p for p in self.peers.values() if p.role == "dem"), key=lambda p: p.rank)
+        data = np.concatenate([p.pending[0] for p in dem])
+        impulse = sum((p.pending[1] for p in dem), np.zeros(3))
+        gas = self.gas
+        omega = np.concatenate([p.pending[2] for p in dem]) if gas.spin else None
+        K, u, fexp, rot, chk = gas.compute(k, data[:, P_X:P_X + 3], data[:, P_V:P_V + 3], data[:, P_D],
+                                           data[:, P_RHO], omega, impulse)
+        tcomp = time.time() - t0
+        out = np.empty((len(K), wire.ncol("forces")))
+        out[:, F_K], out[:, F_U:F_U + 3], out[:, F_F:F_F + 3] = K, u, fexp
+        if gas.spin:
+            tq = np.empty((len(K), wire.ncol("torques")))
+            tq[:, T_K], tq[:, T_O:T_O + 3] = rot
+        i0 = 0
+        for p in dem:
+            n = len(p.pending[0])
+            frames = [out[i0:i0 + n]] + ([tq[i0:i0 + n]] if gas.spin else [])
+            self.send(p, {"type": "forces", "exchange": k, "n": n}, frames)
+            i0 += n
         self.checklog.write(k, k * self.a.interval, chk, impulse, tcomp)
         self.last_chk = chk
 
@@ -408,7 +453,9 @@ def parse_args(argv=None):
                          "then only override what the scene does not say (endpoint, log, ...)")
     ap.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
                     help="override a value of the scene file (as run-coupled --set)")
-    ap.add_argument("--mode", choices=("two-way", "one-way", "analytic"), default="two-way")
+    ap.add_argument("--mode", choices=("two-way", "one-way", "analytic", "hit"), default="two-way",
+                    help="two-way/one-way: CFD ranks; analytic: uniform gas; hit: the turbulent "
+                         "gas of cfd-coupler/hit in this process (the --hit-* options)")
     ap.add_argument("--dem-ranks", type=int, default=1)
     ap.add_argument("--cfd-ranks", type=int, default=None)
     ap.add_argument("--interval", type=float, default=None, help="coupling interval, s")
@@ -426,6 +473,17 @@ def parse_args(argv=None):
                     help="analytic mode: uniform gas velocity, m/s")
     ap.add_argument("--gas-gradp", type=float, nargs=3, default=(0.0, 0.0, 0.0),
                     help="analytic mode: uniform dynamic pressure gradient, Pa/m")
+    ap.add_argument("--hit-state", default="",
+                    help="hit mode: the gas checkpoint (hit.HIT.save_checkpoint, `hit run`) to start from")
+    ap.add_argument("--hit-coupling", choices=("two-way", "one-way"), default="one-way",
+                    help="hit mode: two-way gives the particles' forces back to the gas")
+    ap.add_argument("--hit-effects", default="none",
+                    help="hit mode: comma list of lift, magnus, torque (Eqs. 2.6b, 2.8, 2.9) or none")
+    ap.add_argument("--hit-order", type=int, choices=(2, 4, 6, 8), default=4,
+                    help="hit mode: interpolation points per axis")
+    ap.add_argument("--hit-kernel", choices=("peskin4", "lagrange4"), default="peskin4",
+                    help="hit mode: the kernel that spreads the particle forces on the gas nodes")
+    ap.add_argument("--hit-workers", type=int, default=1, help="hit mode: FFT threads")
     ap.add_argument("--eps-min", type=float, default=0.2)
     ap.add_argument("--data-path", choices=("daemon", "direct"), default="daemon",
                     help="daemon: every particle through this process; direct: the DEM and CFD "
@@ -454,15 +512,25 @@ def parse_args(argv=None):
         if getattr(a, opt) is None:
             ap.error(f"--{opt.replace('_', '-')} is required (or --scene)")
     if a.cfd_ranks is None:
-        a.cfd_ranks = 0 if a.mode == "analytic" else 1
-    if a.mode == "analytic" and a.cfd_ranks:
-        ap.error("--mode analytic runs without CFD ranks")
-    if a.mode != "analytic" and a.cfd_ranks < 1:
+        a.cfd_ranks = 0 if a.mode in NO_CFD else 1
+    if a.mode in NO_CFD and a.cfd_ranks:
+        ap.error(f"--mode {a.mode} runs without CFD ranks")
+    if a.mode not in NO_CFD and a.cfd_ranks < 1:
         ap.error(f"--mode {a.mode} needs --cfd-ranks >= 1")
     if a.dem_ranks < 1:
         ap.error("--dem-ranks must be >= 1")
-    if a.data_path == "direct" and a.mode == "analytic":
-        ap.error("--data-path direct needs CFD ranks (the analytic gas runs through the daemon)")
+    if a.data_path == "direct" and a.mode in NO_CFD:
+        ap.error(f"--data-path direct needs CFD ranks (the {a.mode} gas runs through the daemon)")
+    if a.mode == "hit":
+        if not a.hit_state:
+            ap.error("--mode hit needs --hit-state CHECKPOINT (a gas state of `hit run`)")
+        try:
+            from .hitgas import parse_effects
+            parse_effects(a.hit_effects)
+        except ValueError as e:
+            ap.error(str(e))
+        if a.hit_workers < 1:
+            ap.error(f"--hit-workers must be >= 1, got {a.hit_workers}")
     if not (a.interval > 0 and a.rho_g > 0 and a.mu_g > 0 and 0 < a.eps_min < 1):
         ap.error("--interval, --rho-g, --mu-g must be > 0 and 0 < --eps-min < 1")
     return a
@@ -471,7 +539,11 @@ def parse_args(argv=None):
 def main(argv=None):
     a = parse_args(argv)
     signal.signal(signal.SIGTERM, lambda *_: (_ for _ in ()).throw(Abort("terminated (SIGTERM)")))
-    c = Coupler(a)
+    try:
+        c = Coupler(a)
+    except Abort as e:
+        log(f"ERROR: {e}")
+        return EXIT_ABORT
     code = 0
     try:
         c.run()

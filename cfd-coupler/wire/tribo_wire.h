@@ -21,6 +21,18 @@ const int ncol = 7;
 enum Column { K = 0, ux = 1, uy = 2, uz = 3, fx = 4, fy = 5, fz = 6 };
 }
 
+// table 'spins': one frame of rows x 3 float64 columns
+namespace spins {
+const int ncol = 3;
+enum Column { wx = 0, wy = 1, wz = 2 };
+}
+
+// table 'torques': one frame of rows x 4 float64 columns
+namespace torques {
+const int ncol = 4;
+enum Column { Kr = 0, Ox = 1, Oy = 2, Oz = 3 };
+}
+
 // table 'deposit': one frame of rows x 2 float64 columns
 namespace deposit {
 const int ncol = 2;

@@ -28,12 +28,15 @@ using tribo::fmt;
 namespace tc = tribocoupler;
 namespace pw = tribowire::particles;
 namespace fw = tribowire::forces;
+namespace sw_ = tribowire::spins;
+namespace tw = tribowire::torques;
 
 namespace {
 // per-atom array: the forces row of the last exchange (K, u, f: wire order), the
-// velocity at that exchange, a valid flag
+// velocity at that exchange, a valid flag, and (spin) the torques row (K_r, O: wire order)
 const int C_K = fw::K, C_U = fw::ux, C_F = fw::fx, C_V = fw::ncol, C_VALID = fw::ncol + 3;
-const int NCOL = fw::ncol + 4;
+const int C_KR = fw::ncol + 4 + tw::Kr, C_O = fw::ncol + 4 + tw::Ox;
+const int NCOL = fw::ncol + 4 + tw::ncol;
 }  // namespace
 
 FixCfdCoupling::FixCfdCoupling(LAMMPS *lmp, int narg, char **arg)
@@ -50,6 +53,7 @@ FixCfdCoupling::FixCfdCoupling(LAMMPS *lmp, int narg, char **arg)
       data_(NULL),
       time_(0.0),
       direct_(false),
+      spin_(false),
       ncfd_(0) {
   if (strcmp(update->unit_style, "si") != 0)
     fail(error, cmd_, fmt("requires 'units si', got units '%s'", update->unit_style));
@@ -136,6 +140,10 @@ void FixCfdCoupling::handshake() {
   nsteps_ = (long)ns;
   dt_ = update->dt;
   connected_ = true;
+  double sp = 0.0;
+  spin_ = tc::json_number(rh, "spin", sp) && sp == 1.0;
+  if (spin_ && !(atom->omega_flag && atom->torque_flag))
+    die("the coupler asks for particle spins (Magnus force or drag torque): needs atoms with omega and torque");
   direct_ = tc::json_string(rh, "datapath") == "direct";
   if (direct_) {
     namespace lw = tribowire::layout;
@@ -235,6 +243,13 @@ void FixCfdCoupling::exchange() {
                   ",\"impulse\":[" + tc::json_num(impulse_[0]) + "," + tc::json_num(impulse_[1]) +
                   "," + tc::json_num(impulse_[2]) + "]}";
   std::vector<tc::Frame> fr(1, tc::Frame{buf.data(), buf.size() * sizeof(double)});
+  std::vector<double> spins;
+  if (spin_) {
+    spins.reserve(sw_::ncol * n);
+    for (size_t k = 0; k < n; ++k)
+      for (int c = 0; c < 3; ++c) spins.push_back(atom->omega[idx[k]][sw_::wx + c]);
+    fr.push_back(tc::Frame{spins.data(), spins.size() * sizeof(double)});
+  }
   std::string err;
   if (!client_->send(h, fr, err)) die(err);
   std::string rh;
@@ -243,8 +258,9 @@ void FixCfdCoupling::exchange() {
     die(fmt("exchange %ld (step " BIGINT_FORMAT "): ", nexchange_, update->ntimestep) + err);
   double ex = -1, nn = -1;
   if (tc::json_string(rh, "type") != tribowire::msg::forces || !tc::json_number(rh, "exchange", ex) ||
-      (long)ex != nexchange_ || !tc::json_number(rh, "n", nn) || (size_t)nn != n || in.size() != 1 ||
-      in[0].size() != n * fw::ncol * sizeof(double))
+      (long)ex != nexchange_ || !tc::json_number(rh, "n", nn) || (size_t)nn != n ||
+      in.size() != (spin_ ? 2u : 1u) || in[0].size() != n * fw::ncol * sizeof(double) ||
+      (spin_ && in[1].size() != n * tw::ncol * sizeof(double)))
     die(fmt("exchange %ld: unexpected answer of the coupler: ", nexchange_) + rh.substr(0, 200));
   const double *f = reinterpret_cast<const double *>(in[0].data());
   for (size_t k = 0; k < n; ++k) {
@@ -252,6 +268,11 @@ void FixCfdCoupling::exchange() {
     for (int c = 0; c < fw::ncol; ++c) row[c] = f[fw::ncol * k + c];
     for (int c = 0; c < 3; ++c) row[C_V + c] = v[idx[k]][c];
     row[C_VALID] = 1.0;
+    if (spin_) {
+      const double *t = reinterpret_cast<const double *>(in[1].data()) + tw::ncol * k;
+      row[C_KR] = t[tw::Kr];
+      for (int c = 0; c < 3; ++c) row[C_O + c] = t[tw::Ox + c];
+    }
   }
   impulse_[0] = impulse_[1] = impulse_[2] = 0.0;
   ++nexchange_;
@@ -282,6 +303,13 @@ void FixCfdCoupling::post_force(int) {
       f[i][c] += fd + row[C_F + c];
       impulse_[c] += fd * dt;
       fl[c] += fd + row[C_F + c];
+    }
+    if (spin_ && row[C_KR] > 0.0) {
+      // drag torque K_r (O - omega), implicit as the drag: K_r_eff = I (1 - exp(-K_r dt/I)) / dt
+      double I = 0.4 * rmass[i] * atom->radius[i] * atom->radius[i];
+      double a = row[C_KR] * dt / I;
+      double kr = a > 1e-8 ? I * (1.0 - std::exp(-a)) / dt : row[C_KR] * (1.0 - 0.5 * a);
+      for (int c = 0; c < 3; ++c) atom->torque[i][c] += kr * (row[C_O + c] - atom->omega[i][c]);
     }
   }
   for (int c = 0; c < 3; ++c) force_last_[c] = fl[c];

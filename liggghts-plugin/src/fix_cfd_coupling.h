@@ -62,6 +62,7 @@ class FixCfdCoupling : public Fix {
   double time_;          // wall time in exchanges, s
   // the direct data path (the coupler's welcome says datapath "direct")
   bool direct_;
+  bool spin_;            // the coupler wants spins and sends torques (--mode hit: magnus, torque)
   tribocpl::Grid grid_;
   tribocpl::DragLaw law_;
   tribocpl::VoidModel vfmodel_;
