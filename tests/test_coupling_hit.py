@@ -123,23 +123,35 @@ run {steps}
 
 
 def test_stokes_relaxation_uniform_gas(tmp_path):
-    """Uniform gas U (the k = 0 mode only, no forcing): v(t) = U (1 - exp(-t/tau)),
-    tau = rho_p d^2 / (18 mu), to 0.5 % (the Di Felice factor at phi ~ 1e-7 is 1)."""
+    """Uniform gas U (the k = 0 mode only, no forcing): dv/dt = (U - v) f / tau, tau = rho_p d^2 /
+    (18 mu), f = (1 - phi)^(1 - zeta(Re)) the Di Felice factor (log10; the lone particle's phi is
+    its volume in an averaging cube of L / floor(L / 5 d)), integrated here with scipy, 0.6 %;
+    plain Stokes (f = 1) is more than 2 % off."""
+    from scipy.integrate import solve_ivp
     L, n, U = 2e-3, 8, 0.1
     gas_state(tmp_path / "gas.h5", n, L, u=lambda h: np.stack([np.full((n,) * 3, U), *np.zeros((2,) + (n,) * 3)]))
     d, rho_p = 20e-6, 500.0
     tau = rho_p * d ** 2 / (18 * MU)
+    h = L / math.floor(L / (5 * d))
+    phi = math.pi / 6 * d ** 3 / h ** 3
+
+    def rhs(t, v):
+        re = max(abs(U - v[0]) * d / NU, 1e-300)
+        zeta = 3.7 - 0.65 * math.exp(-0.5 * (1.5 - math.log10(re)) ** 2)
+        return [(U - v[0]) * (1 - phi) ** (1 - zeta) / tau]
     T = tau / 20
     dt = T / 5
     steps = int(round(3 * tau / dt))
+    ref = solve_ivp(rhs, (0, 3.2 * tau), [0.0], rtol=1e-11, atol=1e-14, dense_output=True)
     out = run_coupled(dem(L, one(d, rho_p, (L / 3, L / 2, L / 2)) + thermo_body(steps, 5), dt),
                       tmp_path, hit_args(tmp_path / "gas.h5", L, n, T))
     assert out.returncode == 0, out.runner + out.coupler[-2000:] + out.stdout[-2000:]
-    rows = out.thermo()
-    worst = max(abs((U - r["vx"]) / U - math.exp(-r["Time"] / tau)) / math.exp(-r["Time"] / tau)
-                for r in rows if r["Time"] > 0.2 * tau)
-    assert worst < 5e-3, worst
+    rows = [r for r in out.thermo() if r["Time"] > 0.2 * tau]
     assert len(rows) > 50
+    worst = max(abs((U - r["vx"]) - (U - ref.sol(r["Time"])[0])) / (U - ref.sol(r["Time"])[0]) for r in rows)
+    assert worst < 6e-3, worst                       # measured 4.9e-3 (K held over the interval)
+    stokes = max(abs((U - r["vx"]) / U - math.exp(-r["Time"] / tau)) / math.exp(-r["Time"] / tau) for r in rows)
+    assert stokes > 2e-2, stokes
 
 
 def shear_gas(tmp_path, n, L, A):

@@ -19,8 +19,14 @@ drag impulse they took since exchange k-1.  The daemon
 
 Each effect is off unless asked; with none of magnus/torque the DEM sends no spins and gets no
 torques (the wire's optional frames), with none of lift/magnus F_exp is zero and not computed.
-phi, the local solids fraction, is the particle volume in the gas grid's cell of the particle
-(cells of the node spacing centred on the nodes) over the cell volume.
+phi, the local solids fraction, is the particle volume in the averaging cell of the particle
+over the cell volume; the averaging cells divide the box into m^3 cubes of side at least 5
+particle diameters (a node cell of the gas grid is often no bigger than a particle), and
+1 - phi is bounded below by --eps-min.
+
+The gas gets, per particle, the mean drag of the interval for a constant gas velocity,
+K (u - v) (1 - exp(-a))/a with a = K T / m (the DEM's implicit drag relaxes a particle with
+a >> 1 within the interval; K (u - v) would overstate its push by a), then corrected as above.
 """
 import numpy as np
 
@@ -87,6 +93,7 @@ class HitGas:
         self.effects = parse_effects(a.hit_effects)
         self.spin = bool(self.effects & {"magnus", "torque"})
         self.two_way = a.hit_coupling == "two-way"
+        self.eps_min = a.eps_min
         self.order = a.hit_order
         self.kernel = a.hit_kernel
         self.drag = a.drag
@@ -96,12 +103,14 @@ class HitGas:
         self._fe_sum_prev = np.zeros(3)
 
     def local_phi(self, x, d):
-        g = self.h.grid
-        dx = g.dx
-        ijk = np.floor((x - self.lo) / dx + 0.5).astype(np.int64) % self.n
-        flat = (ijk[:, 0] * self.n + ijk[:, 1]) * self.n + ijk[:, 2]
-        vol = np.bincount(flat, weights=np.pi / 6.0 * d ** 3, minlength=self.n ** 3)
-        return vol[flat] / dx ** 3
+        if not len(d):
+            return np.zeros(0)
+        m = max(1, int(self.L // (5.0 * d.max())))
+        h = self.L / m
+        ijk = np.floor((x - self.lo) / h).astype(np.int64) % m
+        flat = (ijk[:, 0] * m + ijk[:, 1]) * m + ijk[:, 2]
+        vol = np.bincount(flat, weights=np.pi / 6.0 * d ** 3, minlength=m ** 3)
+        return np.minimum(vol[flat] / h ** 3, 1.0 - self.eps_min)
 
     def compute(self, k, x, v, d, rhop, omega, impulse):
         """Advances the gas to exchange k and returns (K, u, fexp, rot, checks)."""
@@ -120,7 +129,12 @@ class HitGas:
         K, fexp, rot = fluid_forces(u, w, v, omega, d, self.rho, self.mu, self.effects, self.drag,
                                     self.local_phi(x, d))
         fd = K[:, None] * (u - v)
-        self.prev = (x.copy(), fd, fexp)
+        # the gas side: the interval's mean drag for a constant u (implicit relaxation)
+        mass = rhop * np.pi / 6.0 * d ** 3
+        ak = K * T / mass
+        with np.errstate(invalid="ignore", divide="ignore"):
+            share = np.where(ak > 1e-8, -np.expm1(-ak) / np.where(ak > 1e-8, ak, 1.0), 1.0 - 0.5 * ak)
+        self.prev = (x.copy(), fd * share[:, None], fexp)
         n = len(d)
         vp = np.pi / 6.0 * d ** 3
         scale = np.abs(fd).sum() + np.abs(fexp).sum() + 1e-300
