@@ -14,6 +14,9 @@ section 3: Eqs. 3.1-3.12), as a library.  Every function takes plain arrays (SI 
     agglomerates(n, bonds)                         cluster label of every particle (each in one)
     gyration_radii(x, labels, bonds, box)          R_g per agglomerate, Eq. 3.11
     fractal_fit(A, Rg, r_p)                        (D_f, k_f) with errors, Eq. 3.12
+    read_local_dump(path)                          frames of a LIGGGHTS local dump
+    contact_events(frames, box, stick_steps, dt)   collisions (v_c, stuck) and final bonds
+    crossing_collisions(frames, box, R)            ghost collisions: pairs coming within R
 
 The paper prints "log" in Eq. 3.9 without a base; `base` (default 10) says which.
 """
@@ -215,3 +218,90 @@ def fractal_fit(A, Rg, r_p, min_size=2):
     D, lnk = coef
     k = math.exp(lnk)
     return float(D), k, float(math.sqrt(cov[0, 0])), float(k * math.sqrt(cov[1, 1]))
+
+
+# ------------------------------------------------------------------ events from DEM frames
+def read_local_dump(path):
+    """The frames of a LIGGGHTS local dump (`dump local`, e.g. of compute pair/gran/local):
+    a list of (step, rows (m, k) float array)."""
+    frames = []
+    with open(path) as f:
+        lines = f.read().split("\n")
+    i, n = 0, len(lines)
+    while i < n:
+        if lines[i].startswith("ITEM: TIMESTEP"):
+            step = int(lines[i + 1])
+            m = int(lines[i + 3])
+            j = i + 4
+            while not lines[j].startswith("ITEM: ENTRIES"):
+                j += 1
+            rows = lines[j + 1:j + 1 + m]
+            if len(rows) < m:          # cut short (a run still writing or killed)
+                break
+            arr = np.array([r.split() for r in rows], float).reshape(m, -1) if m else np.zeros((0, 14))
+            frames.append((step, arr))
+            i = j + 1 + m
+        else:
+            i += 1
+    return frames
+
+
+def contact_events(frames, box, stick_steps, dt):
+    """Collisions from contact frames (rows: x1 (3), x2 (3), v1 (3), v2 (3), id1, id2 as written
+    by compute pair/gran/local pos vel id): a collision is a pair in contact in a frame and not in
+    the frame before.  Per collision: ids (lower first), time (s) of the first frame, v_c = the
+    normal relative speed |(v1 - v2).n| there (m/s), and whether it stuck: still in contact
+    `stick_steps` steps after it began (1), parted before (0), or undecided because the frames end
+    first (-1).  Also the bonds (pairs in contact) of the last frame."""
+    box = np.broadcast_to(np.asarray(box, float), (3,))
+    prev = set()
+    open_ = {}                 # pair -> index of its event
+    ev_pair, ev_t, ev_vc, ev_step = [], [], [], []
+    state = []
+    last_step = frames[-1][0] if frames else 0
+    for step, rows in frames:
+        now = set()
+        for r in rows:
+            a, b = int(r[12]), int(r[13])
+            p = (min(a, b), max(a, b))
+            now.add(p)
+            if p not in prev:
+                d = r[3:6] - r[0:3]
+                d -= box * np.rint(d / box)
+                nrm = d / np.linalg.norm(d)
+                vc = abs(float(np.dot(r[6:9] - r[9:12], nrm)))
+                open_[p] = len(ev_pair)
+                ev_pair.append(p)
+                ev_t.append(step * dt)
+                ev_vc.append(vc)
+                ev_step.append(step)
+                state.append(-1)
+        for p in prev - now:           # parted
+            k = open_.pop(p)
+            if state[k] == -1:
+                state[k] = 1 if step - ev_step[k] >= stick_steps else 0
+        for p, k in open_.items():
+            if state[k] == -1 and step - ev_step[k] >= stick_steps:
+                state[k] = 1
+        prev = now
+    bonds = np.array(sorted(prev), int).reshape(-1, 2)
+    return dict(pairs=np.array(ev_pair, int).reshape(-1, 2), time=np.array(ev_t), vc=np.array(ev_vc),
+                stuck=np.array(state, int), bonds=bonds, last_step=last_step)
+
+
+def crossing_collisions(frames, box, R):
+    """Ghost collisions (section 3.1; Saffman & Turner 1956): the number of pairs of points that
+    come closer than R between consecutive position frames (a list of (N, 3) arrays in the same
+    particle order), minimum image in a periodic box.  Returns the count per frame gap."""
+    from scipy.spatial import cKDTree
+    box = np.broadcast_to(np.asarray(box, float), (3,))
+    out = []
+    before = None
+    for x in frames:
+        x = np.mod(np.asarray(x, float), box)
+        tree = cKDTree(x, boxsize=box)
+        now = set(map(tuple, tree.query_pairs(R, output_type="ndarray")))
+        if before is not None:
+            out.append(len(now - before))
+        before = now
+    return np.array(out, int)
