@@ -8,7 +8,7 @@ TRIBO   := $(BUILD)/bin/liggghts-tribo
 export TRIBO_LIGGGHTS := $(TRIBO)
 export PYTHONPATH := $(CURDIR)/postproc$(if $(PYTHONPATH),:$(PYTHONPATH))
 
-.PHONY: all setup build run run-box test bench bench-setup clean
+.PHONY: all setup build run run-box run-turbulence test bench bench-setup clean
 
 all: build
 
@@ -20,6 +20,10 @@ run: setup
 
 run-box: setup
 	@inputs/box-flow/run.sh $(CURDIR)/out/box-flow
+
+# the turbulence scene's reduced default (docs/turbulence-scene.md), outputs in out/turbulence-reduced
+run-turbulence: setup
+	@$(PY) inputs/turbulence/run.py --profile reduced --out $(CURDIR)/out/turbulence-reduced
 
 test: setup
 	@$(PY) -m pytest -q tests $(PYTEST_ARGS)

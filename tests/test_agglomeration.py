@@ -89,3 +89,45 @@ def test_fractal_fit_recovers_a_known_law():
     assert sD < 0.02
     with pytest.raises(ValueError):
         ag.fractal_fit([2, 2], [1.0, 1.0], 1.0)
+
+
+def test_crossing_collisions_counts_inward_crossings():
+    """Two points approaching head-on along x in a periodic box of 1 (through the boundary):
+    one crossing of R when they come within R, none while they stay inside, one more after they
+    leave and come back; a third point far away adds none."""
+    R = 0.1
+    frames = []
+    for gap in (0.3, 0.2, 0.09, 0.05, 0.2, 0.08):
+        frames.append(np.array([[0.99, 0.5, 0.5], [(0.99 + gap) % 1.0, 0.5, 0.5], [0.5, 0.1, 0.1]]))
+    c = ag.crossing_collisions(frames, 1.0, R)
+    assert c.tolist() == [0, 1, 0, 0, 1]
+
+
+def test_contact_events_velocity_and_sticking():
+    """Pair (1, 2) touches at step 10 with v1 - v2 = (0.3, 0.4, 0) along n = x: v_c = 0.3; it stays
+    30 steps (stuck for stick_steps 20); pair (3, 4) touches at step 20 and parts at step 30
+    (rebound); pair (5, 6) touches in the last frame (undecided) and is a bond there."""
+    def row(a, b, x1, x2, v1, v2):
+        return np.array([*x1, *x2, *v1, *v2, a, b], float)
+    A = row(1, 2, (0.99, 0.5, 0.5), (0.01, 0.5, 0.5), (0.3, 0.4, 0), (0, 0, 0))   # across the boundary
+    B = row(4, 3, (0.2, 0.2, 0.2), (0.2, 0.22, 0.2), (0, 0, 0), (0, -0.5, 0))
+    C = row(5, 6, (0.7, 0.7, 0.7), (0.7, 0.7, 0.72), (0, 0, 0.1), (0, 0, 0))
+    frames = [(0, np.zeros((0, 14))), (10, np.stack([A])), (20, np.stack([A, B])), (30, np.stack([A])),
+              (40, np.stack([A, C]))]
+    ev = ag.contact_events(frames, 1.0, 20, 1e-6)
+    assert ev["pairs"].tolist() == [[1, 2], [3, 4], [5, 6]]
+    assert np.allclose(ev["vc"], [0.3, 0.5, 0.1])
+    assert np.allclose(ev["time"], [10e-6, 20e-6, 40e-6])
+    assert ev["stuck"].tolist() == [1, 0, -1]
+    assert ev["bonds"].tolist() == [[1, 2], [5, 6]]
+
+
+def test_read_local_dump(tmp_path):
+    p = tmp_path / "c.txt"
+    p.write_text("ITEM: TIMESTEP\n0\nITEM: NUMBER OF ENTRIES\n0\nITEM: BOX BOUNDS pp pp pp\n0 1\n0 1\n0 1\n"
+                 "ITEM: ENTRIES a b\nITEM: TIMESTEP\n5\nITEM: NUMBER OF ENTRIES\n2\nITEM: BOX BOUNDS pp pp pp\n"
+                 "0 1\n0 1\n0 1\nITEM: ENTRIES a b\n1 2\n3 4\nITEM: TIMESTEP\n10\nITEM: NUMBER OF ENTRIES\n3\n"
+                 "ITEM: BOX BOUNDS pp pp pp\n0 1\n0 1\n0 1\nITEM: ENTRIES a b\n1 2\n")
+    fr = ag.read_local_dump(p)
+    assert [s for s, _ in fr] == [0, 5]          # the frame cut short is dropped
+    assert fr[1][1].tolist() == [[1, 2], [3, 4]]
