@@ -343,6 +343,17 @@ def analyse(out, info, log):
         lab = ag.agglomerates(p["n"], bonds)
         labels_all[t] = lab
         sizes = np.bincount(lab)
+        fractal = {}
+        last = snaps[-1]
+        if sizes.max() >= 4 and last.step == ev["last_step"]:
+            k = last["type"].astype(int) == t
+            xl = np.column_stack([last["x"][k], last["y"][k], last["z"][k]])
+            A, Rg = ag.gyration_radii(xl, lab, np.array(bonds, int).reshape(-1, 2), L)
+            try:
+                D, kf, sD, sk = ag.fractal_fit(A, Rg, p["r"])
+                fractal = dict(D_f=D, k_f=kf, sigma_D_f=sD, sigma_k_f=sk, n_agglomerates=int((A >= 2).sum()))
+            except ValueError as e:
+                fractal = dict(error=str(e))
         entry = dict(name=p["name"], St=p["St"], kappa=p["kappa"], Ad=p["Ad"], n=p["n"], collisions=ncol,
                      kernel=kern, gamma0=g0, kernel_ratio=kern / g0, g_contact=gR,
                      gamma_pref_ratio=gR, gamma_sling_ratio=kern / g0 - gR,
@@ -351,14 +362,15 @@ def analyse(out, info, log):
                      vc_median=float(np.median(vc)) if ncol else float("nan"),
                      slow_fraction=float(np.mean(vc < info["u_eta"] * 0.1)) if ncol else float("nan"),
                      agglomerates=int(lab.max() + 1), singlets=int((sizes == 1).sum()),
-                     largest=int(sizes.max()), particles_in_agglomerates=int(sizes.sum()))
+                     largest=int(sizes.max()), particles_in_agglomerates=int(sizes.sum()), fractal=fractal)
         if grp is not None:
             entry["grouped"] = dict(v_ci=grp["v_ci"].tolist(), N_c=grp["N_c"].tolist(), N_s=grp["N_s"].tolist(),
                                     theta=grp["theta"].tolist(), edges=grp["edges"].tolist())
         res["pops"].append(entry)
         log(f"  {p['name']:<24} collisions {ncol:5d}  Gamma/Gamma0 {kern / g0:6.3f}  g(d) {gR:6.3f}  "
             f"stuck {entry['stuck']:4d} rebound {entry['rebound']:4d}  median v_c/u_eta "
-            f"{entry['vc_median'] / info['u_eta']:.3f}  agglomerates {entry['agglomerates']} (largest {entry['largest']})")
+            f"{entry['vc_median'] / info['u_eta']:.3f}  agglomerates {entry['agglomerates']} (largest {entry['largest']})"
+            + (f"  D_f {fractal['D_f']:.2f} +- {fractal['sigma_D_f']:.2f}, k_f {fractal['k_f']:.2f}" if "D_f" in fractal else ""))
     # sticking against Ad_n: all adhesive populations' decided collisions, grouped by Ad_n
     ad_all, st_all = [], []
     for t, p in enumerate(pops, start=1):
@@ -391,6 +403,7 @@ def analyse(out, info, log):
     # the agglomerate bookkeeping check: every particle counted once
     res["agglomerate_check"] = {str(t): int(np.bincount(lab).sum()) for t, lab in labels_all.items()}
     write_h5(out, res, ev, ev_type)
+    write_csv(out, res)
     figures(out, res)
     (out / "results.json").write_text(json.dumps(res, indent=1, default=float))
     return res
@@ -412,6 +425,22 @@ def write_h5(out, res, ev, ev_type):
                 s.attrs[k] = e[k]
             s.attrs["units"] = "kernel, gamma0: m^3/s; others 1"
         f.attrs["info"] = json.dumps(res["info"], default=float)
+
+
+def write_csv(out, res):
+    ue = res["info"]["u_eta"]
+    cols = ["name", "St", "kappa", "Ad", "n", "collisions", "kernel_ratio", "g_contact", "gamma_sling_ratio",
+            "slow_fraction", "vc_median", "stuck", "rebound", "undecided", "agglomerates", "largest"]
+    lines = [",".join(cols[:10] + ["vc_median_over_u_eta"] + cols[11:])]
+    for e in res["pops"]:
+        row = [e[c] for c in cols]
+        row[10] = e["vc_median"] / ue
+        lines.append(",".join(f"{v:.6g}" if isinstance(v, float) else str(v) for v in row))
+    (out / "turbulence-populations.csv").write_text("\n".join(lines) + "\n")
+    s = res["sticking"]
+    if "Ad_n" in s:
+        rows = ["Ad_n,theta,N"] + [f"{a:.6g},{t:.6g},{n}" for a, t, n in zip(s["Ad_n"], s["theta"], s["N"])]
+        (out / "turbulence-sticking.csv").write_text("\n".join(rows) + "\n")
 
 
 def figures(out, res):
