@@ -123,6 +123,14 @@ def k_difelice(eps, d, w, rho=RHO_G, mu=MU):
     return eps * 3 * math.pi * mu * d * eps ** (1 - zeta)
 
 
+def k_bvk_poly(eps, d, w, dmean, rho=RHO_G, mu=MU):
+    """Beetstra et al. (2007), polydisperse: the monodisperse F at Re of the Sauter mean diameter
+    <d>, times eps y + phi y^2 + 0.064 eps y^3 (y = d / <d>); with one size it is k_bvk."""
+    phi, y = 1 - eps, d / dmean
+    poly = eps * y + phi * y * y + 0.064 * eps * y ** 3
+    return k_bvk(eps, dmean, w, rho, mu) * (d / dmean) * poly
+
+
 LAWS = {"gidaspow": k_gidaspow, "syamlal": k_syamlal, "bvk": k_bvk, "difelice": k_difelice}
 
 

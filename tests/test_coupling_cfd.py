@@ -50,7 +50,7 @@ def box(nyz=1):
 
 
 def fixed_bed(tmp_path, model="A", dem_np=1, cfd_np=1, mode="two-way", us=0.5, end=0.02,
-              nyz=1, vf="centre", drag="gidaspow", data_path="daemon", atoms=None):
+              nyz=1, vf="centre", drag="gidaspow", data_path="daemon", atoms=None, extra=()):
     eps = 1 - 8 * math.pi * D ** 3 / 6 / H ** 3
     case = foam_case(tmp_path / "case", (0, 0, 0), (LX, nyz * H, nyz * H), (NX, nyz, nyz),
                      us / eps, model=model, end=end, dt=1e-4,
@@ -65,7 +65,7 @@ run {int(round(end / 1e-5))}
                       ["--mode", mode, "--interval", 1e-3, "--drag", drag, "--model", model,
                        "--voidfraction", vf,
                        "--grid", 0, 0, 0, LX, nyz * H, nyz * H, NX, nyz, nyz,
-                       "--rho-g", RHO_G, "--mu-g", MU, "--timeout", 20, "--data-path", data_path],
+                       "--rho-g", RHO_G, "--mu-g", MU, "--timeout", 20, "--data-path", data_path, *extra],
                       dem_np=dem_np, cfd_case=case, cfd_np=cfd_np)
     return out, case, eps
 

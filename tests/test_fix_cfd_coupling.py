@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 import zmq
 
-from coupling_util import (COUPLER, LAWS, MU, PY, RHO_G, bisect, dem_script, run_coupled)
+from coupling_util import (COUPLER, LAWS, MU, PY, RHO_G, bisect, dem_script, k_bvk, k_bvk_poly, run_coupled)
 from harness import DRIVER, rel, run
 
 G = 9.81
@@ -140,6 +140,55 @@ run 0
     chk = out.checks()
     assert rel(chk["v_solid_cells"][0], n ** 3 * vp) < 1e-12
     assert chk["n_lost"][0] == 0 and chk["v_dropped"][0] == 0
+
+
+@pytest.mark.parametrize("model", ["A", "B"])
+def test_drag_bvk_poly_bidisperse_bed(tmp_path, model):
+    """bvk-poly on a fixed bed of two sizes in one cell (d = 0.6 and 1 mm alternating, eps = 0.76):
+    every particle's K = the closed form of Beetstra et al. (2007) with the polydisperse factor
+    (y = d/<d>_32, Re on <d>_32), to 1e-9; the small and large particles' K differ from the
+    monodisperse law's (so the test sees the factor), and a missing --dmean is refused."""
+    ds, dl, rho, n, s = 0.6e-3, 1e-3, 2500.0, 4, 1.1e-3
+    L = n * s / 2
+    lines, diam = [], []
+    off = -(n - 1) * s / 2
+    for i in range(n):
+        for j in range(n):
+            for m in range(n):
+                lines.append(f"create_atoms 1 single {off + i * s} {off + j * s} {off + m * s}")
+                diam.append(ds if (i + j + m) % 2 else dl)
+    lines += [f"set atom {k + 1} diameter {dk} density {rho}" for k, dk in enumerate(diam)]
+    diam = np.array(diam)
+    dmean = (diam ** 3).sum() / (diam ** 2).sum()
+    eps = 1 - (math.pi / 6 * diam ** 3).sum() / (2 * L) ** 3
+    u, gpx = 0.4, -300.0
+    body = "\n".join(lines) + """
+FIXCPL
+thermo_style custom step f_cpl[2]
+thermo_modify format float %.15g
+dump d all custom 1 forces.dump id radius fx f_cpl[1]
+dump_modify d format "%d %.17g %.17g %.17g"
+run 0
+"""
+    args = ["--mode", "analytic", "--interval", 1e-5, "--drag", "bvk-poly", "--model", model,
+            "--gas-u", u, 0, 0, "--gas-gradp", gpx, 0, 0,
+            "--grid", -L, -L, -L, L, L, L, 1, 1, 1, "--rho-g", RHO_G, "--mu-g", MU]
+    script = dem_script(body, L=L, dt=1e-5, neighbor="neighbor 1e-4 bin", fix="fix cpl all cfd/coupling force explicit")
+    out = run_coupled(script, tmp_path / "run", args + ["--dmean", dmean])
+    assert out.returncode == 0, out.runner + out.coupler[-2000:] + out.stdout[-2000:]
+    dump = out.dump("forces.dump")
+    assert len(dump["id"]) == n ** 3
+    for r, K, fx in zip(dump["radius"], dump["f_cpl[1]"], dump["fx"]):
+        d = 2 * r
+        KA = k_bvk_poly(eps, d, u, dmean)
+        k_expect = KA if model == "A" else KA / eps
+        f_expect = k_expect * u - (math.pi / 6 * d ** 3 * gpx if model == "A" else 0.0)
+        assert rel(K, k_expect) < 1e-9, (d, K, k_expect)
+        assert rel(fx, f_expect) < 1e-9, (d, fx, f_expect)
+        mono = k_bvk(eps, d, u) / (1 if model == "A" else eps)
+        assert rel(K, mono) > 0.05, (d, K, mono)
+    bad = run_coupled(script, tmp_path / "bad", args, timeout=60)
+    assert bad.returncode != 0 and "--dmean" in bad.runner + bad.coupler, bad.runner[-1500:]
 
 
 def test_voidfraction_divided_conserves_volume(tmp_path):

@@ -140,7 +140,7 @@ class Coupler:
         for p in self.peers.values():
             if p.role == "dem":
                 self.send(p, dict(common, nsteps=self.nsteps["dem"], drag=a.drag, voidfraction=a.voidfraction,
-                                  rho=a.rho_g, mu=a.mu_g, ncfd=len(cfd),
+                                  rho=a.rho_g, mu=a.mu_g, dmean=a.dmean, ncfd=len(cfd),
                                   peers=" ".join(q.peer for q in cfd)), layout)
             else:
                 self.send(p, dict(common, nsteps=self.nsteps["cfd"], ndem=a.dem_ranks))
@@ -416,6 +416,8 @@ def parse_args(argv=None):
     ap.add_argument("--grid", type=float, nargs=9, default=None,
                     metavar=("X0", "Y0", "Z0", "X1", "Y1", "Z1", "NX", "NY", "NZ"))
     ap.add_argument("--drag", default="gidaspow", choices=draglaws.LAWS)
+    ap.add_argument("--dmean", type=float, default=0.0,
+                    help="drag bvk-poly: the Sauter mean diameter of the mixture, m")
     ap.add_argument("--model", default="A", choices=("A", "B"))
     ap.add_argument("--voidfraction", default="centre", choices=VOIDFRACTION_MODELS)
     ap.add_argument("--rho-g", type=float, default=None)
@@ -461,6 +463,8 @@ def parse_args(argv=None):
         ap.error(f"--mode {a.mode} needs --cfd-ranks >= 1")
     if a.dem_ranks < 1:
         ap.error("--dem-ranks must be >= 1")
+    if a.drag == "bvk-poly" and not a.dmean > 0:
+        ap.error(f"--drag bvk-poly needs --dmean > 0 (the Sauter mean diameter, m), got {a.dmean}")
     if a.data_path == "direct" and a.mode == "analytic":
         ap.error("--data-path direct needs CFD ranks (the analytic gas runs through the daemon)")
     if not (a.interval > 0 and a.rho_g > 0 and a.mu_g > 0 and 0 < a.eps_min < 1):

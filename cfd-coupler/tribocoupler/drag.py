@@ -32,10 +32,16 @@ scalars).
             zeta = 3.7 - 0.65 exp(-(1.5 - log10 Re)^2 / 2),
             Re = eps rho |u-v| d / mu; K_A = eps * 3 pi mu d eps^(1-zeta).
             (Di Felice 1994 uses log10; the paper prints ln.)
+  bvk-poly  Beetstra, van der Hoef & Kuipers (2007) for polydisperse
+            suspensions: K_A = 3 pi mu d eps^2 F(phi, Re_m) P(y),
+            P(y) = eps y + phi y^2 + 0.064 eps y^3, y = d / <d>,
+            Re_m = eps rho |u-v| <d> / mu, <d> the Sauter mean diameter of
+            the mixture (option dmean, m; one value for the whole run, as
+            fix drag/bvk).  With one size (y = 1) P = 1 and it is bvk.
 """
 import numpy as np
 
-LAWS = ("gidaspow", "syamlal", "bvk", "difelice")
+LAWS = ("gidaspow", "syamlal", "bvk", "difelice", "bvk-poly")
 
 
 def _vp(d):
@@ -86,6 +92,19 @@ def bvk(eps, d, rho, mu, w):
     return 3 * np.pi * mu * d * eps ** 2 * bvk_F(1 - eps, re)
 
 
+def bvk_poly_factor(phi, y):
+    """The polydisperse factor of Beetstra et al. (2007), y = d_i / <d>_32."""
+    return (1 - phi) * y + phi * y ** 2 + 0.064 * (1 - phi) * y ** 3
+
+
+def bvk_poly(eps, d, rho, mu, w, dmean):
+    eps, d, w = np.broadcast_arrays(np.asarray(eps, float), np.asarray(d, float),
+                                    np.asarray(w, float))
+    re = eps * rho * w * dmean / mu
+    phi = 1 - eps
+    return 3 * np.pi * mu * d * eps ** 2 * bvk_F(phi, re) * bvk_poly_factor(phi, d / dmean)
+
+
 def difelice_zeta(re):
     re = np.maximum(re, 1e-300)
     return 3.7 - 0.65 * np.exp(-0.5 * (1.5 - np.log10(re)) ** 2)
@@ -98,7 +117,12 @@ def difelice(eps, d, rho, mu, w):
     return 3 * np.pi * mu * d * eps ** (2.0 - difelice_zeta(re))
 
 
-def law(name):
+def law(name, dmean=0.0):
+    """The law's K_A(eps, d, rho, mu, w); bvk-poly needs the Sauter mean diameter dmean > 0."""
+    if name == "bvk-poly":
+        if not dmean > 0:
+            raise ValueError(f"drag law 'bvk-poly' needs the Sauter mean diameter dmean > 0 (m), got {dmean}")
+        return lambda eps, d, rho, mu, w: bvk_poly(eps, d, rho, mu, w, dmean)
     try:
         return {"gidaspow": gidaspow, "syamlal": syamlal, "bvk": bvk,
                 "difelice": difelice}[name]

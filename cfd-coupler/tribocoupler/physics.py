@@ -11,7 +11,7 @@ class Physics:
     def __init__(self, a):
         self.grid = Grid(a.grid[0:3], a.grid[3:6], [int(x) for x in a.grid[6:9]])
         self.vfmodel = a.voidfraction
-        self.drag = draglaws.law(a.drag)
+        self.drag = draglaws.law(a.drag, a.dmean)
         self.model = a.model
         self.mode = a.mode
         self.rho = a.rho_g

@@ -103,6 +103,7 @@ SCHEMA = {
     "coupling": {
         "interval": k("float", REQUIRED, "coupling interval, s (a whole number of DEM and CFD steps)", POS),
         "drag": k("choice", "gidaspow", "drag law", choices=tuple(draglaws.LAWS)),
+        "dmean": k("float", 0.0, "drag bvk-poly: the Sauter mean diameter of the mixture, m", NONNEG),
         "model": k("choice", "A", "volume-averaged equations: A or B", choices=("A", "B")),
         "voidfraction": k("choice", "centre", "particle volume to cells", choices=tuple(VOIDFRACTION_MODELS)),
         "eps_min": k("float", 0.2, "smallest void fraction of a cell", (lambda v: 0 < v < 1, "a number in (0, 1)")),
@@ -397,6 +398,8 @@ def _check_relations(s, raw):
         raise SceneError(f"effects.electrostatics = '{eff['electrostatics']}' needs electrostatics.cutoff > 0")
     if s["electrostatics"]["cutoff_distance"] == "axial" and s["flow"]["axis"] == "none":
         raise SceneError("electrostatics.cutoff_distance = 'axial' needs flow.axis (x, y or z)")
+    if c["drag"] == "bvk-poly" and c["dmean"] <= 0:
+        raise SceneError("coupling.drag = 'bvk-poly' needs coupling.dmean > 0 (the Sauter mean diameter, m)")
     p = s["particles"]
     if p["diameter"] is not None and p["contact"] == "hooke" and p["stiffness"] <= 0:
         raise SceneError("particles.contact = 'hooke' needs particles.stiffness > 0")
@@ -446,7 +449,7 @@ def daemon_args(s):
     return dict(mode=s["effects"]["coupling"], dem_ranks=s["dem"]["ranks"],
                 cfd_ranks=0 if analytic else s["cfd"]["ranks"], interval=c["interval"],
                 intervals=int(round(s["run"]["end_time"] / c["interval"])),
-                grid=[*lo, *hi, *n], drag=c["drag"], model=c["model"], voidfraction=c["voidfraction"],
+                grid=[*lo, *hi, *n], drag=c["drag"], dmean=c["dmean"], model=c["model"], voidfraction=c["voidfraction"],
                 rho_g=g["density"], mu_g=g["viscosity"], gravity=s["gravity"]["vector"],
                 gas_u=g["velocity"], gas_gradp=g["pressure_gradient"], eps_min=c["eps_min"],
                 strict_locate=c["strict_locate"], timeout=c["timeout"], progress=c["progress"],

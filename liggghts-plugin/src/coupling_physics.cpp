@@ -60,7 +60,18 @@ void deposit(const Grid &g, const double x[3], double r, VoidModel model, Stenci
   for (int b = 0; b < 8; ++b) s.w[b] = s.located ? s.w[b] / wsum : 0.0;
 }
 
-double drag_ka(DragLaw law, double eps, double d, double rho, double mu, double w) {
+namespace {
+// Beetstra et al. (2007): the fluid force over 3 pi mu d U (U = eps |u - v|)
+double bvk_F(double phi, double re) {
+  re = std::max(re, 1e-30);
+  return 10.0 * phi / ((1 - phi) * (1 - phi)) + (1 - phi) * (1 - phi) * (1 + 1.5 * std::sqrt(phi)) +
+         0.413 * re / (24.0 * (1 - phi) * (1 - phi)) *
+             (1.0 / (1 - phi) + 3 * phi * (1 - phi) + 8.4 * std::pow(re, -0.343)) /
+             (1 + std::pow(10.0, 3 * phi) * std::pow(re, -(1 + 4 * phi) / 2));
+}
+}  // namespace
+
+double drag_ka(DragLaw law, double eps, double d, double rho, double mu, double w, double dmean) {
   const double pi = 3.14159265358979323846;
   double vp = pi / 6.0 * d * d * d;
   switch (law) {
@@ -78,14 +89,13 @@ double drag_ka(DragLaw law, double eps, double d, double rho, double mu, double 
       double s = 0.63 * std::sqrt(w) + 4.8 * std::sqrt(vr * mu / (rho * d));
       return vp * 0.75 * eps * rho * (s * s) / (vr * vr * d);
     }
-    case BVK: {
-      double phi = 1.0 - eps;
-      double re = std::max(eps * rho * w * d / mu, 1e-30);
-      double F = 10.0 * phi / ((1 - phi) * (1 - phi)) + (1 - phi) * (1 - phi) * (1 + 1.5 * std::sqrt(phi)) +
-                 0.413 * re / (24.0 * (1 - phi) * (1 - phi)) *
-                     (1.0 / (1 - phi) + 3 * phi * (1 - phi) + 8.4 * std::pow(re, -0.343)) /
-                     (1 + std::pow(10.0, 3 * phi) * std::pow(re, -(1 + 4 * phi) / 2));
-      return 3 * pi * mu * d * eps * eps * F;
+    case BVK:
+      return 3 * pi * mu * d * eps * eps * bvk_F(1.0 - eps, eps * rho * w * d / mu);
+    case BVK_POLY: {
+      // the polydisperse factor, y = d / <d>_32, Re on <d>_32
+      double phi = 1.0 - eps, y = d / dmean;
+      double P = (1 - phi) * y + phi * y * y + 0.064 * (1 - phi) * y * y * y;
+      return 3 * pi * mu * d * eps * eps * bvk_F(phi, eps * rho * w * dmean / mu) * P;
     }
     case DIFELICE: {
       double re = std::max(eps * rho * w * d / mu, 1e-300);
@@ -98,8 +108,8 @@ double drag_ka(DragLaw law, double eps, double d, double rho, double mu, double 
 }
 
 bool drag_law(const std::string &name, DragLaw &law) {
-  const char *names[] = {"gidaspow", "syamlal", "bvk", "difelice"};
-  for (int k = 0; k < 4; ++k)
+  const char *names[] = {"gidaspow", "syamlal", "bvk", "difelice", "bvk-poly"};
+  for (int k = 0; k < 5; ++k)
     if (name == names[k]) {
       law = (DragLaw)k;
       return true;

@@ -20,7 +20,7 @@ struct Grid {
 };
 
 enum VoidModel { CENTRE = 0, DIVIDED = 1 };
-enum DragLaw { GIDASPOW = 0, SYAMLAL = 1, BVK = 2, DIFELICE = 3 };
+enum DragLaw { GIDASPOW = 0, SYAMLAL = 1, BVK = 2, DIFELICE = 3, BVK_POLY = 4 };
 
 /* The cells of one particle and their weights (normalised over the cells inside the grid). */
 struct Stencil {
@@ -32,8 +32,9 @@ struct Stencil {
 
 void deposit(const Grid &g, const double x[3], double r, VoidModel model, Stencil &s);
 
-/* K_A [kg/s] of one particle (model A convention, tribocoupler/drag.py). */
-double drag_ka(DragLaw law, double eps, double d, double rho, double mu, double w);
+/* K_A [kg/s] of one particle (model A convention, tribocoupler/drag.py); dmean is the Sauter
+ * mean diameter of the mixture (m), used by BVK_POLY only. */
+double drag_ka(DragLaw law, double eps, double d, double rho, double mu, double w, double dmean = 0.0);
 
 /* Name -> enum; false if unknown. */
 bool drag_law(const std::string &name, DragLaw &law);

@@ -145,6 +145,7 @@ void FixCfdCoupling::handshake() {
     if (!tribocpl::drag_law(tc::json_string(rh, "drag"), law_) ||
         !tribocpl::void_model(tc::json_string(rh, "voidfraction"), vfmodel_) ||
         !tc::json_number(rh, "rho", rho_g_) || !tc::json_number(rh, "mu", mu_g_) ||
+        !tc::json_number(rh, "dmean", dmean_) || (law_ == tribocpl::BVK_POLY && !(dmean_ > 0)) ||
         !tc::json_number(rh, "eps_min", eps_min_) || !tc::json_number(rh, "vcell", vcell_) ||
         !tc::json_number(rh, "ncfd", ncfd) || fr.size() != (size_t)lw::nframes ||
         fr[lw::grid].size() != 9 * sizeof(double) || fr[lw::gravity].size() != 3 * sizeof(double))
@@ -442,7 +443,7 @@ void FixCfdCoupling::exchange_direct() {
       w += du[a] * du[a];
     }
     w = std::sqrt(w);
-    double ka = st[p].located ? tribocpl::drag_ka(law_, epsp, d, rho_g_, mu_g_, w) : 0.0;
+    double ka = st[p].located ? tribocpl::drag_ka(law_, epsp, d, rho_g_, mu_g_, w, dmean_) : 0.0;
     double K = model_ == "A" ? ka : ka / epsp;
     double loc = st[p].located ? 1.0 : 0.0;
     out[C_K] = K;

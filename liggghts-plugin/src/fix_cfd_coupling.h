@@ -66,6 +66,7 @@ class FixCfdCoupling : public Fix {
   tribocpl::DragLaw law_;
   tribocpl::VoidModel vfmodel_;
   double rho_g_, mu_g_, eps_min_, vcell_, gravity_[3];
+  double dmean_ = 0.0;  // drag bvk-poly: the Sauter mean diameter of the mixture, m
   std::string model_, mode_;
   std::vector<int> owner_;     // per grid cell: the CFD rank that owns it
   std::vector<long> local_;    // per grid cell: its index on that rank
