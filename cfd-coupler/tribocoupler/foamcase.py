@@ -6,7 +6,8 @@ scene, so that each fact of the run is written once, in the scene file:
   system/controlDict            run.end_time, cfd.dt, cfd.write_interval, run.restart_interval
   system/decomposeParDict       cfd.ranks (> 1)
   constant/transportProperties  gas.density, gas.viscosity (nu = mu / rho)
-  constant/couplingProperties   coupling.model, cfd.ddt_voidfraction, cfd.viscous_stress, cfd.timeout
+  constant/couplingProperties   coupling.model, cfd.ddt_voidfraction, cfd.viscous_stress, cfd.timeout,
+                                cfd.mean_flux_direction, cfd.mean_flux (meanFlux)
 """
 import shutil
 import subprocess
@@ -34,9 +35,17 @@ def dictionaries(s):
     corners = [(lo[0], lo[1], lo[2]), (hi[0], lo[1], lo[2]), (hi[0], hi[1], lo[2]), (lo[0], hi[1], lo[2]),
                (lo[0], lo[1], hi[2]), (hi[0], lo[1], hi[2]), (hi[0], hi[1], hi[2]), (lo[0], hi[1], hi[2])]
     patches = m["patches"] or {"walls": {"type": "wall", "faces": list(FACE_VERTICES)}}
-    bnd = "".join(f"    {name} {{ type {p.get('type', 'patch')}; faces ("
-                  + " ".join("(" + " ".join(map(str, FACE_VERTICES[f])) + ")" for f in p["faces"])
-                  + "); }\n" for name, p in patches.items())
+    bnd = ""
+    for name, p in patches.items():
+        if p.get("type") == "cyclic":   # the two faces as a pair of patches NAME_FACE
+            f0, f1 = p["faces"]
+            for f, o in ((f0, f1), (f1, f0)):
+                bnd += (f"    {name}_{f} {{ type cyclic; neighbourPatch {name}_{o}; faces (("
+                        + " ".join(map(str, FACE_VERTICES[f])) + ")); }\n")
+        else:
+            bnd += (f"    {name} {{ type {p.get('type', 'patch')}; faces ("
+                    + " ".join("(" + " ".join(map(str, FACE_VERTICES[f])) + ")" for f in p["faces"])
+                    + "); }\n")
     out["system/blockMeshDict"] = (
         HEAD.format(loc="system", obj="blockMeshDict") + GENERATED.format(src=src) + "scale 1;\nvertices\n(\n"
         + "".join("    (" + " ".join(_num(x) for x in v) + ")\n" for v in corners) + ");\n"
@@ -65,7 +74,9 @@ def dictionaries(s):
     out["constant/couplingProperties"] = (
         HEAD.format(loc="constant", obj="couplingProperties") + GENERATED.format(src=src)
         + f"modelType {c['model']};\nddtVoidfraction {'on' if cfd['ddt_voidfraction'] else 'off'};\n"
-        + f"viscousStress {cfd['viscous_stress']};\ncoupler on;\ncouplerTimeout {_num(cfd['timeout'])};\n")
+        + f"viscousStress {cfd['viscous_stress']};\ncoupler on;\ncouplerTimeout {_num(cfd['timeout'])};\n"
+        + (f"meanFlux {{ direction ({' '.join(_num(x) for x in cfd['mean_flux_direction'])}); "
+           f"flux {_num(cfd['mean_flux'])}; }}\n" if any(cfd["mean_flux_direction"]) else ""))
     return out
 
 

@@ -45,7 +45,8 @@ def k(kind, default, doc, rule=None, choices=None):
 
 
 FACES = ("xmin", "xmax", "ymin", "ymax", "zmin", "zmax")
-PATCH_TYPES = ("patch", "wall", "symmetryPlane", "empty")
+PATCH_TYPES = ("patch", "wall", "symmetryPlane", "empty", "cyclic")
+OPPOSITE = {"xmin": "xmax", "ymin": "ymax", "zmin": "zmax"}
 
 SCHEMA = {
     "scene": {
@@ -77,12 +78,20 @@ SCHEMA = {
         "inlet_profile": k("choice", "none", "an inlet velocity profile written on patch inlet "
                            "(duct: Table I of the duct paper, with flow.u_mean)", choices=("none", "duct")),
         "timeout": k("float", 30.0, "the solver's deadline for each coupler answer, s", POS),
+        "mean_flux_direction": k("float3", [0.0, 0.0, 0.0], "triboGasFoam meanFlux: the direction along "
+                                 "which a uniform driving pressure gradient keeps the domain's mean "
+                                 "superficial gas velocity at cfd.mean_flux (periodic boxes; the "
+                                 "particles feel its buoyancy; zero: off)"),
+        "mean_flux": k("float", 0.0, "meanFlux: the target mean superficial gas velocity <eps U> along "
+                       "cfd.mean_flux_direction, m/s"),
     },
     "mesh": {
         "lo": k("float3", REQUIRED, "lower corner of the gas domain (and of the coupler's grid), m"),
         "hi": k("float3", REQUIRED, "upper corner, m"),
         "cells": k("int3", REQUIRED, "cells along x, y, z (uniform)"),
-        "patches": k("patches", {}, "NAME = {type = patch|wall|symmetryPlane|empty, faces = [xmin, ...]}"),
+        "patches": k("patches", {}, "NAME = {type = patch|wall|symmetryPlane|empty|cyclic, faces = [xmin, ...]}; "
+                     "cyclic: two opposite faces, written as the OpenFOAM patches NAME_xmin and NAME_xmax "
+                     "(periodic)"),
     },
     "gas": {
         "density": k("float", REQUIRED, "gas density, kg/m^3", POS),
@@ -215,6 +224,9 @@ def _typed(key, spec, v):
             if not isinstance(p["faces"], list) or not all(f in FACES for f in p["faces"]):
                 raise SceneError(f"key '{key}.{name}.faces': expected faces of {', '.join(FACES)}, "
                                  f"got {p['faces']!r}")
+            if p.get("type") == "cyclic" and (len(p["faces"]) != 2 or set(p["faces"]) not in ({a, b} for a, b in OPPOSITE.items())):
+                raise SceneError(f"key '{key}.{name}.faces': a cyclic patch is two opposite faces "
+                                 f"(xmin and xmax, ...), got {p['faces']!r}")
     if spec.check is not None and not spec.check(v):
         bad(spec.want)
     return v
@@ -392,6 +404,12 @@ def _check_relations(s, raw):
         if m["patches"] and len(seen) != 6:
             raise SceneError("mesh.patches: faces " + ", ".join(f for f in FACES if f not in seen)
                              + " belong to no patch")
+        md = cfd["mean_flux_direction"]
+        for ax, comp in zip("xyz", md):
+            f = ax + "min"
+            if comp != 0 and (f not in seen or m["patches"][seen[f]].get("type") != "cyclic"):
+                raise SceneError(f"cfd.mean_flux_direction {md} has a {ax} component: faces {ax}min and "
+                                 f"{ax}max must be a cyclic patch of mesh.patches")
     if eff["charging"] == "area" and s["charging"]["sigma_sat"] <= 0:
         raise SceneError("effects.charging = 'area' needs charging.sigma_sat > 0")
     if eff["electrostatics"] != "none" and s["electrostatics"]["cutoff"] <= 0:

@@ -34,6 +34,8 @@ class triboGasCoupler
     bool modelA_;
     label ndem_;
     double vcell_, epsMin_;
+    //- Added to the kinematic grad(p) sent to the particles (triboGasFoam's meanFlux: -a)
+    vector gradpShift_;
     //- Messages of later exchanges that came early (DEM ranks do not wait for each other,
     //  and messages of different DEM ranks arrive in any order)
     struct Early { std::string from, header; std::vector<std::string> frames; };
@@ -96,8 +98,12 @@ public:
     triboGasCoupler()
     :
         active_(false), nsteps_(1), count_(0), nexchange_(0), timeout_(30),
-        direct_(false), oneWay_(false), modelA_(true), ndem_(0), vcell_(0), epsMin_(0)
+        direct_(false), oneWay_(false), modelA_(true), ndem_(0), vcell_(0), epsMin_(0),
+        gradpShift_(Zero)
     {}
+
+    //- A uniform kinematic pressure gradient the particles feel on top of grad(p), m/s^2
+    void shiftGradp(const vector& s) { gradpShift_ = s; }
 
     bool active() const { return active_; }
 
@@ -275,7 +281,7 @@ public:
             for (int c = 0; c < 3; ++c)
             {
                 u[3*i + c] = U[i][c];
-                g[3*i + c] = gradp[i][c];
+                g[3*i + c] = gradp[i][c] + gradpShift_[c];
             }
         }
         std::string h =
@@ -427,7 +433,7 @@ public:
                 for (int a = 0; a < 3; ++a)
                 {
                     o[cw::Ux + a] = U[i][a];
-                    o[cw::gx + a] = gradp[i][a];
+                    o[cw::gx + a] = gradp[i][a] + gradpShift_[a];
                 }
             }
             std::vector<tribocoupler::Frame> fr(1, tribocoupler::Frame{v.data(), v.size()*sizeof(double)});

@@ -16,10 +16,15 @@ const volScalarField Kimp
     modelA ? Ksl/rho : Ksl/(rho*voidfraction)
 );
 
+// the driving acceleration of meanFlux (zero without it) acts as a pressure gradient
+const dimensionedVector aMean("aMean", dimAcceleration, meanFlux.accel());
+
 const volVectorField Fsrc
 (
     "Fsrc",
-    modelA ? Kimp*Us + Fexp/rho : Kimp*Us + Fexp/(rho*voidfraction)
+    modelA
+  ? Kimp*Us + Fexp/rho + voidfraction*aMean
+  : Kimp*Us + Fexp/(rho*voidfraction) + aMean
 );
 
 fvVectorMatrix UEqn

@@ -88,6 +88,12 @@ setRefCell(p, mesh.solutionDict().subDict("PISO"), pRefCell, pRefValue);
 mesh.setFluxRequired(p.name());
 
 
+// * * * * * * * * * * * * Mean-flux driving gradient * * * * * * * * * * * //
+
+#include "meanFlux.H"
+meanFluxDriver meanFlux(couplingProperties);
+
+
 // * * * * * * * * * * * * * * * Socket coupler * * * * * * * * * * * * * * //
 
 triboGasCoupler coupler;

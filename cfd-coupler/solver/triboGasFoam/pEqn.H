@@ -104,3 +104,6 @@ else
     U = HbyA + rAU*(Fsrc - fvc::grad(p));
 }
 U.correctBoundaryConditions();
+
+// the driving gradient that keeps the mean flux (meanFlux.H; nothing without it)
+meanFlux.correct(U, voidfraction, rAU, modelA);

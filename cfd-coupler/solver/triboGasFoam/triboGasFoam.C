@@ -71,6 +71,10 @@ int main(int argc, char *argv[])
     {
         Info<< "Time = " << runTime.timeName() << nl << endl;
 
+        // the driving gradient of meanFlux: this step's, felt by the particles too
+        meanFlux.newStep();
+        coupler.shiftGradp(-meanFlux.accel());
+
         // Coupler hook: voidfraction, Ksl, Us and Fexp are current here
         #include "updateCouplingFields.H"
 
