@@ -8,7 +8,7 @@ TRIBO   := $(BUILD)/bin/liggghts-tribo
 export TRIBO_LIGGGHTS := $(TRIBO)
 export PYTHONPATH := $(CURDIR)/postproc$(if $(PYTHONPATH),:$(PYTHONPATH))
 
-.PHONY: all setup build run run-box test bench bench-setup clean
+.PHONY: all setup build run run-box run-bidisperse test bench bench-setup clean
 
 all: build
 
@@ -20,6 +20,10 @@ run: setup
 
 run-box: setup
 	@inputs/box-flow/run.sh $(CURDIR)/out/box-flow
+
+# the bidisperse scene's reduced study (docs/bidisperse-scene.md): Table 2's three cases, DEM only
+run-bidisperse: setup
+	@nice -n 10 $(PY) inputs/bidisperse/run.py $(CURDIR)/out/bidisperse
 
 test: setup
 	@$(PY) -m pytest -q tests $(PYTEST_ARGS)

@@ -1,5 +1,6 @@
-"""The bidisperse scene (inputs/bidisperse/run.py) on a tiny version of Table 2's case 1: it runs,
-writes its table, and what it measures has the physics' signs and balances."""
+"""The bidisperse scene (inputs/bidisperse/run.py) on a tiny version of Table 2's case 1 (uniform gas,
+and coupled to triboGasFoam): it runs, writes its tables and figures, and what it measures has the
+physics' signs and balances."""
 import csv
 import math
 import subprocess
@@ -11,7 +12,7 @@ from harness import DRIVER, PNG_MAGIC, PY, ROOT
 RUN = ROOT / "inputs" / "bidisperse" / "run.py"
 
 
-@pytest.mark.parametrize("extra", [[], ["--lubrication"]], ids=["plain", "lubrication"])
+@pytest.mark.parametrize("extra", [[], ["--lubrication"], ["--coupled"]], ids=["plain", "lubrication", "coupled"])
 def test_tiny_case_runs_and_is_physical(tmp_path, extra):
     # box 3.84 mm (56 small + 16 large spheres), 0.06 s: long enough for the species to separate
     p = subprocess.run([PY, str(RUN), str(tmp_path), "--cases", "1", "--time", "0.06", "--transient", "0.03",
@@ -31,15 +32,25 @@ def test_tiny_case_runs_and_is_physical(tmp_path, extra):
         assert float(r[key]) < 0, (key, r)
     assert float(r["nu_meas"]) > 0 and float(r["nu_eq214"]) > 0
     assert (tmp_path / "results.md").read_text().count("\n") == 3
-    assert (tmp_path / "results.png").read_bytes()[:8] == PNG_MAGIC
+    for png in ("results.png", "fig1.png", "ratio.png"):
+        assert (tmp_path / png).read_bytes()[:8] == PNG_MAGIC
+    assert float(r["size_ratio"]) == pytest.approx(2.0, abs=0.01) and float(r["re_p"]) > 0
+    if extra == ["--coupled"]:
+        # the gas of triboGasFoam: the driving gradient is upward and below its steady value
+        # phi (rho_p - rho_g) g / rho_g (the particles are still accelerating at 0.06 s)
+        import re
+        log = (tmp_path / "case1-s10007" / "cfd.log").read_text()
+        A = [float(x) for x in re.findall(r"driving gradient (\S+) m/s", log)]
+        assert 0 < A[-1] < 0.1 * (1290 - 1.29) * 9.81 / 1.29
 
 
 @pytest.mark.parametrize("args,msg", [
-    (["--cases", "4"], "no case 4"),
+    (["--cases", "99"], "no case 99"),
     (["--cases", "one"], "comma-separated integers"),
     (["--time", "0.1", "--transient", "0.2"], "--transient"),
     (["--windows", "1"], "--windows"),
     (["--jobs", "0"], "--jobs"),
+    (["--coupled", "--lubrication"], "--lubrication"),
 ])
 def test_bad_arguments(tmp_path, args, msg):
     p = subprocess.run([PY, str(RUN), str(tmp_path), *args], capture_output=True, text=True, timeout=60)
