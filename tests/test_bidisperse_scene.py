@@ -56,3 +56,27 @@ def test_bad_arguments(tmp_path, args, msg):
     p = subprocess.run([PY, str(RUN), str(tmp_path), *args], capture_output=True, text=True, timeout=60)
     assert p.returncode != 0
     assert msg in p.stderr, p.stderr
+
+
+def test_figures_from_two_studies(tmp_path):
+    """--figures-from merges a uniform-gas and a coupled results.csv: errors.md has the Fig. 5
+    statistics per gas (hand-computed: |-150/-100 - 1| = 50 %, |-110/-100 - 1| = 10 %), ratio.csv
+    the x_s = 0.3 cases with the paper's means, and the PNGs."""
+    cols = ("case,phi,seed,n_s,n_l,T_s,T_l,g,gstar,chi_eq215,chi_meas,f_meas,f_err,f_eq213,f_eq51,f_eq52,"
+            "nu_meas,nu_err,nu_eq214,ratio_pp_gas,l_s_over_dsl,g_local_over_g,f_eq213_local,f_eq49,"
+            "x_s,size_ratio,re_p,Fc_meas,Fc_eq213,nu_norm_meas,nu_norm_eq214,coupled,loop_s")
+    row = "1,0.1,10007,10,10,1e-3,1e-4,0.05,0.4,1.27,1.25,-100,1,{f213},-105,-40,50,1,{nu},0.3,1,0.8,-95,-90,0.3,2.0,70,1,{Fc},2,2.1,{c},100"
+    a, b = tmp_path / "a.csv", tmp_path / "b.csv"
+    a.write_text(cols + "\n" + row.format(f213=-150, nu=55, Fc=1.5, c=0) + "\n")
+    b.write_text(cols + "\n" + row.format(f213=-110, nu=50, Fc=1.1, c=1) + "\n")
+    p = subprocess.run([PY, str(RUN), str(tmp_path / "fig"), "--figures-from", f"{a},{b}"],
+                       capture_output=True, text=True, timeout=120)
+    assert p.returncode == 0, p.stderr
+    err = (tmp_path / "fig" / "errors.md").read_text()
+    assert "| uniform | Eq. 2.13, <g> | 50% | 50% | 1 |" in err
+    assert "| coupled | Eq. 2.13, <g> | 10% | 10% | 1 |" in err
+    assert "| uniform | Eq. 2.14 (frequency) | 10% | 10% | 1 |" in err
+    ratio = list(csv.DictReader(open(tmp_path / "fig" / "ratio.csv")))
+    assert [(r["coupled"], r["paper_mean"]) for r in ratio] == [("0", "0.37"), ("1", "0.37")]
+    for png in ("results.png", "fig1.png", "ratio.png"):
+        assert (tmp_path / "fig" / png).read_bytes()[:8] == PNG_MAGIC

@@ -228,14 +228,18 @@ def _rows(csv_path):
 
 def error_statistics(csv_path):
     """The Fig. 5 statistics: mean and largest |predicted/measured - 1| of each relation over the cases."""
-    rows = _rows(csv_path)
-    out = ["| relation | mean error | max error | cases |", "|---|---|---|---|"]
-    for key, name in (("f_eq213", "Eq. 2.13, <g>"), ("f_eq213_local", "Eq. 2.13, <g>(r<l_s)"),
-                      ("f_eq49", "Eq. 4.9"), ("f_eq51", "Eq. 5.1 (alpha of Eq. 4.11)"), ("f_eq52", "Eq. 5.2"),
-                      ("nu_eq214", "Eq. 2.14 (frequency)")):
-        meas = "nu_meas" if key == "nu_eq214" else "f_meas"
-        e = np.array([abs(float(r[key]) / float(r[meas]) - 1) for r in rows])
-        out.append(f"| {name} | {e.mean():.0%} | {e.max():.0%} | {len(e)} |")
+    allrows = _rows(csv_path)
+    out = ["| gas | relation | mean error | max error | cases |", "|---|---|---|---|---|"]
+    for coupled, gas in (("0", "uniform"), ("1", "coupled")):
+        rows = [r for r in allrows if r.get("coupled", "0") == coupled]
+        if not rows:
+            continue
+        for key, name in (("f_eq213", "Eq. 2.13, <g>"), ("f_eq213_local", "Eq. 2.13, <g>(r<l_s)"),
+                          ("f_eq49", "Eq. 4.9"), ("f_eq51", "Eq. 5.1 (alpha of Eq. 4.11)"), ("f_eq52", "Eq. 5.2"),
+                          ("nu_eq214", "Eq. 2.14 (frequency)")):
+            meas = "nu_meas" if key == "nu_eq214" else "f_meas"
+            e = np.array([abs(float(r[key]) / float(r[meas]) - 1) for r in rows])
+            out.append(f"| {gas} | {name} | {e.mean():.0%} | {e.max():.0%} | {len(e)} |")
     return "\n".join(out) + "\n"
 
 
@@ -256,18 +260,20 @@ def figure1(csv_path, png_path):
     for r in rows:
         mk = {0.1: "o", 0.2: "s", 0.3: "^"}.get(round(float(r["phi"]), 1), "D")
         re_p = float(r["re_p"])
-        lab = f"phi = {float(r['phi']):.1f}"
-        ax[0].plot(re_p, float(r["nu_norm_meas"]), mk, color="k", label=lab)
-        ax[0].plot(re_p, float(r["nu_norm_eq214"]), mk, color="k", mfc="none")
-        ax[1].plot(re_p, float(r["Fc_meas"]), mk, color="k", label=lab)
-        ax[1].plot(re_p, float(r["Fc_eq213"]), mk, color="k", mfc="none")
+        coupled = r.get("coupled", "0") == "1"
+        color = "b" if coupled else "k"
+        lab = f"phi = {float(r['phi']):.1f}" + (", coupled" if coupled else ", uniform gas")
+        ax[0].plot(re_p, float(r["nu_norm_meas"]), mk, color=color, label=lab)
+        ax[0].plot(re_p, float(r["nu_norm_eq214"]), mk, color=color, mfc="none")
+        ax[1].plot(re_p, float(r["Fc_meas"]), mk, color=color, label=lab)
+        ax[1].plot(re_p, float(r["Fc_eq213"]), mk, color=color, mfc="none")
     ax[0].set_ylabel("N$_{sl}$/n$_s$ / ($\\nu$/d$_{sl}^2$)")
     ax[1].set_ylabel("|f$_{sl}$| / (3$\\pi\\mu$ d$_s$ U$_s$ n$_s$)")
     for a_, t in zip(ax, "ab"):
         a_.set_xlabel("<Re$_p$>")
         a_.set_title(f"({t}) filled: measured, open: Eq. 2.1{4 if t == 'a' else 3}", fontsize=9)
         a_.set_ylim(bottom=0)
-    ax[1].legend(fontsize=8)
+    ax[1].legend(fontsize=7)
     fig.tight_layout()
     fig.savefig(png_path, dpi=120)
     plt.close(fig)
@@ -277,18 +283,20 @@ def ratio_figure(csv_path, out_csv, png_path):
     """|f_sl| over the gas-particle drag of the small species against d_l/d_s (x_s = 0.3), per phi;
     the paper's means: 0.16, 0.31, 0.37 at d_l/d_s = 1.2, 1.6, 2."""
     rows = [r for r in _rows(csv_path) if float(r["x_s"]) == 0.3]
-    lines = ["case,phi,size_ratio,ratio_pp_gas,paper_mean"]
+    lines = ["case,phi,size_ratio,coupled,ratio_pp_gas,paper_mean"]
     paper = {1.2: 0.16, 1.6: 0.31, 2.0: 0.37}
     for r in rows:
         sr = round(float(r["size_ratio"]), 1)
-        lines.append(f"{r['case']},{r['phi']},{sr},{r['ratio_pp_gas']},{paper.get(sr, '')}")
+        lines.append(f"{r['case']},{r['phi']},{sr},{r.get('coupled', '0')},{r['ratio_pp_gas']},{paper.get(sr, '')}")
     Path(out_csv).write_text("\n".join(lines) + "\n")
     plt = _plt()
     fig, ax = plt.subplots(figsize=(4.5, 3.6))
-    for phi, mk in ((0.1, "o"), (0.2, "s"), (0.3, "^")):
-        sel = sorted((float(r["size_ratio"]), float(r["ratio_pp_gas"])) for r in rows if round(float(r["phi"]), 1) == phi)
-        if sel:
-            ax.plot(*zip(*sel), mk + "-", color="k", mfc="none", label=f"this work, phi = {phi}")
+    for coupled, color, name in (("0", "k", "uniform gas"), ("1", "b", "coupled")):
+        for phi, mk in ((0.1, "o"), (0.2, "s"), (0.3, "^")):
+            sel = sorted((float(r["size_ratio"]), float(r["ratio_pp_gas"])) for r in rows
+                         if round(float(r["phi"]), 1) == phi and r.get("coupled", "0") == coupled)
+            if sel:
+                ax.plot(*zip(*sel), mk + "-", color=color, mfc="none", label=f"{name}, phi = {phi}")
     ax.plot(list(paper), list(paper.values()), "*--", color="r", label="paper (mean over its cases)")
     ax.set_xlabel("d$_l$/d$_s$")
     ax.set_ylabel("|f$_{sl}$| / gas-particle drag of the small particles")
@@ -343,7 +351,24 @@ def main(argv=None):
     ap.add_argument("--coupled", action="store_true",
                     help="the gas of triboGasFoam (scene.toml: cyclic cells of about 2.5 d_l, meanFlux, bvk-poly) "
                          "instead of the uniform gas at rest")
+    ap.add_argument("--figures-from", default="", metavar="CSV1,CSV2",
+                    help="no runs: the figures and errors.md in OUTDIR from these results.csv files together "
+                         "(e.g. a uniform-gas and a coupled study)")
     a = ap.parse_args(argv)
+    if a.figures_from:
+        out = Path(a.out)
+        out.mkdir(parents=True, exist_ok=True)
+        texts = [Path(f).read_text().splitlines() for f in a.figures_from.split(",")]
+        if any(t[0] != texts[0][0] for t in texts):
+            sys.exit("run.py: --figures-from: the CSV files have different columns")
+        merged = out / "results.csv"
+        merged.write_text("\n".join([texts[0][0]] + [r for t in texts for r in t[1:]]) + "\n")
+        figure(merged, out / "results.png")
+        figure1(merged, out / "fig1.png")
+        ratio_figure(merged, out / "ratio.csv", out / "ratio.png")
+        (out / "errors.md").write_text(error_statistics(merged))
+        print(f"run.py: wrote the figures and errors.md of {a.figures_from} in {out}")
+        return
     if a.cases == "all":
         a.cases = ",".join(map(str, CASES))
     if a.coupled and a.lubrication:
