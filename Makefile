@@ -8,7 +8,7 @@ TRIBO   := $(BUILD)/bin/liggghts-tribo
 export TRIBO_LIGGGHTS := $(TRIBO)
 export PYTHONPATH := $(CURDIR)/postproc$(if $(PYTHONPATH),:$(PYTHONPATH))
 
-.PHONY: all setup build run run-box run-turbulence test bench bench-setup clean
+.PHONY: all setup build run run-box run-turbulence run-bidisperse test bench bench-setup clean
 
 all: build
 
@@ -24,6 +24,10 @@ run-box: setup
 # the turbulence scene's reduced default (docs/turbulence-scene.md), outputs in out/turbulence-reduced
 run-turbulence: setup
 	@$(PY) inputs/turbulence/run.py --profile reduced --out $(CURDIR)/out/turbulence-reduced
+
+# the bidisperse scene's reduced study (docs/bidisperse-scene.md): Table 2's three cases, DEM only
+run-bidisperse: setup
+	@nice -n 10 $(PY) inputs/bidisperse/run.py $(CURDIR)/out/bidisperse
 
 test: setup
 	@$(PY) -m pytest -q tests $(PYTEST_ARGS)

@@ -45,7 +45,8 @@ def k(kind, default, doc, rule=None, choices=None):
 
 
 FACES = ("xmin", "xmax", "ymin", "ymax", "zmin", "zmax")
-PATCH_TYPES = ("patch", "wall", "symmetryPlane", "empty")
+PATCH_TYPES = ("patch", "wall", "symmetryPlane", "empty", "cyclic")
+OPPOSITE = {"xmin": "xmax", "ymin": "ymax", "zmin": "zmax"}
 
 SCHEMA = {
     "scene": {
@@ -77,12 +78,20 @@ SCHEMA = {
         "inlet_profile": k("choice", "none", "an inlet velocity profile written on patch inlet "
                            "(duct: Table I of the duct paper, with flow.u_mean)", choices=("none", "duct")),
         "timeout": k("float", 30.0, "the solver's deadline for each coupler answer, s", POS),
+        "mean_flux_direction": k("float3", [0.0, 0.0, 0.0], "triboGasFoam meanFlux: the direction along "
+                                 "which a uniform driving pressure gradient keeps the domain's mean "
+                                 "superficial gas velocity at cfd.mean_flux (periodic boxes; the "
+                                 "particles feel its buoyancy; zero: off)"),
+        "mean_flux": k("float", 0.0, "meanFlux: the target mean superficial gas velocity <eps U> along "
+                       "cfd.mean_flux_direction, m/s"),
     },
     "mesh": {
         "lo": k("float3", REQUIRED, "lower corner of the gas domain (and of the coupler's grid), m"),
         "hi": k("float3", REQUIRED, "upper corner, m"),
         "cells": k("int3", REQUIRED, "cells along x, y, z (uniform)"),
-        "patches": k("patches", {}, "NAME = {type = patch|wall|symmetryPlane|empty, faces = [xmin, ...]}"),
+        "patches": k("patches", {}, "NAME = {type = patch|wall|symmetryPlane|empty|cyclic, faces = [xmin, ...]}; "
+                     "cyclic: two opposite faces, written as the OpenFOAM patches NAME_xmin and NAME_xmax "
+                     "(periodic)"),
     },
     "gas": {
         "density": k("float", REQUIRED, "gas density, kg/m^3", POS),
@@ -103,6 +112,7 @@ SCHEMA = {
     "coupling": {
         "interval": k("float", REQUIRED, "coupling interval, s (a whole number of DEM and CFD steps)", POS),
         "drag": k("choice", "gidaspow", "drag law", choices=tuple(draglaws.LAWS)),
+        "dmean": k("float", 0.0, "drag bvk-poly: the Sauter mean diameter of the mixture, m", NONNEG),
         "model": k("choice", "A", "volume-averaged equations: A or B", choices=("A", "B")),
         "voidfraction": k("choice", "centre", "particle volume to cells", choices=tuple(VOIDFRACTION_MODELS)),
         "eps_min": k("float", 0.2, "smallest void fraction of a cell", (lambda v: 0 < v < 1, "a number in (0, 1)")),
@@ -217,6 +227,9 @@ def _typed(key, spec, v):
             if not isinstance(p["faces"], list) or not all(f in FACES for f in p["faces"]):
                 raise SceneError(f"key '{key}.{name}.faces': expected faces of {', '.join(FACES)}, "
                                  f"got {p['faces']!r}")
+            if p.get("type") == "cyclic" and (len(p["faces"]) != 2 or set(p["faces"]) not in ({a, b} for a, b in OPPOSITE.items())):
+                raise SceneError(f"key '{key}.{name}.faces': a cyclic patch is two opposite faces "
+                                 f"(xmin and xmax, ...), got {p['faces']!r}")
     if spec.check is not None and not spec.check(v):
         bad(spec.want)
     return v
@@ -397,12 +410,20 @@ def _check_relations(s, raw):
         if m["patches"] and len(seen) != 6:
             raise SceneError("mesh.patches: faces " + ", ".join(f for f in FACES if f not in seen)
                              + " belong to no patch")
+        md = cfd["mean_flux_direction"]
+        for ax, comp in zip("xyz", md):
+            f = ax + "min"
+            if comp != 0 and (f not in seen or m["patches"][seen[f]].get("type") != "cyclic"):
+                raise SceneError(f"cfd.mean_flux_direction {md} has a {ax} component: faces {ax}min and "
+                                 f"{ax}max must be a cyclic patch of mesh.patches")
     if eff["charging"] == "area" and s["charging"]["sigma_sat"] <= 0:
         raise SceneError("effects.charging = 'area' needs charging.sigma_sat > 0")
     if eff["electrostatics"] != "none" and s["electrostatics"]["cutoff"] <= 0:
         raise SceneError(f"effects.electrostatics = '{eff['electrostatics']}' needs electrostatics.cutoff > 0")
     if s["electrostatics"]["cutoff_distance"] == "axial" and s["flow"]["axis"] == "none":
         raise SceneError("electrostatics.cutoff_distance = 'axial' needs flow.axis (x, y or z)")
+    if c["drag"] == "bvk-poly" and c["dmean"] <= 0:
+        raise SceneError("coupling.drag = 'bvk-poly' needs coupling.dmean > 0 (the Sauter mean diameter, m)")
     p = s["particles"]
     if p["diameter"] is not None and p["contact"] == "hooke" and p["stiffness"] <= 0:
         raise SceneError("particles.contact = 'hooke' needs particles.stiffness > 0")
@@ -452,7 +473,7 @@ def daemon_args(s):
     return dict(mode=s["effects"]["coupling"], dem_ranks=s["dem"]["ranks"],
                 cfd_ranks=0 if analytic else s["cfd"]["ranks"], interval=c["interval"],
                 intervals=int(round(s["run"]["end_time"] / c["interval"])),
-                grid=[*lo, *hi, *n], drag=c["drag"], model=c["model"], voidfraction=c["voidfraction"],
+                grid=[*lo, *hi, *n], drag=c["drag"], dmean=c["dmean"], model=c["model"], voidfraction=c["voidfraction"],
                 rho_g=g["density"], mu_g=g["viscosity"], gravity=s["gravity"]["vector"],
                 gas_u=g["velocity"], gas_gradp=g["pressure_gradient"], eps_min=c["eps_min"],
                 strict_locate=c["strict_locate"], timeout=c["timeout"], progress=c["progress"],
