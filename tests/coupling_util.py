@@ -2,6 +2,7 @@
 processes started by cfd-coupler/run-coupled.py (harness.py conventions)."""
 import math
 import os
+import re
 import shutil
 import subprocess
 from pathlib import Path
@@ -151,10 +152,12 @@ def _w(path, cls, loc, body):
 
 
 def foam_case(case, lo, hi, n, u_in, model="A", end=0.02, dt=1e-4, nu=MU / RHO_G, rho=RHO_G,
-              write=None, axis=0, walls="slip", timeout=20, eps0=1.0, eps_inlet=None):
+              write=None, axis=0, walls="slip", timeout=20, eps0=1.0, eps_inlet=None,
+              grading="(1 1 1)"):
     """Channel along `axis` from lo to hi with n cells: fixedValue inlet
     (interstitial u_in) at lo, p = 0 at the outlet, slip (or noSlip) side walls.
-    Coupled through the socket coupler (`coupler on`)."""
+    Coupled through the socket coupler (`coupler on`).  grading: blockMesh's simpleGrading
+    (e.g. "(((0.5 10 1) (0.5 5 1)) 1 1)" for 10 then 5 cells along x)."""
     case = Path(case)
     (x0, y0, z0), (x1, y1, z1) = lo, hi
     nx, ny, nz = n
@@ -164,7 +167,7 @@ def foam_case(case, lo, hi, n, u_in, model="A", end=0.02, dt=1e-4, nu=MU / RHO_G
              2: ("(0 3 2 1)", "(4 5 6 7)", "(0 4 7 3) (1 2 6 5) (0 1 5 4) (3 7 6 2)")}[axis]
     _w(case / "system" / "blockMeshDict", "dictionary", "system", f"""scale 1;
 vertices ({' '.join('(%r %r %r)' % p for p in pts)});
-blocks (hex (0 1 2 3 4 5 6 7) ({nx} {ny} {nz}) simpleGrading (1 1 1));
+blocks (hex (0 1 2 3 4 5 6 7) ({nx} {ny} {nz}) simpleGrading {grading});
 edges ();
 boundary
 (
@@ -244,3 +247,196 @@ def foam_field(case, time, name):
 def last_time(case):
     ts = [p.name for p in Path(case).iterdir() if p.is_dir() and p.name.replace(".", "").replace("e-", "").isdigit()]
     return max(ts, key=float)
+
+
+# ---- any OpenFOAM mesh (coupling.locate = "mesh", docs/coupling-mesh.md) ----------
+def foam_run(case, *args, timeout=300):
+    """An OpenFOAM utility in `case` (its output in case/log.NAME); fails the test on error."""
+    r = subprocess.run(["bash", "-c", f". {ROOT}/cfd-coupler/openfoam-env.sh && cd {case} && "
+                        + " ".join(map(str, args)) + f" > log.{args[0]} 2>&1"], timeout=timeout)
+    assert r.returncode == 0, (Path(case) / f"log.{args[0]}").read_text(errors="replace")[-3000:]
+
+
+def _stl(path, name, quads):
+    """An ASCII STL solid of planar quads (4 corners each, counter-clockwise seen from outside)."""
+    out = [f"solid {name}"]
+    for q in quads:
+        for tri in ((q[0], q[1], q[2]), (q[0], q[2], q[3])):
+            a, b, c = (np.array(v, float) for v in tri)
+            n = np.cross(b - a, c - a)
+            n /= np.linalg.norm(n)
+            out += [f"  facet normal {n[0]:.9g} {n[1]:.9g} {n[2]:.9g}", "    outer loop"]
+            out += [f"      vertex {v[0]!r} {v[1]!r} {v[2]!r}" for v in tri]
+            out += ["    endloop", "  endfacet"]
+    out.append(f"endsolid {name}")
+    path.parent.mkdir(parents=True, exist_ok=True)
+    path.write_text("\n".join(out) + "\n")
+
+
+def snappy_box(case, lo, hi, cell, refine_lo, refine_hi, **kw):
+    """The channel case of foam_case (patches inlet at x = lo, outlet at x = hi, walls), meshed by
+    snappyHexMesh from three STL files of the box (constant/triSurface): a background blockMesh of
+    cubes of `cell` one cell beyond the box (its faces on the box's faces), castellated, the cells
+    in the box refine_lo..refine_hi split once (level 1: split-hex polyhedra at the level change).
+    kw: foam_case's keywords."""
+    case = Path(case)
+    lo, hi = np.asarray(lo, float), np.asarray(hi, float)
+    n = np.rint((hi - lo) / cell).astype(int) + 2
+    foam_case(case, tuple(lo - cell), tuple(hi + cell), tuple(n), **kw)
+    (x0, y0, z0), (x1, y1, z1) = lo, hi
+    P = lambda x, y, z: (x, y, z)   # noqa: E731
+    _stl(case / "constant" / "triSurface" / "inlet.stl", "inlet",
+         [(P(x0, y0, z0), P(x0, y0, z1), P(x0, y1, z1), P(x0, y1, z0))])
+    _stl(case / "constant" / "triSurface" / "outlet.stl", "outlet",
+         [(P(x1, y0, z0), P(x1, y1, z0), P(x1, y1, z1), P(x1, y0, z1))])
+    _stl(case / "constant" / "triSurface" / "walls.stl", "walls",
+         [(P(x0, y0, z0), P(x1, y0, z0), P(x1, y0, z1), P(x0, y0, z1)),
+          (P(x0, y1, z0), P(x0, y1, z1), P(x1, y1, z1), P(x1, y1, z0)),
+          (P(x0, y0, z0), P(x0, y1, z0), P(x1, y1, z0), P(x1, y0, z0)),
+          (P(x0, y0, z1), P(x1, y0, z1), P(x1, y1, z1), P(x0, y1, z1))])
+    inside = lo + 0.37 * (hi - lo)
+    (case / "system" / "meshQualityDict").write_text(
+        HEAD.format(cls="dictionary", loc="system", obj="meshQualityDict")
+        + '#includeEtc "caseDicts/meshQualityDict"\n')
+    _w(case / "system" / "snappyHexMeshDict", "dictionary", "system", f"""
+castellatedMesh true;
+snap            false;   // the box faces are faces of the background mesh: castellated is exact
+addLayers       false;
+geometry
+{{
+    inlet.stl  {{ type triSurfaceMesh; name inlet; }}
+    outlet.stl {{ type triSurfaceMesh; name outlet; }}
+    walls.stl  {{ type triSurfaceMesh; name walls; }}
+    refineBox  {{ type searchableBox; min ({' '.join(map(repr, refine_lo))}); max ({' '.join(map(repr, refine_hi))}); }}
+}}
+castellatedMeshControls
+{{
+    maxLocalCells 1000000; maxGlobalCells 2000000; minRefinementCells 0; maxLoadUnbalance 0.1;
+    nCellsBetweenLevels 1;
+    handleSnapProblems false;
+    features ();
+    refinementSurfaces
+    {{
+        inlet  {{ level (0 0); patchInfo {{ type patch; }} }}
+        outlet {{ level (0 0); patchInfo {{ type patch; }} }}
+        walls  {{ level (0 0); patchInfo {{ type wall; }} }}
+    }}
+    resolveFeatureAngle 30;
+    refinementRegions {{ refineBox {{ mode inside; levels ((1e15 1)); }} }}
+    locationInMesh ({inside[0]!r} {inside[1]!r} {inside[2]!r});
+    allowFreeStandingZoneFaces true;
+}}
+snapControls
+{{
+    nSmoothPatch 3; tolerance 2.0; nSolveIter 30; nRelaxIter 5; nFeatureSnapIter 10;
+    implicitFeatureSnap false; explicitFeatureSnap false; multiRegionFeatureSnap false;
+}}
+addLayersControls
+{{
+    relativeSizes true; layers {{ }} expansionRatio 1.0; finalLayerThickness 0.3; minThickness 0.1;
+    nGrow 0; featureAngle 60; nRelaxIter 3; nSmoothSurfaceNormals 1; nSmoothNormals 3;
+    nSmoothThickness 10; maxFaceThicknessRatio 0.5; maxThicknessToMedialRatio 0.3;
+    minMedialAxisAngle 90; nBufferCellsNoExtrude 0; nLayerIter 50;
+}}
+meshQualityControls {{ #include "meshQualityDict" nSmoothScale 4; errorReduction 0.75; }}
+mergeTolerance 1e-6;
+""")
+    foam_run(case, "blockMesh")
+    foam_run(case, "snappyHexMesh", "-overwrite")
+    # the background's outer patch has no face left: the fields need an entry all the same
+    for f in (case / "0").iterdir():
+        t = f.read_text()
+        f.write_text(t.replace("boundaryField\n{", "boundaryField\n{\n    \".*\" { type zeroGradient; }", 1)
+                     .replace("boundaryField {", "boundaryField { \".*\" { type zeroGradient; }", 1))
+    return case
+
+
+def _foam_list(text, name):
+    """The entries of the (single) list of an ASCII polyMesh file."""
+    text = re.sub(r"/\*.*?\*/", " ", text, flags=re.S)
+    text = re.sub(r"//[^\n]*", " ", text)
+    body = text[text.index("}", text.index("FoamFile")) + 1:]
+    m = re.search(r"(\d+)\s*\(", body)
+    return int(m.group(1)), body[m.end():]
+
+
+def read_polymesh(case):
+    """points (P,3), faces (list of index arrays), owner (F,), neighbour (Fi,) of constant/polyMesh."""
+    d = Path(case) / "constant" / "polyMesh"
+    n, b = _foam_list((d / "points").read_text(), "points")
+    pts = np.array([[float(x) for x in m.split()] for m in re.findall(r"\(([^()]*)\)", b)[:n]])
+    n, b = _foam_list((d / "faces").read_text(), "faces")
+    faces = [np.array(m.group(1).split(), int) for m in re.finditer(r"\d+\s*\(([^()]*)\)", b)][:n]
+    lists = []
+    for name in ("owner", "neighbour"):
+        n, b = _foam_list((d / name).read_text(), name)
+        lists.append(np.array(b.split(")", 1)[0].split(), int)[:n])
+    return pts, faces, lists[0], lists[1]
+
+
+def brute_force_cells(case, x):
+    """The cell of each point x (M,3) by testing every cell of the mesh: a point is in a (convex)
+    cell when it is on the inner side of the plane of each of the cell's faces (face centre and
+    Newell normal); -1 in none, -2 in more than one.  Independent of OpenFOAM's search."""
+    pts, faces, own, nei = read_polymesh(case)
+    ncell = int(own.max()) + 1
+    fc = np.array([pts[f].mean(axis=0) for f in faces])
+    nrm = np.array([0.5 * np.cross(pts[f], pts[np.roll(f, -1)]).sum(axis=0) for f in faces])
+    s = np.einsum("mfk,fk->mf", x[:, None, :] - fc[None, :, :], nrm)
+    out = np.empty(len(x), int)
+    tol = 1e-12 * np.linalg.norm(nrm, axis=1)
+    for m in range(len(x)):
+        bad = np.zeros(ncell, int)
+        np.add.at(bad, own, s[m] > tol)               # outward normal of the owner
+        np.add.at(bad, nei, s[m, :len(nei)] < -tol[:len(nei)])   # inward for the neighbour
+        c = np.flatnonzero(bad == 0)
+        out[m] = c[0] if len(c) == 1 else (-1 if len(c) == 0 else -2)
+    return out
+
+
+def cell_data(case):
+    """Cell centres (N,3) and volumes (N,) of an undecomposed case (postProcess at time 0)."""
+    foam_run(case, "postProcess", "-func", "writeCellCentres", "-time", "0")
+    foam_run(case, "postProcess", "-func", "writeCellVolumes", "-time", "0")
+    return (np.array(foam_field(case, "0", "C"), float),
+            np.array(foam_field(case, "0", "V"), float)[:, 0])
+
+
+RHO_CASE = ROOT / "cfd-coupler" / "cases" / "rho-drag-decay"
+RR = 8314.46261815324     # J/(kmol K), OpenFOAM v1912's universal gas constant
+
+
+def rho_box_case(case, L, n, p0=2e5, T0=298.15, model="A", end=1e-3, dt=1e-5, timeout=20):
+    """A closed box 0..L (n^3 cells, no-slip walls) of air at rest (p0 Pa, T0 K; the perfect gas
+    of cfd-coupler/cases/rho-drag-decay: M = 28.96, mu = 1.827e-5 Pa s) for triboRhoGasFoam,
+    coupled through the socket coupler."""
+    case = Path(case)
+    for rel in ("constant/thermophysicalProperties", "constant/turbulenceProperties", "system/fvSchemes",
+                "system/fvSolution"):
+        (case / rel).parent.mkdir(parents=True, exist_ok=True)
+        shutil.copy(RHO_CASE / rel, case / rel)
+    pts = [(0, 0, 0), (L, 0, 0), (L, L, 0), (0, L, 0), (0, 0, L), (L, 0, L), (L, L, L), (0, L, L)]
+    _w(case / "system" / "blockMeshDict", "dictionary", "system", f"""scale 1;
+vertices ({' '.join('(%r %r %r)' % p for p in pts)});
+blocks (hex (0 1 2 3 4 5 6 7) ({n} {n} {n}) simpleGrading (1 1 1));
+edges ();
+boundary ( walls {{ type wall; faces ((0 4 7 3) (1 2 6 5) (0 1 5 4) (3 7 6 2) (0 3 2 1) (4 5 6 7)); }} );
+mergePatchPairs ();
+""")
+    nsteps = int(round(end / dt))
+    _w(case / "system" / "controlDict", "dictionary", "system", f"""application triboRhoGasFoam;
+startFrom startTime; startTime 0; stopAt endTime; endTime {end!r}; deltaT {dt!r};
+writeControl timeStep; writeInterval {nsteps}; purgeWrite 0; writeFormat ascii;
+writePrecision 17; writeCompression off; timeFormat general; timePrecision 8;
+runTimeModifiable false;
+""")
+    _w(case / "constant" / "couplingProperties", "dictionary", "constant",
+       f"modelType {model};\nddtVoidfraction on;\nviscousStress full;\ncoupler on;\ncouplerTimeout {timeout};\n")
+    for name, cls, dims, val, bc in (
+            ("U", "volVectorField", "[0 1 -1 0 0 0 0]", "(0 0 0)", "noSlip;"),
+            ("p", "volScalarField", "[1 -1 -2 0 0 0 0]", repr(p0), "zeroGradient;"),
+            ("T", "volScalarField", "[0 0 0 1 0 0 0]", repr(T0), "zeroGradient;"),
+            ("voidfraction", "volScalarField", "[0 0 0 0 0 0 0]", "1", "zeroGradient;")):
+        _w(case / "0" / name, cls, "0", f"dimensions {dims};\ninternalField uniform {val};\n"
+           f"boundaryField {{ walls {{ type {bc} }} }}\n")
+    return case

@@ -23,7 +23,7 @@ import numpy as np
 from . import drag as draglaws
 from . import wire
 from .checklog import CheckLog
-from .grid import VOIDFRACTION_MODELS
+from .grid import SAMPLE_SETS, VOIDFRACTION_MODELS
 from .physics import Physics
 from .transport import Abort, Transport, log
 
@@ -102,7 +102,7 @@ class Coupler:
                 self.refuse(ident, f"'{hdr['type']}' from a peer that has not said hello")
                 continue
             self.hello(ident, hdr, frames, fd, want)
-        if a.cfd_ranks:
+        if a.cfd_ranks and a.locate == "grid":
             cover = np.zeros(self.phys.grid.ncell, np.int64)
             for p in self.peers.values():
                 if p.role == "cfd":
@@ -126,6 +126,8 @@ class Coupler:
         """The direct data path: every DEM rank gets the grid, the physics and, per grid cell,
         the CFD rank that owns it and its index there; every CFD rank the number of DEM ranks."""
         a, g = self.a, self.phys.grid
+        if a.locate == "mesh":
+            return self.welcome_mesh()
         owner = np.full(g.ncell, -1.0)
         local = np.full(g.ncell, -1.0)
         cfd = sorted((p for p in self.peers.values() if p.role == "cfd"), key=lambda p: p.rank)
@@ -144,6 +146,23 @@ class Coupler:
                                   peers=" ".join(q.peer for q in cfd)), layout)
             else:
                 self.send(p, dict(common, nsteps=self.nsteps["cfd"], ndem=a.dem_ranks))
+
+    def welcome_mesh(self):
+        """The direct data path on any mesh (locate "mesh", docs/coupling-mesh.md): every DEM rank
+        gets the physics and the bounding box of each CFD rank's cells; the CFD ranks locate."""
+        a = self.a
+        cfd = sorted((p for p in self.peers.values() if p.role == "cfd"), key=lambda p: p.rank)
+        common = {"type": "welcome", "interval": a.interval, "datapath": "direct", "locate": "mesh",
+                  "model": a.model, "mode": a.mode, "vcell": 0.0, "eps_min": a.eps_min}
+        layout = wire.fields_arrays("meshlayout", {"gravity": np.asarray(a.gravity, float),
+                                                   "bbox": np.array([q.bbox for q in cfd], float)})
+        for p in self.peers.values():
+            if p.role == "dem":
+                self.send(p, dict(common, nsteps=self.nsteps["dem"], drag=a.drag, voidfraction=a.voidfraction,
+                                  rho=a.rho_g, mu=a.mu_g, ncfd=len(cfd),
+                                  peers=" ".join(q.peer for q in cfd), samples=a.samples), layout)
+            else:
+                self.send(p, dict(common, nsteps=self.nsteps["cfd"], ndem=a.dem_ranks, samples=a.samples))
 
     def hello(self, ident, hdr, frames, fd, want):
         a = self.a
@@ -182,7 +201,7 @@ class Coupler:
         p = Peer(ident, role, rank, nr, fd)
         if role == "cfd":
             rho, nu = hdr.get("rho"), hdr.get("nu")
-            if not (isinstance(rho, (int, float)) and abs(rho - a.rho_g) <= 1e-9 * a.rho_g):
+            if a.locate == "grid" and not (isinstance(rho, (int, float)) and abs(rho - a.rho_g) <= 1e-9 * a.rho_g):
                 reject(f"gas density: CFD has rho = {rho}, the coupler --rho-g {a.rho_g:g} kg/m3")
             if not (isinstance(nu, (int, float)) and abs(nu * rho - a.mu_g) <= 1e-9 * a.mu_g):
                 reject(f"gas viscosity: CFD has nu*rho = {nu * rho if nu else nu} Pa s, "
@@ -196,9 +215,17 @@ class Coupler:
                 cc, vol = wire.read_fields("cells", frames, nc)
             except ValueError:
                 reject("CFD hello without cell centres and volumes")
-            idx = self.phys.grid.centres_index(cc)
-            bad = int((idx < 0).sum()) + int((np.abs(vol - self.phys.grid.vcell)
-                                              > 1e-6 * self.phys.grid.vcell).sum())
+            if a.locate == "mesh":
+                bb = hdr.get("bbox")
+                if not (isinstance(bb, list) and len(bb) == 6 and all(isinstance(v, (int, float)) for v in bb)):
+                    reject(f"CFD rank {rank} gives no bounding box (an older solver?)")
+                p.bbox = [float(v) for v in bb]
+                idx = np.arange(nc)
+                bad = 0
+            else:
+                idx = self.phys.grid.centres_index(cc)
+                bad = int((idx < 0).sum()) + int((np.abs(vol - self.phys.grid.vcell)
+                                                  > 1e-6 * self.phys.grid.vcell).sum())
             if bad:
                 reject(f"CFD rank {rank}: {bad} cells are not cells of the coupler grid "
                        f"(--grid {' '.join(f'{x:g}' for x in a.grid)}); the coupler supports "
@@ -360,8 +387,14 @@ class Coupler:
                    v_dropped=float(total(cfd, "v_dropped") + total(dem, "v_lost")),
                    p_particles=pp, p_gas=pg,
                    p_residual=float(np.abs(pp + pg).max() / (float(total(dem, "p_abs")) + 1e-300)))
-        if lost and self.a.strict_locate:
-            raise Abort(f"exchange {k}: {lost} particle(s) outside the coupler grid")
+        if lost:
+            where = [x for r in dem for x in r.get("lost_at", [])][:10]
+            msg = (f"exchange {k}: {lost} particle(s) in no cell of the gas mesh (no drag, not in the "
+                   "void fraction), at " + ", ".join("(%.6g %.6g %.6g)" % tuple(x) for x in where)
+                   + (" ..." if lost > len(where) else ""))
+            if self.a.strict_locate:
+                raise Abort(msg)
+            log("WARNING: " + msg)
         tcomp = max([float(r.get("t_compute", 0.0)) for r in dem + cfd] or [0.0])
         self.checklog.write(k, k * self.a.interval, chk, total(dem, "impulse", (3,)), tcomp)
         self.last_chk = chk
@@ -430,6 +463,13 @@ def parse_args(argv=None):
     ap.add_argument("--data-path", choices=("daemon", "direct"), default="daemon",
                     help="daemon: every particle through this process; direct: the DEM and CFD "
                          "ranks exchange point to point, this process only supervises")
+    ap.add_argument("--locate", choices=("grid", "mesh"), default="grid",
+                    help="grid: the particles are located in the uniform --grid (the mesh must be that "
+                         "grid); mesh: the CFD ranks locate them in their own cells, any OpenFOAM mesh "
+                         "(needs --data-path direct; docs/coupling-mesh.md)")
+    ap.add_argument("--samples", type=int, default=14, choices=SAMPLE_SETS,
+                    help="locate mesh: points per particle that spread its volume and sources over "
+                         "the cells they fall in (1: all in the cell of the centre)")
     ap.add_argument("--strict-locate", action="store_true",
                     help="abort when a particle is outside the grid")
     ap.add_argument("--log", default="", help="HDF5 file of the per-interval checks")
@@ -450,6 +490,8 @@ def parse_args(argv=None):
         # the scene's values are the defaults; the command line says the rest
         ap.set_defaults(**scenes.daemon_args(s))
     a = ap.parse_args(argv)
+    if a.locate == "mesh" and a.grid is None:
+        a.grid = [-1.0, -1.0, -1.0, 1.0, 1.0, 1.0, 1, 1, 1]   # not used: the CFD ranks locate
     for opt in ("interval", "grid", "rho_g", "mu_g"):
         if getattr(a, opt) is None:
             ap.error(f"--{opt.replace('_', '-')} is required (or --scene)")
@@ -461,6 +503,8 @@ def parse_args(argv=None):
         ap.error(f"--mode {a.mode} needs --cfd-ranks >= 1")
     if a.dem_ranks < 1:
         ap.error("--dem-ranks must be >= 1")
+    if a.locate == "mesh" and a.data_path != "direct":
+        ap.error("--locate mesh needs --data-path direct (the CFD ranks locate the particles)")
     if a.data_path == "direct" and a.mode == "analytic":
         ap.error("--data-path direct needs CFD ranks (the analytic gas runs through the daemon)")
     if not (a.interval > 0 and a.rho_g > 0 and a.mu_g > 0 and 0 < a.eps_min < 1):

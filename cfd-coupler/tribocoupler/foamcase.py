@@ -2,7 +2,8 @@
 template case (0/, system/fvSchemes, system/fvSolution) plus what is written here from the
 scene, so that each fact of the run is written once, in the scene file:
 
-  system/blockMeshDict          [mesh] lo, hi, cells, patches
+  system/blockMeshDict          [mesh] lo, hi, cells, patches (cfd.mesh = 'blockMesh'; with 'case'
+                                the template's own constant/polyMesh, any mesh)
   system/controlDict            run.end_time, cfd.dt, cfd.write_interval, run.restart_interval
   system/decomposeParDict       cfd.ranks (> 1)
   constant/transportProperties  gas.density, gas.viscosity (nu = mu / rho)
@@ -27,9 +28,16 @@ def _num(x):
 
 def dictionaries(s):
     """{relative path: text} of the dictionaries the scene gives."""
-    src = s.path
-    m, cfd, g, c = s["mesh"], s["cfd"], s["gas"], s["coupling"]
     out = {}
+    if s["cfd"]["mesh"] == "blockMesh":
+        out["system/blockMeshDict"] = block_mesh_dict(s)
+    _rest(s, out)
+    return out
+
+
+def block_mesh_dict(s):
+    """system/blockMeshDict of the scene's [mesh] (cfd.mesh = 'blockMesh')."""
+    m = s["mesh"]
     lo, hi, n = m["lo"], m["hi"], m["cells"]
     corners = [(lo[0], lo[1], lo[2]), (hi[0], lo[1], lo[2]), (hi[0], hi[1], lo[2]), (lo[0], hi[1], lo[2]),
                (lo[0], lo[1], hi[2]), (hi[0], lo[1], hi[2]), (hi[0], hi[1], hi[2]), (lo[0], hi[1], hi[2])]
@@ -37,11 +45,17 @@ def dictionaries(s):
     bnd = "".join(f"    {name} {{ type {p.get('type', 'patch')}; faces ("
                   + " ".join("(" + " ".join(map(str, FACE_VERTICES[f])) + ")" for f in p["faces"])
                   + "); }\n" for name, p in patches.items())
-    out["system/blockMeshDict"] = (
-        HEAD.format(loc="system", obj="blockMeshDict") + GENERATED.format(src=src) + "scale 1;\nvertices\n(\n"
+    return (
+        HEAD.format(loc="system", obj="blockMeshDict") + GENERATED.format(src=s.path) + "scale 1;\nvertices\n(\n"
         + "".join("    (" + " ".join(_num(x) for x in v) + ")\n" for v in corners) + ");\n"
         + f"blocks ( hex (0 1 2 3 4 5 6 7) ({n[0]} {n[1]} {n[2]}) simpleGrading (1 1 1) );\n"
         + "edges ();\nboundary\n(\n" + bnd + ");\nmergePatchPairs ();\n")
+
+
+def _rest(s, out):
+    """The dictionaries of the time, the decomposition, the gas and the coupling."""
+    src = s.path
+    cfd, g, c = s["cfd"], s["gas"], s["coupling"]
     dt = cfd["dt"]
     # gas time directories every cfd.write_interval, or at the restart points only
     every = cfd["write_interval"] or s["run"]["restart_interval"]
@@ -77,7 +91,12 @@ def write_case(s, dest, env, logdir, timeout=300):
     tmpl = s.resolve(s["cfd"]["case"])
     if dest.exists():
         shutil.rmtree(dest)
-    shutil.copytree(tmpl, dest, ignore=shutil.ignore_patterns("processor*", "polyMesh", "*.in"))
+    own_mesh = s["cfd"]["mesh"] == "case"
+    if own_mesh and not (tmpl / "constant" / "polyMesh" / "owner").exists():
+        raise SystemExit(f"run-coupled: cfd.mesh = 'case' but the template case {tmpl} has no "
+                         "constant/polyMesh (make it first, e.g. with blockMesh or snappyHexMesh)")
+    shutil.copytree(tmpl, dest, ignore=shutil.ignore_patterns(
+        "processor*", *(() if own_mesh else ("polyMesh",)), "*.in"))
     for rel in WRITTEN:
         if (tmpl / rel).exists():
             raise SystemExit(f"run-coupled: the template case {tmpl} has {rel}, which the scene file "
@@ -92,7 +111,8 @@ def write_case(s, dest, env, logdir, timeout=300):
         if r.returncode != 0:
             raise SystemExit(f"run-coupled: {' '.join(map(str, cmd))} failed in {dest} "
                              f"(log {Path(logdir) / (name + '.log')})")
-    run(["blockMesh"], "blockMesh")
+    if not own_mesh:
+        run(["blockMesh"], "blockMesh")
     if s["cfd"]["inlet_profile"] == "duct":
         tool = Path(__file__).resolve().parent.parent / "tools" / "duct_inlet.py"
         run(["/usr/bin/python3", str(tool), str(dest), "--umean", repr(s["flow"]["u_mean"])], "inlet")

@@ -74,3 +74,34 @@ def deposit_weights(grid, x, r, model):
         cells.append(grid.flat(i0 + side * bits[None, :]))
         wts.append(np.prod(np.where(bits[None, :] == 1, q, 1.0 - q), axis=1))
     return np.stack(cells, axis=1), np.stack(wts, axis=1)
+
+
+# ---- the sample points of a particle on the mesh-locate path (coupling.locate = "mesh") -----
+# The CFD ranks spread a particle's volume and sources over the cells of a fixed set of points in
+# its sphere, each of weight 1/n (cfd-coupler/solver/common/triboGasCoupler.H makes the same
+# points; docs/coupling-mesh.md measures the accuracy).  n = 1: the centre; 14: one shell at
+# radius (1/2)^(1/3) r along the 6 face and 8 corner directions of a cube; 64 and 256: 2 and 4
+# shells of equal volume (radius ((k + 1/2)/K)^(1/3) r) along 32 and 64 Fibonacci directions.
+SAMPLE_SETS = (1, 14, 64, 256)
+
+
+def fibonacci_directions(m):
+    k = np.arange(m) + 0.5
+    z = 1.0 - 2.0 * k / m
+    phi = np.pi * (1.0 + np.sqrt(5.0)) * k
+    s = np.sqrt(1.0 - z * z)
+    return np.stack([s * np.cos(phi), s * np.sin(phi), z], axis=1)
+
+
+def sample_points(n):
+    """The (n, 3) points of the unit sphere's sample set n (SAMPLE_SETS)."""
+    if n == 1:
+        return np.zeros((1, 3))
+    if n == 14:
+        d = [(1, 0, 0), (-1, 0, 0), (0, 1, 0), (0, -1, 0), (0, 0, 1), (0, 0, -1)]
+        d += [(a, b, c) for a in (-1, 1) for b in (-1, 1) for c in (-1, 1)]
+        d = np.array(d, float)
+        return 0.5 ** (1 / 3) * d / np.linalg.norm(d, axis=1)[:, None]
+    shells, m = {64: (2, 32), 256: (4, 64)}[n]
+    dirs = fibonacci_directions(m)
+    return np.vstack([((k + 0.5) / shells) ** (1 / 3) * dirs for k in range(shells)])

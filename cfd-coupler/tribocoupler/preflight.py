@@ -183,7 +183,11 @@ def gas_rows(s):
                     + ("the particles follow the gas" if st < 0.1 else
                        "the particles answer the gas slowly (over many flow times L/U)" if st > 10 else
                        "partly following the gas")))
-    if s["effects"]["coupling"] != "analytic":
+    if s["effects"]["coupling"] != "analytic" and s["cfd"]["mesh"] == "case":
+        rows.append(Row("cell width / particle diameter", float("nan"), "info",
+                        "the template case's own mesh (cfd.mesh = 'case'): not checked here; see its checkMesh and "
+                        "the sample-point accuracy of docs/coupling-mesh.md"))
+    if s["effects"]["coupling"] != "analytic" and s["cfd"]["mesh"] == "blockMesh":
         m = s["mesh"]
         h = [(hi - lo) / n for lo, hi, n in zip(m["lo"], m["hi"], m["cells"])]
         wmin = min(h) / p["diameter"]
@@ -199,6 +203,7 @@ def gas_rows(s):
                         f"u_max {f['u_max']:g} m/s, dt {s['cfd']['dt']:g} s, cell {hf:.3g} m "
                         + (f"along {f['axis']}" if f["axis"] != "none" else "(the smallest)")
                         + f" (PISO needs <= {COURANT_REFUSE:g})"))
+    if s["effects"]["coupling"] != "analytic":
         load = f["solids_fraction"] * p["density"] / ((1.0 - f["solids_fraction"]) * g["density"])
         two = s["effects"]["coupling"] == "two-way"
         rows.append(Row("mass loading (particle / gas mass)", load,

@@ -17,7 +17,7 @@ import tomllib
 from pathlib import Path
 
 from . import drag as draglaws
-from .grid import VOIDFRACTION_MODELS
+from .grid import SAMPLE_SETS, VOIDFRACTION_MODELS
 
 
 class SceneError(Exception):
@@ -77,6 +77,9 @@ SCHEMA = {
         "inlet_profile": k("choice", "none", "an inlet velocity profile written on patch inlet "
                            "(duct: Table I of the duct paper, with flow.u_mean)", choices=("none", "duct")),
         "timeout": k("float", 30.0, "the solver's deadline for each coupler answer, s", POS),
+        "mesh": k("choice", "blockMesh", "blockMesh: the uniform box of [mesh]; case: the template case's own "
+                  "constant/polyMesh (any OpenFOAM mesh, e.g. snappyHexMesh; no [mesh] section; needs "
+                  "coupling.locate = 'mesh')", choices=("blockMesh", "case")),
     },
     "mesh": {
         "lo": k("float3", REQUIRED, "lower corner of the gas domain (and of the coupler's grid), m"),
@@ -114,6 +117,12 @@ SCHEMA = {
         "data_path": k("choice", "daemon", "daemon: every particle through the coupler process; direct: "
                        "DEM and CFD ranks exchange point to point (docs/tribocoupler.md)",
                        choices=("daemon", "direct")),
+        "locate": k("choice", "grid", "grid: particles located in the uniform grid of [mesh]; mesh: the CFD ranks "
+                    "locate them in their own cells, any mesh (needs data_path = 'direct'; "
+                    "docs/coupling-mesh.md)", choices=("grid", "mesh")),
+        "samples": k("int", 14, "locate = 'mesh': points per particle that spread its volume and sources over "
+                     "the cells they fall in: 1 (the centre's cell), 14, 64 or 256 (docs/coupling-mesh.md)",
+                     (lambda v: v in SAMPLE_SETS, "1, 14, 64 or 256")),
     },
     "particles": {
         "diameter": k("float", REQUIRED, "largest particle diameter, m", POS),
@@ -349,8 +358,16 @@ def whole(T, dt):
 def _check_relations(s, raw):
     c, dem, cfd, eff = s["coupling"], s["dem"], s["cfd"], s["effects"]
     gas_needed = eff["coupling"] != "analytic"
+    if cfd["mesh"] == "case":
+        if "mesh" in raw:
+            raise SceneError("cfd.mesh = 'case' takes the template case's constant/polyMesh: leave out [mesh]")
+        if c["locate"] != "mesh":
+            raise SceneError("cfd.mesh = 'case' needs coupling.locate = 'mesh' (the grid locator knows only "
+                             "the uniform grid of [mesh])")
+    if c["locate"] == "mesh" and c["data_path"] != "direct":
+        raise SceneError("coupling.locate = 'mesh' needs coupling.data_path = 'direct'")
     if gas_needed:
-        for sec in ("mesh", "gas"):
+        for sec in (("gas",) if cfd["mesh"] == "case" else ("mesh", "gas")):
             if sec not in raw:
                 raise SceneError(f"effects.coupling = '{eff['coupling']}' needs a [{sec}] section")
         if not cfd["case"] or cfd["dt"] <= 0:
@@ -450,7 +467,8 @@ def daemon_args(s):
                 rho_g=g["density"], mu_g=g["viscosity"], gravity=s["gravity"]["vector"],
                 gas_u=g["velocity"], gas_gradp=g["pressure_gradient"], eps_min=c["eps_min"],
                 strict_locate=c["strict_locate"], timeout=c["timeout"], progress=c["progress"],
-                data_path=c["data_path"] if not analytic else "daemon")
+                data_path=c["data_path"] if not analytic else "daemon", locate=c["locate"],
+                samples=c["samples"])
 
 
 def describe():

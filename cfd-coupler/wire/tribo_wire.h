@@ -39,11 +39,36 @@ const int ncol = 8;
 enum Column { cell = 0, ksum = 1, kvx = 2, kvy = 3, kvz = 4, cx = 5, cy = 6, cz = 7 };
 }
 
+// table 'mparticles': one frame of rows x 8 float64 columns
+namespace mparticles {
+const int ncol = 8;
+enum Column { tag = 0, x = 1, y = 2, z = 3, vx = 4, vy = 5, vz = 6, d = 7 };
+}
+
+// table 'mvalues': one frame of rows x 10 float64 columns
+namespace mvalues {
+const int ncol = 10;
+enum Column { claimed = 0, samples = 1, eps = 2, Ux = 3, Uy = 4, Uz = 5, gx = 6, gy = 7, gz = 8, rho = 9 };
+}
+
+// table 'msources': one frame of rows x 4 float64 columns
+namespace msources {
+const int ncol = 4;
+enum Column { K = 0, ux = 1, uy = 2, uz = 3 };
+}
+
 // field set 'layout': one frame per field, cells x components float64
 namespace layout {
 const int nframes = 4;
 enum Frame { grid = 0, gravity = 1, owner = 2, local = 3 };
 const int ncomp[nframes] = {9, 3, 1, 1};
+}
+
+// field set 'meshlayout': one frame per field, cells x components float64
+namespace meshlayout {
+const int nframes = 2;
+enum Frame { gravity = 0, bbox = 1 };
+const int ncomp[nframes] = {3, 6};
 }
 
 // field set 'cells': one frame per field, cells x components float64
@@ -75,6 +100,9 @@ const char *const senders = "senders";
 const char *const deposit = "deposit";
 const char *const cellvalues = "cellvalues";
 const char *const sources = "sources";
+const char *const mparticles = "mparticles";
+const char *const mvalues = "mvalues";
+const char *const msources = "msources";
 const char *const checks = "checks";
 const char *const particles = "particles";
 const char *const forces = "forces";

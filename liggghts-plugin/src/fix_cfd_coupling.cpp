@@ -50,7 +50,9 @@ FixCfdCoupling::FixCfdCoupling(LAMMPS *lmp, int narg, char **arg)
       data_(NULL),
       time_(0.0),
       direct_(false),
-      ncfd_(0) {
+      ncfd_(0),
+      mesh_(false),
+      nsamples_(1.0) {
   if (strcmp(update->unit_style, "si") != 0)
     fail(error, cmd_, fmt("requires 'units si', got units '%s'", update->unit_style));
   if (!atom->radius_flag || !atom->rmass_flag)
@@ -137,7 +139,24 @@ void FixCfdCoupling::handshake() {
   dt_ = update->dt;
   connected_ = true;
   direct_ = tc::json_string(rh, "datapath") == "direct";
-  if (direct_) {
+  mesh_ = direct_ && tc::json_string(rh, "locate") == "mesh";
+  if (mesh_) {
+    namespace ml = tribowire::meshlayout;
+    model_ = tc::json_string(rh, "model");
+    mode_ = tc::json_string(rh, "mode");
+    double ncfd = 0;
+    if (!tribocpl::drag_law(tc::json_string(rh, "drag"), law_) ||
+        !tribocpl::void_model(tc::json_string(rh, "voidfraction"), vfmodel_) ||
+        !tc::json_number(rh, "rho", rho_g_) || !tc::json_number(rh, "mu", mu_g_) ||
+        !tc::json_number(rh, "eps_min", eps_min_) || !tc::json_number(rh, "ncfd", ncfd) ||
+        !tc::json_number(rh, "samples", nsamples_) || nsamples_ < 1 || fr.size() != (size_t)ml::nframes || fr[ml::gravity].size() != 3 * sizeof(double) ||
+        fr[ml::bbox].size() != (size_t)ncfd * 6 * sizeof(double))
+      die("handshake: incomplete mesh-locate welcome of the coupler: " + rh.substr(0, 300));
+    memcpy(gravity_, fr[ml::gravity].data(), 3 * sizeof(double));
+    ncfd_ = (int)ncfd;
+    bbox_.resize(6 * (size_t)ncfd_);
+    memcpy(bbox_.data(), fr[ml::bbox].data(), bbox_.size() * sizeof(double));
+  } else if (direct_) {
     namespace lw = tribowire::layout;
     model_ = tc::json_string(rh, "model");
     mode_ = tc::json_string(rh, "mode");
@@ -163,6 +182,8 @@ void FixCfdCoupling::handshake() {
       local_[c] = (long)lc[c];
     }
     ncfd_ = (int)ncfd;
+  }
+  if (direct_) {
     std::vector<std::string> peers;
     std::istringstream ps(tc::json_string(rh, "peers"));
     for (std::string e; ps >> e;) peers.push_back(e);
@@ -173,7 +194,8 @@ void FixCfdCoupling::handshake() {
   if (comm->me == 0) {
     std::string m = cmd_ + ": coupled to " + endpoint_ + ", interval " + tc::json_num(nsteps_) +
                     " steps, drag " + (implicit_ ? "implicit" : "explicit") +
-                    (direct_ ? ", direct data path to " + tc::json_num(ncfd_) + " CFD rank(s)" : "") + "\n";
+                    (direct_ ? ", direct data path to " + tc::json_num(ncfd_) + " CFD rank(s)" : "") +
+                    (mesh_ ? ", located in the CFD mesh" : "") + "\n";
     if (screen) fputs(m.c_str(), screen);
     if (logfile) fputs(m.c_str(), logfile);
   }
@@ -221,6 +243,7 @@ void FixCfdCoupling::particle_rows(std::vector<int> &idx, std::vector<double> &b
 }
 
 void FixCfdCoupling::exchange() {
+  if (mesh_) return exchange_mesh();
   if (direct_) return exchange_direct();
   double t0 = tc::now_s();
   double **v = atom->v;
@@ -483,6 +506,179 @@ void FixCfdCoupling::exchange_direct() {
   std::string h = std::string("{\"type\":\"") + tribowire::msg::checks + "\",\"exchange\":" + ex +
                   ",\"role\":\"dem\",\"rank\":" + tc::json_num(comm->me) + ",\"n\":" + tc::json_num(n) +
                   ",\"n_lost\":" + tc::json_num(nlost) + ",\"v_particles\":" + tc::json_num(vp_sum) +
+                  ",\"v_lost\":" + tc::json_num(vp_lost) + ",\"p_particles\":[" + tc::json_num(pp[0]) + "," +
+                  tc::json_num(pp[1]) + "," + tc::json_num(pp[2]) + "],\"p_abs\":" + tc::json_num(pabs) +
+                  ",\"impulse\":[" + tc::json_num(impulse_[0]) + "," + tc::json_num(impulse_[1]) + "," +
+                  tc::json_num(impulse_[2]) + "],\"t_compute\":" + tc::json_num(tc::now_s() - t0) + "}";
+  if (!client_->send(h, std::vector<tc::Frame>(), err)) die(err);
+  impulse_[0] = impulse_[1] = impulse_[2] = 0.0;
+  ++nexchange_;
+  last_step_ = update->ntimestep;
+}
+
+/* The direct data path on any mesh (locate "mesh", docs/coupling-mesh.md): this rank sends each
+ * particle to the CFD ranks whose bounding box holds its centre; the rank with the cell that holds
+ * it claims it and answers with the void fraction, gas velocity, pressure gradient and density at
+ * the particle; this rank computes the drag and sends K back to the claimer, which puts the
+ * sources into its cells.  A particle that no rank claims gets no gas force and is reported (the
+ * check log's n_lost, the coupler's warning with positions); one claimed twice (a centre on a
+ * face between two ranks' cells) counts for the lowest rank only (n_double).  Every rank that got
+ * the particle puts the volume and the sources of the particle's sample points in its cells
+ * there; the volume of sample points in no cell counts as lost (v_lost). */
+void FixCfdCoupling::exchange_mesh() {
+  namespace mp = tribowire::mparticles;
+  namespace mv = tribowire::mvalues;
+  namespace ms = tribowire::msources;
+  double t0 = tc::now_s();
+  const double pi = tribo::phys::pi;
+  double **v = atom->v;
+  std::vector<int> idx;
+  std::vector<double> buf;
+  particle_rows(idx, buf);
+  size_t n = idx.size();
+  std::string err;
+  // 1. the particles to the CFD ranks whose bounding box their sphere touches
+  std::vector<std::vector<double>> rows(ncfd_);
+  std::vector<std::vector<int>> who(ncfd_);   // particle of each row
+  for (size_t p = 0; p < n; ++p) {
+    const double *row = &buf[pw::ncol * p];
+    for (int c = 0; c < ncfd_; ++c) {
+      const double *b = &bbox_[6 * c];
+      bool in = true;
+      for (int a = 0; a < 3; ++a) {
+        double tol = 1e-9 * (b[3 + a] - b[a]) + 0.5 * row[pw::d];
+        in = in && row[pw::x + a] >= b[a] - tol && row[pw::x + a] <= b[3 + a] + tol;
+      }
+      if (!in) continue;
+      double r[mp::ncol];
+      r[mp::tag] = (double)atom->tag[idx[p]];
+      for (int a = 0; a < 3; ++a) {
+        r[mp::x + a] = row[pw::x + a];
+        r[mp::vx + a] = row[pw::vx + a];
+      }
+      r[mp::d] = row[pw::d];
+      rows[c].insert(rows[c].end(), r, r + mp::ncol);
+      who[c].push_back((int)p);
+    }
+  }
+  // every CFD rank learns how many DEM ranks send to it (rank c hears it from DEM rank c % P)
+  std::vector<int> touch(ncfd_), senders(ncfd_);
+  for (int c = 0; c < ncfd_; ++c) touch[c] = who[c].empty() ? 0 : 1;
+  MPI_Allreduce(touch.data(), senders.data(), ncfd_, MPI_INT, MPI_SUM, world);
+  std::string ex = tc::json_num(nexchange_);
+  for (int c = comm->me; c < ncfd_; c += comm->nprocs) {
+    std::string h = std::string("{\"type\":\"") + tribowire::msg::senders + "\",\"exchange\":" + ex +
+                    ",\"n\":" + tc::json_num(senders[c]) + "}";
+    if (!client_->send_peer(c, h, std::vector<tc::Frame>(), err)) die(err);
+  }
+  int nwait = 0;
+  for (int c = 0; c < ncfd_; ++c) {
+    if (!touch[c]) continue;
+    ++nwait;
+    std::string h = std::string("{\"type\":\"") + tribowire::msg::mparticles + "\",\"exchange\":" + ex +
+                    ",\"rank\":" + tc::json_num(comm->me) + ",\"m\":" + tc::json_num(who[c].size()) + "}";
+    std::vector<tc::Frame> fr(1, tc::Frame{rows[c].data(), rows[c].size() * sizeof(double)});
+    if (!client_->send_peer(c, h, fr, err)) die(err);
+  }
+  // 2. the answers: who claims each particle, and the gas at it
+  std::vector<std::string> vals(ncfd_);
+  for (int got = 0; got < nwait;) {
+    std::string from, rh;
+    std::vector<std::string> in;
+    if (!client_->recv_peer(from, rh, in, timeout_, err))
+      die(fmt("exchange %ld (step " BIGINT_FORMAT "): ", nexchange_, update->ntimestep) + err);
+    int c = atoi(from.c_str());
+    double e = -1, m = -1;
+    if (tc::json_string(rh, "type") != tribowire::msg::mvalues || !tc::json_number(rh, "exchange", e) ||
+        (long)e != nexchange_ || !tc::json_number(rh, "m", m) || c < 0 || c >= ncfd_ ||
+        (size_t)m != who[c].size() || in.size() != 1 || in[0].size() != who[c].size() * mv::ncol * sizeof(double))
+      die(fmt("exchange %ld: unexpected answer of CFD rank %d: ", nexchange_, c) + rh.substr(0, 200));
+    vals[c] = in[0];
+    ++got;
+  }
+  std::vector<const double *> at(n, (const double *)NULL);   // the claimer's row
+  std::vector<int> claimer(n, -1);
+  std::vector<double> nsamp(n, 0.0);   // sample points in a cell, all ranks
+  long ndouble = 0;
+  for (int c = 0; c < ncfd_; ++c) {
+    const double *val = reinterpret_cast<const double *>(vals[c].data());
+    for (size_t k = 0; k < who[c].size(); ++k) {
+      const double *r = val + mv::ncol * k;
+      int p = who[c][k];
+      nsamp[p] += r[mv::samples];
+      if (r[mv::claimed] == 0.0) continue;
+      if (claimer[p] >= 0) {
+        ++ndouble;
+        continue;
+      }
+      claimer[p] = c;
+      at[p] = r;
+    }
+  }
+  // 3. the drag (tribocpl::drag_ka with the local gas density) and K to the claimers
+  std::vector<double> kp(n, 0.0);
+  double pp[3] = {0, 0, 0}, pabs = 0.0, vp_sum = 0.0, vp_lost = 0.0;
+  long nlost = 0;
+  std::string lost_at;
+  for (size_t p = 0; p < n; ++p) {
+    const double *row = &buf[pw::ncol * p];
+    double *out = data_[idx[p]];
+    double d = row[pw::d], vp = pi / 6.0 * d * d * d;
+    vp_sum += vp;
+    vp_lost += vp * (1.0 - nsamp[p] / nsamples_);
+    out[C_VALID] = 1.0;
+    for (int a = 0; a < 3; ++a) out[C_V + a] = v[idx[p]][a];
+    if (!at[p]) {
+      ++nlost;
+      if (nlost <= 10)
+        lost_at += std::string(nlost > 1 ? "," : "") + "[" + tc::json_num(row[pw::x]) + "," +
+                   tc::json_num(row[pw::y]) + "," + tc::json_num(row[pw::z]) + "]";
+      out[C_K] = 0.0;
+      for (int a = 0; a < 3; ++a) out[C_U + a] = out[C_F + a] = 0.0;
+      continue;
+    }
+    const double *r = at[p];
+    double eps = r[mv::eps], rho = r[mv::rho], du[3], w = 0.0;
+    for (int a = 0; a < 3; ++a) {
+      du[a] = r[mv::Ux + a] - row[pw::vx + a];
+      w += du[a] * du[a];
+    }
+    w = std::sqrt(w);
+    double ka = tribocpl::drag_ka(law_, eps, d, rho, mu_g_, w);
+    double K = model_ == "A" ? ka : ka / eps;
+    kp[p] = K;
+    out[C_K] = K;
+    for (int a = 0; a < 3; ++a) {
+      out[C_U + a] = r[mv::Ux + a];
+      // model A: the pressure-gradient force -V_p grad(p) (disperser paper Eq. 10); buoyancy
+      out[C_F + a] = (model_ == "A" ? -vp * r[mv::gx + a] : 0.0) - rho * vp * gravity_[a];
+      double fd = K * du[a];
+      pp[a] += fd;
+      pabs += std::fabs(fd);
+    }
+  }
+  for (int c = 0; c < ncfd_; ++c) {
+    if (!touch[c]) continue;
+    std::vector<double> src(who[c].size() * ms::ncol, 0.0);
+    for (size_t k = 0; k < who[c].size(); ++k) {
+      int p = who[c][k];
+      if (!at[p]) continue;
+      src[ms::ncol * k + ms::K] = kp[p];
+      for (int a = 0; a < 3; ++a) src[ms::ncol * k + ms::ux + a] = at[p][mv::Ux + a];
+    }
+    std::string h = std::string("{\"type\":\"") + tribowire::msg::msources + "\",\"exchange\":" + ex +
+                    ",\"rank\":" + tc::json_num(comm->me) + ",\"m\":" + tc::json_num(who[c].size()) + "}";
+    std::vector<tc::Frame> fr(1, tc::Frame{src.data(), src.size() * sizeof(double)});
+    if (!client_->send_peer(c, h, fr, err)) die(err);
+  }
+  // 4. the checks of this rank to the coupler
+  for (int c = 0; c < 3; ++c)
+    if (!std::isfinite(impulse_[c])) die("the drag impulse of this rank is not finite");
+  time_ += tc::now_s() - t0;
+  std::string h = std::string("{\"type\":\"") + tribowire::msg::checks + "\",\"exchange\":" + ex +
+                  ",\"role\":\"dem\",\"rank\":" + tc::json_num(comm->me) + ",\"n\":" + tc::json_num(n) +
+                  ",\"n_lost\":" + tc::json_num(nlost) + ",\"n_double\":" + tc::json_num(ndouble) +
+                  ",\"lost_at\":[" + lost_at + "],\"v_particles\":" + tc::json_num(vp_sum) +
                   ",\"v_lost\":" + tc::json_num(vp_lost) + ",\"p_particles\":[" + tc::json_num(pp[0]) + "," +
                   tc::json_num(pp[1]) + "," + tc::json_num(pp[2]) + "],\"p_abs\":" + tc::json_num(pabs) +
                   ",\"impulse\":[" + tc::json_num(impulse_[0]) + "," + tc::json_num(impulse_[1]) + "," +

@@ -44,6 +44,7 @@ class FixCfdCoupling : public Fix {
   void handshake();
   void exchange();
   void exchange_direct();
+  void exchange_mesh();
   void particle_rows(std::vector<int> &idx, std::vector<double> &buf);
   [[noreturn]] void die(const std::string &msg);
 
@@ -70,6 +71,10 @@ class FixCfdCoupling : public Fix {
   std::vector<int> owner_;     // per grid cell: the CFD rank that owns it
   std::vector<long> local_;    // per grid cell: its index on that rank
   int ncfd_;
+  // locate "mesh": the CFD ranks locate the particles in their own cells (docs/coupling-mesh.md)
+  bool mesh_;
+  std::vector<double> bbox_;   // per CFD rank: x0 y0 z0 x1 y1 z1 of its cells
+  double nsamples_;            // sample points per particle (the CFD ranks spread over them)
 };
 
 }  // namespace LAMMPS_NS

@@ -11,11 +11,21 @@
 // the pressure in Pa, which passes its density field) and receives voidfraction,
 // Ksl, Us and Fexp for its cells.  Every wait has a deadline
 // (couplerTimeout, s, default 30); any failure is a FatalError (non-zero exit).
+//
+// With the coupler's locate "mesh" (docs/coupling-mesh.md) the mesh may be any
+// OpenFOAM mesh: this rank locates the particles that the DEM ranks send it in
+// its own cells (polyMesh::pointInCell on the last cell of the particle and its
+// face neighbours, else polyMesh::findCell; CELL_TETS), spreads their volume and
+// sources over the cells of a fixed set of sample points in each sphere (the
+// welcome's samples: 1, 14, 64, 256; tribocoupler/grid.py sample_points) and
+// interpolates eps, U, grad(p) and rho at the particles (cellPoint).
 
 #ifndef triboGasCoupler_H
 #define triboGasCoupler_H
 
 #include "triboCouplerClient.H"
+#include "interpolationCellPoint.H"
+#include <unordered_map>
 
 namespace Foam
 {
@@ -34,6 +44,11 @@ class triboGasCoupler
     bool modelA_;
     label ndem_;
     double vcell_, epsMin_;
+    // locate "mesh": this rank locates the particles in its cells
+    bool mesh_;
+    std::vector<vector> unitSamples_;           // the sample points of the unit sphere
+    scalar rho_;                                 // the constant density (kinematic p)
+    std::unordered_map<long, label> hint_;       // particle tag -> its cell at the last exchange
     //- Messages of later exchanges that came early (DEM ranks do not wait for each other,
     //  and messages of different DEM ranks arrive in any order)
     struct Early { std::string from, header; std::vector<std::string> frames; };
@@ -96,7 +111,8 @@ public:
     triboGasCoupler()
     :
         active_(false), nsteps_(1), count_(0), nexchange_(0), timeout_(30),
-        direct_(false), oneWay_(false), modelA_(true), ndem_(0), vcell_(0), epsMin_(0)
+        direct_(false), oneWay_(false), modelA_(true), ndem_(0), vcell_(0), epsMin_(0),
+        mesh_(false), rho_(1)
     {}
 
     bool active() const { return active_; }
@@ -151,6 +167,8 @@ public:
             vol[i] = V[i];
         }
         using tribocoupler::json_num;
+        rho_ = rho;
+        const boundBox bb(mesh.points(), false);    // this rank's cells only
         std::string h =
             std::string("{\"type\":\"") + tribowire::msg::hello
           + "\",\"role\":\"cfd\",\"protocol\":" + json_num(tribocoupler::kProtocol)
@@ -161,6 +179,9 @@ public:
           + ",\"rho\":" + json_num(rho) + ",\"nu\":" + json_num(nu)
           + ",\"model\":\"" + modelType + "\",\"ncells\":" + json_num(n)
           + ",\"peer\":\"" + tribocoupler::json_escape(client_.peer_endpoint()) + "\""
+          + ",\"bbox\":[" + json_num(bb.min().x()) + "," + json_num(bb.min().y()) + ","
+          + json_num(bb.min().z()) + "," + json_num(bb.max().x()) + ","
+          + json_num(bb.max().y()) + "," + json_num(bb.max().z()) + "]"
           + ",\"token\":\"" + tribocoupler::json_escape(token) + "\"}";
         std::vector<tribocoupler::Frame> fr;
         fr.push_back(tribocoupler::Frame{cc.data(), cc.size()*sizeof(double)});
@@ -195,6 +216,12 @@ public:
                 fail("handshake: incomplete direct-path welcome " + rh);
             }
             ndem_ = label(nd + 0.5);
+            mesh_ = tribocoupler::json_string(rh, "locate") == "mesh";
+            double ns = 0;
+            if (mesh_ && !(tribocoupler::json_number(rh, "samples", ns) && setSamples(label(ns + 0.5))))
+            {
+                fail("handshake: mesh-locate welcome without a valid samples " + rh);
+            }
         }
         Info<< "Coupler: connected to " << endpoint.c_str() << ", interval "
             << nsteps_ << " time steps"
@@ -257,6 +284,10 @@ public:
         const volScalarField* rho = nullptr
     )
     {
+        if (mesh_)
+        {
+            return exchangeMesh(U, p, voidfraction, Ksl, Us, Fexp, rho);
+        }
         if (direct_)
         {
             return exchangeDirect(U, p, voidfraction, Ksl, Us, Fexp);
@@ -503,6 +534,306 @@ public:
             else
             {
                 ef[i] = eps[i];
+                kf[i] = k;
+                uf[i] = us;
+                ff[i] = fx;
+            }
+        }
+        finishFields(voidfraction, Ksl, Us, Fexp);
+        // 5. the checks of this rank to the coupler
+        using tribocoupler::json_num;
+        std::string h = std::string("{\"type\":\"") + tribowire::msg::checks
+          + "\",\"exchange\":" + json_num(nexchange_) + ",\"role\":\"cfd\",\"rank\":"
+          + json_num(Pstream::myProcNo()) + ",\"v_solid_cells\":" + json_num(vSolid)
+          + ",\"v_dropped\":" + json_num(vDropped) + ",\"p_gas\":[" + json_num(pGas[0]) + ","
+          + json_num(pGas[1]) + "," + json_num(pGas[2]) + "],\"t_compute\":"
+          + json_num(tribocoupler::now_s() - t0) + "}";
+        if (!client_.send(h, std::vector<tribocoupler::Frame>(), err)) fail(err);
+        ++nexchange_;
+    }
+
+    //- The cell of this rank that holds the centre pt of particle tag (-1: none), searched
+    //  from the particle's cell of the last exchange
+    label locate(const fvMesh& mesh, const point& pt, long tag)
+    {
+        auto it = hint_.find(tag);
+        const label seed = it != hint_.end() && it->second < mesh.nCells() ? it->second : -1;
+        const label c = locateFrom(mesh, pt, seed);
+        if (c >= 0) hint_[tag] = c;
+        else if (it != hint_.end()) hint_.erase(it);
+        return c;
+    }
+
+    //- The sample points of the unit sphere (tribocoupler/grid.py sample_points); false: no such set
+    bool setSamples(label n)
+    {
+        unitSamples_.clear();
+        if (n == 1)
+        {
+            unitSamples_.push_back(vector(Zero));
+            return true;
+        }
+        if (n == 14)
+        {
+            const scalar rho = std::cbrt(0.5);
+            for (int a = 0; a < 3; ++a)
+            {
+                for (int sgn = -1; sgn <= 1; sgn += 2)
+                {
+                    vector d(Zero);
+                    d[a] = sgn;
+                    unitSamples_.push_back(rho*d);
+                }
+            }
+            for (int a = -1; a <= 1; a += 2)
+                for (int b = -1; b <= 1; b += 2)
+                    for (int c = -1; c <= 1; c += 2)
+                        unitSamples_.push_back(rho*vector(a, b, c)/std::sqrt(3.0));
+            return true;
+        }
+        label shells = 0, m = 0;
+        if (n == 64) { shells = 2; m = 32; }
+        else if (n == 256) { shells = 4; m = 64; }
+        else return false;
+        const scalar pi = constant::mathematical::pi;
+        for (label k = 0; k < shells; ++k)
+        {
+            const scalar rho = std::cbrt((k + 0.5)/shells);
+            for (label j = 0; j < m; ++j)
+            {
+                const scalar t = j + 0.5;
+                const scalar z = 1.0 - 2.0*t/m;
+                const scalar phi = pi*(1.0 + std::sqrt(5.0))*t;
+                const scalar sz = std::sqrt(1.0 - z*z);
+                unitSamples_.push_back(rho*vector(sz*std::cos(phi), sz*std::sin(phi), z));
+            }
+        }
+        return true;
+    }
+
+    //- The cell of this rank that holds pt (-1: none), searched from the cell seed (-1: none)
+    //  and its face neighbours first, else in the cell tree
+    static label locateFrom(const fvMesh& mesh, const point& pt, label seed)
+    {
+        if (seed >= 0)
+        {
+            if (mesh.pointInCell(pt, seed, polyMesh::CELL_TETS)) return seed;
+            for (const label f : mesh.cells()[seed])
+            {
+                if (!mesh.isInternalFace(f)) continue;
+                label o = mesh.faceOwner()[f];
+                if (o == seed) o = mesh.faceNeighbour()[f];
+                if (mesh.pointInCell(pt, o, polyMesh::CELL_TETS)) return o;
+            }
+        }
+        return mesh.findCell(pt, polyMesh::CELL_TETS);
+    }
+
+    //- The direct data path on any mesh (locate "mesh", docs/coupling-mesh.md): the
+    //  particles of the DEM ranks whose sphere touches this rank's bounding box; the rank
+    //  whose cell holds the centre claims it; each rank puts the volume of the particle's
+    //  sample points in its cells; eps, U, grad(p) [Pa/m] and rho at each claimed particle
+    //  back; then the particle's K and u, and the sources at the sample points
+    void exchangeMesh
+    (
+        const volVectorField& U,
+        const volScalarField& p,
+        volScalarField& voidfraction,
+        volScalarField& Ksl,
+        volVectorField& Us,
+        volVectorField& Fexp,
+        const volScalarField* rho
+    )
+    {
+        namespace mp = tribowire::mparticles;
+        namespace mv = tribowire::mvalues;
+        namespace ms = tribowire::msources;
+        const double t0 = tribocoupler::now_s();
+        const fvMesh& mesh = U.mesh();
+        const label n = mesh.nCells();
+        const scalarField& V = mesh.V().field();
+        const double pi = constant::mathematical::pi;
+        const label ns = unitSamples_.size();
+        std::vector<std::string> who;                  // routing ids of the senders
+        std::vector<std::vector<double>> rows;         // their particles
+        std::vector<std::vector<label>> cells;         // the cell of each centre (-1: not here)
+        std::vector<std::vector<label>> scells;        // the cells of its samples (-1: not here)
+        label expected = -1;
+        std::string err;
+        auto wrong = [&](const std::string& rh)
+        {
+            fail("exchange " + tribocoupler::json_num(nexchange_)
+               + ": unexpected message of a DEM rank: " + rh.substr(0, 200));
+        };
+        // 1. the particles, located; the volume of their samples into the cells
+        scalarField solid(n, 0.0);
+        while (expected < 0 || label(who.size()) < expected)
+        {
+            std::string from, rh;
+            std::vector<std::string> in;
+            recvDirect(from, rh, in);
+            double m = -1;
+            const std::string type = tribocoupler::json_string(rh, "type");
+            if (type == tribowire::msg::senders)
+            {
+                double s = -1;
+                if (expected >= 0 || !tribocoupler::json_number(rh, "n", s)) wrong(rh);
+                expected = label(s + 0.5);
+                continue;
+            }
+            if
+            (
+                type != tribowire::msg::mparticles || !tribocoupler::json_number(rh, "m", m)
+             || in.size() != 1 || in[0].size() != size_t(m)*mp::ncol*sizeof(double)
+            )
+            {
+                wrong(rh);
+            }
+            const double* d = reinterpret_cast<const double*>(in[0].data());
+            std::vector<double> r(d, d + size_t(m)*mp::ncol);
+            std::vector<label> c(static_cast<size_t>(m)), sc(size_t(m)*ns);
+            for (label k = 0; k < label(m); ++k)
+            {
+                const double* q = &r[mp::ncol*k];
+                const point x(q[mp::x], q[mp::y], q[mp::z]);
+                const scalar rad = 0.5*q[mp::d];
+                const scalar vs = pi/6.0*q[mp::d]*q[mp::d]*q[mp::d]/ns;
+                c[k] = locate(mesh, x, long(q[mp::tag]));
+                for (label j = 0; j < ns; ++j)
+                {
+                    const label i =
+                        ns == 1 ? c[k] : locateFrom(mesh, x + rad*unitSamples_[j], c[k]);
+                    sc[ns*k + j] = i;
+                    if (i >= 0) solid[i] += vs;
+                }
+            }
+            who.push_back(from);
+            rows.push_back(r);
+            cells.push_back(c);
+            scells.push_back(sc);
+        }
+        // 2. the void fraction (at least eps_min) and the gas at the claimed particles
+        volScalarField epsP(IOobject("tribo:epsP", mesh.time().timeName(), mesh), voidfraction);
+        scalarField& ep = epsP.primitiveFieldRef();
+        double vSolid = 0, vDropped = 0;
+        for (label i = 0; i < n; ++i)
+        {
+            const double cap = (1.0 - epsMin_)*V[i];
+            vDropped += std::max(solid[i] - cap, 0.0);
+            ep[i] = 1.0 - std::min(solid[i], cap)/V[i];
+            vSolid += std::min(solid[i], cap);
+        }
+        epsP.correctBoundaryConditions();
+        // the pressure gradient in Pa/m: p in Pa (rho given) or kinematic (times rho_)
+        const volVectorField gradP(rho ? volVectorField(fvc::grad(p)) : volVectorField(fvc::grad(p)*rho_));
+        const interpolationCellPoint<scalar> epsI(epsP);
+        const interpolationCellPoint<vector> UI(U), gI(gradP);
+        autoPtr<interpolationCellPoint<scalar>> rhoI;
+        if (rho) rhoI.reset(new interpolationCellPoint<scalar>(*rho));
+        for (size_t s = 0; s < who.size(); ++s)
+        {
+            const size_t m = cells[s].size();
+            std::vector<double> v(m*mv::ncol, 0.0);
+            for (size_t k = 0; k < m; ++k)
+            {
+                double* o = &v[mv::ncol*k];
+                for (label j = 0; j < ns; ++j) o[mv::samples] += scells[s][ns*k + j] >= 0 ? 1 : 0;
+                const label i = cells[s][k];
+                if (i < 0) continue;
+                const double* q = &rows[s][mp::ncol*k];
+                const point pt(q[mp::x], q[mp::y], q[mp::z]);
+                const vector u = UI.interpolate(pt, i);
+                const vector g = gI.interpolate(pt, i);
+                o[mv::claimed] = 1;
+                // eps at the particle: never above 1 nor below eps_min
+                o[mv::eps] = std::min(std::max(double(epsI.interpolate(pt, i)), epsMin_), 1.0);
+                o[mv::rho] = rho ? rhoI().interpolate(pt, i) : rho_;
+                for (int a = 0; a < 3; ++a)
+                {
+                    o[mv::Ux + a] = u[a];
+                    o[mv::gx + a] = g[a];
+                }
+            }
+            std::vector<tribocoupler::Frame> fr(1, tribocoupler::Frame{v.data(), v.size()*sizeof(double)});
+            std::string h = std::string("{\"type\":\"") + tribowire::msg::mvalues
+              + "\",\"exchange\":" + tribocoupler::json_num(nexchange_)
+              + ",\"m\":" + tribocoupler::json_num(m) + "}";
+            if (!client_.reply_peer(who[s], h, fr, err)) fail(err);
+        }
+        // 3. K and u of the particles: the sources at their sample points in this rank's cells
+        scalarField ks(n, 0.0);
+        vectorField kv(n, Zero), ku(n, Zero);
+        for (label got = 0; got < label(who.size()); ++got)
+        {
+            std::string from, rh;
+            std::vector<std::string> in;
+            recvDirect(from, rh, in);
+            size_t s = 0;
+            while (s < who.size() && who[s] != from) ++s;
+            double m = -1;
+            if
+            (
+                s == who.size()
+             || tribocoupler::json_string(rh, "type") != tribowire::msg::msources
+             || !tribocoupler::json_number(rh, "m", m) || size_t(m) != cells[s].size()
+             || in.size() != 1 || in[0].size() != size_t(m)*ms::ncol*sizeof(double)
+            )
+            {
+                wrong(rh);
+            }
+            const double* d = reinterpret_cast<const double*>(in[0].data());
+            for (size_t k = 0; k < size_t(m); ++k)
+            {
+                const double* r = d + ms::ncol*k;
+                const double K = r[ms::K]/ns;
+                if (K == 0.0) continue;
+                const double* q = &rows[s][mp::ncol*k];
+                for (label j = 0; j < ns; ++j)
+                {
+                    const label i = scells[s][ns*k + j];
+                    if (i < 0) continue;
+                    ks[i] += K;
+                    for (int a = 0; a < 3; ++a)
+                    {
+                        kv[i][a] += K*q[mp::vx + a];
+                        ku[i][a] += K*r[ms::ux + a];
+                    }
+                }
+            }
+        }
+        // 4. the fields of the gas (model-A convention; model B divides by eps in the solver):
+        //    Ksl (Us - U) + Fexp = sum K (v - u_p) / V, the momentum the particles take
+        scalarField& ef = voidfraction.primitiveFieldRef();
+        scalarField& kf = Ksl.primitiveFieldRef();
+        vectorField& uf = Us.primitiveFieldRef();
+        vectorField& ff = Fexp.primitiveFieldRef();
+        double pGas[3] = {0, 0, 0};
+        for (label i = 0; i < n; ++i)
+        {
+            double k = ks[i]/V[i];
+            const vector us = ks[i] > 0 ? vector(kv[i]/ks[i]) : vector(Zero);
+            vector fx = (ks[i]*U[i] - ku[i])/V[i];
+            if (!modelA_)
+            {
+                k *= ep[i];
+                fx *= ep[i];
+            }
+            for (int a = 0; a < 3; ++a)
+            {
+                double src = k*(us[a] - U[i][a]) + fx[a];
+                if (!modelA_) src /= ep[i];
+                pGas[a] += src*V[i];
+            }
+            if (oneWay_)
+            {
+                ef[i] = 1.0;
+                kf[i] = 0.0;
+                uf[i] = Zero;
+                ff[i] = Zero;
+            }
+            else
+            {
+                ef[i] = ep[i];
                 kf[i] = k;
                 uf[i] = us;
                 ff[i] = fx;

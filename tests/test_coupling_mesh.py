@@ -1,0 +1,223 @@
+"""The coupling on any OpenFOAM mesh (coupling.locate = "mesh", docs/coupling-mesh.md): the CFD
+ranks locate the particles in their own cells.  On a graded blockMesh and on a snappyHexMesh mesh
+(split-hex polyhedra) of the same channel: the located cells equal a brute-force point-in-cell
+test, the fixed bed's pressure drop is Ergun's, 1 vs 2 CFD ranks and 2 DEM ranks agree to
+round-off, a particle outside the mesh is reported."""
+import math
+import re
+
+import numpy as np
+import pytest
+
+from coupling_util import (MU, RHO_G, brute_force_cells, cell_data, foam_case, foam_field, granular_head,
+                           last_time, rho_box_case as rho_box, run_coupled, snappy_box)
+from harness import rel
+from test_coupling_cfd import D, H, LX, RHO_P, bed_atoms, ergun, openfoam_built  # noqa: F401
+from test_coupling_direct import moving_atoms, p_field
+
+W = 2 * H          # the channel's width and height (5 mm)
+# graded: along x 10 cells of 2.5 mm then 5 of 5 mm; across 1.25 mm then 3.75 mm
+GRADED = ("(((0.5 0.6666666666666666 1) (0.5 0.3333333333333333 1)) "
+          "((0.25 0.5 1) (0.75 0.5 1)) ((0.25 0.5 1) (0.75 0.5 1)))")
+
+
+def channel(case, mesh, **kw):
+    """The channel 0..LX x 0..W x 0..W as a graded blockMesh or a snappyHexMesh mesh (2.5 mm
+    cubes, split once between x = 15 and 35 mm)."""
+    if mesh == "graded":
+        return foam_case(case, (0, 0, 0), (LX, W, W), (15, 2, 2), grading=GRADED, **kw)
+    return snappy_box(case, (0, 0, 0), (LX, W, W), H, (0.015, -1, -1), (0.035, 1, 1), **kw)
+
+
+def coupler_args(model="A", mode="two-way", drag="gidaspow", samples=14, extra=()):
+    return ["--mode", mode, "--interval", 1e-3, "--drag", drag, "--model", model,
+            "--rho-g", RHO_G, "--mu-g", MU, "--timeout", 20, "--data-path", "direct",
+            "--locate", "mesh", "--samples", samples, *extra]
+
+
+def mesh_bed(tmp_path, mesh, model="A", dem_np=1, cfd_np=1, end=0.02, atoms=None, us=0.5, samples=14):
+    eps = 1 - 8 * math.pi * D ** 3 / 6 / H ** 3
+    case = channel(tmp_path / "case", mesh, u_in=us / eps, model=model, end=end, dt=1e-4, eps0=eps)
+    script = granular_head(f"0 {LX!r} 0 {W!r} 0 {W!r}", 1e-5, "neighbor 1e-4 bin") + \
+        (atoms or bed_atoms(ny=2, nz=2)) + f"""fix cpl all cfd/coupling timeout 20
+thermo_style custom step f_cpl[1] f_cpl[2]
+thermo_modify format float %.15g
+thermo 500
+run {int(round(end / 1e-5))}
+"""
+    out = run_coupled(script, tmp_path / "run", coupler_args(model, samples=samples), dem_np=dem_np,
+                      cfd_case=case, cfd_np=cfd_np)
+    return out, case, eps
+
+
+def _thermo_forces(dem_log):
+    """f_cpl[2] (the x force on the particles) of the thermo lines (step f_cpl[1] f_cpl[2])."""
+    return [float(l.split()[2]) for l in dem_log.splitlines() if re.match(r"\s*\d+\s+\S+\s+\S+\s*$", l)]
+
+
+def _first_force(dem_log):
+    return _thermo_forces(dem_log)[0]
+
+
+def _last_force(dem_log):
+    return _thermo_forces(dem_log)[-1]
+
+
+@pytest.mark.parametrize("mesh,dn,cn,samples", [("graded", 1, 1, 64), ("snappy", 2, 2, 64),
+                                               ("snappy", 1, 1, 1)])
+def test_locate_equals_brute_force(tmp_path, mesh, dn, cn, samples):
+    """150 particles (d = 1 mm, cells of 1.25 to 5 mm) at random places: the solid volume of each
+    cell (from the written void fraction) is that of the particles' sample points that a
+    brute-force point-in-cell test puts there (the samples outside the mesh count as lost volume);
+    two particles outside the mesh are counted lost at every exchange and named in the coupler's
+    warning."""
+    import sys
+    from harness import ROOT
+    sys.path.insert(0, str(ROOT / "cfd-coupler"))
+    from tribocoupler.grid import sample_points
+    d = 1e-3
+    case = channel(tmp_path / "case", mesh, u_in=0.0, end=2e-3, dt=1e-4, write=10)
+    rng = np.random.default_rng(10009)
+    x = rng.uniform((0, 0, 0), (LX, W, W), (150, 3))
+    outside = np.array([[LX + 2e-3, 0.5 * W, 0.5 * W], [-1e-3, 0.2 * W, 0.7 * W]])
+    lines = [f"create_atoms 1 single {p[0]!r} {p[1]!r} {p[2]!r}" for p in np.vstack([x, outside])]
+    script = granular_head(f"-4e-3 {LX + 4e-3!r} 0 {W!r} 0 {W!r}", 1e-5, "neighbor 1e-4 bin") + \
+        "\n".join(lines) + f"""
+set group all diameter {d} density {RHO_P}
+fix cpl all cfd/coupling timeout 20
+run 200
+"""
+    out = run_coupled(script, tmp_path / "run", coupler_args(samples=samples), dem_np=dn, cfd_case=case,
+                      cfd_np=cn)
+    assert out.returncode == 0, out.runner + out.coupler[-3000:] + out.stdout[-2000:]
+    if cn > 1:
+        p_field(case, cn)     # reconstructs the latest time
+    C, V = cell_data(case)
+    eps = np.array(foam_field(case, last_time(case), "voidfraction"), float)[:, 0]
+    vs = math.pi * d ** 3 / 6 / samples
+    count = (1 - eps) * V / vs
+    assert np.abs(count - np.rint(count)).max() < 1e-6
+    pts = (x[:, None, :] + 0.5 * d * sample_points(samples)[None, :, :]).reshape(-1, 3)
+    ref = brute_force_cells(case, pts)
+    assert np.all(ref >= -1), "a random point on a face"
+    assert np.array_equal(np.rint(count).astype(int), np.bincount(ref[ref >= 0], minlength=len(V)))
+    assert brute_force_cells(case, x).min() >= 0
+    c = out.checks()
+    assert np.all(c["n_lost"] == 2) and np.all(c["n_located"] == 150)
+    # the volume: in the cells, or lost (outside the mesh: the 2 particles, samples beyond a wall)
+    v_lost = (2 * samples + np.sum(ref < 0)) * vs
+    assert np.allclose(c["v_dropped"], v_lost, rtol=1e-12, atol=0)
+    assert np.allclose(c["v_solid_cells"], 150 * samples * vs - np.sum(ref < 0) * vs, rtol=1e-12)
+    assert re.search(r"2 particle\(s\) in no cell of the gas mesh .*\(0\.052 0\.0025 0\.0025\)", out.coupler)
+    if mesh == "snappy":   # split-hex polyhedra: cells of 1.25 and 2.5 mm, some with more than 6 faces
+        assert set(np.round(V / 1.5625e-8, 6)) == {0.125, 1.0}
+
+
+@pytest.mark.parametrize("mesh", ["graded", "snappy"])
+def test_fixed_bed_ergun_any_mesh(tmp_path, mesh):
+    """The fixed bed of test_coupling_cfd (eps = 0.732) on the graded and the snappy mesh:
+    -dp/dx = Ergun (2 %), the momentum the gas takes = the particles' (1e-12), every particle
+    located and its volume in the cells."""
+    out, case, eps = mesh_bed(tmp_path, mesh)
+    assert out.returncode == 0, out.runner + out.coupler[-3000:] + out.stdout[-2000:]
+    C, V = cell_data(case)
+    p = np.array(foam_field(case, last_time(case), "p"), float)[:, 0]
+    sel = (C[:, 0] > 3 * H) & (C[:, 0] < LX - 3 * H)
+    g = -np.polyfit(C[sel, 0], p[sel], 1)[0] * RHO_G
+    assert rel(g, ergun(eps, 0.5)) < 0.02, (g, ergun(eps, 0.5))
+    c = out.checks()
+    n = 640
+    assert np.all(c["p_residual"] < 1e-12)
+    assert np.all(c["n_located"] == n) and np.all(c["n_lost"] == 0)
+    vp = n * math.pi * D ** 3 / 6
+    assert np.all(np.abs(c["v_solid_cells"] + c["v_dropped"] - vp) < 1e-12 * vp)
+    ev = np.array(foam_field(case, last_time(case), "voidfraction"), float)[:, 0]
+    assert np.abs(ev - eps).max() < 1e-12
+    # model A: drag eps dp/L plus the pressure-gradient force -V_p grad(p) = (1 - eps) dp/L per bed
+    # volume: the whole force on the particles is dp/L (grad(p) reaches them in Pa/m)
+    assert rel(c["p_particles"][-1][0] / (LX * W * W), eps * ergun(eps, 0.5)) < 0.02
+    assert rel(_last_force(out.stdout) / (LX * W * W), ergun(eps, 0.5)) < 0.02, _last_force(out.stdout)
+    print(f"{mesh}: -dp/dx / Ergun = {g / ergun(eps, 0.5):.4f}, force / (Ergun V) = "
+          f"{_last_force(out.stdout) / (LX * W * W) / ergun(eps, 0.5):.4f}")
+
+
+def test_mesh_ranks_agree(tmp_path):
+    """Moving particles (64 sample points each) across cells and ranks on the graded mesh: the drag
+    of every interval and the gas pressure on 1x1, 1x2 and 2x2 DEM x CFD ranks agree to round-off
+    (1e-9)."""
+    res = {}
+    for dn, cn in ((1, 1), (1, 2), (2, 2)):
+        out, case, _ = mesh_bed(tmp_path / f"{dn}x{cn}", "graded", dem_np=dn, cfd_np=cn, end=0.01,
+                                atoms=moving_atoms(2), samples=64)
+        assert out.returncode == 0, out.runner + out.coupler[-3000:] + out.stdout[-2000:]
+        res[(dn, cn)] = out.checks()["p_particles"], p_field(case, cn)
+    f0, p0 = res[(1, 1)]
+    for k, (f, p) in res.items():
+        print(k, "drag", np.abs(f - f0).max() / np.abs(f0).max(), "p", np.abs(p - p0).max() / np.abs(p0).max())
+        assert f.shape == f0.shape and np.abs(f - f0).max() <= 1e-9 * np.abs(f0).max(), k
+        assert np.abs(p - p0).max() <= 1e-9 * np.abs(p0).max(), k
+
+
+# ---- Syamlal-O'Brien drag and the pressure-gradient force with the local gas density ----------
+# Hand evaluation of the disperser paper's Eq. 9 (MFIX theory guide) for d = 109 um, rho_g = 1.169
+# kg/m^3, mu = 1.827e-5 Pa s, |u - v| = 10 m/s:
+#   Re = rho d w / mu = 1.169 * 109e-6 * 10 / 1.827e-5 = 69.7433
+#   eps = 0.9: A = eps^4.14 = 0.646493, B = eps^2.65 = 0.756385 (eps > 0.85),
+#     V_r = (A - 0.06 Re + sqrt((0.06 Re)^2 + 0.12 Re (2B - A) + A^2)) / 2 = 0.739874,
+#     C_D = (0.63 + 4.8 / sqrt(Re / V_r))^2 = 1.264251,
+#     K_gs = 3/4 (1 - eps) eps rho C_D w / (V_r^2 d) = 16718.97 kg/(m^3 s),
+#     per particle K = K_gs V_p / (1 - eps) = 1.133673e-7 kg/s
+#   eps = 0.6: A = 0.120655, B = 0.8 eps^1.28 = 0.416029, V_r = 0.390800, C_D = 0.978731,
+#     K = 2.097165e-7 kg/s
+SYAMLAL_HAND = [(0.9, 1.1336725e-07), (0.6, 2.0971652e-07)]
+
+
+def test_syamlal_hand_values():
+    """The coupler's Syamlal-O'Brien law (tribocoupler/drag.py; the C++ twin is checked by the
+    compressible run below) equals the hand evaluation of Eq. 9 (1e-7)."""
+    import sys
+    from harness import ROOT
+    sys.path.insert(0, str(ROOT / "cfd-coupler"))
+    from tribocoupler import drag
+    for eps, k in SYAMLAL_HAND:
+        got = float(drag.law("syamlal")(np.array([eps]), np.array([109e-6]), 1.169, 1.827e-5,
+                                        np.array([10.0]))[0])
+        assert rel(got, k) < 1e-7, (eps, got, k)
+
+
+
+
+@pytest.mark.parametrize("mode", ["one-way", "two-way"])
+def test_compressible_gas_syamlal_local_density(tmp_path, mode):
+    """triboRhoGasFoam through the same path: a 109 um sphere at 1 m/s in air at rest at 2 bar
+    (rho = p M / (R T) = 2.3366 kg/m^3, twice the coupler's --rho-g): the first drag force is
+    -K v with K of Eq. 9 at the local density and the void fraction of the particle's cell
+    (1e-6); two-way, the momentum the gas takes is the particles' (1e-12)."""
+    from coupling_util import RR, k_syamlal
+    L, n, d = 0.01, 4, 109e-6
+    p0, T0, mu = 2e5, 298.15, 1.827e-5
+    rho = p0 * 28.96 / (RR * T0)
+    case = rho_box(tmp_path / "case", L, n, p0, T0)
+    xc = 1.5 * L / n          # a cell centre: cellPoint gives the cell's value there
+    script = granular_head(f"0 {L!r} 0 {L!r} 0 {L!r}", 1e-6, "neighbor 1e-4 bin") + f"""
+create_atoms 1 single {xc!r} {xc!r} {xc!r}
+set group all diameter {d} density 2500 vx 1.0
+fix integr all nve/sphere
+fix cpl all cfd/coupling timeout 20 force explicit
+thermo_style custom step f_cpl[1] f_cpl[2]
+thermo_modify format float %.15g
+thermo 100
+run 1000
+"""
+    out = run_coupled(script, tmp_path / "run",
+                      ["--mode", mode, "--interval", 1e-5, "--drag", "syamlal", "--model", "A",
+                       "--rho-g", 1.2, "--mu-g", mu, "--timeout", 20, "--data-path", "direct",
+                       "--locate", "mesh"], cfd_case=case)
+    assert out.returncode == 0, out.runner + out.coupler[-3000:] + out.stdout[-2000:]
+    eps = 1 - math.pi / 6 * d ** 3 / (L / n) ** 3
+    K = k_syamlal(eps, d, 1.0, rho=rho, mu=mu)
+    assert rel(_first_force(out.stdout), -K * 1.0) < 1e-6, (_first_force(out.stdout), -K)
+    c = out.checks()
+    assert np.all(c["n_lost"] == 0)
+    if mode == "two-way":
+        assert np.all(c["p_residual"] < 1e-12)
