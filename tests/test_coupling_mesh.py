@@ -5,6 +5,7 @@ test, the fixed bed's pressure drop is Ergun's, 1 vs 2 CFD ranks and 2 DEM ranks
 round-off, a particle outside the mesh is reported."""
 import math
 import re
+import subprocess
 
 import numpy as np
 import pytest
@@ -221,3 +222,37 @@ run 1000
     assert np.all(c["n_lost"] == 0)
     if mode == "two-way":
         assert np.all(c["p_residual"] < 1e-12)
+
+
+def test_scene_on_a_snappy_mesh(tmp_path):
+    """The coupled-bed scene (inputs/coupled-bed) on a snappyHexMesh mesh of its column, from a
+    scene file: cfd.mesh = "case" (the template's constant/polyMesh), coupling.locate = "mesh".
+    Every particle is located at every exchange and the gas takes the particles' momentum."""
+    import shutil
+    from harness import PY, ROOT
+    from coupling_util import RUNNER
+    src = ROOT / "inputs" / "coupled-bed"
+    shutil.copytree(src / "case", tmp_path / "scene" / "case")
+    shutil.copy(src / "in.bed", tmp_path / "scene" / "in.bed")
+    mesh = snappy_box(tmp_path / "mesh", (0, 0, 0), (0.1, 0.005, 0.005), 2.5e-3, (0.04, -1, -1), (0.06, 1, 1),
+                      u_in=0.0)
+    shutil.copytree(mesh / "constant" / "polyMesh", tmp_path / "scene" / "case" / "constant" / "polyMesh")
+    text = (src / "scene.toml").read_text()
+    text = re.sub(r"\n\[mesh\]\n(?:[^\[\n][^\n]*\n|\n)*", "\n", text)   # the mesh is the case's
+    text = text.replace('input = "in.bed"', 'input = "in.bed"\nvars = { mesh_lo_x = 0.0, mesh_hi_x = 0.1, '
+                        'mesh_lo_y = 0.0, mesh_hi_y = 0.005, mesh_lo_z = 0.0, mesh_hi_z = 0.005 }')
+    text = text.replace('case = "case"', 'case = "case"\nmesh = "case"')
+    text = text.replace('[coupling]\n', '[coupling]\ndata_path = "direct"\nlocate = "mesh"\n')
+    assert "[mesh]" not in text and 'locate = "mesh"' in text
+    (tmp_path / "scene" / "scene.toml").write_text(text)
+    r = subprocess.run([PY, str(RUNNER), str(tmp_path / "scene" / "scene.toml"), "--dir", str(tmp_path / "run"),
+                        "--set", "run.end_time=0.01"], stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
+                       text=True, timeout=300)
+    log = (tmp_path / "run" / "coupler.log").read_text() if (tmp_path / "run" / "coupler.log").exists() else ""
+    assert r.returncode == 0, r.stdout[-3000:] + log[-2000:]
+    import h5py
+    with h5py.File(tmp_path / "run" / "checks.h5", "r") as f:
+        c = {k: f[k][()] for k in f}
+    assert len(c["n"]) == 11 and np.all(c["n_located"] == 480) and np.all(c["n_lost"] == 0)
+    assert np.all(c["p_residual"] < 1e-12)
+    assert "located in the CFD mesh" in (tmp_path / "run" / "dem.log").read_text()
