@@ -95,6 +95,21 @@ class Part:
                 pass
 
 
+SOLVERS = ("triboGasFoam", "triboRhoGasFoam")
+
+
+def case_solver(case):
+    """The gas solver of a case: its controlDict's application (triboGasFoam or the compressible
+    triboRhoGasFoam), triboGasFoam if it names none."""
+    import re
+    m = re.search(r"^\s*application\s+(\w+)\s*;", (Path(case) / "system" / "controlDict").read_text(), re.M)
+    app = m.group(1) if m else "triboGasFoam"
+    if app not in SOLVERS:
+        raise SystemExit(f"run-coupled: {case}/system/controlDict: application {app} is not a coupled gas "
+                         f"solver ({', '.join(SOLVERS)})")
+    return app
+
+
 def prepare_case(case, np_cfd, env, logdir):
     def run(cmd, name):
         with open(logdir / f"{name}.log", "w") as f:
@@ -292,7 +307,7 @@ def supervise(run, dem_input, dem_np, dem_vars, cfd_case, ncfd, cfd_env, coupler
             dem = MPIRUN + ["-np", str(dem_np)] + dem
         parts.append(Part("dem", dem, run, env, run / "dem.log"))
         if ncfd:
-            cfd = ["triboGasFoam", "-case", str(cfd_case)]
+            cfd = [case_solver(cfd_case), "-case", str(cfd_case)]
             if ncfd > 1:
                 cfd = MPIRUN + ["-np", str(ncfd)] + cfd + ["-parallel"]
             parts.append(Part("cfd", cfd, run, cfd_env, run / "cfd.log"))
