@@ -17,7 +17,7 @@ import tomllib
 from pathlib import Path
 
 from . import drag as draglaws
-from .grid import VOIDFRACTION_MODELS
+from .grid import SAMPLE_SETS, VOIDFRACTION_MODELS
 
 
 class SceneError(Exception):
@@ -84,6 +84,9 @@ SCHEMA = {
                                  "particles feel its buoyancy; zero: off)"),
         "mean_flux": k("float", 0.0, "meanFlux: the target mean superficial gas velocity <eps U> along "
                        "cfd.mean_flux_direction, m/s"),
+        "mesh": k("choice", "blockMesh", "blockMesh: the uniform box of [mesh]; case: the template case's own "
+                  "constant/polyMesh (any OpenFOAM mesh, e.g. snappyHexMesh; no [mesh] section; needs "
+                  "coupling.locate = 'mesh')", choices=("blockMesh", "case")),
     },
     "mesh": {
         "lo": k("float3", REQUIRED, "lower corner of the gas domain (and of the coupler's grid), m"),
@@ -127,6 +130,12 @@ SCHEMA = {
         "overlap": k("bool", False, "direct path: the DEM uses the gas of the previous exchange and the CFD "
                      "interval runs while the DEM runs the next (explicit, one interval of lag; "
                      "docs/tribocoupler.md)"),
+        "locate": k("choice", "grid", "grid: particles located in the uniform grid of [mesh]; mesh: the CFD ranks "
+                    "locate them in their own cells, any mesh (needs data_path = 'direct'; "
+                    "docs/coupling-mesh.md)", choices=("grid", "mesh")),
+        "samples": k("int", 14, "locate = 'mesh': points per particle that spread its volume and sources over "
+                     "the cells they fall in: 1 (the centre's cell), 14, 64 or 256 (docs/coupling-mesh.md)",
+                     (lambda v: v in SAMPLE_SETS, "1, 14, 64 or 256")),
     },
     "particles": {
         "diameter": k("float", REQUIRED, "largest particle diameter, m", POS),
@@ -365,8 +374,16 @@ def whole(T, dt):
 def _check_relations(s, raw):
     c, dem, cfd, eff = s["coupling"], s["dem"], s["cfd"], s["effects"]
     gas_needed = eff["coupling"] != "analytic"
+    if cfd["mesh"] == "case":
+        if "mesh" in raw:
+            raise SceneError("cfd.mesh = 'case' takes the template case's constant/polyMesh: leave out [mesh]")
+        if c["locate"] != "mesh":
+            raise SceneError("cfd.mesh = 'case' needs coupling.locate = 'mesh' (the grid locator knows only "
+                             "the uniform grid of [mesh])")
+    if c["locate"] == "mesh" and c["data_path"] != "direct":
+        raise SceneError("coupling.locate = 'mesh' needs coupling.data_path = 'direct'")
     if gas_needed:
-        for sec in ("mesh", "gas"):
+        for sec in (("gas",) if cfd["mesh"] == "case" else ("mesh", "gas")):
             if sec not in raw:
                 raise SceneError(f"effects.coupling = '{eff['coupling']}' needs a [{sec}] section")
         if not cfd["case"] or cfd["dt"] <= 0:
@@ -478,7 +495,8 @@ def daemon_args(s):
                 gas_u=g["velocity"], gas_gradp=g["pressure_gradient"], eps_min=c["eps_min"],
                 strict_locate=c["strict_locate"], timeout=c["timeout"], progress=c["progress"],
                 data_path=c["data_path"] if not analytic else "daemon",
-                overlap=c["overlap"] and not analytic)
+                overlap=c["overlap"] and not analytic, locate=c["locate"],
+                samples=c["samples"])
 
 
 def describe():

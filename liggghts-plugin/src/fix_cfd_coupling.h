@@ -44,6 +44,7 @@ class FixCfdCoupling : public Fix {
  private:
   void handshake();
   void exchange();
+  void exchange_mesh();
   void exchange_direct();
   void exchange_overlap();
   struct Slot { int c; int k; };  // a stencil cell: its CFD rank and its row in that rank's list
@@ -93,6 +94,10 @@ class FixCfdCoupling : public Fix {
   bool overlap_;                        // the overlapped direct path (welcome "overlap": 1)
   std::vector<std::vector<long>> asked_;  // per CFD rank: grid cells of the last request
   long nfetched_;                       // cells fetched at once (missing from a request)
+  // locate "mesh": the CFD ranks locate the particles in their own cells (docs/coupling-mesh.md)
+  bool mesh_;
+  std::vector<double> bbox_;   // per CFD rank: x0 y0 z0 x1 y1 z1 of its cells
+  double nsamples_;            // sample points per particle (the CFD ranks spread over them)
 };
 
 }  // namespace LAMMPS_NS
