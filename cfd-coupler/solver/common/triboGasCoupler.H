@@ -482,7 +482,7 @@ public:
     }
 
     //- The cells' values (eps, U, kinematic grad(p)) of a request, in its order
-    static std::vector<double> cellValues
+    std::vector<double> cellValues
     (
         const std::vector<label>& cells,
         const std::vector<double>& eps,
