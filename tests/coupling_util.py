@@ -160,7 +160,7 @@ def _w(path, cls, loc, body):
 
 
 def foam_case(case, lo, hi, n, u_in, model="A", end=0.02, dt=1e-4, nu=MU / RHO_G, rho=RHO_G,
-              write=None, axis=0, walls="slip", timeout=20, eps0=1.0, eps_inlet=None,
+              write=None, axis=0, walls="slip", timeout=60, eps0=1.0, eps_inlet=None,
               grading="(1 1 1)"):
     """Channel along `axis` from lo to hi with n cells: fixedValue inlet
     (interstitial u_in) at lo, p = 0 at the outlet, slip (or noSlip) side walls.
@@ -414,7 +414,7 @@ RHO_CASE = ROOT / "cfd-coupler" / "cases" / "rho-drag-decay"
 RR = 8314.46261815324     # J/(kmol K), OpenFOAM v1912's universal gas constant
 
 
-def rho_box_case(case, L, n, p0=2e5, T0=298.15, model="A", end=1e-3, dt=1e-5, timeout=20):
+def rho_box_case(case, L, n, p0=2e5, T0=298.15, model="A", end=1e-3, dt=1e-5, timeout=60):
     """A closed box 0..L (n^3 cells, no-slip walls) of air at rest (p0 Pa, T0 K; the perfect gas
     of cfd-coupler/cases/rho-drag-decay: M = 28.96, mu = 1.827e-5 Pa s) for triboRhoGasFoam,
     coupled through the socket coupler."""

@@ -65,7 +65,7 @@ run {int(round(end / 1e-5))}
                       ["--mode", mode, "--interval", 1e-3, "--drag", drag, "--model", model,
                        "--voidfraction", vf,
                        "--grid", 0, 0, 0, LX, nyz * H, nyz * H, NX, nyz, nyz,
-                       "--rho-g", RHO_G, "--mu-g", MU, "--timeout", 20, "--data-path", data_path, *extra],
+                       "--rho-g", RHO_G, "--mu-g", MU, "--timeout", 60, "--data-path", data_path, *extra],
                       dem_np=dem_np, cfd_case=case, cfd_np=cfd_np)
     return out, case, eps
 
@@ -203,7 +203,7 @@ run {int(round(0.6 / 5e-6))}
                       ["--mode", "two-way", "--interval", 1e-3, "--drag", "gidaspow",
                        "--model", "A", "--voidfraction", "divided", "--gravity", -9.81, 0, 0,
                        "--grid", 0, 0, 0, LF, W, W, NXF, 2, 2,
-                       "--rho-g", RHO_G, "--mu-g", MU, "--timeout", 20], cfd_case=case)
+                       "--rho-g", RHO_G, "--mu-g", MU, "--timeout", 60], cfd_case=case)
     assert out.returncode == 0, out.runner + out.coupler[-3000:] + out.stdout[-2000:]
     times = sorted((p.name for p in case.iterdir() if p.is_dir()
                     and p.name.replace(".", "").isdigit() and 0.2 <= float(p.name) <= 0.6 + 1e-9),

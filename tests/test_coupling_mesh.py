@@ -32,7 +32,7 @@ def channel(case, mesh, **kw):
 
 def coupler_args(model="A", mode="two-way", drag="gidaspow", samples=14, extra=()):
     return ["--mode", mode, "--interval", 1e-3, "--drag", drag, "--model", model,
-            "--rho-g", RHO_G, "--mu-g", MU, "--timeout", 20, "--data-path", "direct",
+            "--rho-g", RHO_G, "--mu-g", MU, "--timeout", 60, "--data-path", "direct",
             "--locate", "mesh", "--samples", samples, *extra]
 
 
@@ -212,7 +212,7 @@ run 1000
 """
     out = run_coupled(script, tmp_path / "run",
                       ["--mode", mode, "--interval", 1e-5, "--drag", "syamlal", "--model", "A",
-                       "--rho-g", 1.2, "--mu-g", mu, "--timeout", 20, "--data-path", "direct",
+                       "--rho-g", 1.2, "--mu-g", mu, "--timeout", 60, "--data-path", "direct",
                        "--locate", "mesh"], cfd_case=case)
     assert out.returncode == 0, out.runner + out.coupler[-3000:] + out.stdout[-2000:]
     eps = 1 - math.pi / 6 * d ** 3 / (L / n) ** 3

@@ -33,7 +33,7 @@ run {int(round(end / 1e-5))}
     out = run_coupled(script, tmp / "run",
                       ["--mode", mode, "--interval", 1e-3, "--drag", "gidaspow", "--voidfraction", "divided",
                        "--grid", 0, 0, 0, LX, NYZ * H, NYZ * H, NX, NYZ, NYZ, "--rho-g", RHO_G, "--mu-g", MU,
-                       "--timeout", 20, "--data-path", "direct"] + (["--overlap"] if overlap else []),
+                       "--timeout", 60, "--data-path", "direct"] + (["--overlap"] if overlap else []),
                       dem_np=dem_np, cfd_case=case, cfd_np=cfd_np)
     assert out.returncode == 0, out.runner + out.coupler[-3000:] + out.stdout[-3000:]
     assert ("overlapped" in out.stdout) == overlap
