@@ -226,7 +226,8 @@ run {int(round(0.6 / 5e-6))}
 def test_momentum_conservation_explicit(tmp_path):
     """Two-way, moving particles, explicit force: every interval the force given
     to the particles equals minus the source taken from the gas (round-off), and
-    the impulse the DEM applied over an interval is that force times T."""
+    the impulse the DEM applied over an interval is that force times T (T - dt/2 in the first
+    interval: velocity Verlet applies the setup's force for half a step)."""
     W = 2 * H
     NXF = 16
     LF = NXF * H
@@ -256,5 +257,8 @@ run {int(round(0.03 / 5e-6))}
     pp, pg, imp = c["p_particles"], c["p_gas"], c["dem_impulse"]
     scale = np.abs(pp).max()
     assert np.abs(pp + pg).max() <= 1e-12 * scale
-    assert np.abs(imp[1:] - pp[:-1] * T).max() <= 1e-12 * scale * T
+    # velocity Verlet: the setup's force acts for half a step only, the others for T
+    dt = 5e-6
+    assert np.abs(imp[1] - pp[0] * (T - 0.5 * dt)).max() <= 1e-12 * scale * T
+    assert np.abs(imp[2:] - pp[1:-1] * T).max() <= 1e-12 * scale * T
     assert np.abs(pp[:, 0]).min() > 0 and np.ptp(pp[:, 0]) > 0.01 * scale   # it moved

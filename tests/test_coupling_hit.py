@@ -255,7 +255,8 @@ run 200
 def test_two_way_momentum_balance(tmp_path):
     """Two-way: the gas momentum (check log) plus the particle momentum at each exchange is
     constant to round-off, with lift, Magnus and torque on (Verlet: the particles hold half of the
-    step's force, dt/2 F, at the output step).  The gas did get the particles' push (it moved by
+    step's force, dt/2 F, at the output step; the setup's force acts only half a step, which the
+    DEM's impulse counts).  The gas did get the particles' push (it moved by
     much more than the round-off) and 2 DEM ranks give the same gas."""
     out, dt = momentum_run(tmp_path / "r1", 1)
     rows = out.thermo()
@@ -264,9 +265,10 @@ def test_two_way_momentum_balance(tmp_path):
     assert len(rows) == len(pg) == 21
     pp = np.array([[r[f"p[{c}]"] - 0.5 * dt * r[f"cpl[{c + 1}]"] for c in (1, 2, 3)] for r in rows])
     total = pg + pp
+    start = pg[0] + np.array([rows[0][f"p[{c}]"] for c in (1, 2, 3)])   # before any force acted
     moved = np.abs(pg - pg[0]).max()
     assert moved > 1e-14, moved                       # the particles did push the gas
-    drift = np.abs(total - total[0]).max()
+    drift = np.abs(total[1:] - start).max()
     assert drift < 1e-9 * moved, (drift, moved)
     assert np.all(chk["p_residual"] < 1e-9)
     out2, _ = momentum_run(tmp_path / "r2", 2)
@@ -292,3 +294,47 @@ def test_hit_mode_errors(tmp_path):
     bad = [x for x in args if x not in ("--hit-state", tmp_path / "gas.h5")]
     out = run_coupled(script, tmp_path / "state", bad, timeout=60)
     assert out.returncode != 0 and "--hit-state" in out.coupler + out.runner
+
+
+def test_two_way_stiff_heavy_loading(tmp_path):
+    """Hard case: 500 particles at rest in a uniform gas U0, mass loading 1/2, stiff drag
+    (K T / m = 2.4: each relaxes within a coupling interval), two-way.  Momentum is conserved,
+    so all end at the common speed U0 rho V / (rho V + sum m) = 2/3 U0 (2 %), the gas energy rings
+    down and never exceeds its start (no instability of the explicit gas update), and the
+    exchanged momentum is exact."""
+    L, n, U0 = 2e-3, 8, 0.1
+    gas_state(tmp_path / "gas.h5", n, L, u=lambda h: np.stack([np.full((n,) * 3, U0), *np.zeros((2,) + (n,) * 3)]))
+    d, N = 100e-6, 500
+    m_gas = RHO * L ** 3
+    rho_p = 0.5 * m_gas / (N * math.pi / 6 * d ** 3)
+    rng = np.random.default_rng(3)
+    x = rng.uniform(0, L, (N, 3))
+    body = "".join(f"create_atoms 1 single {p[0]} {p[1]} {p[2]}\n" for p in x)
+    body += f"set group all diameter {d} density {rho_p}\nfix integr all nve/sphere\n"
+    body += """variable vxa equal vcm(all,x)
+variable px atom mass*vx
+compute p all reduce sum v_px
+neigh_modify exclude type 1 1
+fix cpl all cfd/coupling timeout 30
+thermo_style custom step time v_vxa c_p f_cpl[2]
+thermo_modify format float %.17g
+thermo 10
+run 250
+"""
+    tau_p = rho_p * d ** 2 / (18 * MU)
+    T = 3 * tau_p
+    out = run_coupled(dem(L, body, T / 10), tmp_path,
+                      hit_args(tmp_path / "gas.h5", L, n, T, "--hit-coupling", "two-way"))
+    assert out.returncode == 0, out.runner + out.coupler[-2000:] + out.stdout[-2000:]
+    rows = out.thermo()
+    chk = out.checks()
+    U_end = U0 * m_gas / (m_gas + N * rho_p * math.pi / 6 * d ** 3)
+    assert rows[-1]["vxa"] == pytest.approx(U_end, rel=0.02), (rows[-1]["vxa"], U_end)
+    e = chk["gas_energy"]
+    # the explicit exchange over an interval of 3 tau_p overshoots and rings, damped (measured
+    # ratio about 0.5 per interval), never above the start
+    assert e[1:].max() < e[0] and abs(e[-1] - e[-2]) < 1e-5 * e[0], e   # measured 3.5e-6
+    pp = np.array([r["p"] - 0.5 * T / 10 * r["cpl[2]"] for r in rows])
+    tot = chk["gas_momentum"][:, 0] + pp
+    start = chk["gas_momentum"][0, 0] + rows[0]["p"]
+    assert np.abs(tot[1:] - start).max() < 1e-10 * abs(start)

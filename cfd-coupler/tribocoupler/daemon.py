@@ -373,7 +373,7 @@ class Coupler:
         gas = self.gas
         omega = np.concatenate([p.pending[2] for p in dem]) if gas.spin else None
         K, u, fexp, rot, chk = gas.compute(k, data[:, P_X:P_X + 3], data[:, P_V:P_V + 3], data[:, P_D],
-                                           data[:, P_RHO], omega, impulse)
+                                           data[:, P_RHO], omega, impulse, self.nsteps.get("dem"))
         tcomp = time.time() - t0
         out = np.empty((len(K), wire.ncol("forces")))
         out[:, F_K], out[:, F_U:F_U + 3], out[:, F_F:F_F + 3] = K, u, fexp

@@ -112,13 +112,17 @@ class HitGas:
         vol = np.bincount(flat, weights=np.pi / 6.0 * d ** 3, minlength=m ** 3)
         return np.minimum(vol[flat] / h ** 3, 1.0 - self.eps_min)
 
-    def compute(self, k, x, v, d, rhop, omega, impulse):
-        """Advances the gas to exchange k and returns (K, u, fexp, rot, checks)."""
+    def compute(self, k, x, v, d, rhop, omega, impulse, nsteps=None):
+        """Advances the gas to exchange k and returns (K, u, fexp, rot, checks).  nsteps: DEM
+        steps per interval (velocity Verlet applies the force of a run's first step, its setup,
+        for half a step only: the first interval gets (1 - 1/(2 nsteps)) of F_exp)."""
         h, T = self.h, self.interval
         p_before = h.momentum()
         if k >= 1:
             if self.two_way and self.prev is not None and len(self.prev[0]):
                 xp, fd, fe = self.prev
+                if k == 1 and nsteps:
+                    fe = fe * (1.0 - 0.5 / nsteps)
                 corr = (np.asarray(impulse, float) / T - fd.sum(axis=0)) / len(xp)
                 h.set_particle_forces(xp, fd + corr + fe, kernel=self.kernel)
             else:
@@ -145,7 +149,8 @@ class HitGas:
                    gas_energy=h.energy(), gas_dissipation=h.dissipation())
         # the balance of the interval just done: gas change + DEM drag impulse + T sum F_exp(k-1)
         if k >= 1 and self.two_way:
-            res = (p_gas - p_before) + np.asarray(impulse, float) + T * self._fe_sum_prev
+            first = (1.0 - 0.5 / nsteps) if (k == 1 and nsteps) else 1.0
+            res = (p_gas - p_before) + np.asarray(impulse, float) + T * first * self._fe_sum_prev
             chk["p_residual"] = float(np.abs(res).max() / (T * scale))
         self._fe_sum_prev = fexp.sum(axis=0)
         return K, u, fexp, rot, chk

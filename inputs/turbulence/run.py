@@ -283,8 +283,9 @@ def analyse(out, info, log):
     pp = th[:, 2:5] - 0.5 * dt * th[:, 5:8]
     m = min(len(pp), len(gas_p))
     tot = gas_p[:m] + pp[:m]
+    start = gas_p[0] + th[0, 2:5]          # before any force acted (the setup force acts half a step)
     moved = float(np.abs(gas_p[:m] - gas_p[0]).max())
-    res["momentum"] = dict(gas_change_max=moved, drift_max=float(np.abs(tot - tot[0]).max()),
+    res["momentum"] = dict(gas_change_max=moved, drift_max=float(np.abs(tot[1:] - start).max()),
                            rows=int(m))
     log(f"momentum: gas moved by up to {moved:.3e} kg m/s, gas + particles drift {res['momentum']['drift_max']:.3e}")
     # tracers: ghost collisions against Saffman-Turner

@@ -51,6 +51,7 @@ FixCfdCoupling::FixCfdCoupling(LAMMPS *lmp, int narg, char **arg)
       nexchange_(0),
       last_step_(-1),
       data_(NULL),
+      in_setup_(false),
       time_(0.0),
       direct_(false),
       spin_(false),
@@ -93,6 +94,7 @@ FixCfdCoupling::FixCfdCoupling(LAMMPS *lmp, int narg, char **arg)
   peratom_freq = 1;
   create_attribute = 1;
   impulse_[0] = impulse_[1] = impulse_[2] = 0.0;
+  half_pending_[0] = half_pending_[1] = half_pending_[2] = 0.0;
   force_last_[0] = force_last_[1] = force_last_[2] = 0.0;
   grow_arrays(atom->nmax);
   atom->add_callback(0);
@@ -111,7 +113,17 @@ FixCfdCoupling::~FixCfdCoupling() {
   memory->destroy(data_);
 }
 
-int FixCfdCoupling::setmask() { return POST_FORCE; }
+int FixCfdCoupling::setmask() { return POST_FORCE | INITIAL_INTEGRATE; }
+
+/* The drag impulse counts what velocity Verlet applies: a step's force acts half in that step's
+ * final_integrate (counted in post_force) and half in the next step's initial_integrate (counted
+ * here); the force of a run's setup acts only in the second half. */
+void FixCfdCoupling::initial_integrate(int) {
+  for (int c = 0; c < 3; ++c) {
+    impulse_[c] += half_pending_[c];
+    half_pending_[c] = 0.0;
+  }
+}
 
 void FixCfdCoupling::die(const std::string &msg) { tribo::fail_one(error, cmd_, msg); }
 
@@ -189,7 +201,9 @@ void FixCfdCoupling::handshake() {
 
 void FixCfdCoupling::setup(int vflag) {
   if (!connected_) handshake();
+  in_setup_ = true;
   post_force(vflag);
+  in_setup_ = false;
 }
 
 /* The wire rows (x, v, d, rho) of this rank's particles of the group, positions wrapped into a
@@ -287,7 +301,7 @@ void FixCfdCoupling::post_force(int) {
   double **v = atom->v, **f = atom->f;
   double *rmass = atom->rmass;
   double dt = update->dt;
-  double fl[3] = {0.0, 0.0, 0.0};
+  double fl[3] = {0.0, 0.0, 0.0}, half[3] = {0.0, 0.0, 0.0};
   for (int i = 0; i < nlocal; ++i) {
     if (!(mask[i] & groupbit)) continue;
     const double *row = data_[i];
@@ -301,7 +315,8 @@ void FixCfdCoupling::post_force(int) {
     for (int c = 0; c < 3; ++c) {
       double fd = K * (row[C_U + c] - vref[c]);
       f[i][c] += fd + row[C_F + c];
-      impulse_[c] += fd * dt;
+      if (!in_setup_) impulse_[c] += 0.5 * fd * dt;
+      half[c] += 0.5 * fd * dt;
       fl[c] += fd + row[C_F + c];
     }
     if (spin_ && row[C_KR] > 0.0) {
@@ -312,7 +327,10 @@ void FixCfdCoupling::post_force(int) {
       for (int c = 0; c < 3; ++c) atom->torque[i][c] += kr * (row[C_O + c] - atom->omega[i][c]);
     }
   }
-  for (int c = 0; c < 3; ++c) force_last_[c] = fl[c];
+  for (int c = 0; c < 3; ++c) {
+    force_last_[c] = fl[c];
+    half_pending_[c] = half[c];
+  }
 }
 
 double FixCfdCoupling::compute_vector(int n) {

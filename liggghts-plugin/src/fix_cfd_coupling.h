@@ -30,6 +30,7 @@ class FixCfdCoupling : public Fix {
   int setmask();
   void init();
   void setup(int);
+  void initial_integrate(int);
   void post_force(int);
   double compute_vector(int);
 
@@ -58,6 +59,8 @@ class FixCfdCoupling : public Fix {
   long last_step_;       // time step of the last exchange
   double **data_;        // per atom: K, u[3], fexp[3], v_exchange[3], valid
   double impulse_[3];    // drag impulse given to this rank's particles since the last exchange
+  double half_pending_[3];  // the second half (next initial_integrate) of the last step's drag impulse
+  bool in_setup_;        // post_force called from setup: its force acts only in the next half step
   double force_last_[3]; // drag + explicit force of the last step, this rank
   double time_;          // wall time in exchanges, s
   // the direct data path (the coupler's welcome says datapath "direct")
