@@ -42,6 +42,7 @@ bench: bench-setup
 	@$(PY) bench/jkr_timestep.py --out $(CURDIR)/out/bench
 	@$(PY) bench/coupling_bench.py
 	@$(PY) bench/coupling_interval.py --out $(CURDIR)/out/bench
+	@$(PY) bench/hit_effects.py
 	@$(PY) bench/coupling_paths.py --quick --out $(CURDIR)/out/bench
 
 clean:
