@@ -484,6 +484,36 @@ def figures(out, res):
     plt.close(fig)
 
 
+def paper_cost(prof, log):
+    """The paper's set-up and its cost from measured per-unit costs: the DEM cost per particle
+    and step of the reduced run (out/turbulence-reduced/results.json, if there) and the 128^3 gas
+    step (1.8 s on an idle core of this machine, 13.5 s measured while shared)."""
+    L, n, power = gas_setup(prof)
+    tau = math.sqrt(NU / power)
+    u_eta = (NU * power) ** 0.25
+    p = prof["pops"][0]
+    rho = 9 * MU * tau * p["St"] / (2 * R_P ** 2)
+    tc = contact_time(prof["E"], 0.33, R_P, rho, u_eta)
+    dt = tc / prof["steps_per_contact"]
+    t_run = prof["duration"] * tau
+    steps = t_run / dt
+    per = 4.3e-6
+    red = ROOT / "out" / "turbulence-reduced" / "results.json"
+    if red.exists():
+        i = json.loads(red.read_text())["info"]
+        if i.get("wall"):
+            per = i["wall"] / (i["steps"] * sum(q["n"] for q in i["populations"]))
+    dem_h = steps * p["n"] * per / 3600
+    gas_steps = t_run / (tau / prof["cpl_per_tau"])
+    log(f"paper: gas {n}^3, L {L * 1e3:.3f} mm, eps {power:g} W/kg, tau_eta {tau * 1e6:.1f} us; "
+        f"{p['n']} particles, E {prof['E']:g} Pa: contact {tc:.2e} s, DEM dt {dt:.2e} s, "
+        f"{steps:.3g} steps for {t_run * 1e3:.2f} ms (12 T_e)")
+    log(f"paper: DEM {dem_h:.1f} h at {per * 1e6:.2f} us per particle-step (the reduced run), gas "
+        f"{gas_steps:.0f} steps (the paper's dt_F = tau_eta/{prof['cpl_per_tau']}, one per coupling "
+        f"interval) x 1.8-13.5 s = {gas_steps * 1.8 / 3600:.1f}-{gas_steps * 13.5 / 3600:.1f} h, per case "
+        "on one core")
+
+
 def main(argv=None):
     ap = argparse.ArgumentParser(prog="inputs/turbulence/run.py", description=__doc__.split("\n\n")[0])
     ap.add_argument("--profile", choices=sorted(PROFILES), default="reduced")
@@ -505,9 +535,7 @@ def main(argv=None):
     def log(msg):
         print(f"turbulence: {msg}", flush=True)
     if a.dry and a.profile == "paper":
-        L, n, power = gas_setup(prof)
-        log(f"paper: gas {n}^3, L {L * 1e3:.3f} mm, eps {power:g} W/kg (not run: see docs/turbulence-scene.md "
-            "for its cost)")
+        paper_cost(prof, log)
         return 0
     h = make_gas(out, prof, log)
     info = run_case(out, prof, h, a.np, a.duration or prof["duration"], log)
