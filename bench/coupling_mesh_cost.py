@@ -54,26 +54,64 @@ run {nint * steps}
 
 def main():
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawTextHelpFormatter)
-    ap.add_argument("--n", type=int, default=10000)
+    ap.add_argument("--n", type=int, nargs="+", default=[1000, 10000],
+                    help="particle counts (the figure: the largest)")
     ap.add_argument("--out", default=str(ROOT / "docs"))
+    ap.add_argument("--figure-only", action="store_true", help="redraw the figure from the csv files")
     a = ap.parse_args()
+    if a.figure_only:
+        with open(Path(a.out) / "coupling-mesh-cost.csv") as f:
+            rows = [dict(r, t_exchange=float(r["t_exchange"]), n=int(r["n"])) for r in csv.DictReader(f)]
+        return figure(rows, Path(a.out))
     rows = []
     with tempfile.TemporaryDirectory() as tmp:
         tmp = Path(tmp)
-        ref = run(tmp / "grid", a.n, "grid", 0)
-        rows.append(ref)
-        print(f"N = {ref['n']}, 1+1 ranks: grid path (divided) {1e3 * ref['t_exchange']:8.2f} ms per exchange", flush=True)
-        for ns in (1, 14, 64, 256):
-            r = run(tmp / f"mesh{ns}", a.n, "mesh", ns)
-            rows.append(r)
-            print(f"N = {r['n']}, 1+1 ranks: mesh path, {ns:3d} samples {1e3 * r['t_exchange']:8.2f} ms per exchange, "
-                  f"ratio to the grid path {r['t_exchange'] / ref['t_exchange']:5.2f}", flush=True)
+        for n in a.n:
+            ref = run(tmp / f"grid{n}", n, "grid", 0)
+            rows.append(ref)
+            print(f"N = {ref['n']}, 1+1 ranks: grid path (divided) {1e3 * ref['t_exchange']:8.2f} ms per exchange",
+                  flush=True)
+            for ns in (1, 14, 64, 256):
+                r = run(tmp / f"mesh{n}-{ns}", n, "mesh", ns)
+                rows.append(r)
+                print(f"N = {r['n']}, 1+1 ranks: mesh path, {ns:3d} samples {1e3 * r['t_exchange']:8.2f} ms per "
+                      f"exchange ({1e6 * r['t_exchange'] / r['n']:6.2f} us per particle), ratio to the grid path "
+                      f"{r['t_exchange'] / ref['t_exchange']:5.2f}", flush=True)
     out = Path(a.out)
     with open(out / "coupling-mesh-cost.csv", "w", newline="") as f:
         w = csv.DictWriter(f, fieldnames=list(rows[0]))
         w.writeheader()
         w.writerows(rows)
     print(f"wrote {out / 'coupling-mesh-cost.csv'}")
+    figure(rows, out)
+
+
+def figure(rows, out):
+    """Error (bench/coupling_samples.py, docs/coupling-samples.csv) against time per exchange."""
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    with open(out / "coupling-samples.csv") as f:
+        err = {r["samples"]: r for r in csv.DictReader(f)}
+    fig, ax = plt.subplots(figsize=(5.5, 4))
+    nmax = max(r["n"] for r in rows)
+    mesh = [r for r in rows if r["locate"] == "mesh" and r["n"] == nmax]
+    grid = [r for r in rows if r["locate"] == "grid" and r["n"] == nmax][0]
+    for q, mk in (("1.0", "o"), ("2.0", "s"), ("4.0", "^")):
+        t = [1e3 * r["t_exchange"] for r in mesh]
+        e = [float(err[str(r["samples"])][f"h_over_d_{q}"]) for r in mesh]
+        line, = ax.loglog(t, e, mk + "-", label=f"mesh path, h/d = {float(q):g}")
+        for ti, ei, r in zip(t, e, mesh):
+            ax.annotate(str(r["samples"]), (ti, ei), textcoords="offset points", xytext=(4, 4), fontsize=7)
+        ax.loglog([1e3 * grid["t_exchange"]], [float(err["divided"][f"h_over_d_{q}"])], mk,
+                  color=line.get_color(), mfc="none", ms=9)
+    ax.set_xlabel(f"time per exchange, ms ({mesh[0]['n']} particles, 1 + 1 ranks)")
+    ax.set_ylabel("fraction of particle volume in wrong cells")
+    ax.set_title("sample points per particle (labels); open: grid path, divided", fontsize=9)
+    ax.legend(fontsize=8)
+    fig.tight_layout()
+    fig.savefig(out / "coupling-mesh-accuracy.png", dpi=120)
+    print(f"wrote {out / 'coupling-mesh-accuracy.png'}")
 
 
 if __name__ == "__main__":

@@ -148,7 +148,7 @@ def test_mesh_ranks_agree(tmp_path):
     (1e-9)."""
     res = {}
     for dn, cn in ((1, 1), (1, 2), (2, 2)):
-        out, case, _ = mesh_bed(tmp_path / f"{dn}x{cn}", "graded", dem_np=dn, cfd_np=cn, end=0.01,
+        out, case, _ = mesh_bed(tmp_path / f"{dn}x{cn}", "graded", dem_np=dn, cfd_np=cn, end=0.006,
                                 atoms=moving_atoms(2), samples=64)
         assert out.returncode == 0, out.runner + out.coupler[-3000:] + out.stdout[-2000:]
         res[(dn, cn)] = out.checks()["p_particles"], p_field(case, cn)

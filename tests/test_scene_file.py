@@ -35,6 +35,14 @@ def test_the_scenes_load_and_give_every_part_the_same_facts():
     assert scenes.daemon_args(b)["grid"] == [0.0, 0.0, 0.0, 0.1, 0.005, 0.005, 40, 2, 2]
 
 
+def test_mesh_locate_keys_reach_the_coupler_and_the_case():
+    s = scenes.load(DUCT, ["coupling.data_path=direct", "coupling.locate=mesh", "coupling.samples=64",
+                           "cfd.solver=triboRhoGasFoam"])
+    a = scenes.daemon_args(s)
+    assert a["locate"] == "mesh" and a["samples"] == 64 and a["data_path"] == "direct"
+    assert "application triboRhoGasFoam;" in foamcase.dictionaries(s)["system/controlDict"]
+
+
 def test_templates_hold_no_copy_of_a_scene_fact():
     for case in (ROOT / "inputs/duct/case", ROOT / "inputs/coupled-bed/case"):
         for rel in foamcase.WRITTEN:
@@ -65,6 +73,9 @@ def test_overrides():
     (["mesh.hi[3]=1"], "index of 'mesh.hi[3]' must be 0, 1 or 2"),
     (["run.restart_interval=1e-5"], "run.restart_interval 1e-05 s is not a whole number of coupling intervals"),
     (["alpha"], "expected KEY=VALUE"),
+    (["cfd.mesh=case"], "cfd.mesh = 'case' takes the template case's constant/polyMesh: leave out [mesh]"),
+    (["coupling.locate=mesh"], "coupling.locate = 'mesh' needs coupling.data_path = 'direct'"),
+    (["coupling.samples=15"], "key 'coupling.samples': expected 1, 14, 64 or 256"),
 ])
 def test_bad_overrides_name_key_and_value(sets, msg):
     with pytest.raises(scenes.SceneError) as e:

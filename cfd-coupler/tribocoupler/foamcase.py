@@ -62,7 +62,7 @@ def _rest(s, out):
     wint = round(every / dt) if every > 0 else 100000000
     out["system/controlDict"] = (
         HEAD.format(loc="system", obj="controlDict") + GENERATED.format(src=src)
-        + f"application triboGasFoam;\nstartFrom startTime; startTime 0; stopAt endTime; "
+        + f"application {cfd['solver']};\nstartFrom startTime; startTime 0; stopAt endTime; "
         + f"endTime {_num(s['run']['end_time'])}; deltaT {_num(dt)};\n"
         + f"writeControl timeStep; writeInterval {wint}; purgeWrite 0; writeFormat ascii;\n"
         + "writePrecision 17; writeCompression off; timeFormat general; timePrecision 8;\n"

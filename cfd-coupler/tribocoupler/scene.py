@@ -80,6 +80,9 @@ SCHEMA = {
         "mesh": k("choice", "blockMesh", "blockMesh: the uniform box of [mesh]; case: the template case's own "
                   "constant/polyMesh (any OpenFOAM mesh, e.g. snappyHexMesh; no [mesh] section; needs "
                   "coupling.locate = 'mesh')", choices=("blockMesh", "case")),
+        "solver": k("choice", "triboGasFoam", "the gas solver: triboGasFoam (incompressible) or triboRhoGasFoam "
+                    "(compressible: the template has constant/thermophysicalProperties and 0/T; the drag takes "
+                    "the local density with coupling.locate = 'mesh')", choices=("triboGasFoam", "triboRhoGasFoam")),
     },
     "mesh": {
         "lo": k("float3", REQUIRED, "lower corner of the gas domain (and of the coupler's grid), m"),

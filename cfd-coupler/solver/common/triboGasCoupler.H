@@ -25,6 +25,7 @@
 
 #include "triboCouplerClient.H"
 #include "interpolationCellPoint.H"
+#include "cellPointWeight.H"
 #include <unordered_map>
 
 namespace Foam
@@ -741,13 +742,14 @@ public:
                 const label i = cells[s][k];
                 if (i < 0) continue;
                 const double* q = &rows[s][mp::ncol*k];
-                const point pt(q[mp::x], q[mp::y], q[mp::z]);
-                const vector u = UI.interpolate(pt, i);
-                const vector g = gI.interpolate(pt, i);
+                // the tet of the cell that holds the particle and its weights, once for all fields
+                const cellPointWeight cpw(mesh, point(q[mp::x], q[mp::y], q[mp::z]), i);
+                const vector u = UI.interpolate(cpw);
+                const vector g = gI.interpolate(cpw);
                 o[mv::claimed] = 1;
                 // eps at the particle: never above 1 nor below eps_min
-                o[mv::eps] = std::min(std::max(double(epsI.interpolate(pt, i)), epsMin_), 1.0);
-                o[mv::rho] = rho ? rhoI().interpolate(pt, i) : rho_;
+                o[mv::eps] = std::min(std::max(double(epsI.interpolate(cpw)), epsMin_), 1.0);
+                o[mv::rho] = rho ? rhoI().interpolate(cpw) : rho_;
                 for (int a = 0; a < 3; ++a)
                 {
                     o[mv::Ux + a] = u[a];
