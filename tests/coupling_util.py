@@ -440,3 +440,38 @@ runTimeModifiable false;
         _w(case / "0" / name, cls, "0", f"dimensions {dims};\ninternalField uniform {val};\n"
            f"boundaryField {{ walls {{ type {bc} }} }}\n")
     return case
+
+
+def rho_channel_case(case, lo, hi, n, u_in, p0=1e5, T0=298.15, eps0=1.0, model="A", end=0.02, dt=1e-5,
+                     grading="(1 1 1)", timeout=20):
+    """foam_case's channel (inlet at x = lo: fixed velocity and T0; outlet: p0 Pa; slip walls) for
+    triboRhoGasFoam with the air of cfd-coupler/cases/rho-drag-decay.  p is fixedFluxPressure at
+    the inlet and the walls (its normal gradient follows the flux: zeroGradient would set
+    grad(p) = 0 on the inlet face, which the particles of the first cells see through cellPoint)."""
+    case = foam_case(case, lo, hi, n, u_in, model=model, end=end, dt=dt, eps0=eps0, grading=grading,
+                     timeout=timeout)
+    for rel in ("constant/thermophysicalProperties", "constant/turbulenceProperties", "system/fvSchemes",
+                "system/fvSolution"):
+        shutil.copy(RHO_CASE / rel, case / rel)
+    (case / "constant" / "transportProperties").unlink()
+    cd = case / "system" / "controlDict"
+    cd.write_text(cd.read_text().replace("application triboGasFoam;", "application triboRhoGasFoam;"))
+    _w(case / "0" / "p", "volScalarField", "0", f"""dimensions [1 -1 -2 0 0 0 0];
+internalField uniform {p0!r};
+boundaryField
+{{
+    inlet  {{ type fixedFluxPressure; value uniform {p0!r}; }}
+    outlet {{ type fixedValue; value uniform {p0!r}; }}
+    walls  {{ type fixedFluxPressure; value uniform {p0!r}; }}
+}}
+""")
+    _w(case / "0" / "T", "volScalarField", "0", f"""dimensions [0 0 0 1 0 0 0];
+internalField uniform {T0!r};
+boundaryField
+{{
+    inlet  {{ type fixedValue; value uniform {T0!r}; }}
+    outlet {{ type zeroGradient; }}
+    walls  {{ type zeroGradient; }}
+}}
+""")
+    return case

@@ -256,3 +256,38 @@ def test_scene_on_a_snappy_mesh(tmp_path):
     assert len(c["n"]) == 11 and np.all(c["n_located"] == 480) and np.all(c["n_lost"] == 0)
     assert np.all(c["p_residual"] < 1e-12)
     assert "located in the CFD mesh" in (tmp_path / "run" / "dem.log").read_text()
+
+
+def test_compressible_fixed_bed_ergun(tmp_path):
+    """The fixed bed on the graded mesh under triboRhoGasFoam (air at 1 bar, 25 C; Ergun with the
+    local density and mu = 1.827e-5 Pa s): -dp/dx = Ergun (2 %) and the whole force on the
+    particles is dp/L times the bed volume (drag plus -V_p grad(p), grad(p) in Pa/m), 2 %."""
+    from coupling_util import RR, rho_channel_case
+    mu, p0, T0 = 1.827e-5, 1e5, 298.15
+    rho = p0 * 28.96 / (RR * T0)
+    eps = 1 - 8 * math.pi * D ** 3 / 6 / H ** 3
+    end = 0.02
+    case = rho_channel_case(tmp_path / "case", (0, 0, 0), (LX, W, W), (15, 2, 2), 0.5 / eps, p0, T0, eps0=eps,
+                            end=end, dt=1e-4, grading=GRADED)
+    script = granular_head(f"0 {LX!r} 0 {W!r} 0 {W!r}", 1e-5, "neighbor 1e-4 bin") + \
+        bed_atoms(ny=2, nz=2) + f"""fix cpl all cfd/coupling timeout 20
+thermo_style custom step f_cpl[1] f_cpl[2]
+thermo_modify format float %.15g
+thermo 500
+run {int(round(end / 1e-5))}
+"""
+    out = run_coupled(script, tmp_path / "run",
+                      ["--mode", "two-way", "--interval", 1e-3, "--drag", "gidaspow", "--model", "A",
+                       "--rho-g", 1.2, "--mu-g", mu, "--timeout", 20, "--data-path", "direct",
+                       "--locate", "mesh"], cfd_case=case)
+    assert out.returncode == 0, out.runner + out.coupler[-3000:] + out.stdout[-2000:]
+    C, V = cell_data(case)
+    p = np.array(foam_field(case, last_time(case), "p"), float)[:, 0]
+    sel = (C[:, 0] > 3 * H) & (C[:, 0] < LX - 3 * H)
+    g = -np.polyfit(C[sel, 0], p[sel], 1)[0]
+    ref = ergun(eps, 0.5, mu=mu, rho=rho)
+    f = _last_force(out.stdout) / (LX * W * W)
+    print(f"compressible: -dp/dx / Ergun = {g / ref:.4f}, force / (Ergun V) = {f / ref:.4f}")
+    assert rel(g, ref) < 0.02, (g, ref)
+    assert rel(f, ref) < 0.02, (f, ref)
+    assert np.all(out.checks()["p_residual"] < 1e-12)
