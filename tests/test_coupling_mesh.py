@@ -291,3 +291,18 @@ run {int(round(end / 1e-5))}
     assert rel(g, ref) < 0.02, (g, ref)
     assert rel(f, ref) < 0.02, (f, ref)
     assert np.all(out.checks()["p_residual"] < 1e-12)
+
+
+def test_one_way_on_a_snappy_mesh(tmp_path):
+    """One-way on the snappy mesh: the gas sees eps = 1 and no source (p = 0 with slip walls), the
+    particles still feel the drag of the gas through the bed."""
+    eps = 1 - 8 * math.pi * D ** 3 / 6 / H ** 3
+    case = channel(tmp_path / "case", "snappy", u_in=0.5 / eps, end=0.005, dt=1e-4, eps0=1.0)
+    script = granular_head(f"0 {LX!r} 0 {W!r} 0 {W!r}", 1e-5, "neighbor 1e-4 bin") + bed_atoms(ny=2, nz=2) + \
+        "fix cpl all cfd/coupling timeout 20\nrun 500\n"
+    out = run_coupled(script, tmp_path / "run", coupler_args(mode="one-way"), cfd_case=case)
+    assert out.returncode == 0, out.runner + out.coupler[-3000:] + out.stdout[-2000:]
+    assert np.all(np.array(foam_field(case, last_time(case), "voidfraction"), float) == 1.0)
+    assert np.abs(np.array(foam_field(case, last_time(case), "p"), float)).max() < 1e-9
+    c = out.checks()
+    assert np.all(c["n_lost"] == 0) and c["p_particles"][-1][0] > 0
