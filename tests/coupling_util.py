@@ -403,7 +403,7 @@ def cell_data(case):
 
 
 RHO_CASE = ROOT / "cfd-coupler" / "cases" / "rho-drag-decay"
-RR = 8314.46261815324     # J/(kmol K), OpenFOAM v1912's universal gas constant
+RR = 8314.47006650544     # J/(kmol K), OpenFOAM v1912's universal gas constant (1e3 N_A k of its constants)
 
 
 def rho_box_case(case, L, n, p0=2e5, T0=298.15, model="A", end=1e-3, dt=1e-5, timeout=20):

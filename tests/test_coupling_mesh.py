@@ -191,9 +191,9 @@ def test_syamlal_hand_values():
 @pytest.mark.parametrize("mode", ["one-way", "two-way"])
 def test_compressible_gas_syamlal_local_density(tmp_path, mode):
     """triboRhoGasFoam through the same path: a 109 um sphere at 1 m/s in air at rest at 2 bar
-    (rho = p M / (R T) = 2.3366 kg/m^3, twice the coupler's --rho-g): the first drag force is
+    (rho = p M / (R T) = 2.33646 kg/m^3, twice the coupler's --rho-g): the first drag force is
     -K v with K of Eq. 9 at the local density and the void fraction of the particle's cell
-    (1e-6); two-way, the momentum the gas takes is the particles' (1e-12)."""
+    (1e-9); two-way, the momentum the gas takes is the particles' (1e-12)."""
     from coupling_util import RR, k_syamlal
     L, n, d = 0.01, 4, 109e-6
     p0, T0, mu = 2e5, 298.15, 1.827e-5
@@ -217,7 +217,7 @@ run 1000
     assert out.returncode == 0, out.runner + out.coupler[-3000:] + out.stdout[-2000:]
     eps = 1 - math.pi / 6 * d ** 3 / (L / n) ** 3
     K = k_syamlal(eps, d, 1.0, rho=rho, mu=mu)
-    assert rel(_first_force(out.stdout), -K * 1.0) < 1e-6, (_first_force(out.stdout), -K)
+    assert rel(_first_force(out.stdout), -K * 1.0) < 1e-9, (_first_force(out.stdout), -K)
     c = out.checks()
     assert np.all(c["n_lost"] == 0)
     if mode == "two-way":
@@ -258,17 +258,20 @@ def test_scene_on_a_snappy_mesh(tmp_path):
     assert "located in the CFD mesh" in (tmp_path / "run" / "dem.log").read_text()
 
 
-def test_compressible_fixed_bed_ergun(tmp_path):
-    """The fixed bed on the graded mesh under triboRhoGasFoam (air at 1 bar, 25 C; Ergun with the
-    local density and mu = 1.827e-5 Pa s): -dp/dx = Ergun (2 %) and the whole force on the
-    particles is dp/L times the bed volume (drag plus -V_p grad(p), grad(p) in Pa/m), 2 %."""
+@pytest.mark.parametrize("locate", ["mesh", "grid"])
+def test_compressible_fixed_bed_ergun(tmp_path, locate):
+    """The fixed bed under triboRhoGasFoam (air at 1 bar, 25 C; Ergun with the local density and
+    mu = 1.827e-5 Pa s), on the graded mesh (locate mesh) and on the uniform grid of the direct
+    path (locate grid, which sends grad(p)/rho): -dp/dx = Ergun (2 %) and the whole force on the
+    particles is dp/L times the bed volume (drag plus -V_p grad(p)), 2 %."""
     from coupling_util import RR, rho_channel_case
     mu, p0, T0 = 1.827e-5, 1e5, 298.15
     rho = p0 * 28.96 / (RR * T0)
     eps = 1 - 8 * math.pi * D ** 3 / 6 / H ** 3
     end = 0.02
-    case = rho_channel_case(tmp_path / "case", (0, 0, 0), (LX, W, W), (15, 2, 2), 0.5 / eps, p0, T0, eps0=eps,
-                            end=end, dt=1e-4, grading=GRADED)
+    n = (15, 2, 2) if locate == "mesh" else (20, 2, 2)
+    case = rho_channel_case(tmp_path / "case", (0, 0, 0), (LX, W, W), n, 0.5 / eps, p0, T0, eps0=eps,
+                            end=end, dt=1e-4, grading=GRADED if locate == "mesh" else "(1 1 1)")
     script = granular_head(f"0 {LX!r} 0 {W!r} 0 {W!r}", 1e-5, "neighbor 1e-4 bin") + \
         bed_atoms(ny=2, nz=2) + f"""fix cpl all cfd/coupling timeout 20
 thermo_style custom step f_cpl[1] f_cpl[2]
@@ -278,8 +281,10 @@ run {int(round(end / 1e-5))}
 """
     out = run_coupled(script, tmp_path / "run",
                       ["--mode", "two-way", "--interval", 1e-3, "--drag", "gidaspow", "--model", "A",
-                       "--rho-g", 1.2, "--mu-g", mu, "--timeout", 20, "--data-path", "direct",
-                       "--locate", "mesh"], cfd_case=case)
+                       "--mu-g", mu, "--timeout", 20, "--data-path", "direct", "--locate", locate,
+                       *(["--rho-g", 1.2] if locate == "mesh" else
+                         ["--rho-g", rho, "--voidfraction", "divided", "--grid", 0, 0, 0, LX, W, W, *n])],
+                      cfd_case=case)
     assert out.returncode == 0, out.runner + out.coupler[-3000:] + out.stdout[-2000:]
     C, V = cell_data(case)
     p = np.array(foam_field(case, last_time(case), "p"), float)[:, 0]
@@ -287,7 +292,7 @@ run {int(round(end / 1e-5))}
     g = -np.polyfit(C[sel, 0], p[sel], 1)[0]
     ref = ergun(eps, 0.5, mu=mu, rho=rho)
     f = _last_force(out.stdout) / (LX * W * W)
-    print(f"compressible: -dp/dx / Ergun = {g / ref:.4f}, force / (Ergun V) = {f / ref:.4f}")
+    print(f"compressible, locate {locate}: -dp/dx / Ergun = {g / ref:.4f}, force / (Ergun V) = {f / ref:.4f}")
     assert rel(g, ref) < 0.02, (g, ref)
     assert rel(f, ref) < 0.02, (f, ref)
     assert np.all(out.checks()["p_residual"] < 1e-12)

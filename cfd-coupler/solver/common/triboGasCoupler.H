@@ -291,7 +291,7 @@ public:
         }
         if (direct_)
         {
-            return exchangeDirect(U, p, voidfraction, Ksl, Us, Fexp);
+            return exchangeDirect(U, p, voidfraction, Ksl, Us, Fexp, rho);
         }
         const label n = U.mesh().nCells();
         // kinematic pressure gradient: p is kinematic (rho == nullptr) or in Pa
@@ -385,7 +385,8 @@ public:
         volScalarField& voidfraction,
         volScalarField& Ksl,
         volVectorField& Us,
-        volVectorField& Fexp
+        volVectorField& Fexp,
+        const volScalarField* rho
     )
     {
         namespace dw = tribowire::deposit;
@@ -393,7 +394,11 @@ public:
         namespace sw = tribowire::sources;
         const double t0 = tribocoupler::now_s();
         const label n = U.mesh().nCells();
-        const volVectorField gradp(fvc::grad(p));
+        // kinematic, as the daemon path (p in Pa for a solver that passes its density)
+        const volVectorField gradp
+        (
+            rho ? volVectorField(fvc::grad(p)/(*rho)) : volVectorField(fvc::grad(p))
+        );
         std::vector<double> solid(n, 0.0);
         std::vector<std::string> who;                // routing ids of the depositors
         std::vector<std::vector<label>> cells;       // their cells, in their order
