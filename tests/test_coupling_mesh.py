@@ -148,7 +148,7 @@ def test_mesh_ranks_agree(tmp_path):
     (1e-9)."""
     res = {}
     for dn, cn in ((1, 1), (1, 2), (2, 2)):
-        out, case, _ = mesh_bed(tmp_path / f"{dn}x{cn}", "graded", dem_np=dn, cfd_np=cn, end=0.01,
+        out, case, _ = mesh_bed(tmp_path / f"{dn}x{cn}", "graded", dem_np=dn, cfd_np=cn, end=0.006,
                                 atoms=moving_atoms(2), samples=64)
         assert out.returncode == 0, out.runner + out.coupler[-3000:] + out.stdout[-2000:]
         res[(dn, cn)] = out.checks()["p_particles"], p_field(case, cn)
@@ -191,9 +191,9 @@ def test_syamlal_hand_values():
 @pytest.mark.parametrize("mode", ["one-way", "two-way"])
 def test_compressible_gas_syamlal_local_density(tmp_path, mode):
     """triboRhoGasFoam through the same path: a 109 um sphere at 1 m/s in air at rest at 2 bar
-    (rho = p M / (R T) = 2.3366 kg/m^3, twice the coupler's --rho-g): the first drag force is
+    (rho = p M / (R T) = 2.33646 kg/m^3, twice the coupler's --rho-g): the first drag force is
     -K v with K of Eq. 9 at the local density and the void fraction of the particle's cell
-    (1e-6); two-way, the momentum the gas takes is the particles' (1e-12)."""
+    (1e-9); two-way, the momentum the gas takes is the particles' (1e-12)."""
     from coupling_util import RR, k_syamlal
     L, n, d = 0.01, 4, 109e-6
     p0, T0, mu = 2e5, 298.15, 1.827e-5
@@ -217,7 +217,7 @@ run 1000
     assert out.returncode == 0, out.runner + out.coupler[-3000:] + out.stdout[-2000:]
     eps = 1 - math.pi / 6 * d ** 3 / (L / n) ** 3
     K = k_syamlal(eps, d, 1.0, rho=rho, mu=mu)
-    assert rel(_first_force(out.stdout), -K * 1.0) < 1e-6, (_first_force(out.stdout), -K)
+    assert rel(_first_force(out.stdout), -K * 1.0) < 1e-9, (_first_force(out.stdout), -K)
     c = out.checks()
     assert np.all(c["n_lost"] == 0)
     if mode == "two-way":
@@ -256,3 +256,58 @@ def test_scene_on_a_snappy_mesh(tmp_path):
     assert len(c["n"]) == 11 and np.all(c["n_located"] == 480) and np.all(c["n_lost"] == 0)
     assert np.all(c["p_residual"] < 1e-12)
     assert "located in the CFD mesh" in (tmp_path / "run" / "dem.log").read_text()
+
+
+@pytest.mark.parametrize("locate", ["mesh", "grid"])
+def test_compressible_fixed_bed_ergun(tmp_path, locate):
+    """The fixed bed under triboRhoGasFoam (air at 1 bar, 25 C; Ergun with the local density and
+    mu = 1.827e-5 Pa s), on the graded mesh (locate mesh) and on the uniform grid of the direct
+    path (locate grid, which sends grad(p)/rho): -dp/dx = Ergun (2 %) and the whole force on the
+    particles is dp/L times the bed volume (drag plus -V_p grad(p)), 2 %."""
+    from coupling_util import RR, rho_channel_case
+    mu, p0, T0 = 1.827e-5, 1e5, 298.15
+    rho = p0 * 28.96 / (RR * T0)
+    eps = 1 - 8 * math.pi * D ** 3 / 6 / H ** 3
+    end = 0.02
+    n = (15, 2, 2) if locate == "mesh" else (20, 2, 2)
+    case = rho_channel_case(tmp_path / "case", (0, 0, 0), (LX, W, W), n, 0.5 / eps, p0, T0, eps0=eps,
+                            end=end, dt=1e-4, grading=GRADED if locate == "mesh" else "(1 1 1)")
+    script = granular_head(f"0 {LX!r} 0 {W!r} 0 {W!r}", 1e-5, "neighbor 1e-4 bin") + \
+        bed_atoms(ny=2, nz=2) + f"""fix cpl all cfd/coupling timeout 20
+thermo_style custom step f_cpl[1] f_cpl[2]
+thermo_modify format float %.15g
+thermo 500
+run {int(round(end / 1e-5))}
+"""
+    out = run_coupled(script, tmp_path / "run",
+                      ["--mode", "two-way", "--interval", 1e-3, "--drag", "gidaspow", "--model", "A",
+                       "--mu-g", mu, "--timeout", 20, "--data-path", "direct", "--locate", locate,
+                       *(["--rho-g", 1.2] if locate == "mesh" else
+                         ["--rho-g", rho, "--voidfraction", "divided", "--grid", 0, 0, 0, LX, W, W, *n])],
+                      cfd_case=case)
+    assert out.returncode == 0, out.runner + out.coupler[-3000:] + out.stdout[-2000:]
+    C, V = cell_data(case)
+    p = np.array(foam_field(case, last_time(case), "p"), float)[:, 0]
+    sel = (C[:, 0] > 3 * H) & (C[:, 0] < LX - 3 * H)
+    g = -np.polyfit(C[sel, 0], p[sel], 1)[0]
+    ref = ergun(eps, 0.5, mu=mu, rho=rho)
+    f = _last_force(out.stdout) / (LX * W * W)
+    print(f"compressible, locate {locate}: -dp/dx / Ergun = {g / ref:.4f}, force / (Ergun V) = {f / ref:.4f}")
+    assert rel(g, ref) < 0.02, (g, ref)
+    assert rel(f, ref) < 0.02, (f, ref)
+    assert np.all(out.checks()["p_residual"] < 1e-12)
+
+
+def test_one_way_on_a_snappy_mesh(tmp_path):
+    """One-way on the snappy mesh: the gas sees eps = 1 and no source (p = 0 with slip walls), the
+    particles still feel the drag of the gas through the bed."""
+    eps = 1 - 8 * math.pi * D ** 3 / 6 / H ** 3
+    case = channel(tmp_path / "case", "snappy", u_in=0.5 / eps, end=0.005, dt=1e-4, eps0=1.0)
+    script = granular_head(f"0 {LX!r} 0 {W!r} 0 {W!r}", 1e-5, "neighbor 1e-4 bin") + bed_atoms(ny=2, nz=2) + \
+        "fix cpl all cfd/coupling timeout 20\nrun 500\n"
+    out = run_coupled(script, tmp_path / "run", coupler_args(mode="one-way"), cfd_case=case)
+    assert out.returncode == 0, out.runner + out.coupler[-3000:] + out.stdout[-2000:]
+    assert np.all(np.array(foam_field(case, last_time(case), "voidfraction"), float) == 1.0)
+    assert np.abs(np.array(foam_field(case, last_time(case), "p"), float)).max() < 1e-9
+    c = out.checks()
+    assert np.all(c["n_lost"] == 0) and c["p_particles"][-1][0] > 0

@@ -25,6 +25,7 @@
 
 #include "triboCouplerClient.H"
 #include "interpolationCellPoint.H"
+#include "cellPointWeight.H"
 #include <unordered_map>
 
 namespace Foam
@@ -302,11 +303,11 @@ public:
         }
         if (overlap_)
         {
-            return exchangeOverlap(U, p, voidfraction, Ksl, Us, Fexp);
+            return exchangeOverlap(U, p, voidfraction, Ksl, Us, Fexp, rho);
         }
         if (direct_)
         {
-            return exchangeDirect(U, p, voidfraction, Ksl, Us, Fexp);
+            return exchangeDirect(U, p, voidfraction, Ksl, Us, Fexp, rho);
         }
         const label n = U.mesh().nCells();
         // kinematic pressure gradient: p is kinematic (rho == nullptr) or in Pa
@@ -529,14 +530,19 @@ public:
         volScalarField& voidfraction,
         volScalarField& Ksl,
         volVectorField& Us,
-        volVectorField& Fexp
+        volVectorField& Fexp,
+        const volScalarField* rho
     )
     {
         namespace dw = tribowire::deposit;
         namespace sw = tribowire::sources;
         const double t0 = tribocoupler::now_s();
         const label n = U.mesh().nCells();
-        const volVectorField gradp(fvc::grad(p));
+        // kinematic, as the daemon path (p in Pa for a solver that passes its density)
+        const volVectorField gradp
+        (
+            rho ? volVectorField(fvc::grad(p)/(*rho)) : volVectorField(fvc::grad(p))
+        );
         std::vector<double> eps0;
         std::vector<double> solid(n, 0.0), solid0(n, 0.0);
         std::vector<double> ksum(n, 0.0), kv(3*n, 0.0), corr(3*n, 0.0);
@@ -667,14 +673,19 @@ public:
         volScalarField& voidfraction,
         volScalarField& Ksl,
         volVectorField& Us,
-        volVectorField& Fexp
+        volVectorField& Fexp,
+        const volScalarField* rho
     )
     {
         namespace dw = tribowire::deposit;
         namespace sw = tribowire::sources;
         const double t0 = tribocoupler::now_s();
         const label n = U.mesh().nCells();
-        const volVectorField gradp(fvc::grad(p));
+        // kinematic, as the daemon path (p in Pa for a solver that passes its density)
+        const volVectorField gradp
+        (
+            rho ? volVectorField(fvc::grad(p)/(*rho)) : volVectorField(fvc::grad(p))
+        );
         std::vector<double> solid(n, 0.0);
         std::vector<std::string> who;                // routing ids of the depositors
         std::vector<std::vector<label>> cells;       // their cells, in their order
@@ -951,13 +962,14 @@ public:
                 const label i = cells[s][k];
                 if (i < 0) continue;
                 const double* q = &rows[s][mp::ncol*k];
-                const point pt(q[mp::x], q[mp::y], q[mp::z]);
-                const vector u = UI.interpolate(pt, i);
-                const vector g = gI.interpolate(pt, i);
+                // the tet of the cell that holds the particle and its weights, once for all fields
+                const cellPointWeight cpw(mesh, point(q[mp::x], q[mp::y], q[mp::z]), i);
+                const vector u = UI.interpolate(cpw);
+                const vector g = gI.interpolate(cpw);
                 o[mv::claimed] = 1;
                 // eps at the particle: never above 1 nor below eps_min
-                o[mv::eps] = std::min(std::max(double(epsI.interpolate(pt, i)), epsMin_), 1.0);
-                o[mv::rho] = rho ? rhoI().interpolate(pt, i) : rho_;
+                o[mv::eps] = std::min(std::max(double(epsI.interpolate(cpw)), epsMin_), 1.0);
+                o[mv::rho] = rho ? rhoI().interpolate(cpw) : rho_;
                 for (int a = 0; a < 3; ++a)
                 {
                     o[mv::Ux + a] = u[a];
