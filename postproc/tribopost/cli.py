@@ -8,7 +8,7 @@ import numpy as np
 
 from . import __version__
 from . import analysis as A
-from . import duct
+from . import disperser, duct
 from . import output as O
 from .dump import dump_to_hdf5, iter_snapshots, pool_snapshots, read_snapshot, _is_hdf5
 from .events import read_event_logs
@@ -502,6 +502,20 @@ def cmd_duct_picture(args):
         _log(f"wrote {args.output}")
 
 
+def cmd_disperser_table2(args):
+    t = disperser.load_materials(args.materials)
+    v = t["charging"]["vref"] if args.speed is None else args.speed
+    rows = disperser.table2(t, args.diameter, v)
+    _log(disperser.table2_markdown(rows, args.diameter, v))
+    if args.output:
+        _out(args.output)
+        cols = {"material": [r[0] for r in rows], "S_pp": [r[2] for r in rows], "S_pw": [r[3] for r in rows],
+                "K_pp": [r[4] for r in rows], "K_pw": [r[5] for r in rows]}
+        O.write_table(args.output, cols, {"material": "", "S_pp": "m^2", "S_pw": "m^2", "K_pp": "N/m",
+                                          "K_pw": "N/m"})
+        _log(f"wrote {args.output}")
+
+
 # --------------------------------------------------------------------------- parser
 
 
@@ -652,6 +666,14 @@ def build_parser():
     g.add_argument("--no-vtk", action="store_true", help="write no VTK file")
     fig(s)
     s.set_defaults(func=cmd_duct_picture)
+
+    s = sub.add_parser("disperser-table2", help="Table 2 of the disperser paper: Hertz-matched stiffness and "
+                       "contact areas (Eqs. 20-22) from the materials table")
+    s.add_argument("--materials", help="materials table (default inputs/disperser/materials.toml)")
+    s.add_argument("--diameter", type=float, default=109e-6, help="particle diameter, m (default 109e-6)")
+    s.add_argument("--speed", type=float, help="impact speed, m/s (default: the table's vref, 10)")
+    s.add_argument("-o", "--output", help="CSV file of the table (SI units)")
+    s.set_defaults(func=cmd_disperser_table2)
     return p
 
 
