@@ -270,3 +270,142 @@ def test_bad_input_is_named_and_exits(tmp_path, fix, msg):
     assert out.returncode != 0
     cmd = "fix el " + fix.split()[0] + ": "
     assert any(cmd + msg in line for line in out.stdout.splitlines()), out.stdout[-2000:]
+
+
+# --------------------------------------------------------------------------- images in STL meshes
+
+
+def write_stl(path, triangles):
+    """ASCII STL of triangles (each three corners)."""
+    with open(path, "w") as f:
+        f.write("solid t\n")
+        for a, b, c in triangles:
+            n = np.cross(np.subtract(b, a), np.subtract(c, a))
+            n = n / np.linalg.norm(n)
+            f.write(f"facet normal {n[0]!r} {n[1]!r} {n[2]!r}\nouter loop\n")
+            for p in (a, b, c):
+                f.write(f"vertex {p[0]!r} {p[1]!r} {p[2]!r}\n")
+            f.write("endloop\nendfacet\n")
+        f.write("endsolid t\n")
+
+
+def square_grid(z, half, n):
+    """The square |x|, |y| <= half in the plane z as 2 n^2 triangles."""
+    g = np.linspace(-half, half, n + 1)
+    tris = []
+    for i in range(n):
+        for j in range(n):
+            a, b, c, d = ((g[i], g[j], z), (g[i + 1], g[j], z), (g[i + 1], g[j + 1], z), (g[i], g[j + 1], z))
+            tris += [(a, b, c), (a, c, d)]
+    return tris
+
+
+def cube(h):
+    """The closed cube |x|, |y|, |z| <= h as 12 triangles."""
+    tris = []
+    for ax in range(3):
+        for s in (-1.0, 1.0):
+            u, v = [k for k in range(3) if k != ax]
+            corners = []
+            for cu, cv in ((-1, -1), (1, -1), (1, 1), (-1, 1)):
+                p = [0.0, 0.0, 0.0]
+                p[ax], p[u], p[v] = s * h, cu * h, cv * h
+                corners.append(tuple(p))
+            tris += [(corners[0], corners[1], corners[2]), (corners[0], corners[2], corners[3])]
+    return tris
+
+
+@pytest.mark.parametrize("cut", ["cutoff 1e-3", "cutoff radii 2"])
+def test_image_of_a_flat_mesh_equals_the_plane(tmp_path, cut):
+    """A plane given as an STL mesh (an 8 x 8 grid of squares, 128 triangles, given as the
+    fix mesh/surface or as the mesh fix wall/gran) has the image of the primitive plane wall
+    (Eq. 18, the same closed form): particles above triangle interiors, edges and vertices, one
+    inside its contact distance (d clamped at R), one beyond reach; on 1 rank and on 2 ranks
+    (the mesh distributed: the image triangle of a particle may belong to the other rank)."""
+    zw, R = -5e-4, 5e-5
+    write_stl(tmp_path / "floor.stl", square_grid(zw, 9e-4, 8))
+    g = 9e-4 / 4                                    # grid spacing 0.225 mm
+    atoms = [(1e-4, 2e-4, zw + 7e-5, 2 * R, 3e-13),        # above a triangle
+             (g, 3e-5, zw + 9e-5, 2 * R, -2e-13),          # above an edge x = g
+             (g, g, zw + 6e-5, 2 * R, 1e-13),              # above a vertex (and the diagonal)
+             (-4e-4, 1e-4, zw + 0.6 * R, 2 * R, 4e-13),    # inside the contact distance
+             (-2e-4, -3e-4, zw + 3e-4, 2 * R, 5e-13),      # beyond reach with radii 2 (2R = 1e-4)
+             (4e-4, -4e-4, zw + 1.5 * R, 2 * R, -3e-13)]   # the other rank's half
+    prim = f"fix w1 all wall/gran model hertz tangential history primitive type 2 zplane {zw}"
+    mesh = ("fix floor all mesh/surface file floor.stl type 2\n"
+            "fix w1 all wall/gran model hertz tangential history mesh n_meshes 1 meshes floor")
+    res = {}
+    for name, walls, img in (("prim", prim, "w1"), ("surf", mesh, "floor"), ("wall", mesh, "w1")):
+        for nprocs in (1, 2):
+            if name == "prim" and nprocs == 2:
+                continue
+            script = scene(atoms, f"fix el all electro/coulomb {cut} image {img}", walls=walls)
+            if nprocs == 2:
+                script = script.replace("create_box", "processors 2 1 1\ncreate_box")
+            wd = tmp_path / f"{name}{nprocs}"
+            wd.mkdir()
+            (wd / "floor.stl").write_text((tmp_path / "floor.stl").read_text())
+            out = run(script, wd, nprocs=nprocs)
+            assert out.returncode == 0, out.stdout[-3000:]
+            res[(name, nprocs)] = forces(out)
+    ref = res[("prim", 1)]
+    # the closed form: Eq. 18 with d clamped at R, plus the pairs within the cutoff (Eq. 17)
+    x = np.array([a[:3] for a in atoms])
+    q = np.array([a[4] for a in atoms])
+    rc = 1e-3 if cut == "cutoff 1e-3" else 4 * R
+    expect = np.zeros_like(x)
+    for n in range(len(atoms)):
+        dw = x[n, 2] - zw
+        if dw < rc / 2:
+            expect[n, 2] = -K * q[n] ** 2 / (2 * max(dw, R)) ** 2
+        for m in range(len(atoms)):
+            r = np.linalg.norm(x[n] - x[m])
+            if m != n and r < rc:
+                expect[n] += K * q[n] * q[m] / r ** 3 * (x[n] - x[m])
+    assert np.allclose(ref, expect, rtol=1e-12, atol=1e-12 * np.abs(expect).max())
+    if cut == "cutoff radii 2":
+        assert ref[4, 2] == 0                       # the check can fail: one beyond reach
+    for key, f in res.items():
+        assert np.allclose(f, ref, rtol=1e-12, atol=1e-14 * np.abs(ref).max()), key
+
+
+def test_image_in_a_mesh_corner_is_the_nearest_wall(tmp_path):
+    """Inside a closed cube given as 12 triangles: each particle has one image, in the nearest
+    face (the paper's image in the nearest wall): near a corner, along an edge and at a face
+    centre; the force is Eq. 18 with d the distance to that face, along its normal, on 1 and 2
+    ranks (the cube split between them)."""
+    h, R = 4e-4, 5e-5
+    write_stl(tmp_path / "cube.stl", cube(h))
+    atoms = [(h - 6e-5, h - 8e-5, h - 9e-5, 2 * R, 2e-13),     # corner: nearest x = +h
+             (-h + 7e-5, 0.0, h - 5e-5, 2 * R, -3e-13),        # edge: nearest z = +h
+             (0.0, -h + 8e-5, 0.0, 2 * R, 1e-13),              # face y = -h
+             (-h + 9e-5, -h + 6e-5, -h + 3e-5, 2 * R, 4e-13)]  # corner, inside contact of z = -h
+    mesh = "fix box all mesh/surface file cube.stl type 2"
+    res = []
+    for nprocs in (1, 2):
+        wd = tmp_path / f"np{nprocs}"
+        wd.mkdir()
+        (wd / "cube.stl").write_text((tmp_path / "cube.stl").read_text())
+        script = scene(atoms, "fix el all electro/coulomb cutoff radii 2 image box", walls=mesh)
+        if nprocs == 2:
+            script = script.replace("create_box", "processors 1 1 2\ncreate_box")
+        out = run(script, wd, nprocs=nprocs)
+        assert out.returncode == 0, out.stdout[-3000:]
+        res.append(forces(out))
+    for n, (x, y, z, d, q) in enumerate(atoms):
+        p = np.array([x, y, z])
+        dist = np.concatenate([h - p, p + h])         # to the faces +x, +y, +z, -x, -y, -z
+        k = int(np.argmin(dist))
+        normal = np.zeros(3)
+        normal[k % 3] = 1.0 if k < 3 else -1.0        # toward the face
+        expect = K * q * q / (2 * max(dist[k], R)) ** 2 * normal
+        for f in res:
+            assert np.allclose(f[n], expect, rtol=1e-12, atol=1e-12 * np.abs(expect).max()), (n, f[n], expect)
+
+
+def test_image_names_a_wrong_fix(tmp_path):
+    out = run(scene([(0, 0, 0, 1e-4, 1e-12)], "fix el all electro/coulomb cutoff 1e-3 image integr",
+                    extra="fix integr all nve/sphere"), tmp_path)
+    assert out.returncode != 0
+    assert ("fix el electro/coulomb: keyword 'image' names 'integr', which is no fix wall/gran and no "
+            "fix mesh/surface") in out.stdout, out.stdout[-2000:]

@@ -6,9 +6,11 @@
 #include "atom.h"
 #include "comm.h"
 #include "error.h"
+#include "fix_mesh_surface.h"
 #include "fix_wall_gran.h"
 #include "modify.h"
 #include "primitive_wall.h"
+#include "tri_mesh.h"
 
 #include "electro/coulomb.h"
 #include "style_args.h"
@@ -46,22 +48,67 @@ FixElectroCoulomb::FixElectroCoulomb(LAMMPS *lmp, int narg, char **arg)
 
 void FixElectroCoulomb::init_style() {
   images_.clear();
+  meshes_.clear();
   for (size_t k = 0; k < image_ids_.size(); ++k) {
-    int n = modify->find_fix(image_ids_[k].c_str());
+    const char *id = image_ids_[k].c_str();
+    int n = modify->find_fix(id);
+    if (n >= 0 && !strncmp(modify->fix[n]->style, "mesh/surface", 12)) {
+      meshes_.push_back(static_cast<FixMeshSurface *>(modify->fix[n]));
+      continue;
+    }
     if (n < 0 || strcmp(modify->fix[n]->style, "wall/gran") != 0)
-      fail(error, cmd_, fmt("keyword 'image' names '%s', which is no fix wall/gran",
-                            image_ids_[k].c_str()));
+      fail(error, cmd_, fmt("keyword 'image' names '%s', which is no fix wall/gran and no "
+                            "fix mesh/surface", id));
     FixWallGran *w = static_cast<FixWallGran *>(modify->fix[n]);
-    PrimitiveWall *pw = w->is_mesh_wall() ? NULL : w->primitiveWall();
+    if (w->is_mesh_wall()) {  // a mesh wall: all its meshes
+      for (int m = 0; m < w->n_meshes(); ++m) meshes_.push_back(w->mesh_list()[m]);
+      continue;
+    }
+    PrimitiveWall *pw = w->primitiveWall();
     // the primitives are planes (axis -1) and cylinders (axis 0..2)
     if (!pw || pw->axis() >= 0)
-      fail(error, cmd_, fmt("keyword 'image' (value '%s'): only primitive plane walls "
-                            "(xplane, yplane, zplane) have images here",
-                            image_ids_[k].c_str()));
+      fail(error, cmd_, fmt("keyword 'image' (value '%s'): of the primitive walls only planes "
+                            "(xplane, yplane, zplane) have images here; give a mesh for other shapes",
+                            id));
     images_.push_back(pw);
   }
   // cutoff radii: set at each evaluation by update_cutoff()
   rc_ = rc_radii_ > 0.0 ? 0.0 : rc_user_;
+}
+
+/* The triangles of the image meshes, gathered from all ranks (LIGGGHTS distributes a
+ * mesh's triangles over the sub-domains; the image of a particle may be on a triangle
+ * another rank owns), binned once per run: the meshes must not move. */
+void FixElectroCoulomb::setup(int vflag) {
+  if (!meshes_.empty()) {
+    std::vector<double> mine;
+    long nglobal = 0;
+    for (size_t m = 0; m < meshes_.size(); ++m) {
+      TriMesh *tm = meshes_[m]->triMesh();
+      if (tm->isMoving())
+        fail(error, cmd_, fmt("keyword 'image' (value '%s'): the mesh moves; mesh images need "
+                              "static meshes", meshes_[m]->id));
+      nglobal += tm->sizeGlobal();
+      for (int t = 0; t < tm->sizeLocal(); ++t)
+        for (int j = 0; j < 3; ++j) {
+          double x[3];
+          tm->node(t, j, x);
+          mine.insert(mine.end(), x, x + 3);
+        }
+    }
+    int nmine = (int)mine.size(), nprocs = comm->nprocs;
+    std::vector<int> counts(nprocs), displs(nprocs, 0);
+    MPI_Allgather(&nmine, 1, MPI_INT, counts.data(), 1, MPI_INT, world);
+    for (int p = 1; p < nprocs; ++p) displs[p] = displs[p - 1] + counts[p - 1];
+    std::vector<double> all((size_t)(displs[nprocs - 1] + counts[nprocs - 1]));
+    MPI_Allgatherv(mine.data(), nmine, MPI_DOUBLE, all.data(), counts.data(), displs.data(),
+                   MPI_DOUBLE, world);
+    if ((long)(all.size() / 9) != nglobal)
+      fail(error, cmd_, fmt("keyword 'image': gathered %ld triangles of the meshes, expected %ld",
+                            (long)(all.size() / 9), nglobal));
+    grid_.build(all);
+  }
+  FixElectroBase::setup(vflag);
 }
 
 /* cutoff radii F: no pair reaches further than F (r_i + r_j) <= 2 F r_max over
@@ -105,20 +152,31 @@ void FixElectroCoulomb::pair_force_both(int ki, int kj, double *fi, double *fj) 
 /* Eq. 18: the image in a grounded plane pulls with q^2/(4 pi eps0 (2d)^2);
  * d is clamped at the radius (a particle touching or overlapping the wall).
  * Within reach as a pair of the particle and its image: 2 d < RC, or with
- * cutoff radii F, 2 d < F (r + r). */
+ * cutoff radii F, 2 d < F (r + r).  Each plane wall has its image; the image
+ * meshes together have one, in the nearest point of their triangles (the
+ * nearest wall), with d the distance to it and the force along the line to it. */
 void FixElectroCoulomb::self_force(int i, int, double *f) {
   double *xi = atom->x[i];
   const double q = atom->q[i], r = atom->radius[i];
+  // the particle and its image: the pair rule, 2 d < RC or 2 d < F (r + r)
+  const double reach = 0.5 * (rc_radii_ > 0.0 ? 2.0 * rc_radii_ * r : rc_);
   for (size_t k = 0; k < images_.size(); ++k) {
     double delta[3] = {0.0, 0.0, 0.0};
     images_[k]->resolveContact(xi, 0.0, delta);
     const double d = sqrt(delta[0] * delta[0] + delta[1] * delta[1] + delta[2] * delta[2]);
-    // the particle and its image: the pair rule, 2 d < RC or 2 d < F (r + r)
-    if (d == 0.0 || 2.0 * d >= (rc_radii_ > 0.0 ? 2.0 * rc_radii_ * r : rc_)) continue;
+    if (d == 0.0 || d >= reach) continue;
     // |F| = q^2 / (4 pi eps0 (2 max(d, r))^2) toward the plane (delta points to it)
     const double s = -el::single_plane_image_force(q, d, r) / d;
     f[0] += s * delta[0];
     f[1] += s * delta[1];
     f[2] += s * delta[2];
+  }
+  if (grid_.size()) {
+    double p[3];
+    const double d = grid_.nearest(xi, reach, p);
+    if (d > 0.0) {
+      const double s = -el::single_plane_image_force(q, d, r) / d;
+      for (int k = 0; k < 3; ++k) f[k] += s * (p[k] - xi[k]);
+    }
   }
 }

@@ -1,12 +1,13 @@
 /* fix electro/coulomb: pairwise Coulomb forces between charged particles
  * within a cutoff (disperser paper Eq. 17) and, optionally, the image force of
- * grounded plane walls (Eq. 18). */
+ * grounded walls (Eq. 18): plane walls and STL meshes. */
 #ifndef TRIBO_FIX_ELECTRO_COULOMB_H
 #define TRIBO_FIX_ELECTRO_COULOMB_H
 
 #include <string>
 #include <vector>
 
+#include "electro/mesh_image.h"
 #include "fix_electro_base.h"
 
 namespace LAMMPS_NS {
@@ -14,6 +15,7 @@ namespace LAMMPS_NS {
 class FixElectroCoulomb : public FixElectroBase {
  public:
   FixElectroCoulomb(class LAMMPS *, int, char **);
+  void setup(int);
 
  protected:
   void init_style();
@@ -32,6 +34,8 @@ class FixElectroCoulomb : public FixElectroBase {
   double rc_;          // global cutoff, m (cutoff radii: 2 F r_max of the charged particles)
   std::vector<std::string> image_ids_;
   std::vector<class PrimitiveWall *> images_;
+  std::vector<class FixMeshSurface *> meshes_;  // image meshes (keyword image)
+  tribo::electro::TriangleGrid grid_;             // their triangles, all ranks'
 };
 
 }  // namespace LAMMPS_NS
