@@ -95,7 +95,7 @@ POSITIONAL = {"species/impulse": "1 2"}
 NUMERIC = {"tribo/condenser": "vref", "tribo/area": "vref", "electro/coulomb": "every",
            "electro/ewald": "every", "electro/plates": "every", "cfd/coupling": "timeout",
            "duct/inlet": "diameter", "species/impulse": None, "drag/bvk": "viscosity",
-           "lubrication": "hmax"}
+           "lubrication": "hmax", "drag/disperser": "viscosity"}
 
 SCENE = """atom_style hybrid granular charge
 atom_modify map array

@@ -11,6 +11,7 @@
 
 #include "fix_cfd_coupling.h"
 #include "fix_drag_bvk.h"
+#include "fix_drag_disperser.h"
 #include "fix_duct_inlet.h"
 #include "fix_electro_coulomb.h"
 #include "fix_electro_ewald.h"
@@ -53,6 +54,7 @@ const struct {
     {"electro/plates", &make_fix<FixElectroPlates>},   {"cfd/coupling", &make_fix<FixCfdCoupling>},
     {"duct/inlet", &make_fix<FixDuctInlet>},           {"species/impulse", &make_fix<FixSpeciesImpulse>},
     {"drag/bvk", &make_fix<FixDragBvk>},               {"lubrication", &make_fix<FixLubrication>},
+    {"drag/disperser", &make_fix<FixDragDisperser>},
 };
 const size_t kNFixes = sizeof(kFixes) / sizeof(kFixes[0]);
 

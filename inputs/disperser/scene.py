@@ -1,0 +1,254 @@
+#!/usr/bin/env python3
+"""The disperser scene (docs/disperser-scene.md): deposition in the sample well, the pulse,
+charging, electrostatics on the STL walls, outputs.
+
+    inputs/disperser/scene.py run OUT [--set NAME=VALUE ...]     # STL set, inputs, liggghts-tribo
+    inputs/disperser/scene.py figures OUT [OUT2 ...] -o FIGDIR   # the paper's figures and tables
+    inputs/disperser/scene.py params [--set ...]                 # the run's parameters (JSON)
+
+The materials are those of inputs/disperser/materials.toml (read through tribopost.disperser),
+the geometry that of disperser_geometry.Params (its --set names are given as geom.NAME).
+
+THE GAS IS A STAND-IN until the coupling on the unstructured snappy mesh lands: an analytic
+velocity field (gas_model = "standin": fix drag/disperser, `standin_field()` below) acting
+through the Syamlal-O'Brien drag, NOT the paper's compressible pulse.  gas_model = "none" runs the
+particles without gas.
+"""
+import argparse
+import json
+import math
+import os
+import shutil
+import subprocess
+import sys
+import time
+from dataclasses import asdict, dataclass, fields
+from pathlib import Path
+
+HERE = Path(__file__).resolve().parent
+ROOT = HERE.parent.parent
+sys.path.insert(0, str(HERE))
+sys.path.insert(0, str(ROOT / "postproc"))
+
+import disperser_geometry as G  # noqa: E402
+from tribopost import disperser as DP  # noqa: E402
+
+DRIVER = os.environ.get("TRIBO_LIGGGHTS", str(ROOT / "build" / "bin" / "liggghts-tribo"))
+
+# air at 25 C and 1 bar (section 4.1): mu of the paper, rho = p/(R T)
+MU_AIR = 1.827e-5
+RHO_AIR = G.P_OUTLET / (G.R_AIR * G.T0)
+
+
+@dataclass
+class Scene:
+    """The run's parameters (the reduced default); --set NAME=VALUE changes one."""
+    material: str = "glass"          # a key of [materials] in materials.toml
+    diameter: float = 109e-6         # m, one of the material's diameters
+    volume: float = 1.0              # bulk sample volume, mm^3 (Table 3)
+    n_particles: int = 0             # 0: Table 3's count for diameter and volume
+    spacing: float = 1.3             # lattice spacing of the initial ordered configuration, diameters
+    dep_time: float = 50e-3          # deposition, s (the paper: 50 ms)
+    dt_dep: float = 1e-6             # deposition time step, s
+    kscale_dep: float = 1e-4         # deposition springs: this fraction of Table 2's
+    pulse_time: float = 20e-3        # the pulse, s (the paper: 20 ms)
+    dt: float = 2e-8                 # pulse time step, s (contact 2.2e-7 s with Table 2's springs)
+    pair: str = "yes"                # particle-particle charging
+    electro: int = 1                 # Coulomb + images (Eqs. 17-19)
+    electro_every: int = 10          # steps between electrostatic updates
+    area: str = "overlap"            # contact area of a collision: overlap (the linear model's) or hertz
+    gas_model: str = "standin"       # standin (analytic field, labelled) or none
+    u_jet: float = 100.0             # stand-in: radial speed over the well edge, m/s
+    u_holes: float = 90.0            # stand-in: speed into the nearest hole (design estimate 92), m/s
+    u_duct: float = 2.0              # stand-in: speed down the duct (design estimate 1.9), m/s
+    ring: float = 2.0                # stand-in: the holes draw from within this distance of r_holes, mm
+    dump_time: float = 1e-4          # s between dumps and event-log flushes of the pulse
+    ranks: int = 2
+    skin: float = 0.0                # neighbour skin, m (0: half a diameter)
+    timeout: float = 3600.0          # s, deadline of liggghts-tribo
+
+
+def parse_sets(items):
+    """--set NAME=VALUE: Scene fields and geom.NAME (disperser_geometry.Params)."""
+    scene, geom = {}, []
+    types = {f.name: f.type for f in fields(Scene)}
+    for it in items or []:
+        if "=" not in it:
+            raise SystemExit(f"scene.py: --set '{it}': expected NAME=VALUE")
+        k, v = it.split("=", 1)
+        if k.startswith("geom."):
+            geom.append(f"{k[5:]}={v}")
+            continue
+        if k not in types:
+            raise SystemExit(f"scene.py: --set {k}: unknown parameter (known: {', '.join(types)}, geom.NAME)")
+        t = types[k]
+        try:
+            val = {"float": float, "int": int, "str": str}[t if isinstance(t, str) else t.__name__](v)
+        except ValueError:
+            raise SystemExit(f"scene.py: --set {k}={v}: expected a {t if isinstance(t, str) else t.__name__}")
+        if isinstance(val, float) and not math.isfinite(val):
+            raise SystemExit(f"scene.py: --set {k}={v}: not finite")
+        scene[k] = val
+    s = Scene(**scene)
+    if s.pair not in ("yes", "no"):
+        raise SystemExit(f"scene.py: --set pair={s.pair}: expected yes or no")
+    if s.area not in ("overlap", "hertz"):
+        raise SystemExit(f"scene.py: --set area={s.area}: expected overlap or hertz")
+    if s.gas_model not in ("standin", "none"):
+        raise SystemExit(f"scene.py: --set gas_model={s.gas_model}: expected standin or none")
+    for k in ("diameter", "volume", "spacing", "dep_time", "dt_dep", "kscale_dep", "dt", "dump_time"):
+        if getattr(s, k) <= 0:
+            raise SystemExit(f"scene.py: --set {k}={getattr(s, k)}: must be positive")
+    return s, G.params(G.parse_sets(geom)) if geom else G.params()
+
+
+def lattice(n, d, spacing, p):
+    """The initial ordered configuration: a cube of n sites (bottom layers first) of spacing
+    `spacing` d on the axis, its lowest layer one diameter above the well floor (z = 0), m."""
+    s = spacing * d
+    m = math.ceil(n ** (1 / 3) - 1e-9)
+    half = (m - 1) * s / 2
+    if math.hypot(half, half) + d > p.r_well * 1e-3:
+        raise SystemExit(f"scene.py: {n} particles at spacing {spacing} d make a cube {2 * half * 1e3:.2f} mm "
+                         f"wide, wider than the well (r_well = {p.r_well} mm)")
+    pts = []
+    for k in range(m):
+        for j in range(m):
+            for i in range(m):
+                if len(pts) < n:
+                    pts.append((-half + i * s, -half + j * s, d + k * s))
+    top = pts[-1][2] + d
+    if top > p.top_height(math.hypot(half, half) * 1e3) * 1e-3:
+        raise SystemExit(f"scene.py: the lattice reaches z = {top * 1e3:.2f} mm, above the capsule's top")
+    return pts
+
+
+def standin_field(s, p):
+    """gas.in of the analytic gas STAND-IN: fix drag/disperser (docs/fix_drag_disperser.md) in this
+    geometry: in the capsule radial outward at u_jet min(r/r_well, r_well/r), within `ring` mm
+    of the circle of hole axes toward the nearest hole's throat at u_holes, down the holes at
+    u_holes, down the duct at u_duct (and inward along the funnel); Syamlal-O'Brien drag (Eqs.
+    8-9) at void fraction 1, air at 25 C and 1 bar.  Not the paper's compressible pulse."""
+    mm = 1e-3
+    z_funnel = -(p.t_base + p.l_duct) * mm
+    return ("# THE GAS STAND-IN (inputs/disperser/scene.py standin_field): an analytic velocity field,\n"
+            "# not the coupled compressible pulse\n"
+            f"fix gas all drag/disperser viscosity {MU_AIR!r} density {RHO_AIR!r} law syamlal "
+            f"well {p.r_well * mm!r} holes {p.n_holes} {p.r_holes * mm!r} {p.t_base * mm!r} {s.ring * mm!r} "
+            f"duct {z_funnel!r} {p.r_duct * mm!r} {p.r_outlet * mm!r} {p.l_funnel * mm!r} "
+            f"speeds {s.u_jet!r} {s.u_holes!r} {s.u_duct!r}\n")
+
+
+def variables(s, p, t):
+    """The -var NAME VALUE pairs of in.disperser."""
+    mat, wall, ch = t["materials"][s.material], t["wall"], t["charging"]
+    if not any(abs(d - s.diameter) < 1e-9 for d in mat["diameters"]):
+        raise SystemExit(f"scene.py: {s.material} has the diameters "
+                         f"{', '.join(f'{d * 1e6:g}' for d in mat['diameters'])} um in Table 1, not "
+                         f"{s.diameter * 1e6:g} um")
+    c = DP.contact_parameters(mat, wall, s.diameter, ch["vref"])
+    mm = 1e-3
+    skin = s.skin or 0.5 * s.diameter
+    px, py, pz = {1: (1, 1, 1), 2: (2, 1, 1), 4: (2, 2, 1)}.get(s.ranks, ("*", "*", "*"))
+    steps = lambda T, dt: int(round(T / dt))
+    v = {
+        "px": px, "py": py, "pz": pz,
+        "xlo": -(p.r_capsule + 0.5) * mm, "xhi": (p.r_capsule + 0.5) * mm,
+        "ylo": -(p.r_capsule + 0.5) * mm, "yhi": (p.r_capsule + 0.5) * mm,
+        "zlo": (p.z_outlet - 1.0) * mm, "zhi": (p.z_inlet + 0.5) * mm, "skin": skin,
+        "E_p": mat["youngs_modulus"], "E_w": wall["youngs_modulus"],
+        "nu_p": mat["poisson_ratio"], "nu_w": wall["poisson_ratio"],
+        "e_pp": mat["restitution_pp"], "e_pw": mat["restitution_pw"],
+        "mu_pp": mat["friction_pp"], "mu_pw": mat["friction_pw"],
+        "rho_p": mat["density"], "d_p": s.diameter,
+        "kn_pp": c["K_pp"], "kn_pw": c["K_pw"], "kscale": s.kscale_dep,
+        "dt_dep": s.dt_dep, "dep_steps": steps(s.dep_time, s.dt_dep), "dep_time": s.dep_time,
+        "thermo_dep": max(1, steps(s.dep_time, s.dt_dep) // 10), "dump_dep": max(1, steps(s.dep_time, s.dt_dep) // 10),
+        "dt": s.dt, "pulse_steps": steps(s.pulse_time, s.dt), "pulse_time": s.pulse_time,
+        "dump_every": max(1, steps(s.dump_time, s.dt)),
+        "nc": ch["nc"], "vref": ch["vref"], "zs": ch["zs"], "zp": ch["zp"], "xi": ch["xi"],
+        "phi_p": mat["work_function"], "phi_w": wall["work_function"],
+        "pair": s.pair, "area": s.area, "electro": s.electro, "electro_every": s.electro_every,
+    }
+    return {k: (repr(x) if isinstance(x, float) else str(x)) for k, x in v.items()}
+
+
+def n_particles(s, t):
+    return s.n_particles or DP.sample_particles(t, s.diameter, s.volume)
+
+
+def run(outdir, s, p, log=print):
+    """Writes the run folder OUT (stl/, in.disperser, particles.in, gas.in, scene.json) and runs
+    liggghts-tribo in it on s.ranks ranks.  Returns the wall time (s)."""
+    out = Path(outdir)
+    out.mkdir(parents=True, exist_ok=True)
+    t = DP.load_materials()
+    n = n_particles(s, t)
+    stl = out / "stl"
+    if not (stl / "walls.stl").exists():
+        G.write_stl_set(p, stl)
+    for name in ("walls", "inlet", "outlet"):
+        shutil.copyfile(stl / f"{name}.stl", out / f"{name}.stl")
+    pts = lattice(n, s.diameter, s.spacing, p)
+    (out / "particles.in").write_text("".join(f"create_atoms 1 single {x!r} {y!r} {z!r} units box\n"
+                                              for x, y, z in pts))
+    (out / "gas.in").write_text(standin_field(s, p) if s.gas_model == "standin" else
+                                "# gas_model none: no gas acts on the particles\n")
+    shutil.copyfile(HERE / "in.disperser", out / "in.disperser")
+    var = variables(s, p, t)
+    meta = {"scene": asdict(s), "n_particles": n, "geometry": asdict(p), "vars": var,
+            "q_eq": DP.equilibrium_charge(t["materials"][s.material], t["wall"], t["charging"], s.diameter),
+            "k": DP.charging_coefficient(t["materials"][s.material], t["wall"], t["charging"]),
+            "gas": "analytic stand-in (not the coupled pulse)" if s.gas_model == "standin" else "none"}
+    (out / "scene.json").write_text(json.dumps(meta, indent=1))
+    cmd = [DRIVER, "-in", "in.disperser", "-log", "log.disperser", "-echo", "none"]
+    for k, v in var.items():
+        cmd += ["-var", k, v]
+    if s.ranks > 1:
+        cmd = ["mpirun", "--allow-run-as-root", "--oversubscribe", "-np", str(s.ranks)] + cmd
+    log(f"disperser: {n} particles of {s.diameter * 1e6:g} um {s.material} in {out}; "
+        f"deposition {s.dep_time * 1e3:g} ms, pulse {s.pulse_time * 1e3:g} ms ({var['pulse_steps']} steps); "
+        f"gas: {meta['gas']}")
+    t0 = time.time()
+    with open(out / "stdout.txt", "w") as f:
+        proc = subprocess.run(cmd, cwd=out, stdout=f, stderr=subprocess.STDOUT, timeout=s.timeout,
+                              env=dict(os.environ, OMPI_MCA_rmaps_base_oversubscribe="1"))
+    wall = time.time() - t0
+    meta["wall_time_s"] = wall
+    meta["returncode"] = proc.returncode
+    (out / "scene.json").write_text(json.dumps(meta, indent=1))
+    if proc.returncode != 0:
+        tail = (out / "stdout.txt").read_text(errors="replace")[-3000:]
+        raise SystemExit(f"scene.py: liggghts-tribo failed (exit {proc.returncode}) in {out}:\n{tail}")
+    log(f"disperser: done in {wall:.0f} s")
+    return wall
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(prog="scene.py", description=__doc__.split("\n\n")[0])
+    sub = ap.add_subparsers(dest="cmd", required=True)
+    r = sub.add_parser("run")
+    r.add_argument("out")
+    r.add_argument("--set", action="append", default=[])
+    q = sub.add_parser("params")
+    q.add_argument("--set", action="append", default=[])
+    f = sub.add_parser("figures")
+    f.add_argument("runs", nargs="+")
+    f.add_argument("-o", "--output", required=True)
+    a = ap.parse_args(argv)
+    if a.cmd == "figures":
+        from tribopost import disperser_figures
+        disperser_figures.all_figures([Path(x) for x in a.runs], Path(a.output), log=print)
+        return 0
+    s, p = parse_sets(a.set)
+    if a.cmd == "params":
+        t = DP.load_materials()
+        print(json.dumps({"scene": asdict(s), "n_particles": n_particles(s, t),
+                          "vars": variables(s, p, t)}, indent=1))
+        return 0
+    run(a.out, s, p)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
