@@ -100,3 +100,37 @@ def test_table2_command_line(tmp_path):
     assert c20["K_pw"][0] / cols["K_pw"][0] == pytest.approx(2 ** 0.4, rel=1e-12)
     p = cli("disperser-table2", "--materials", tmp_path / "nope.toml", check=False)
     assert p.returncode == 1 and "nope.toml" in p.stderr
+
+
+# --------------------------------------------------------------------------- the scene analyses
+
+
+def _log():
+    """Four events, by hand: t = 1, 2, 3, 4 (s)
+    1. particle 1 hits wall 0: dq = 1 (to the wall), q1: 0 -> -1
+    2. particles 1, 2 collide: dq = -0.5 (from 1 to 2), q1: -1 -> -0.5, q2: 0 -> -0.5
+    3. particle 2 hits wall 1: dq = 0.25, q2: -0.5 -> -0.75
+    4. particle 3 hits wall 0 (speed 4): dq = 2, q3: 0 -> -2"""
+    import numpy as np
+    return {"time": np.array([1.0, 2.0, 3.0, 4.0]), "id": np.array([1, 1, 2, 3]),
+            "partner": np.array([-1, 2, -1, -1]), "wall": np.array([0, -1, 1, 0]),
+            "vn": np.array([2.0, 1.0, 6.0, 4.0]), "dq": np.array([1.0, -0.5, 0.25, 2.0]),
+            "q_before": np.array([0.0, -1.0, -0.5, 0.0]), "q_partner_before": np.array([0.0, 0.0, 0.0, 0.0])}
+
+
+def test_cumulative_charge_and_final_charges():
+    import numpy as np
+    from tribopost import disperser_figures as F
+    L = _log()
+    t, Q = F.cumulative_wall_charge(L["time"][::-1], L["wall"][::-1], L["dq"][::-1])   # any order
+    assert t.tolist() == [1.0, 3.0, 4.0] and Q.tolist() == [-1.0, -1.25, -3.25]
+    q = F.final_sample_charges(np.array([1, 2, 3, 4]), L["id"], L["partner"], L["dq"], L["q_before"],
+                               L["q_partner_before"])
+    assert q.tolist() == [-0.5, -0.75, -2.0, 0.0]                  # particle 4: no event, 0
+    assert q.sum() == Q[-1]                                          # pair events conserve
+    st, fr = F.fraction_inside([0, 10, 20], [4, 3, 1], 4)
+    assert fr.tolist() == [1.0, 0.75, 0.25]
+    # Fig. 11: x = the sum of a particle's wall-impact speeds, y = q/q_eq (q_eq = -1)
+    x, y = F.charge_fit_points(np.array([1, 2, 3, 4]), q, -1.0, L["id"], L["partner"], L["wall"], L["vn"])
+    assert x.tolist() == [2.0, 6.0, 4.0] and y.tolist() == [0.5, 0.75, 2.0]
+    assert F.pp_off_effect(-10.0, -9.92) == pytest.approx(-0.008)

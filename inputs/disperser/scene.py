@@ -53,6 +53,7 @@ class Scene:
     kscale_dep: float = 1e-4         # deposition springs: this fraction of Table 2's
     pulse_time: float = 20e-3        # the pulse, s (the paper: 20 ms)
     dt: float = 2e-8                 # pulse time step, s (contact 2.2e-7 s with Table 2's springs)
+    kscale: float = 1.0              # pulse springs: this fraction of Table 2's (1: the paper's)
     pair: str = "yes"                # particle-particle charging
     electro: int = 1                 # Coulomb + images (Eqs. 17-19)
     electro_every: int = 10          # steps between electrostatic updates
@@ -65,6 +66,8 @@ class Scene:
     dump_time: float = 1e-4          # s between dumps and event-log flushes of the pulse
     ranks: int = 2
     skin: float = 0.0                # neighbour skin, m (0: half a diameter)
+    binsize: float = 5e-4            # neighbour bin size, m (LIGGGHTS' default, half the cutoff, makes
+                                     # millions of bins in this box: 6x slower with 17k triangles)
     timeout: float = 3600.0          # s, deadline of liggghts-tribo
 
 
@@ -96,7 +99,7 @@ def parse_sets(items):
         raise SystemExit(f"scene.py: --set area={s.area}: expected overlap or hertz")
     if s.gas_model not in ("standin", "none"):
         raise SystemExit(f"scene.py: --set gas_model={s.gas_model}: expected standin or none")
-    for k in ("diameter", "volume", "spacing", "dep_time", "dt_dep", "kscale_dep", "dt", "dump_time"):
+    for k in ("diameter", "volume", "spacing", "dep_time", "dt_dep", "kscale_dep", "kscale", "dt", "dump_time"):
         if getattr(s, k) <= 0:
             raise SystemExit(f"scene.py: --set {k}={getattr(s, k)}: must be positive")
     return s, G.params(G.parse_sets(geom)) if geom else G.params()
@@ -104,11 +107,13 @@ def parse_sets(items):
 
 def lattice(n, d, spacing, p):
     """The initial ordered configuration: a cube of n sites (bottom layers first) of spacing
-    `spacing` d on the axis, its lowest layer one diameter above the well floor (z = 0), m."""
+    `spacing` d about the axis (shifted by a quarter spacing in x and y, so that no column
+    stands on the axis, where the stand-in's radial flow stagnates), its lowest layer one
+    diameter above the well floor (z = 0), m."""
     s = spacing * d
     m = math.ceil(n ** (1 / 3) - 1e-9)
     half = (m - 1) * s / 2
-    if math.hypot(half, half) + d > p.r_well * 1e-3:
+    if math.hypot(half + s, half + s) + d > p.r_well * 1e-3:
         raise SystemExit(f"scene.py: {n} particles at spacing {spacing} d make a cube {2 * half * 1e3:.2f} mm "
                          f"wide, wider than the well (r_well = {p.r_well} mm)")
     pts = []
@@ -116,7 +121,7 @@ def lattice(n, d, spacing, p):
         for j in range(m):
             for i in range(m):
                 if len(pts) < n:
-                    pts.append((-half + i * s, -half + j * s, d + k * s))
+                    pts.append((-half + (i + 0.25) * s, -half + (j + 0.25) * s, d + k * s))
     top = pts[-1][2] + d
     if top > p.top_height(math.hypot(half, half) * 1e3) * 1e-3:
         raise SystemExit(f"scene.py: the lattice reaches z = {top * 1e3:.2f} mm, above the capsule's top")
@@ -155,13 +160,13 @@ def variables(s, p, t):
         "px": px, "py": py, "pz": pz,
         "xlo": -(p.r_capsule + 0.5) * mm, "xhi": (p.r_capsule + 0.5) * mm,
         "ylo": -(p.r_capsule + 0.5) * mm, "yhi": (p.r_capsule + 0.5) * mm,
-        "zlo": (p.z_outlet - 1.0) * mm, "zhi": (p.z_inlet + 0.5) * mm, "skin": skin,
+        "zlo": (p.z_outlet - 1.0) * mm, "zhi": (p.z_inlet + 0.5) * mm, "skin": skin, "binsize": s.binsize,
         "E_p": mat["youngs_modulus"], "E_w": wall["youngs_modulus"],
         "nu_p": mat["poisson_ratio"], "nu_w": wall["poisson_ratio"],
         "e_pp": mat["restitution_pp"], "e_pw": mat["restitution_pw"],
         "mu_pp": mat["friction_pp"], "mu_pw": mat["friction_pw"],
         "rho_p": mat["density"], "d_p": s.diameter,
-        "kn_pp": c["K_pp"], "kn_pw": c["K_pw"], "kscale": s.kscale_dep,
+        "kn_pp": c["K_pp"], "kn_pw": c["K_pw"], "kscale": s.kscale_dep, "kscale_pulse": s.kscale,
         "dt_dep": s.dt_dep, "dep_steps": steps(s.dep_time, s.dt_dep), "dep_time": s.dep_time,
         "thermo_dep": max(1, steps(s.dep_time, s.dt_dep) // 10), "dump_dep": max(1, steps(s.dep_time, s.dt_dep) // 10),
         "dt": s.dt, "pulse_steps": steps(s.pulse_time, s.dt), "pulse_time": s.pulse_time,

@@ -1,0 +1,113 @@
+"""A tiny disperser end to end (inputs/disperser/scene.py, docs/disperser-scene.md): 27 glass
+beads settle in the well, the stand-in gas carries them through the holes and down the duct,
+they charge at the STL walls and between themselves, feel Coulomb and image forces, and leave
+through the outlet.  Checks that can fail: particles + walls conserve charge; inserted = inside +
+left through the outlet; no particle outside the walls; no charge beyond q_eq in magnitude; the
+postproc figures of the run.  (The gas mass balance joins once the coupled gas replaces the
+stand-in.)"""
+import json
+import sys
+
+import numpy as np
+import pytest
+
+from harness import DRIVER, PNG_MAGIC, ROOT
+
+sys.path.insert(0, str(ROOT / "inputs" / "disperser"))
+sys.path.insert(0, str(ROOT / "postproc"))
+
+import disperser_geometry as G  # noqa: E402
+import scene as S  # noqa: E402
+from tribopost import disperser_figures as F  # noqa: E402
+from tribopost.dump import iter_snapshots  # noqa: E402
+
+# 27 beads; softened pulse springs (kscale 1e-2: contacts of 2.2 us) and 0.4 us steps; a strong
+# stand-in gas (300 m/s over the well, 150 into the holes, 30 down the duct) so some leave within
+# 4 ms; a coarse STL set (17k triangles)
+SETS = ["n_particles=27", "dep_time=3e-3", "dt_dep=1e-6", "pulse_time=4e-3", "dt=4e-7", "kscale=1e-2",
+        "u_jet=300", "u_holes=150", "u_duct=30", "dump_time=5e-5", "ranks=1", "geom.stl_size=1.2", "geom.stl_curvature=12",
+        "electro_every=1"]
+
+
+def winding_inside(points, tri):
+    """True for points inside the closed, outward-oriented triangle surface tri (M, 3, 3):
+    the solid angle sum (Van Oosterom and Strackee) is 4 pi inside, 0 outside."""
+    inside = []
+    for p in points:
+        a, b, c = tri[:, 0] - p, tri[:, 1] - p, tri[:, 2] - p
+        la, lb, lc = (np.linalg.norm(v, axis=1) for v in (a, b, c))
+        num = np.einsum("ij,ij->i", a, np.cross(b, c))
+        den = la * lb * lc + np.einsum("ij,ij->i", a, b) * lc + np.einsum("ij,ij->i", b, c) * la + \
+            np.einsum("ij,ij->i", c, a) * lb
+        omega = 2 * np.arctan2(num, den).sum()
+        inside.append(omega > 2 * np.pi)
+    return np.array(inside)
+
+
+@pytest.fixture(scope="module")
+def tiny(tmp_path_factory):
+    if not __import__("os").path.exists(DRIVER):
+        pytest.skip("liggghts-tribo is not built")
+    out = tmp_path_factory.mktemp("disperser")
+    s, p = S.parse_sets(SETS)
+    S.run(out, s, p, log=lambda m: None)
+    return out, s, p
+
+
+def test_charge_particles_outlet_walls(tiny):
+    out, s, p = tiny
+    meta = json.loads((out / "scene.json").read_text())
+    run = F.Run(out)
+    n = meta["n_particles"]
+    assert n == 27
+    row = run.summary()
+    # the check can fail: collisions with walls and between particles, charge moved, some left
+    assert row["n_pw_events"] > 20 and row["n_pp_events"] > 0
+    assert row["left_outlet"] > 0
+    # inserted = inside + left through the outlet: the ids of the last dump and of the exits
+    last = run.snaps[-1]
+    inside = set(np.asarray(last["id"]).tolist())
+    left = set(run.exits.tolist())
+    assert not inside & left
+    assert inside | left == set(range(1, n + 1))
+    thermo = [ln.split() for ln in (out / "stdout.txt").read_text(errors="replace").splitlines()]
+    # particles + walls conserve charge (started at 0): the charges inside, the charges the
+    # leavers took away (from the event log) and what the walls received (the fix's counters)
+    q_walls_fix = None
+    for tok in thermo:
+        if len(tok) == 9 and tok[0].isdigit() and int(tok[0]) == int(run.steps[-1]):
+            q_walls_fix = float(tok[7])
+    assert q_walls_fix is not None
+    scale = abs(n * run.q_eq)
+    assert row["q_inside"] + row["q_left"] + row["q_walls_received"] == pytest.approx(0, abs=1e-12 * scale)
+    assert row["q_walls_received"] == pytest.approx(q_walls_fix, rel=1e-8, abs=1e-12 * scale)
+    assert abs(row["q_sample"]) > 1e-3 * scale                  # charging happened
+    # no charge beyond q_eq in magnitude (glass charges negatively against steel)
+    for snap in run.snaps:
+        q = np.asarray(snap["q"])
+        assert np.all(q <= 0) and np.all(np.abs(q) <= abs(run.q_eq) * (1 + 1e-9))
+    assert np.all(np.abs(run.q_final) <= abs(run.q_eq) * (1 + 1e-9))
+
+
+def test_no_particle_outside_the_walls(tiny):
+    out, s, p = tiny
+    tri = np.concatenate([G.read_stl(out / f"{name}.stl")[0] for name in ("walls", "inlet", "outlet")])
+    snaps = list(iter_snapshots(out / "dump.deposition")) + list(iter_snapshots(out / "dump.disperser"))
+    pts = np.concatenate([np.column_stack([s_["x"], s_["y"], s_["z"]]) for s_ in snaps])
+    assert len(pts) > 27 * 10
+    ok = winding_inside(pts, tri)
+    assert ok.all(), pts[~ok][:5]
+    # the test can fail: a point beyond the outer wall and one under the floor of the well
+    assert not winding_inside(np.array([[0, 0, -0.5e-3], [0.0125, 0, 0.5e-3]]), tri).any()
+
+
+def test_figures_of_the_tiny_run(tiny, tmp_path):
+    out, s, p = tiny
+    rows = F.all_figures([out], tmp_path, log=lambda m: None)
+    for name in ("fig7_inside.png", "fig8_charge.png", "table4_6.csv"):
+        assert (tmp_path / name).exists(), name
+    pngs = sorted(tmp_path.glob("*.png"))
+    assert all(f.read_bytes()[:8] == PNG_MAGIC for f in pngs)
+    assert list(tmp_path.glob("particles_*.vtk"))
+    r = rows[0]
+    assert 0 < r["fraction_of_n_q_eq"] <= 1
