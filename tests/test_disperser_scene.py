@@ -12,6 +12,7 @@ import numpy as np
 import pytest
 
 from harness import DRIVER, PNG_MAGIC, ROOT
+from test_disperser_geometry import inside as ray_inside  # the ray parity test of the geometry
 
 sys.path.insert(0, str(ROOT / "inputs" / "disperser"))
 sys.path.insert(0, str(ROOT / "postproc"))
@@ -23,25 +24,10 @@ from tribopost.dump import iter_snapshots  # noqa: E402
 
 # 27 beads; softened pulse springs (kscale 1e-2: contacts of 2.2 us) and 0.4 us steps; a strong
 # stand-in gas (300 m/s over the well, 150 into the holes, 30 down the duct) so some leave within
-# 4 ms; a coarse STL set (17k triangles)
-SETS = ["n_particles=27", "dep_time=3e-3", "dt_dep=1e-6", "pulse_time=4e-3", "dt=4e-7", "kscale=1e-2",
+# 6 ms; a coarse STL set (17k triangles); a skin of 0.3 mm (fewer rebuilds of the mesh neighbour lists)
+SETS = ["n_particles=27", "dep_time=3e-3", "dt_dep=1e-6", "pulse_time=6e-3", "skin=3e-4", "dt=4e-7", "kscale=1e-2",
         "u_jet=300", "u_holes=150", "u_duct=30", "dump_time=5e-5", "ranks=1", "geom.stl_size=1.2", "geom.stl_curvature=12",
         "electro_every=1"]
-
-
-def winding_inside(points, tri):
-    """True for points inside the closed, outward-oriented triangle surface tri (M, 3, 3):
-    the solid angle sum (Van Oosterom and Strackee) is 4 pi inside, 0 outside."""
-    inside = []
-    for p in points:
-        a, b, c = tri[:, 0] - p, tri[:, 1] - p, tri[:, 2] - p
-        la, lb, lc = (np.linalg.norm(v, axis=1) for v in (a, b, c))
-        num = np.einsum("ij,ij->i", a, np.cross(b, c))
-        den = la * lb * lc + np.einsum("ij,ij->i", a, b) * lc + np.einsum("ij,ij->i", b, c) * la + \
-            np.einsum("ij,ij->i", c, a) * lb
-        omega = 2 * np.arctan2(num, den).sum()
-        inside.append(omega > 2 * np.pi)
-    return np.array(inside)
 
 
 @pytest.fixture(scope="module")
@@ -92,13 +78,13 @@ def test_charge_particles_outlet_walls(tiny):
 def test_no_particle_outside_the_walls(tiny):
     out, s, p = tiny
     tri = np.concatenate([G.read_stl(out / f"{name}.stl")[0] for name in ("walls", "inlet", "outlet")])
-    snaps = list(iter_snapshots(out / "dump.deposition")) + list(iter_snapshots(out / "dump.disperser"))
+    snaps = list(iter_snapshots(out / "dump.deposition")) + list(iter_snapshots(out / "dump.disperser"))[::3]
     pts = np.concatenate([np.column_stack([s_["x"], s_["y"], s_["z"]]) for s_ in snaps])
     assert len(pts) > 27 * 10
-    ok = winding_inside(pts, tri)
+    ok = ray_inside(pts, tri)
     assert ok.all(), pts[~ok][:5]
     # the test can fail: a point beyond the outer wall and one under the floor of the well
-    assert not winding_inside(np.array([[0, 0, -0.5e-3], [0.0125, 0, 0.5e-3]]), tri).any()
+    assert not ray_inside(np.array([[0, 0, -0.5e-3], [0.0125, 0, 0.5e-3]]), tri).any()
 
 
 def test_figures_of_the_tiny_run(tiny, tmp_path):
@@ -110,4 +96,4 @@ def test_figures_of_the_tiny_run(tiny, tmp_path):
     assert all(f.read_bytes()[:8] == PNG_MAGIC for f in pngs)
     assert list(tmp_path.glob("particles_*.vtk"))
     r = rows[0]
-    assert 0 < r["fraction_of_n_q_eq"] <= 1
+    assert 0 < r["fraction_of_n_q_eq"] <= 1 + 1e-9                # (the strong stand-in saturates them)

@@ -3,6 +3,7 @@
 charging, electrostatics on the STL walls, outputs.
 
     inputs/disperser/scene.py run OUT [--set NAME=VALUE ...]     # STL set, inputs, liggghts-tribo
+    inputs/disperser/scene.py study OUT [--set ...] [--jobs 2]   # the reduced study + figures
     inputs/disperser/scene.py figures OUT [OUT2 ...] -o FIGDIR   # the paper's figures and tables
     inputs/disperser/scene.py params [--set ...]                 # the run's parameters (JSON)
 
@@ -65,7 +66,8 @@ class Scene:
     ring: float = 2.0                # stand-in: the holes draw from within this distance of r_holes, mm
     dump_time: float = 1e-4          # s between dumps and event-log flushes of the pulse
     ranks: int = 2
-    skin: float = 0.0                # neighbour skin, m (0: half a diameter)
+    skin: float = 0.0                # neighbour skin, m (0: two diameters: rebuilds of the mesh
+                                     # neighbour lists dominate the cost)
     binsize: float = 5e-4            # neighbour bin size, m (LIGGGHTS' default, half the cutoff, makes
                                      # millions of bins in this box: 6x slower with 17k triangles)
     timeout: float = 3600.0          # s, deadline of liggghts-tribo
@@ -153,7 +155,7 @@ def variables(s, p, t):
                          f"{s.diameter * 1e6:g} um")
     c = DP.contact_parameters(mat, wall, s.diameter, ch["vref"])
     mm = 1e-3
-    skin = s.skin or 0.5 * s.diameter
+    skin = s.skin or 2.0 * s.diameter
     px, py, pz = {1: (1, 1, 1), 2: (2, 1, 1), 4: (2, 2, 1)}.get(s.ranks, ("*", "*", "*"))
     steps = lambda T, dt: int(round(T / dt))
     v = {
@@ -229,6 +231,50 @@ def run(outdir, s, p, log=print):
     return wall
 
 
+# The reduced default (make run-disperser): the paper's 1 mm^3 samples, with the pulse springs at
+# 1 % of Table 2's (contacts of 2.2 us instead of 0.22 us, steps of 0.4 us) and the contact area
+# from the impact speed (area hertz: Eq. 20's Hertz area, independent of the spring), a coarse
+# STL set; two runs at a time on one rank each.
+REDUCED = ["kscale=1e-2", "dt=4e-7", "area=hertz", "ranks=1", "geom.stl_size=1.2", "geom.stl_curvature=12",
+           "dump_time=1e-4"]
+STUDY = {
+    "glass-109": ["material=glass", "diameter=109e-6"],
+    "glass-109-pp-off": ["material=glass", "diameter=109e-6", "pair=no"],
+    "glass-78": ["material=glass", "diameter=78e-6"],
+    "glass-53": ["material=glass", "diameter=53e-6"],
+    "aspirin-109": ["material=aspirin", "diameter=109e-6"],
+    "alpha_lm-109": ["material=alpha_lm", "diameter=109e-6"],
+}
+
+
+def study(out, extra=(), jobs=2, cases=None, log=print):
+    """The reduced study: every case of STUDY (or `cases`) in OUT/CASE, `jobs` at a time, then the
+    figures in OUT/figures.  Returns {case: wall time, s}."""
+    from concurrent.futures import ThreadPoolExecutor
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    names = list(cases or STUDY)
+    stl = out / "stl"
+    s0, p0 = parse_sets(REDUCED + list(extra))
+    if not (stl / "walls.stl").exists():
+        G.write_stl_set(p0, stl)
+
+    def one(name):
+        d = out / name
+        d.mkdir(exist_ok=True)
+        if not (d / "stl").exists():
+            shutil.copytree(stl, d / "stl")
+        s, p = parse_sets(REDUCED + STUDY[name] + list(extra))
+        return name, run(d, s, p, log=log)
+
+    with ThreadPoolExecutor(max_workers=jobs) as ex:
+        walls = dict(ex.map(one, names))
+    (out / "wall_times.json").write_text(json.dumps(walls, indent=1))
+    from tribopost import disperser_figures
+    disperser_figures.all_figures([out / n for n in names], out / "figures", log=log)
+    return walls
+
+
 def main(argv=None):
     ap = argparse.ArgumentParser(prog="scene.py", description=__doc__.split("\n\n")[0])
     sub = ap.add_subparsers(dest="cmd", required=True)
@@ -237,6 +283,11 @@ def main(argv=None):
     r.add_argument("--set", action="append", default=[])
     q = sub.add_parser("params")
     q.add_argument("--set", action="append", default=[])
+    st = sub.add_parser("study")
+    st.add_argument("out")
+    st.add_argument("--set", action="append", default=[], help="applied to every case")
+    st.add_argument("--jobs", type=int, default=2)
+    st.add_argument("--cases", nargs="+", choices=list(STUDY))
     f = sub.add_parser("figures")
     f.add_argument("runs", nargs="+")
     f.add_argument("-o", "--output", required=True)
@@ -244,6 +295,9 @@ def main(argv=None):
     if a.cmd == "figures":
         from tribopost import disperser_figures
         disperser_figures.all_figures([Path(x) for x in a.runs], Path(a.output), log=print)
+        return 0
+    if a.cmd == "study":
+        study(a.out, a.set, a.jobs, a.cases)
         return 0
     s, p = parse_sets(a.set)
     if a.cmd == "params":
