@@ -8,7 +8,7 @@ TRIBO   := $(BUILD)/bin/liggghts-tribo
 export TRIBO_LIGGGHTS := $(TRIBO)
 export PYTHONPATH := $(CURDIR)/postproc$(if $(PYTHONPATH),:$(PYTHONPATH))
 
-.PHONY: all setup build run run-box test bench bench-setup clean
+.PHONY: all setup build run run-box run-disperser test bench bench-setup clean
 
 all: build
 
@@ -20,6 +20,10 @@ run: setup
 
 run-box: setup
 	@inputs/box-flow/run.sh $(CURDIR)/out/box-flow
+
+# the disperser scene's reduced study (docs/disperser-scene.md), figures in out/disperser/figures
+run-disperser: setup
+	@$(PY) inputs/disperser/scene.py study $(CURDIR)/out/disperser
 
 test: setup
 	@$(PY) -m pytest -q tests $(PYTEST_ARGS)
