@@ -49,6 +49,8 @@ class Scene:
     volume: float = 1.0              # bulk sample volume, mm^3 (Table 3)
     n_particles: int = 0             # 0: Table 3's count for diameter and volume
     spacing: float = 1.3             # lattice spacing of the initial ordered configuration, diameters
+    jitter: float = 0.05             # random shift of each lattice site, diameters (0: columns stay stacked)
+    seed: int = 4711                 # of the jitter
     dep_time: float = 50e-3          # deposition, s (the paper: 50 ms)
     dt_dep: float = 1e-6             # deposition time step, s
     kscale_dep: float = 1e-4         # deposition springs: this fraction of Table 2's
@@ -107,7 +109,7 @@ def parse_sets(items):
     return s, G.params(G.parse_sets(geom)) if geom else G.params()
 
 
-def lattice(n, d, spacing, p):
+def lattice(n, d, spacing, p, jitter=0.0, seed=4711):
     """The initial ordered configuration: a cube of n sites (bottom layers first) of spacing
     `spacing` d about the axis (shifted by a quarter spacing in x and y, so that no column
     stands on the axis, where the stand-in's radial flow stagnates), its lowest layer one
@@ -124,6 +126,11 @@ def lattice(n, d, spacing, p):
             for i in range(m):
                 if len(pts) < n:
                     pts.append((-half + (i + 0.25) * s, -half + (j + 0.25) * s, d + k * s))
+    if jitter > 0:   # a perfect lattice settles into stacked columns (nothing breaks the symmetry)
+        import numpy as np
+        rng = np.random.default_rng(seed)
+        sh = rng.uniform(-jitter * d, jitter * d, (len(pts), 3))
+        pts = [tuple(np.add(q, dq)) for q, dq in zip(pts, sh)]
     top = pts[-1][2] + d
     if top > p.top_height(math.hypot(half, half) * 1e3) * 1e-3:
         raise SystemExit(f"scene.py: the lattice reaches z = {top * 1e3:.2f} mm, above the capsule's top")
@@ -196,7 +203,7 @@ def run(outdir, s, p, log=print):
         G.write_stl_set(p, stl)
     for name in ("walls", "inlet", "outlet"):
         shutil.copyfile(stl / f"{name}.stl", out / f"{name}.stl")
-    pts = lattice(n, s.diameter, s.spacing, p)
+    pts = lattice(n, s.diameter, s.spacing, p, s.jitter, s.seed)
     (out / "particles.in").write_text("".join(f"create_atoms 1 single {x!r} {y!r} {z!r} units box\n"
                                               for x, y, z in pts))
     (out / "gas.in").write_text(standin_field(s, p) if s.gas_model == "standin" else

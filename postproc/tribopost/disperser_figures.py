@@ -171,9 +171,8 @@ def picture(run, path, snapshot=None, vtk_dir=None):
     """The particles in the capsule coloured by q/q_eq: a top view and a side view (PNG), and
     every dump snapshot as legacy VTK (ParaView: open the series with the run's STL walls)."""
     plt = _plt()
-    if snapshot is None:   # the snapshot with the most particles in the capsule (z > 0) after the start
-        zc = [np.sum(np.asarray(s["z"]) > 0) if k else -1 for k, s in enumerate(run.snaps)]
-        snapshot = int(np.argmax(zc)) if len(run.snaps) > 1 else 0
+    if snapshot is None:   # the snapshot nearest to 1 ms after the pulse's start (the paper's Fig. 4e)
+        snapshot = int(np.argmin(np.abs(run.steps * run.dt - 1e-3)))
     s = run.snaps[snapshot]
     x, y, z, q = (np.asarray(s[c]) for c in ("x", "y", "z", "q"))
     c = q / run.q_eq
