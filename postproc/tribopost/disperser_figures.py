@@ -88,8 +88,7 @@ class Run:
         self.q_eq = float(meta["q_eq"])
         self.d = float(self.scene["diameter"])
         self.dt = float(self.scene["dt"])
-        self.name = f"{self.scene['material']}-{self.d * 1e6:g}um-{self.scene['volume']:g}mm3" + \
-            ("" if self.scene["pair"] == "yes" else "-pp-off")
+        self.name = self.dir.name          # the run folder's name (unique among the runs given)
         self.log = read_event_log(self.dir / "events.h5")
         self.steps, self.counts, self.snaps = [], [], []
         for snap in iter_snapshots(self.dir / "dump.disperser"):
@@ -133,6 +132,7 @@ class Run:
         row.update({
             "run": self.name, "material": self.scene["material"], "diameter": self.d,
             "volume_mm3": float(self.scene["volume"]), "pair_charging": self.scene["pair"],
+            "kscale": float(self.scene.get("kscale", 1.0)), "dt": self.dt, "area_model": self.scene["area"],
             "time_end": float(self.steps[-1] * self.dt),
             "inside_end": int(last.natoms), "left_outlet": int(len(self.exits)),
             "q_sample": Q, "abs_q_sample": abs(Q), "n_q_eq": self.n * self.q_eq,
@@ -154,7 +154,8 @@ UNITS = {"diameter": "m", "volume_mm3": "mm^3", "time_end": "s", "q_sample": "C"
          "n_q_eq": "C", "surface_area": "m^2", "sigma": "C/m^2", "q_over_m": "C/kg", "q_inside": "C",
          "q_left": "C", "q_walls_received": "C", "fit_C": "m/s", "fraction_of_n_q_eq": "1",
          "max_abs_q_over_q_eq": "1", "fit_r2": "1", "fit_n": "1", "inside_end": "1", "left_outlet": "1",
-         "run": "", "material": "", "pair_charging": "", **A.IMPACT_STAT_UNITS}
+         "run": "", "material": "", "pair_charging": "", "kscale": "1", "dt": "s", "area_model": "",
+         **A.IMPACT_STAT_UNITS}
 
 
 # --------------------------------------------------------------------------- figures
@@ -256,7 +257,8 @@ def all_figures(folders, out, log=print):
     pairs = {"run": [], "q_on": [], "q_off": [], "relative_change": []}
     for a in on:
         for b in rows:
-            if b["pair_charging"] == "no" and all(a[k] == b[k] for k in ("material", "diameter", "volume_mm3")):
+            if b["pair_charging"] == "no" and all(a[k] == b[k] for k in ("material", "diameter", "volume_mm3",
+                                                                            "kscale", "dt", "area_model")):
                 pairs["run"].append(a["run"])
                 pairs["q_on"].append(a["q_sample"])
                 pairs["q_off"].append(b["q_sample"])
