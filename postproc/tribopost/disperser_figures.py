@@ -169,17 +169,18 @@ def _plt():
 
 
 def picture(run, path, snapshot=None, vtk_dir=None):
-    """The particles in the capsule coloured by q/q_eq: a top view and a side view (PNG), and
+    """The particles in the device coloured by q/q_eq (at 3 ms unless `snapshot`): a top view and a
+    side view (PNG), and
     every dump snapshot as legacy VTK (ParaView: open the series with the run's STL walls)."""
     plt = _plt()
-    if snapshot is None:   # the snapshot nearest to 1 ms after the pulse's start (the paper's Fig. 4e)
-        snapshot = int(np.argmin(np.abs(run.steps * run.dt - 1e-3)))
+    if snapshot is None:   # the snapshot nearest to 3 ms: the particles over the capsule and in the duct
+        snapshot = int(np.argmin(np.abs(run.steps * run.dt - 3e-3)))
     s = run.snaps[snapshot]
     x, y, z, q = (np.asarray(s[c]) for c in ("x", "y", "z", "q"))
     c = q / run.q_eq
     fig, (a1, a2) = plt.subplots(1, 2, figsize=(10, 4.5))
     for ax, (u, v, lu, lv) in ((a1, (x, y, "x", "y")), (a2, (x, z, "x", "z"))):
-        sc = ax.scatter(u * 1e3, v * 1e3, c=c, s=4, cmap="viridis", vmin=0, vmax=1)
+        sc = ax.scatter(u * 1e3, v * 1e3, c=c, s=4, cmap="viridis", vmin=0, vmax=max(float(c.max()), 1e-3))
         ax.set_xlabel(f"{lu} (mm)")
         ax.set_ylabel(f"{lv} (mm)")
         ax.set_aspect("equal")
