@@ -253,7 +253,13 @@ def all_figures(folders, out, log=print):
         area = np.array([row["surface_area"] for row in on])
         q = np.array([row["abs_q_sample"] for row in on])
         fit = A.linear_fit(area, q)
+        fit0 = A.linear_fit(area, q, through_origin=True)
         plots.charge_vs_area(area, q, fit, out / "fig9b_charge_vs_area.png", labels=[row["run"] for row in on])
+        O.write_table(out / "fig9b_charge_vs_area.csv", {"run": [row["run"] for row in on], "surface_area": area,
+                                                         "abs_q_sample": q}, UNITS)
+        O.write_summary(out / "fig9b_charge_vs_area_fit.csv",
+                        [("slope", fit["slope"], "C/m^2"), ("intercept", fit["intercept"], "C"), ("r2", fit["r2"], "1"),
+                         ("slope_through_origin", fit0["slope"], "C/m^2"), ("r2_through_origin", fit0["r2"], "1")])
     # section 4.5: pairs of runs that differ only in particle-particle charging
     pairs = {"run": [], "q_on": [], "q_off": [], "relative_change": []}
     for a in on:
