@@ -252,15 +252,17 @@ STUDY = {
     "aspirin-109": ["material=aspirin", "diameter=109e-6"],
     "alpha_lm-109": ["material=alpha_lm", "diameter=109e-6"],
 }
+# make run-disperser: all but glass-53 (4096 particles; `--cases ... glass-53` adds it)
+DEFAULT_CASES = ["glass-109", "glass-109-pp-off", "aspirin-109", "alpha_lm-109", "glass-78"]
 
 
 def study(out, extra=(), jobs=2, cases=None, log=print):
-    """The reduced study: every case of STUDY (or `cases`) in OUT/CASE, `jobs` at a time, then the
+    """The reduced study: the cases DEFAULT_CASES (or `cases` of STUDY) in OUT/CASE, `jobs` at a time, then the
     figures in OUT/figures.  Returns {case: wall time, s}."""
     from concurrent.futures import ThreadPoolExecutor
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
-    names = list(cases or STUDY)
+    names = list(cases or DEFAULT_CASES)
     stl = out / "stl"
     s0, p0 = parse_sets(REDUCED + list(extra))
     if not (stl / "walls.stl").exists():
