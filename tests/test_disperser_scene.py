@@ -81,7 +81,11 @@ def test_no_particle_outside_the_walls(tiny):
     snaps = list(iter_snapshots(out / "dump.deposition")) + list(iter_snapshots(out / "dump.disperser"))[::3]
     pts = np.concatenate([np.column_stack([s_["x"], s_["y"], s_["z"]]) for s_ in snaps])
     assert len(pts) > 27 * 10
-    ok = ray_inside(pts, tri)
+    # a particle that crossed the outlet disc between two checks of fix massflow/mesh is leaving
+    # (seen in a study run: 12 um below it), not outside the walls
+    mm = 1e-3
+    leaving = (pts[:, 2] < p.z_outlet * mm) & (np.hypot(pts[:, 0], pts[:, 1]) < p.r_outlet * mm)
+    ok = ray_inside(pts, tri) | leaving
     assert ok.all(), pts[~ok][:5]
     # the test can fail: a point beyond the outer wall and one under the floor of the well
     assert not ray_inside(np.array([[0, 0, -0.5e-3], [0.0125, 0, 0.5e-3]]), tri).any()
