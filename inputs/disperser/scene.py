@@ -67,7 +67,7 @@ class Scene:
     u_duct: float = 2.0              # stand-in: speed down the duct (design estimate 1.9), m/s
     ring: float = 2.0                # stand-in: the holes draw from within this distance of r_holes, mm
     dump_time: float = 1e-4          # s between dumps and event-log flushes of the pulse
-    ranks: int = 2
+    ranks: int = 1                   # the DEM on one rank: two were 9x slower (the mesh wall's communication)
     skin: float = 0.0                # neighbour skin, m (0: two diameters: rebuilds of the mesh
                                      # neighbour lists dominate the cost)
     binsize: float = 5e-4            # neighbour bin size, m (LIGGGHTS' default, half the cutoff, makes
