@@ -8,7 +8,7 @@ TRIBO   := $(BUILD)/bin/liggghts-tribo
 export TRIBO_LIGGGHTS := $(TRIBO)
 export PYTHONPATH := $(CURDIR)/postproc$(if $(PYTHONPATH),:$(PYTHONPATH))
 
-.PHONY: all setup build run run-box run-turbulence run-bidisperse test bench bench-setup clean
+.PHONY: all setup build run run-box run-turbulence run-bidisperse run-disperser test bench bench-setup clean
 
 all: build
 
@@ -28,6 +28,10 @@ run-turbulence: setup
 # the bidisperse scene's reduced study (docs/bidisperse-scene.md): Table 2's three cases, DEM only
 run-bidisperse: setup
 	@nice -n 10 $(PY) inputs/bidisperse/run.py $(CURDIR)/out/bidisperse
+
+# the disperser scene's reduced study (docs/disperser-scene.md), figures in out/disperser/figures
+run-disperser: setup
+	@$(PY) inputs/disperser/scene.py study $(CURDIR)/out/disperser
 
 test: setup
 	@$(PY) -m pytest -q tests $(PYTEST_ARGS)
