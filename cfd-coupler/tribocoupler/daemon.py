@@ -434,9 +434,10 @@ def parse_args(argv=None):
     ap.add_argument("--gas-gradp", type=float, nargs=3, default=(0.0, 0.0, 0.0),
                     help="analytic mode: uniform dynamic pressure gradient, Pa/m")
     ap.add_argument("--eps-min", type=float, default=0.2)
-    ap.add_argument("--data-path", choices=("daemon", "direct"), default="daemon",
+    ap.add_argument("--data-path", choices=("auto", "daemon", "direct"), default="auto",
                     help="daemon: every particle through this process; direct: the DEM and CFD "
-                         "ranks exchange point to point, this process only supervises")
+                         "ranks exchange point to point, this process only supervises; auto "
+                         "(default): direct with CFD ranks, daemon for the analytic gas")
     ap.add_argument("--overlap", action="store_true",
                     help="direct path: the DEM ranks use the gas of the previous exchange and do not "
                          "wait for the CFD ranks' answer (explicit in time, one interval of lag)")
@@ -471,6 +472,8 @@ def parse_args(argv=None):
         ap.error(f"--mode {a.mode} needs --cfd-ranks >= 1")
     if a.dem_ranks < 1:
         ap.error("--dem-ranks must be >= 1")
+    if a.data_path == "auto":
+        a.data_path = "daemon" if a.mode == "analytic" else "direct"
     if a.data_path == "direct" and a.mode == "analytic":
         ap.error("--data-path direct needs CFD ranks (the analytic gas runs through the daemon)")
     if a.overlap and a.data_path != "direct":

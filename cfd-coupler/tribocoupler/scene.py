@@ -111,9 +111,9 @@ SCHEMA = {
         "timeout": k("float", 30.0, "deadline for each exchange's messages, s", POS),
         "strict_locate": k("bool", False, "abort when a particle is outside the grid"),
         "progress": k("float", 10.0, "seconds between progress lines", POS),
-        "data_path": k("choice", "daemon", "daemon: every particle through the coupler process; direct: "
-                       "DEM and CFD ranks exchange point to point (docs/tribocoupler.md)",
-                       choices=("daemon", "direct")),
+        "data_path": k("choice", "auto", "auto: direct with a CFD gas, daemon for the analytic gas; daemon: "
+                       "every particle through the coupler process; direct: DEM and CFD ranks exchange point "
+                       "to point (docs/tribocoupler.md)", choices=("auto", "daemon", "direct")),
         "overlap": k("bool", False, "direct path: the DEM uses the gas of the previous exchange and the CFD "
                      "interval runs while the DEM runs the next (explicit, one interval of lag; "
                      "docs/tribocoupler.md)"),
@@ -360,8 +360,8 @@ def _check_relations(s, raw):
             raise SceneError(f"effects.coupling = '{eff['coupling']}' needs cfd.case and cfd.dt > 0")
     elif "gas" not in raw:
         raise SceneError("effects.coupling = 'analytic' needs a [gas] section")
-    if c["overlap"] and (c["data_path"] != "direct" or not gas_needed):
-        raise SceneError("coupling.overlap = true needs coupling.data_path = 'direct' and a CFD gas "
+    if c["overlap"] and (c["data_path"] == "daemon" or not gas_needed):
+        raise SceneError("coupling.overlap = true needs the direct data path and a CFD gas "
                          f"(got data_path '{c['data_path']}', effects.coupling '{eff['coupling']}')")
     if whole(c["interval"], dem["dt"]) is None:
         raise SceneError(f"coupling.interval {c['interval']:g} s is not a whole number of DEM steps "
@@ -456,7 +456,7 @@ def daemon_args(s):
                 rho_g=g["density"], mu_g=g["viscosity"], gravity=s["gravity"]["vector"],
                 gas_u=g["velocity"], gas_gradp=g["pressure_gradient"], eps_min=c["eps_min"],
                 strict_locate=c["strict_locate"], timeout=c["timeout"], progress=c["progress"],
-                data_path=c["data_path"] if not analytic else "daemon",
+                data_path="daemon" if analytic else "direct" if c["data_path"] == "auto" else c["data_path"],
                 overlap=c["overlap"] and not analytic)
 
 

@@ -32,9 +32,11 @@ namespace fw = tribowire::forces;
 
 namespace {
 // per-atom array: the forces row of the last exchange (K, u, f: wire order), the
-// velocity at that exchange, a valid flag
+// velocity at that exchange, a valid flag, the drag coefficient of every step until the next
+// exchange (implicit: m (1 - exp(-K dt/m))/dt, explicit: K; computed once per exchange)
 const int C_K = fw::K, C_U = fw::ux, C_F = fw::fx, C_V = fw::ncol, C_VALID = fw::ncol + 3;
-const int NCOL = fw::ncol + 4;
+const int C_KSTEP = fw::ncol + 4;
+const int NCOL = fw::ncol + 5;
 }  // namespace
 
 FixCfdCoupling::FixCfdCoupling(LAMMPS *lmp, int narg, char **arg)
@@ -259,10 +261,26 @@ void FixCfdCoupling::exchange() {
     for (int c = 0; c < 3; ++c) row[C_V + c] = v[idx[k]][c];
     row[C_VALID] = 1.0;
   }
+  step_coefficients(idx);
   impulse_[0] = impulse_[1] = impulse_[2] = 0.0;
   ++nexchange_;
   last_step_ = update->ntimestep;
   time_ += tc::now_s() - t0;
+}
+
+/* The drag coefficient of every step until the next exchange, per particle of the exchange. */
+void FixCfdCoupling::step_coefficients(const std::vector<int> &idx) {
+  double *rmass = atom->rmass;
+  double dt = update->dt;
+  for (int i : idx) {
+    double *row = data_[i];
+    double K = row[C_K];
+    if (implicit_) {
+      double a = K * dt / rmass[i];
+      K = a > 1e-8 ? rmass[i] * (1.0 - std::exp(-a)) / dt : K * (1.0 - 0.5 * a);
+    }
+    row[C_KSTEP] = K;
+  }
 }
 
 void FixCfdCoupling::post_force(int) {
@@ -270,19 +288,14 @@ void FixCfdCoupling::post_force(int) {
   int nlocal = atom->nlocal;
   int *mask = atom->mask;
   double **v = atom->v, **f = atom->f;
-  double *rmass = atom->rmass;
   double dt = update->dt;
   double fl[3] = {0.0, 0.0, 0.0};
   for (int i = 0; i < nlocal; ++i) {
     if (!(mask[i] & groupbit)) continue;
     const double *row = data_[i];
     if (row[C_VALID] == 0.0) continue;
-    double K = row[C_K];
+    double K = row[C_KSTEP];
     const double *vref = implicit_ ? v[i] : row + C_V;
-    if (implicit_) {
-      double a = K * dt / rmass[i];
-      K = a > 1e-8 ? rmass[i] * (1.0 - std::exp(-a)) / dt : K * (1.0 - 0.5 * a);
-    }
     for (int c = 0; c < 3; ++c) {
       double fd = K * (row[C_U + c] - vref[c]);
       f[i][c] += fd + row[C_F + c];
@@ -550,6 +563,7 @@ void FixCfdCoupling::exchange_direct() {
     }
   double pp[3] = {0, 0, 0}, pabs = 0.0;
   drag_particles(idx, buf, t.st, cv, so, pp, pabs);
+  step_coefficients(idx);
   for (int c = 0; c < ncfd_; ++c) {
     if (!touch[c]) continue;
     std::string h = std::string("{\"type\":\"") + tribowire::msg::sources + "\",\"exchange\":" + ex +
@@ -671,6 +685,7 @@ void FixCfdCoupling::exchange_overlap() {
     }
   double pp[3] = {0, 0, 0}, pabs = 0.0;
   drag_particles(idx, buf, t.st, cv, so, pp, pabs);
+  step_coefficients(idx);
   // deposit, sources and the request of exchange n, answered for exchange n + 1
   for (int c = 0; c < ncfd_; ++c) {
     if (!touch[c]) continue;

@@ -46,6 +46,7 @@ class FixCfdCoupling : public Fix {
   void exchange();
   void exchange_direct();
   void exchange_overlap();
+  void step_coefficients(const std::vector<int> &idx);
   struct Slot { int c; int k; };  // a stencil cell: its CFD rank and its row in that rank's list
   struct Touch {
     std::vector<tribocpl::Stencil> st;
