@@ -39,6 +39,8 @@ bench: bench-setup
 	@$(PY) bench/coupling_bench.py
 	@$(PY) bench/coupling_interval.py --out $(CURDIR)/out/bench
 	@$(PY) bench/coupling_paths.py --quick --out $(CURDIR)/out/bench
+	@$(PY) bench/coupling_cost_model.py --out $(CURDIR)/out/bench
+	@$(PY) bench/coupling_overhead.py --csv $(CURDIR)/out/bench/coupling-overhead.csv
 
 clean:
 	rm -rf build out

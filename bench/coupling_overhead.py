@@ -16,7 +16,10 @@ the wall time the coupling adds (exchange, drag, waiting for the gas solver); th
 the DEM processes (user + system, a wrapper around liggghts-tribo reads it with wait4) and its
 overhead (cpu - cpu_off) / cpu: the work the coupling adds to the DEM ranks, without the waits
 (on a machine shared with other jobs the wall times measure the sharing as much as the
-coupling); and the wall time of the whole run (with start-up).  The goal of issue 16: <= 2 %
+coupling); the fix's own time (fix cfd/coupling vector [5]: wall time in the exchanges, with
+the waits for the other side; [7]: its CPU time, exchanges and the drag of every step, without
+the waits) against the loop and the DEM CPU time: the profile of the overhead; and the wall
+time of the whole run (with start-up).  The goal of issue 16: <= 2 %
 with the direct path.
 
   /usr/bin/python3 bench/coupling_overhead.py [--scenes bed,duct] [--bed-time S] [--duct-time S]
@@ -100,11 +103,38 @@ def dem_alone(path, sets, run):
                        timeout=3600)
     if r.returncode:
         raise SystemExit(r.stdout[-3000:])
-    return loop_time(r.stdout), cpu_time(run), time.time() - t0
+    return loop_time(r.stdout), cpu_time(run), time.time() - t0, 0.0, 0.0
+
+
+def last_thermo(text, keys):
+    """The values of `keys` in the last thermo row of a LIGGGHTS output."""
+    lines = text.splitlines()
+    out = None
+    for i, line in enumerate(lines):
+        head = line.split()
+        if head and head[0] == "Step" and all(k in head for k in keys):
+            for row in lines[i + 1:]:
+                v = row.split()
+                if len(v) != len(head):
+                    break
+                try:
+                    out = {k: float(v[head.index(k)]) for k in keys}
+                except ValueError:
+                    break
+    if out is None:
+        raise SystemExit(f"no thermo row with {keys}:\n" + text[-2000:])
+    return out
 
 
 def coupled(path, sets, run):
+    """A coupled run of the scene; its DEM script prints the fix's wall time in exchanges
+    (f_cpl[5]) and CPU time (f_cpl[7]) too."""
     _, env = wrapped(run)
+    s = scenes.load(path, sets)
+    src = s.resolve(s["dem"]["input"]).read_text()
+    text = re.sub(r"^(thermo_style custom .*?)\s*$", r"\1 f_cpl[5] f_cpl[7]", src, count=1, flags=re.M)
+    (run / "in.timed").write_text(text)
+    sets = sets + [f"dem.input={str(run / 'in.timed')!r}".replace("'", '"')]
     t0 = time.time()
     cmd = [PY, str(ROOT / "cfd-coupler" / "run-coupled.py"), str(path), "--dir", str(run), "--quiet", "--force"]
     for kv in sets:
@@ -112,7 +142,9 @@ def coupled(path, sets, run):
     r = subprocess.run(cmd, env=env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, timeout=3600)
     if r.returncode:
         raise SystemExit(r.stdout[-3000:] + (run / "coupler.log").read_text()[-2000:])
-    return loop_time((run / "dem.log").read_text()), cpu_time(run), time.time() - t0
+    log = (run / "dem.log").read_text()
+    th = last_thermo(log, ("cpl[5]", "cpl[7]"))
+    return loop_time(log), cpu_time(run), time.time() - t0, th["cpl[5]"], th["cpl[7]"]
 
 
 def main():
@@ -136,13 +168,15 @@ def main():
                 res[var] = coupled(path, base + extra, Path(tmp) / f"{name}-{var}")
             off, cpu_off = res["off"][:2]
             print(f"{name}: {end:g} s simulated", flush=True)
-            for var, (loop, cpu, wall) in res.items():
+            for var, (loop, cpu, wall, t_ex, c_fix) in res.items():
                 over, cover = (loop - off) / loop, (cpu - cpu_off) / cpu
-                print(f"  {var:8s} DEM loop {loop:8.2f} s x{loop / off:5.2f} of off: overhead {100 * over:6.1f} % "
-                      f"of the wall time; DEM CPU {cpu:8.2f} s x{cpu / cpu_off:5.2f}: {100 * cover:6.1f} %; "
-                      f"whole run {wall:7.2f} s", flush=True)
+                print(f"  {var:8s} DEM loop {loop:7.2f} s x{loop / off:5.2f} of off (overhead {100 * over:5.1f} %); "
+                      f"DEM CPU {cpu:7.2f} s x{cpu / cpu_off:5.2f} ({100 * cover:5.1f} %); in the fix: wall "
+                      f"{t_ex:6.2f} s = {100 * t_ex / loop:5.1f} % of the loop, CPU {c_fix:6.3f} s = "
+                      f"{100 * c_fix / cpu:5.2f} % of the DEM CPU; whole run {wall:6.1f} s", flush=True)
                 rows.append(dict(scene=name, variant=var, sim_time=end, loop_s=loop, ratio_off=loop / off,
-                                 overhead=over, dem_cpu_s=cpu, cpu_overhead=cover, wall_s=wall))
+                                 overhead=over, dem_cpu_s=cpu, cpu_overhead=cover, fix_wall_s=t_ex,
+                                 fix_cpu_s=c_fix, fix_cpu_share=c_fix / cpu, wall_s=wall))
     if a.csv:
         with open(a.csv, "w", newline="") as fh:
             w = csv.DictWriter(fh, fieldnames=list(rows[0]))

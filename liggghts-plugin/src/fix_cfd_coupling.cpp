@@ -5,6 +5,7 @@
 #include <cmath>
 #include <cstdlib>
 #include <cstring>
+#include <ctime>
 #include <sstream>
 #include <unordered_map>
 #include <unordered_set>
@@ -31,6 +32,15 @@ namespace pw = tribowire::particles;
 namespace fw = tribowire::forces;
 
 namespace {
+// CPU time of this thread, s (the fix's own work, without the waits; a system call: taken
+// around every exchange and, for the drag loop, at every 16th step only)
+double cpu_now() {
+  timespec ts;
+  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
+  return ts.tv_sec + 1e-9 * ts.tv_nsec;
+}
+const int CPU_SAMPLE = 16;
+
 // per-atom array: the forces row of the last exchange (K, u, f: wire order), the
 // velocity at that exchange, a valid flag, the drag coefficient of every step until the next
 // exchange (implicit: m (1 - exp(-K dt/m))/dt, explicit: K; computed once per exchange)
@@ -52,6 +62,7 @@ FixCfdCoupling::FixCfdCoupling(LAMMPS *lmp, int narg, char **arg)
       last_step_(-1),
       data_(NULL),
       time_(0.0),
+      cpu_(0.0),
       direct_(false),
       ncfd_(0),
       overlap_(false),
@@ -86,7 +97,7 @@ FixCfdCoupling::FixCfdCoupling(LAMMPS *lmp, int narg, char **arg)
     fail(error, cmd_, "a tcp:// endpoint needs a token ('token T' or TRIBO_COUPLER_TOKEN)");
 
   vector_flag = 1;
-  size_vector = 6;
+  size_vector = 7;
   global_freq = 1;
   extvector = 0;
   peratom_flag = 1;
@@ -284,26 +295,47 @@ void FixCfdCoupling::step_coefficients(const std::vector<int> &idx) {
 }
 
 void FixCfdCoupling::post_force(int) {
-  if (update->ntimestep % nsteps_ == 0 && update->ntimestep != last_step_) exchange();
+  if (update->ntimestep % nsteps_ == 0 && update->ntimestep != last_step_) {
+    double c0 = cpu_now();
+    exchange();
+    cpu_ += cpu_now() - c0;
+  }
+  bool sample = update->ntimestep % CPU_SAMPLE == 0;
+  double s0 = sample ? cpu_now() : 0.0;
   int nlocal = atom->nlocal;
   int *mask = atom->mask;
   double **v = atom->v, **f = atom->f;
   double dt = update->dt;
-  double fl[3] = {0.0, 0.0, 0.0};
+  // local sums (the members would be stored and reloaded for every particle: f may alias them)
+  double fl0 = 0.0, fl1 = 0.0, fl2 = 0.0, im0 = 0.0, im1 = 0.0, im2 = 0.0;
+  const int voff = implicit_ ? -1 : C_V;
   for (int i = 0; i < nlocal; ++i) {
     if (!(mask[i] & groupbit)) continue;
     const double *row = data_[i];
     if (row[C_VALID] == 0.0) continue;
-    double K = row[C_KSTEP];
-    const double *vref = implicit_ ? v[i] : row + C_V;
-    for (int c = 0; c < 3; ++c) {
-      double fd = K * (row[C_U + c] - vref[c]);
-      f[i][c] += fd + row[C_F + c];
-      impulse_[c] += fd * dt;
-      fl[c] += fd + row[C_F + c];
-    }
+    const double K = row[C_KSTEP];
+    const double *vref = voff < 0 ? v[i] : row + voff;
+    double *fi = f[i];
+    const double d0 = K * (row[C_U] - vref[0]), d1 = K * (row[C_U + 1] - vref[1]),
+                 d2 = K * (row[C_U + 2] - vref[2]);
+    const double t0 = d0 + row[C_F], t1 = d1 + row[C_F + 1], t2 = d2 + row[C_F + 2];
+    fi[0] += t0;
+    fi[1] += t1;
+    fi[2] += t2;
+    im0 += d0 * dt;
+    im1 += d1 * dt;
+    im2 += d2 * dt;
+    fl0 += t0;
+    fl1 += t1;
+    fl2 += t2;
   }
-  for (int c = 0; c < 3; ++c) force_last_[c] = fl[c];
+  impulse_[0] += im0;
+  impulse_[1] += im1;
+  impulse_[2] += im2;
+  force_last_[0] = fl0;
+  force_last_[1] = fl1;
+  force_last_[2] = fl2;
+  if (sample) cpu_ += CPU_SAMPLE * (cpu_now() - s0);
 }
 
 double FixCfdCoupling::compute_vector(int n) {
@@ -322,6 +354,11 @@ double FixCfdCoupling::compute_vector(int n) {
     double f = (double)nfetched_, s = 0.0;
     MPI_Allreduce(&f, &s, 1, MPI_DOUBLE, MPI_SUM, world);
     return s;
+  }
+  if (n == 6) {
+    double t = 0.0;
+    MPI_Allreduce(&cpu_, &t, 1, MPI_DOUBLE, MPI_MAX, world);
+    return t;
   }
   return 0.0;
 }

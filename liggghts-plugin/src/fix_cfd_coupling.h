@@ -79,6 +79,7 @@ class FixCfdCoupling : public Fix {
   double impulse_[3];    // drag impulse given to this rank's particles since the last exchange
   double force_last_[3]; // drag + explicit force of the last step, this rank
   double time_;          // wall time in exchanges, s
+  double cpu_;           // time of this rank's own work in the fix (exchange CPU + drag loop), s
   // the direct data path (the coupler's welcome says datapath "direct")
   bool direct_;
   tribocpl::Grid grid_;
