@@ -527,9 +527,10 @@ def parse_args(argv=None):
                     help="hit mode: the kernel that spreads the particle forces on the gas nodes")
     ap.add_argument("--hit-workers", type=int, default=1, help="hit mode: FFT threads")
     ap.add_argument("--eps-min", type=float, default=0.2)
-    ap.add_argument("--data-path", choices=("daemon", "direct"), default="daemon",
+    ap.add_argument("--data-path", choices=("auto", "daemon", "direct"), default="auto",
                     help="daemon: every particle through this process; direct: the DEM and CFD "
-                         "ranks exchange point to point, this process only supervises")
+                         "ranks exchange point to point, this process only supervises; auto "
+                         "(default): direct with CFD ranks, daemon for the analytic gas")
     ap.add_argument("--overlap", action="store_true",
                     help="direct path: the DEM ranks use the gas of the previous exchange and do not "
                          "wait for the CFD ranks' answer (explicit in time, one interval of lag)")
@@ -573,6 +574,8 @@ def parse_args(argv=None):
         ap.error(f"--mode {a.mode} needs --cfd-ranks >= 1")
     if a.dem_ranks < 1:
         ap.error("--dem-ranks must be >= 1")
+    if a.data_path == "auto":
+        a.data_path = "daemon" if a.mode in NO_CFD else "direct"
     if a.locate == "mesh" and a.data_path != "direct":
         ap.error("--locate mesh needs --data-path direct (the CFD ranks locate the particles)")
     if a.locate == "mesh" and a.overlap:

@@ -5,6 +5,7 @@
 #include <cmath>
 #include <cstdlib>
 #include <cstring>
+#include <ctime>
 #include <sstream>
 #include <unordered_map>
 #include <unordered_set>
@@ -33,11 +34,23 @@ namespace sw_ = tribowire::spins;
 namespace tw = tribowire::torques;
 
 namespace {
+// CPU time of this thread, s (the fix's own work, without the waits; a system call: taken
+// around every exchange and, for the drag loop, at every 16th step only)
+double cpu_now() {
+  timespec ts;
+  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
+  return ts.tv_sec + 1e-9 * ts.tv_nsec;
+}
+const int CPU_SAMPLE = 16;
+
 // per-atom array: the forces row of the last exchange (K, u, f: wire order), the
-// velocity at that exchange, a valid flag, and (spin) the torques row (K_r, O: wire order)
+// velocity at that exchange, a valid flag, (spin) the torques row (K_r, O: wire order), and the
+// drag coefficient of every step until the next exchange (implicit: m (1 - exp(-K dt/m))/dt,
+// explicit: K; computed once per exchange)
 const int C_K = fw::K, C_U = fw::ux, C_F = fw::fx, C_V = fw::ncol, C_VALID = fw::ncol + 3;
 const int C_KR = fw::ncol + 4 + tw::Kr, C_O = fw::ncol + 4 + tw::Ox;
-const int NCOL = fw::ncol + 4 + tw::ncol;
+const int C_KSTEP = fw::ncol + 4 + tw::ncol;
+const int NCOL = fw::ncol + 5 + tw::ncol;
 }  // namespace
 
 FixCfdCoupling::FixCfdCoupling(LAMMPS *lmp, int narg, char **arg)
@@ -54,6 +67,7 @@ FixCfdCoupling::FixCfdCoupling(LAMMPS *lmp, int narg, char **arg)
       data_(NULL),
       in_setup_(false),
       time_(0.0),
+      cpu_(0.0),
       direct_(false),
       spin_(false),
       ncfd_(0),
@@ -91,7 +105,7 @@ FixCfdCoupling::FixCfdCoupling(LAMMPS *lmp, int narg, char **arg)
     fail(error, cmd_, "a tcp:// endpoint needs a token ('token T' or TRIBO_COUPLER_TOKEN)");
 
   vector_flag = 1;
-  size_vector = 6;
+  size_vector = 7;
   global_freq = 1;
   extvector = 0;
   peratom_flag = 1;
@@ -318,37 +332,64 @@ void FixCfdCoupling::exchange() {
       for (int c = 0; c < 3; ++c) row[C_O + c] = t[tw::Ox + c];
     }
   }
+  step_coefficients(idx);
   impulse_[0] = impulse_[1] = impulse_[2] = 0.0;
   ++nexchange_;
   last_step_ = update->ntimestep;
   time_ += tc::now_s() - t0;
 }
 
+/* The drag coefficient of every step until the next exchange, per particle of the exchange. */
+void FixCfdCoupling::step_coefficients(const std::vector<int> &idx) {
+  double *rmass = atom->rmass;
+  double dt = update->dt;
+  for (int i : idx) {
+    double *row = data_[i];
+    double K = row[C_K];
+    if (implicit_) {
+      double a = K * dt / rmass[i];
+      K = a > 1e-8 ? rmass[i] * (1.0 - std::exp(-a)) / dt : K * (1.0 - 0.5 * a);
+    }
+    row[C_KSTEP] = K;
+  }
+}
+
 void FixCfdCoupling::post_force(int) {
-  if (update->ntimestep % nsteps_ == 0 && update->ntimestep != last_step_) exchange();
+  if (update->ntimestep % nsteps_ == 0 && update->ntimestep != last_step_) {
+    double c0 = cpu_now();
+    exchange();
+    cpu_ += cpu_now() - c0;
+  }
+  bool sample = update->ntimestep % CPU_SAMPLE == 0;
+  double s0 = sample ? cpu_now() : 0.0;
   int nlocal = atom->nlocal;
   int *mask = atom->mask;
   double **v = atom->v, **f = atom->f;
   double *rmass = atom->rmass;
   double dt = update->dt;
-  double fl[3] = {0.0, 0.0, 0.0}, half[3] = {0.0, 0.0, 0.0};
+  // local sums (the members would be stored and reloaded for every particle: f may alias them);
+  // im: the half step of this step's drag impulse that velocity Verlet applies in this step
+  double fl0 = 0.0, fl1 = 0.0, fl2 = 0.0, im0 = 0.0, im1 = 0.0, im2 = 0.0;
+  const int voff = implicit_ ? -1 : C_V;
   for (int i = 0; i < nlocal; ++i) {
     if (!(mask[i] & groupbit)) continue;
     const double *row = data_[i];
     if (row[C_VALID] == 0.0) continue;
-    double K = row[C_K];
-    const double *vref = implicit_ ? v[i] : row + C_V;
-    if (implicit_) {
-      double a = K * dt / rmass[i];
-      K = a > 1e-8 ? rmass[i] * (1.0 - std::exp(-a)) / dt : K * (1.0 - 0.5 * a);
-    }
-    for (int c = 0; c < 3; ++c) {
-      double fd = K * (row[C_U + c] - vref[c]);
-      f[i][c] += fd + row[C_F + c];
-      if (!in_setup_) impulse_[c] += 0.5 * fd * dt;
-      half[c] += 0.5 * fd * dt;
-      fl[c] += fd + row[C_F + c];
-    }
+    const double K = row[C_KSTEP];
+    const double *vref = voff < 0 ? v[i] : row + voff;
+    double *fi = f[i];
+    const double d0 = K * (row[C_U] - vref[0]), d1 = K * (row[C_U + 1] - vref[1]),
+                 d2 = K * (row[C_U + 2] - vref[2]);
+    const double t0 = d0 + row[C_F], t1 = d1 + row[C_F + 1], t2 = d2 + row[C_F + 2];
+    fi[0] += t0;
+    fi[1] += t1;
+    fi[2] += t2;
+    im0 += d0 * dt;
+    im1 += d1 * dt;
+    im2 += d2 * dt;
+    fl0 += t0;
+    fl1 += t1;
+    fl2 += t2;
     if (spin_ && row[C_KR] > 0.0) {
       // drag torque K_r (O - omega), implicit as the drag: K_r_eff = I (1 - exp(-K_r dt/I)) / dt
       double I = 0.4 * rmass[i] * atom->radius[i] * atom->radius[i];
@@ -357,10 +398,20 @@ void FixCfdCoupling::post_force(int) {
       for (int c = 0; c < 3; ++c) atom->torque[i][c] += kr * (row[C_O + c] - atom->omega[i][c]);
     }
   }
-  for (int c = 0; c < 3; ++c) {
-    force_last_[c] = fl[c];
-    half_pending_[c] = half[c];
+  // velocity Verlet applies half of this step's force now and half in the next step's
+  // initial_integrate (counted there); the force of a run's setup only in the second half
+  if (!in_setup_) {
+    impulse_[0] += 0.5 * im0;
+    impulse_[1] += 0.5 * im1;
+    impulse_[2] += 0.5 * im2;
   }
+  half_pending_[0] = 0.5 * im0;
+  half_pending_[1] = 0.5 * im1;
+  half_pending_[2] = 0.5 * im2;
+  force_last_[0] = fl0;
+  force_last_[1] = fl1;
+  force_last_[2] = fl2;
+  if (sample) cpu_ += CPU_SAMPLE * (cpu_now() - s0);
 }
 
 double FixCfdCoupling::compute_vector(int n) {
@@ -379,6 +430,11 @@ double FixCfdCoupling::compute_vector(int n) {
     double f = (double)nfetched_, s = 0.0;
     MPI_Allreduce(&f, &s, 1, MPI_DOUBLE, MPI_SUM, world);
     return s;
+  }
+  if (n == 6) {
+    double t = 0.0;
+    MPI_Allreduce(&cpu_, &t, 1, MPI_DOUBLE, MPI_MAX, world);
+    return t;
   }
   return 0.0;
 }
@@ -620,6 +676,7 @@ void FixCfdCoupling::exchange_direct() {
     }
   double pp[3] = {0, 0, 0}, pabs = 0.0;
   drag_particles(idx, buf, t.st, cv, so, pp, pabs);
+  step_coefficients(idx);
   for (int c = 0; c < ncfd_; ++c) {
     if (!touch[c]) continue;
     std::string h = std::string("{\"type\":\"") + tribowire::msg::sources + "\",\"exchange\":" + ex +
@@ -741,6 +798,7 @@ void FixCfdCoupling::exchange_overlap() {
     }
   double pp[3] = {0, 0, 0}, pabs = 0.0;
   drag_particles(idx, buf, t.st, cv, so, pp, pabs);
+  step_coefficients(idx);
   // deposit, sources and the request of exchange n, answered for exchange n + 1
   for (int c = 0; c < ncfd_; ++c) {
     if (!touch[c]) continue;
@@ -898,6 +956,7 @@ void FixCfdCoupling::exchange_mesh() {
       pabs += std::fabs(fd);
     }
   }
+  step_coefficients(idx);
   for (int c = 0; c < ncfd_; ++c) {
     if (!touch[c]) continue;
     std::vector<double> src(who[c].size() * ms::ncol, 0.0);

@@ -48,6 +48,7 @@ class FixCfdCoupling : public Fix {
   void exchange_mesh();
   void exchange_direct();
   void exchange_overlap();
+  void step_coefficients(const std::vector<int> &idx);
   struct Slot { int c; int k; };  // a stencil cell: its CFD rank and its row in that rank's list
   struct Touch {
     std::vector<tribocpl::Stencil> st;
@@ -82,6 +83,7 @@ class FixCfdCoupling : public Fix {
   bool in_setup_;        // post_force called from setup: its force acts only in the next half step
   double force_last_[3]; // drag + explicit force of the last step, this rank
   double time_;          // wall time in exchanges, s
+  double cpu_;           // time of this rank's own work in the fix (exchange CPU + drag loop), s
   // the direct data path (the coupler's welcome says datapath "direct")
   bool direct_;
   bool spin_;            // the coupler wants spins and sends torques (--mode hit: magnus, torque)
