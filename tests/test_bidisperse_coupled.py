@@ -47,12 +47,13 @@ def lattice(path):
     return np.array(d)
 
 
-def run_scene(tmp, data, dmean, data_path, steps=20):
+def run_scene(tmp, data, dmean, data_path, steps=20, ranks=(1, 1)):
     L = NC * H
     sets = [f"mesh.hi=[{L!r}, {L!r}, {L!r}]", f"mesh.cells=[{NC}, {NC}, {NC}]",
             f"run.end_time={steps * 1e-4!r}", f"coupling.dmean={dmean!r}", f"cfd.mean_flux={U0!r}",
             f"coupling.data_path={data_path}", f"dem.vars.data={str(data)}", "dem.vars.integrate=0", "coupling.force=explicit",
-            f"dem.vars.every={steps * 100}", f"flow.length={L!r}"]
+            f"dem.vars.every={steps * 100}", f"flow.length={L!r}", f"dem.ranks={ranks[0]}",
+            f"cfd.ranks={ranks[1]}"]
     cmd = [PY, str(RUNNER), str(SCENE), "--dir", str(tmp), "--quiet"]
     for s in sets:
         cmd += ["--set", s]
@@ -79,7 +80,8 @@ def test_periodic_mean_flux_momentum_balance(tmp_path):
     """meanFlux holds <eps U>_z at U0 (1e-9); at the steady state the driving gradient carries
     the drag of the bed, A rho <eps> V = sum K_A(eps, d, U0/eps) U0/eps (closed form of bvk-poly,
     1e-6), which the exchanged momentum equals; each particle feels K_A u + V_p rho (A + g) - m g
-    (the buoyancy of the driving gradient and of gravity); daemon and direct paths agree (1e-9)."""
+    (the buoyancy of the driving gradient and of gravity); daemon and direct paths agree (1e-9),
+    and so does the direct path on 2 DEM x 2 CFD ranks (meanFlux's sums over the CFD ranks)."""
     d = lattice(tmp_path / "lattice.data")
     dmean = (d ** 3).sum() / (d ** 2).sum()
     vcell = H ** 3
@@ -89,9 +91,9 @@ def test_periodic_mean_flux_momentum_balance(tmp_path):
     vbox = (NC * H) ** 3
     A_expect = (K * u).sum() / (RHO_G * eps * vbox)
     res = {}
-    for path in ("daemon", "direct"):
-        wd = tmp_path / path
-        p = run_scene(wd, tmp_path / "lattice.data", dmean, path)
+    for path, ranks in (("daemon", (1, 1)), ("direct", (1, 1)), ("direct", (2, 2))):
+        wd = tmp_path / f"{path}{ranks[0]}x{ranks[1]}"
+        p = run_scene(wd, tmp_path / "lattice.data", dmean, path, ranks=ranks)
         assert p.returncode == 0, p.stdout[-3000:]
         lines = mean_flux_lines((wd / "cfd.log").read_text())
         assert len(lines) >= 20
@@ -110,9 +112,11 @@ def test_periodic_mean_flux_momentum_balance(tmp_path):
         # the drag of the last exchange (the gas there: the previous step's A, converged)
         f_expect = Kp * u + vp * RHO_G * (A + G) - RHO_P * vp * G
         assert np.max(np.abs(dump["fz"] - f_expect) / np.abs(Kp * u)) < 1e-6
-        res[path] = (A, dump["fz"])
-    assert rel(res["direct"][0], res["daemon"][0]) < 1e-9
-    assert np.max(np.abs(res["direct"][1] - res["daemon"][1])) < 1e-9 * np.max(np.abs(res["daemon"][1]))
+        res[(path, ranks)] = (A, dump["fz"])
+    ref = res[("daemon", (1, 1))]
+    for key in (("direct", (1, 1)), ("direct", (2, 2))):
+        assert rel(res[key][0], ref[0]) < 1e-9, key
+        assert np.max(np.abs(res[key][1] - ref[1])) < 1e-9 * np.max(np.abs(ref[1])), key
 
 
 def test_scene_rejects_mean_flux_without_cyclic_faces(tmp_path):
