@@ -74,6 +74,9 @@ def field(case, name, cls, dim, value, cyc):
 
 def tribo_case(case):
     cyc = mesh(case)
+    (case / "system" / "controlDict").write_text(
+        (case / "system" / "controlDict").read_text().replace("application none;",
+                                                              "application triboGasFoam;"))
     w(case / "system" / "fvSchemes", "dictionary", """ddtSchemes { default Euler; }
 gradSchemes { default Gauss linear; }
 divSchemes { default none; div(phi,U) Gauss linear; div((nuEps*dev2(T(grad(U))))) Gauss linear; }
