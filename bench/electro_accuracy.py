@@ -165,7 +165,10 @@ def peer_instructions(work, base, x, q, rc, steps):
 def peer(a, work, base, x, q):
     """Free-space Coulomb against LAMMPS coul/cut on the same charges: the row of the table."""
     rc = 3 * L
-    t_ours, _ = run_fix(work, base, f"fix el all electro/coulomb cutoff {rc}", a.timing_steps, "coul_t")
+    o_t, t_ours = electro_run.run_fix(work, base, f"fix el all electro/coulomb cutoff {rc}", a.timing_steps,
+                                      "coul_t")
+    m = re.search(r"electro/\w+: \S+ s in (\d+) evaluations.*?CPU time (\S+) s", o_t)
+    c_ours = float(m.group(2)) / int(m.group(1))
     out, _ = electro_run.run_fix(work, base, f"fix el all electro/coulomb cutoff {rc}", 0, "coul", 1)
     ours = read_forces(work / "f_coul.txt")[0]
     (work / "in.lmp").write_text(lammps_script(x, q, rc, a.timing_steps, True))
@@ -175,6 +178,8 @@ def peer(a, work, base, x, q):
     loop = float(re.findall(r"Loop time of (\S+)", lo)[-1])
     t_lmp = (pair_t[-1] if pair_t else loop) / a.timing_steps
     t_lmp_all = loop / a.timing_steps
+    cpu_pct = float(re.findall(r"^([0-9.]+)% CPU use", lo, re.M)[-1])
+    c_lmp = t_lmp * cpu_pct / 100.0   # the loop's CPU share (the pair is nearly all of the loop)
     theirs = read_forces(work / "f_lmp.txt")[0]
     diff = np.abs(ours - theirs).max() / np.abs(theirs).max()
     print(f"peer: electro/coulomb vs LAMMPS coul/cut ({a.n} charges, cutoff {rc / L:g} L): "
@@ -183,6 +188,9 @@ def peer(a, work, base, x, q):
           f"each step), LAMMPS pair {t_lmp * 1e3:.3f} ms, LAMMPS whole step (pair + neighbour lists + "
           f"integration) {t_lmp_all * 1e3:.3f} ms")
     print(f"peer: ratio ours/LAMMPS pair = {t_ours / t_lmp:.3f}, ours/LAMMPS step = {t_ours / t_lmp_all:.3f}")
+    print(f"peer: CPU time per step (what counts on a shared machine): ours {c_ours * 1e3:.3f} ms, LAMMPS pair "
+          f"{c_lmp * 1e3:.3f} ms (its pair time x the loop's {cpu_pct:g} % CPU use): ratio ours/LAMMPS pair = "
+          f"{c_ours / c_lmp:.3f}")
     if a.instructions:
         i_ours, i_lmp = peer_instructions(work, base, x, q, rc, 4)
         print(f"peer: instructions per step: ours {i_ours:.4g}, LAMMPS pair {i_lmp:.4g}: "

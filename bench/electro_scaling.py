@@ -7,9 +7,11 @@ density (60 um particles, |q| = 0.2..1 q_sat, 80 % of one sign, gap L = 2 mm, wi
 that the particles within a cutoff stay the same.  Methods: fix electro/coulomb (cutoff
 3 L), fix electro/plates method paper (nim 2) and method converged (tol 1e-6), fix
 electro/ewald (the same box periodic, accuracy 1e-11 N, about 0.5 % of the mean force,
-cutoff 1 mm).  Time per step is the fix's own timer per evaluation (slowest rank), the pair
-list built once at setup and kept (the particles do not move: no time integration), on 1
-and 2 ranks (cut along the duct).  Then the coupler (the real tribocoupler daemon, analytic
+cutoff 1 mm).  Time per step is the fix's own timer per evaluation, wall and CPU time
+(slowest rank; on a machine shared with other jobs the CPU time is the measure, the wall time
+also counts the waits for a core), the pair list built once at setup and kept (the particles
+do not move: no time integration), on 1 and 2 ranks (cut along the duct; 2 ranks' CPU time
+includes MPI's busy waiting for the other rank).  Then the coupler (the real tribocoupler daemon, analytic
 gas, divided void fraction) per coupling interval against the number of particles, by
 bench/coupling_bench.py.  Prints the times, the ratios 2 ranks / 1 rank and the growth
 exponent b of t = a N^b (least squares over the measured N) of each.
@@ -85,19 +87,22 @@ run {steps}
 
 
 def time_per_step(work, n, fix, bnd, steps, nprocs):
-    """The fix's time per evaluation, s (slowest rank), and its pair-list builds."""
+    """The fix's wall and CPU time per evaluation, s (slowest rank)."""
     tag = f"{n}_{nprocs}_{abs(hash(fix)) % 10**6}"
     (work / f"in.{tag}").write_text(script(f"data.{n}", fix, bnd, steps,
                                            "processors 1 1 2" if nprocs == 2 else ""))
     cmd = [str(electro_run.DRIVER), "-in", f"in.{tag}", "-log", "none", "-echo", "none"]
     if nprocs > 1:
-        cmd = ["mpirun", "--allow-run-as-root", "--oversubscribe", "-np", str(nprocs)] + cmd
+        # a waiting rank yields its core (on a shared machine it would spin in MPI and count the
+        # other rank's waits for a core as its own CPU time)
+        cmd = ["mpirun", "--allow-run-as-root", "--oversubscribe", "--mca", "mpi_yield_when_idle", "1",
+               "-np", str(nprocs)] + cmd
     out = subprocess.run(cmd, cwd=work, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
                          errors="replace", timeout=7200).stdout
-    m = re.search(r"electro/\w+: (\S+) s in (\d+) evaluations.*?(\d+) pair-list builds", out)
+    m = re.search(r"electro/\w+: (\S+) s in (\d+) evaluations.*?CPU time (\S+) s", out)
     if "ERROR" in out or not m:
         raise SystemExit(f"run failed ({fix}, N {n}, {nprocs} ranks):\n{out[-3000:]}")
-    return float(m.group(1)) / int(m.group(2)), int(m.group(3))
+    return float(m.group(1)) / int(m.group(2)), float(m.group(3)) / int(m.group(2))
 
 
 def instructions_per_step(work, n, fix, bnd, nprocs):
@@ -183,17 +188,18 @@ def main():
         work = Path(tmp)
         for n in ns:
             data_file(work / f"data.{n}", n)
-        print(f"{'method':18s} {'N':>7s} {'ranks':>5s} {'ms/step':>10s} {'us/particle':>12s} "
-              f"{'2 ranks/1':>9s}", flush=True)
+        print(f"{'method':18s} {'N':>7s} {'ranks':>5s} {'wall ms/step':>12s} {'CPU ms/step':>11s} "
+              f"{'CPU us/particle':>15s} {'2 ranks/1 (CPU)':>15s}", flush=True)
         for name, fix, bnd in METHODS:
             for n in ns:
-                t1, _ = time_per_step(work, n, fix, bnd, a.steps, 1)
-                rows.append((name, n, 1, t1 * 1e3))
-                line = f"{name:18s} {n:7d} {1:5d} {t1 * 1e3:10.3f} {t1 / n * 1e6:12.3f}"
+                t1, c1 = time_per_step(work, n, fix, bnd, a.steps, 1)
+                rows.append((name, n, 1, t1 * 1e3, c1 * 1e3))
+                line = f"{name:18s} {n:7d} {1:5d} {t1 * 1e3:12.3f} {c1 * 1e3:11.3f} {c1 / n * 1e6:15.3f}"
                 if n in two_at:
-                    t2, _ = time_per_step(work, n, fix, bnd, a.steps, 2)
-                    rows.append((name, n, 2, t2 * 1e3))
-                    line += f"\n{name:18s} {n:7d} {2:5d} {t2 * 1e3:10.3f} {t2 / n * 1e6:12.3f} {t2 / t1:9.3f}"
+                    t2, c2 = time_per_step(work, n, fix, bnd, a.steps, 2)
+                    rows.append((name, n, 2, t2 * 1e3, c2 * 1e3))
+                    line += (f"\n{name:18s} {n:7d} {2:5d} {t2 * 1e3:12.3f} {c2 * 1e3:11.3f} "
+                             f"{c2 / n * 1e6:15.3f} {c2 / c1:15.3f}")
                 print(line, flush=True)
         # the coupler, by coupling_bench's measurement (one DEM rank, the real daemon)
         import coupling_bench
@@ -202,24 +208,26 @@ def main():
             sub = work / f"cpl{n}"
             sub.mkdir()
             rt, tc = coupling_bench.coupler_per_interval(n, "divided", sub, nint=20 if n <= 10000 else 6)
-            rows.append(("coupler", n, 1, rt * 1e3))
-            print(f"{'coupler':18s} {n:7d} {1:5d} {rt * 1e3:10.3f} {rt / n * 1e6:12.3f}   "
-                  f"(per coupling interval; daemon compute {tc * 1e3:.3f} ms)", flush=True)
-    print("growth exponent b of t = a N^b (1 rank):")
+            rows.append(("coupler", n, 1, rt * 1e3, float("nan")))
+            print(f"{'coupler':18s} {n:7d} {1:5d} {rt * 1e3:12.3f} {'':11s} {'':15s}   "
+                  f"(wall per coupling interval; the daemon's compute {tc * 1e3:.3f} ms)", flush=True)
+    print("growth exponent b of t = a N^b, 1 rank (electrostatics: CPU time; coupler: wall time):")
     expo = {}
+    col = lambda name: 3 if name == "coupler" else 4
     for name in [m[0] for m in METHODS] + ["coupler"]:
         sel = [r for r in rows if r[0] == name and r[2] == 1]
-        expo[name] = exponent([r[1] for r in sel], [r[3] for r in sel])
+        expo[name] = exponent([r[1] for r in sel], [r[col(name)] for r in sel])
+        wall = exponent([r[1] for r in sel], [r[3] for r in sel])
         sel2 = [r for r in rows if r[0] == name and r[2] == 2]
-        extra = ""
+        extra = f", wall time {wall:.2f}" if name != "coupler" else ""
         if len(sel2) >= 2:
-            extra = f", 2 ranks {exponent([r[1] for r in sel2], [r[3] for r in sel2]):.2f}"
+            extra += f", 2 ranks (CPU) {exponent([r[1] for r in sel2], [r[4] for r in sel2]):.2f}"
         print(f"  {name:18s} b = {expo[name]:.2f} (N = {sel[0][1]} .. {sel[-1][1]}){extra}")
     out = Path(a.out)
     out.mkdir(parents=True, exist_ok=True)
     with open(out / "electro-scaling.csv", "w", newline="") as fh:
         w = csv.writer(fh)
-        w.writerow(["method", "n_particles", "ranks", "ms_per_step"])
+        w.writerow(["method", "n_particles", "ranks", "wall_ms_per_step", "cpu_ms_per_step"])
         w.writerows(rows)
     import matplotlib
     matplotlib.use("Agg")
@@ -233,11 +241,11 @@ def main():
             lab = f"{name}, {ranks} rank{'s' if ranks > 1 else ''}"
             if ranks == 1:
                 lab += f" (b = {expo[name]:.2f})"
-            ax.loglog([r[1] for r in sel], [r[3] for r in sel], marker + style, label=lab,
+            ax.loglog([r[1] for r in sel], [r[col(name)] for r in sel], marker + style, label=lab,
                       mfc="none" if ranks == 2 else None)
     nref = np.array([ns[0], ns[-1]], float)
     ax.set_xlabel("charged particles N (coupler: particles)")
-    ax.set_ylabel("time per step, ms (coupler: per coupling interval)")
+    ax.set_ylabel("CPU time per step, ms (coupler: wall time per coupling interval)")
     ax.legend(fontsize=7)
     ax.grid(True, which="both", alpha=0.3)
     ax.set_xlim(nref[0] / 1.5, max(nref[1], 1e5 if not a.quick else nref[1]) * 1.5)

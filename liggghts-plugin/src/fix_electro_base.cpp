@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstring>
+#include <ctime>
 
 #include "atom.h"
 #include "comm.h"
@@ -27,6 +28,7 @@ FixElectroBase::FixElectroBase(LAMMPS *lmp, int narg, char **arg)
       every_(1),
       fstore_(NULL),
       time_(0.0),
+      cpu_(0.0),
       nevals_(0),
       npairs_(0),
       rc_lo_(0.0),
@@ -100,6 +102,7 @@ void FixElectroBase::init() {
 
 void FixElectroBase::setup(int) {
   time_ = 0.0;
+  cpu_ = 0.0;
   nevals_ = 0;
   rc_lo_ = 1e300;
   rc_hi_ = 0.0;
@@ -118,11 +121,20 @@ void FixElectroBase::setup(int) {
       for (int d = 0; d < 3; ++d) f[i][d] += fstore_[i][d];
 }
 
+/* CPU time of this process, s: what the evaluations cost on a machine shared with other jobs,
+ * where the wall time also counts the waits for a core. */
+static double cpu_seconds() {
+  timespec t;
+  clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &t);
+  return t.tv_sec + 1e-9 * t.tv_nsec;
+}
+
 void FixElectroBase::post_force(int) {
   if (update->ntimestep % every_ == 0) {
-    double t0 = MPI_Wtime();
+    double t0 = MPI_Wtime(), c0 = cpu_seconds();
     evaluate();
     time_ += MPI_Wtime() - t0;
+    cpu_ += cpu_seconds() - c0;
   }
   double **f = atom->f;
   for (int i = 0; i < atom->nlocal; ++i)
@@ -131,15 +143,16 @@ void FixElectroBase::post_force(int) {
 }
 
 void FixElectroBase::post_run() {
-  double tmax = 0.0;
+  double tmax = 0.0, cmax = 0.0;
   MPI_Allreduce(&time_, &tmax, 1, MPI_DOUBLE, MPI_MAX, world);
+  MPI_Allreduce(&cpu_, &cmax, 1, MPI_DOUBLE, MPI_MAX, world);
   if (comm->me == 0 && nevals_ > 0) {
     std::string rc = rc_lo_ == rc_hi_ ? fmt("cutoff %g m", rc_hi_)
                                       : fmt("cutoff %g .. %g m (it follows the charged particles)",
                                             rc_lo_, rc_hi_);
-    std::string m = fmt("%s: %.6g s in %ld evaluations (%.4g ms each, slowest rank), %ld pair-list "
-                        "builds (skin %g m), %s\n",
-                        cmd_.c_str(), tmax, nevals_, 1e3 * tmax / nevals_, nbuilds_, skin_built_,
+    std::string m = fmt("%s: %.6g s in %ld evaluations (%.4g ms each, slowest rank; CPU time %.6g s), "
+                        "%ld pair-list builds (skin %g m), %s\n",
+                        cmd_.c_str(), tmax, nevals_, 1e3 * tmax / nevals_, cmax, nbuilds_, skin_built_,
                         rc.c_str());
     if (screen) fputs(m.c_str(), screen);
     if (logfile) fputs(m.c_str(), logfile);

@@ -105,7 +105,7 @@ class FixElectroBase : public Fix {
   std::string cmd_;
   int every_;              // steps between evaluations
   double **fstore_;        // held force of each atom, N (column 3: step of evaluation)
-  double time_;
+  double time_, cpu_;       // wall and CPU time of this run's evaluations (setup's excluded), s
   long nevals_, npairs_;
   double rc_lo_, rc_hi_;   // smallest and largest cutoff of this run's evaluations, m
   bigint last_eval_;

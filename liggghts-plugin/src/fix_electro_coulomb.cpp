@@ -110,12 +110,65 @@ void FixElectroCoulomb::sum_pairs() {
   const double F = rc_radii_, rc2 = rc_ * rc_;
   const int *nb = nbr_.data();
   const double *s = src(0);
+  // the forces on the own sources, contiguous (not through the atoms' rows), added at the end
+  facc_.assign(3 * (size_t)nown, 0.0);
+  double *fa = facc_.data();
+  const __m128d vF = _mm_set1_pd(F), vrc2 = _mm_set1_pd(rc2), zero = _mm_setzero_pd();
   for (int k = 0; k < nown; ++k) {
     const double *xi = s + 5 * k;
     const double xk = xi[0], yk = xi[1], zk = xi[2], kq = el::kCoulomb * xi[3], rk = xi[4];
-    double *fi = fstore_[own_atom(k)];
-    double fx = 0.0, fy = 0.0, fz = 0.0;
-    for (int n = first_[k], end = first_[k + 1]; n < end; ++n) {
+    const __m128d vx = _mm_set1_pd(xk), vy = _mm_set1_pd(yk), vz = _mm_set1_pd(zk);
+    const __m128d vkq = _mm_set1_pd(kq), vrk = _mm_set1_pd(rk);
+    __m128d fxv = zero, fyv = zero, fzv = zero;
+    int n = first_[k];
+    const int end = first_[k + 1];
+    // two pairs at a time: the same force per pair as the scalar loop below
+    for (; n + 1 < end; n += 2) {
+      const int j0 = nb[n], j1 = nb[n + 1];
+      const double *a = s + 5 * j0, *b = s + 5 * j1;
+      const __m128d dx = _mm_sub_pd(vx, _mm_set_pd(b[0], a[0]));
+      const __m128d dy = _mm_sub_pd(vy, _mm_set_pd(b[1], a[1]));
+      const __m128d dz = _mm_sub_pd(vz, _mm_set_pd(b[2], a[2]));
+      const __m128d rsq = _mm_add_pd(_mm_add_pd(_mm_mul_pd(dx, dx), _mm_mul_pd(dy, dy)), _mm_mul_pd(dz, dz));
+      const __m128d rsum = _mm_add_pd(vrk, _mm_set_pd(b[4], a[4]));
+      __m128d lim = vrc2;
+      if (RADII) {
+        const __m128d rc = _mm_mul_pd(vF, rsum);
+        lim = _mm_mul_pd(rc, rc);
+      }
+      // within the cutoff and not coincident (false for NaN: no force)
+      const __m128d in = _mm_and_pd(_mm_cmplt_pd(rsq, lim), _mm_cmpgt_pd(rsq, zero));
+      if (_mm_movemask_pd(in) == 0) continue;
+      const __m128d c = el::coulomb_scale2(vkq, _mm_set_pd(b[3], a[3]), rsq, rsum);
+      const __m128d fxx = _mm_and_pd(_mm_mul_pd(c, dx), in);
+      const __m128d fyy = _mm_and_pd(_mm_mul_pd(c, dy), in);
+      const __m128d fzz = _mm_and_pd(_mm_mul_pd(c, dz), in);
+      fxv = _mm_add_pd(fxv, fxx);
+      fyv = _mm_add_pd(fyv, fyy);
+      fzv = _mm_add_pd(fzv, fzz);
+      double ox[2], oy[2], oz[2];
+      _mm_storeu_pd(ox, fxx);
+      _mm_storeu_pd(oy, fyy);
+      _mm_storeu_pd(oz, fzz);
+      if (j0 < nown) {
+        double *fj = fa + 3 * j0;
+        fj[0] -= ox[0];
+        fj[1] -= oy[0];
+        fj[2] -= oz[0];
+      }
+      if (j1 < nown) {
+        double *fj = fa + 3 * j1;
+        fj[0] -= ox[1];
+        fj[1] -= oy[1];
+        fj[2] -= oz[1];
+      }
+    }
+    double lx[2], ly[2], lz[2];
+    _mm_storeu_pd(lx, fxv);
+    _mm_storeu_pd(ly, fyv);
+    _mm_storeu_pd(lz, fzv);
+    double fx = lx[0] + lx[1], fy = ly[0] + ly[1], fz = lz[0] + lz[1];
+    for (; n < end; ++n) {
       const int j = nb[n];
       const double *xj = s + 5 * j;
       const double dx = xk - xj[0], dy = yk - xj[1], dz = zk - xj[2];
@@ -134,15 +187,21 @@ void FixElectroCoulomb::sum_pairs() {
       fy += fyy;
       fz += fzz;
       if (j < nown) {
-        double *fj = fstore_[own_atom(j)];
+        double *fj = fa + 3 * j;
         fj[0] -= fxx;
         fj[1] -= fyy;
         fj[2] -= fzz;
       }
     }
-    fi[0] += fx;
-    fi[1] += fy;
-    fi[2] += fz;
+    fa[3 * k] += fx;
+    fa[3 * k + 1] += fy;
+    fa[3 * k + 2] += fz;
+  }
+  for (int k = 0; k < nown; ++k) {
+    double *fi = fstore_[own_atom(k)];
+    fi[0] += fa[3 * k];
+    fi[1] += fa[3 * k + 1];
+    fi[2] += fa[3 * k + 2];
   }
 }
 

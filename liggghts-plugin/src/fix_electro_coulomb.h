@@ -34,6 +34,7 @@ class FixElectroCoulomb : public FixElectroBase {
   double rc_;          // global cutoff, m (cutoff radii: 2 F r_max of the charged particles)
   std::vector<std::string> image_ids_;
   std::vector<class PrimitiveWall *> images_;
+  std::vector<double> facc_;   // forces on the own sources during the pair sum, N
 };
 
 }  // namespace LAMMPS_NS

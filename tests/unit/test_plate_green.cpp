@@ -296,6 +296,21 @@ static void test_single_plane_and_coulomb() {
   check(F1[0] == 0 && F1[1] == 0 && F1[2] == 0, "Coulomb at zero distance: zero (direction undefined)");
   coulomb_pair(q, q, 1e-9, 0, 0, 1e-5, F1);
   check(relerr(F1[0], kCoulomb * q * q / 1e-10) < 1e-14, "Coulomb clamped to d_min");
+  {
+    // the two-lane kernel of fix electro/coulomb's pair loop equals the scalar one bit for bit
+    std::mt19937_64 rng(5);
+    std::uniform_real_distribution<double> u(1e-12, 1e-6), w(0.0, 4e-5), c(-1.0, 1.0);
+    bool same = true;
+    for (int t = 0; t < 10000; ++t) {
+      const double kq = kCoulomb * q * c(rng), qa = q * c(rng), qb = q * c(rng);
+      const double d2a = u(rng) * u(rng) * 1e6, d2b = u(rng), ma = w(rng), mb = t % 7 ? w(rng) : 0.0;
+      double o[2];
+      _mm_storeu_pd(o, coulomb_scale2(_mm_set1_pd(kq), _mm_set_pd(qb, qa), _mm_set_pd(d2b, d2a),
+                                      _mm_set_pd(mb, ma)));
+      same = same && o[0] == coulomb_scale(kq, qa, d2a, ma) && o[1] == coulomb_scale(kq, qb, d2b, mb);
+    }
+    check(same, "Coulomb two-lane kernel = scalar kernel, bit for bit");
+  }
   // two-plate kernel -> free space + images for a pair far from both plates at small r
   const KernelGrad kg = converged_kernel(1e-3, 0.5, 0.5 + 1e-3, 1e-10);
   const RefKG rr = ref_images(1e-3L, 0.5L, 0.5L + 1e-3L, true);

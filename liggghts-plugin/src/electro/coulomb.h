@@ -6,6 +6,8 @@
 
 #include <cmath>
 
+#include <emmintrin.h>  // SSE2: part of every x86-64
+
 #include "../phys_constants.h"
 
 namespace tribo {
@@ -19,6 +21,16 @@ inline double coulomb_scale(double kqi, double qj, double d2, double d_min) {
   const double d = std::sqrt(d2);
   const double de = d > d_min ? d : d_min;  // a comparison: std::fmax is a library call
   return kqi * qj / (de * de * d);
+}
+
+// coulomb_scale for two pairs at once (the lanes of SSE2 registers): the same operations in the
+// same order, correctly rounded as the scalar ones, so each lane equals coulomb_scale bit for bit
+// (tests/unit/test_plate_green.cpp); the pair loop of fix electro/coulomb issues its square
+// roots and divisions two at a time.
+inline __m128d coulomb_scale2(__m128d kqi, __m128d qj, __m128d d2, __m128d d_min) {
+  const __m128d d = _mm_sqrt_pd(d2);
+  const __m128d de = _mm_max_pd(d, d_min);  // d > d_min ? d : d_min, as the scalar comparison
+  return _mm_div_pd(_mm_mul_pd(kqi, qj), _mm_mul_pd(_mm_mul_pd(de, de), d));
 }
 
 // Free-space Coulomb force on i due to j; (dx,dy,dz) = x_i - x_j. Distances below d_min
