@@ -28,6 +28,7 @@ The driver is build/bin/liggghts-tribo, or $TRIBO_LIGGGHTS.
 """
 import argparse
 import csv
+import math
 import re
 import subprocess
 import tempfile
@@ -46,6 +47,42 @@ METHODS = [
     ("plates converged", f"fix el all electro/plates axis y lo 0 hi {L} method converged tol 1e-6", "f"),
     ("ewald", "fix el all electro/ewald accuracy 1e-11 cutoff 1e-3", "p"),
 ]
+
+
+def fft_size(n):
+    """The smallest m >= n with no prime factors but 2, 3, 5 (as the fix chooses its mesh)."""
+    m = max(n, 1)
+    while True:
+        r = m
+        for f in (2, 3, 5):
+            while r % f == 0:
+                r //= f
+        if r == 1:
+            return m
+        m += 1
+
+
+def ewald_fixes(work, ns):
+    """electro/ewald at each N with the splitting and the mesh spacing the fix chooses for the
+    smallest N at accuracy 1e-11 N (the same accuracy at the same density: the mesh grows with
+    the length, beyond the 1024 points per axis the automatic choice allows)."""
+    fix = METHODS[-1][1]
+    (work / "in.probe").write_text(script(f"data.{ns[0]}", fix, "p", 0, ""))
+    out = subprocess.run([str(electro_run.DRIVER), "-in", "in.probe", "-log", "none", "-echo", "none"],
+                         cwd=work, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
+                         errors="replace", timeout=3600).stdout
+    m = re.search(r"mesh (\d+) x (\d+) x (\d+), alpha (\S+) 1/m", out)
+    if not m:
+        raise SystemExit(f"no P3M parameters in the output:\n{out[-3000:]}")
+    nx, ny, nz, alpha = int(m.group(1)), int(m.group(2)), int(m.group(3)), float(m.group(4))
+    fixes = {}
+    for n in ns:
+        mz = fft_size(math.ceil(nz * n / ns[0]))
+        if mz <= 4096:   # the fix's largest mesh per axis
+            fixes[n] = f"fix el all electro/ewald cutoff 1e-3 alpha {alpha!r} mesh {nx} {ny} {mz}"
+        else:
+            print(f"ewald at N = {n}: skipped, its mesh would need {mz} points along the duct (at most 4096)")
+    return fixes
 
 
 def data_file(path, n, seed=1):
@@ -176,8 +213,17 @@ def main():
     ap.add_argument("--out", default=str(ROOT / "docs"))
     ap.add_argument("--steps", type=int, default=3, help="timed steps per run (default 3)")
     ap.add_argument("--instructions", action="store_true", help="count instructions under valgrind")
+    names = [m[0] for m in METHODS] + ["coupler"]
+    ap.add_argument("--methods", default=",".join(names),
+                    help="comma-separated subset of: " + ", ".join(names) + " (default all)")
+    ap.add_argument("--keep", help="an earlier electro-scaling.csv: its rows of the methods not run now "
+                                   "join this run's in the table, the fit and the plot")
     ap.add_argument("--nmax", type=int, default=10000, help="--instructions: the largest N (default 1e4)")
     a = ap.parse_args()
+    a.methods = [m.strip() for m in a.methods.split(",")]
+    for m in a.methods:
+        if m not in names:
+            raise SystemExit(f"--methods: unknown method '{m}' (known: {', '.join(names)})")
     if a.instructions:
         instructions_main(a)
         return
@@ -190,8 +236,12 @@ def main():
             data_file(work / f"data.{n}", n)
         print(f"{'method':18s} {'N':>7s} {'ranks':>5s} {'wall ms/step':>12s} {'CPU ms/step':>11s} "
               f"{'CPU us/particle':>15s} {'2 ranks/1 (CPU)':>15s}", flush=True)
-        for name, fix, bnd in METHODS:
-            for n in ns:
+        for name, fix0, bnd in METHODS:
+            if name not in a.methods:
+                continue
+            fixes = ewald_fixes(work, ns) if name == "ewald" else {n: fix0 for n in ns}
+            for n in [n for n in ns if n in fixes]:
+                fix = fixes[n]
                 t1, c1 = time_per_step(work, n, fix, bnd, a.steps, 1)
                 rows.append((name, n, 1, t1 * 1e3, c1 * 1e3))
                 line = f"{name:18s} {n:7d} {1:5d} {t1 * 1e3:12.3f} {c1 * 1e3:11.3f} {c1 / n * 1e6:15.3f}"
@@ -204,18 +254,28 @@ def main():
         # the coupler, by coupling_bench's measurement (one DEM rank, the real daemon)
         import coupling_bench
         cn = [1000, 10000] if a.quick else [1000, 10000, 100000]
-        for n in cn:
+        for n in (cn if "coupler" in a.methods else []):
             sub = work / f"cpl{n}"
             sub.mkdir()
             rt, tc = coupling_bench.coupler_per_interval(n, "divided", sub, nint=20 if n <= 10000 else 6)
             rows.append(("coupler", n, 1, rt * 1e3, float("nan")))
             print(f"{'coupler':18s} {n:7d} {1:5d} {rt * 1e3:12.3f} {'':11s} {'':15s}   "
                   f"(wall per coupling interval; the daemon's compute {tc * 1e3:.3f} ms)", flush=True)
-    print("growth exponent b of t = a N^b, 1 rank (electrostatics: CPU time; coupler: wall time):")
+    if a.keep:
+        with open(a.keep, newline="") as fh:
+            kept = [(r[0], int(r[1]), int(r[2]), float(r[3]), float(r[4])) for r in list(csv.reader(fh))[1:]
+                    if r[0] not in a.methods]
+        print(f"kept from {a.keep}: the rows of {', '.join(sorted(set(r[0] for r in kept)))}")
+        rows = kept + rows
+        order = {name: k for k, name in enumerate(names)}
+        rows.sort(key=lambda r: (order[r[0]], r[1], r[2]))
+        print("growth exponent b of t = a N^b, 1 rank (electrostatics: CPU time; coupler: wall time):")
     expo = {}
     col = lambda name: 3 if name == "coupler" else 4
     for name in [m[0] for m in METHODS] + ["coupler"]:
         sel = [r for r in rows if r[0] == name and r[2] == 1]
+        if not sel:
+            continue
         expo[name] = exponent([r[1] for r in sel], [r[col(name)] for r in sel])
         wall = exponent([r[1] for r in sel], [r[3] for r in sel])
         sel2 = [r for r in rows if r[0] == name and r[2] == 2]
@@ -239,7 +299,7 @@ def main():
             if not sel:
                 continue
             lab = f"{name}, {ranks} rank{'s' if ranks > 1 else ''}"
-            if ranks == 1:
+            if ranks == 1 and name in expo:
                 lab += f" (b = {expo[name]:.2f})"
             ax.loglog([r[1] for r in sel], [r[col(name)] for r in sel], marker + style, label=lab,
                       mfc="none" if ranks == 2 else None)
