@@ -179,7 +179,9 @@ bool FixElectroBase::list_valid(const std::vector<int> &charged, double rc) {
   if (charged.size() != own_.size()) return false;
   const int *tag = atom->tag;
   if (charged != own_) {
-    // the same atoms in other local slots (sorting, exchange) or other atoms
+    // the same atoms in other local slots (sorting, exchange) or other atoms; without atom IDs
+    // ('atom_modify id no') they cannot be told apart: a new list
+    if (!atom->tag_enable) return false;
     for (size_t n = 0; n < charged.size(); ++n) {
       const int i = charged[n];
       std::unordered_map<int, int>::const_iterator it = slot_of_.find(tag[i]);
