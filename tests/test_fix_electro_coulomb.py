@@ -340,3 +340,16 @@ def test_pair_list_exact_while_moving(tmp_path):
             assert scale > 0
             worst = max(worst, np.abs(a[:, 3:] - b[:, 3:]).max() / scale)
         assert worst <= 1e-12, (tag, worst)
+
+
+def test_uncharged_particles_stay_out_of_the_pair_list(tmp_path):
+    """200 uncharged particles around 2 charged ones within the cutoff: the list holds the one
+    pair of charged particles (counted for both), nothing else; with none charged it is empty."""
+    rng = np.random.default_rng(3)
+    atoms = [(*rng.uniform(-9e-4, 9e-4, 3), 2e-5, 0.0) for _ in range(200)]
+    extra = "thermo_style custom step f_el[2]\nthermo 1"
+    for charged, pairs in (([(0, 0, 0, 2e-5, 1e-13), (1e-4, 0, 0, 2e-5, -1e-13)], 2), ([], 0)):
+        out = run(scene(atoms + charged, "fix el all electro/coulomb cutoff 1e-3", steps=2, extra=extra),
+                  tmp_path / str(pairs))
+        assert out.returncode == 0, out.stdout[-3000:]
+        assert [r["el[2]"] for r in out.thermo()] == [pairs] * 3
