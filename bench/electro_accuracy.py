@@ -128,18 +128,6 @@ def lammps_script(x, q, rc, steps, dump):
     return "\n".join(lmp) + "\n"
 
 
-def callgrind(cmd, work, toggle):
-    """Instructions executed inside the functions matching `toggle` (valgrind callgrind)."""
-    out = work / "callgrind.out"
-    p = subprocess.run(["valgrind", "--tool=callgrind", f"--callgrind-out-file={out}",
-                        f"--toggle-collect={toggle}"] + cmd, cwd=work, stdout=subprocess.PIPE,
-                       stderr=subprocess.STDOUT, text=True, errors="replace", timeout=3600)
-    if p.returncode != 0 or "ERROR" in p.stdout:
-        raise SystemExit(f"valgrind run failed ({' '.join(cmd)}):\n{p.stdout[-2000:]}")
-    m = re.search(r"^summary:\s*(\d+)", out.read_text(), re.M)
-    return int(m.group(1))
-
-
 def peer_instructions(work, base, x, q, rc, steps):
     """Instructions per step of the pair force: ours (the fix's whole evaluation: the sources,
     the list check and the pairs) and LAMMPS' pair style (PairCoulCut::compute, without its
@@ -157,7 +145,7 @@ def peer_instructions(work, base, x, q, rc, steps):
             else:
                 (work / "in.ir").write_text(lammps_script(x, q, rc, n, False))
                 cmd = ["lmp", "-in", "in.ir", "-log", "none", "-echo", "none"]
-            ir.append(callgrind(cmd, work, toggle))
+            ir.append(electro_run.callgrind(cmd, work, [toggle]))
         res[name] = (ir[1] - ir[0]) / steps
     return res["ours"], res["lammps"]
 

@@ -1,6 +1,7 @@
 """One electrostatics run for the accuracy benches (bench/electro_accuracy.py,
 bench/ewald_accuracy.py): a head script plus one electro fix, optionally a force dump
-(f_<tag>.txt, full precision) and integration, run by liggghts-tribo in `work`."""
+(f_<tag>.txt, full precision) and integration, run by liggghts-tribo in `work`; and the
+instructions of a run's functions under valgrind (for the peers on a loaded machine)."""
 import os
 import re
 import subprocess
@@ -28,3 +29,15 @@ def run_fix(work, base, fix, steps, tag, dump_every=None):
     m = re.search(r"electro/\w+: (\S+) s in (\d+) evaluations", out)
     t = float(m.group(1)) / max(1, int(m.group(2))) if m and int(m.group(2)) > 0 else float("nan")
     return out, t
+
+
+def callgrind(cmd, work, toggles):
+    """Instructions executed inside the functions matching any of `toggles` (valgrind callgrind)."""
+    out = Path(work) / "callgrind.out"
+    p = subprocess.run(["valgrind", "--tool=callgrind", f"--callgrind-out-file={out}"] +
+                       [f"--toggle-collect={t}" for t in toggles] + cmd, cwd=work, stdout=subprocess.PIPE,
+                       stderr=subprocess.STDOUT, text=True, errors="replace", timeout=3600)
+    if p.returncode != 0 or "ERROR" in p.stdout:
+        raise SystemExit(f"valgrind run failed ({' '.join(cmd)}):\n{p.stdout[-2000:]}")
+    m = re.search(r"^summary:\s*(\d+)", out.read_text(), re.M)
+    return int(m.group(1))

@@ -18,6 +18,8 @@ mesh and order, the largest difference of the forces. The paper's image-box sum
 ('images 2') is timed and its bias printed.
 
   bench/ewald_accuracy.py [--n 2000] [--out docs]   -> ewald-accuracy.{csv,png}
+  bench/ewald_accuracy.py --instructions             -> instructions per step of ours and of LAMMPS
+      pppm (pair + kspace) at accuracy 1e-4 and the cutoffs 0.1-0.28 mm, under valgrind (no files)
 """
 import argparse
 import csv
@@ -175,6 +177,35 @@ def plot(rows, n, out):
     fig.savefig(out / "ewald-accuracy.png", dpi=120)
 
 
+def instructions(x, q, F, steps=2):
+    """Instructions per step (a run of `steps` steps minus one of none: the setup cancels) of our
+    whole evaluation and of LAMMPS' pair + kspace compute, at accuracy 1e-4 and each cutoff."""
+    with tempfile.TemporaryDirectory() as tmp:
+        work = Path(tmp)
+        data = [f"LAMMPS data\n\n{len(q)} atoms\n1 atom types\n\n0 {L!r} xlo xhi\n0 {L!r} ylo yhi\n0 {L!r} zlo zhi\n",
+                "Masses\n\n1 1.0\n\nAtoms # charge\n"]
+        data += [f"{k} 1 {qk!r} {p[0]!r} {p[1]!r} {p[2]!r}" for k, (p, qk) in enumerate(zip(x, q), 1)]
+        (work / "l.data").write_text("\n".join(data) + "\n")
+        acc = 1e-4 * F
+        for rc in (1e-4, 1.4e-4, 2e-4, 2.8e-4):
+            ours, theirs = [], []
+            for n in (0, steps):
+                (work / "in.o").write_text(head(x, q) + f"fix el all electro/ewald accuracy {acc!r} cutoff {rc!r}\n"
+                                           f"run {n}\n")
+                ours.append(electro_run.callgrind([str(electro_run.DRIVER), "-in", "in.o", "-log", "none", "-echo",
+                                                   "none"], work, ["LAMMPS_NS::FixElectroBase::evaluate*"]))
+                lmp = ["units si", "atom_style charge", "boundary p p p", "atom_modify map array",
+                       "read_data l.data", f"pair_style coul/long {rc!r}", "pair_coeff * *", "pair_modify table 0",
+                       "kspace_style pppm 1e-4", f"kspace_modify force {acc!r}", "neighbor 1e-5 bin",
+                       "neigh_modify one 20000 page 200000", "fix nve all nve", "timestep 1e-30", f"run {n}"]
+                (work / "in.l").write_text("\n".join(lmp) + "\n")
+                theirs.append(electro_run.callgrind(["lmp", "-in", "in.l", "-log", "none", "-echo", "none"], work,
+                                                    ["LAMMPS_NS::PairCoulLong::compute*", "LAMMPS_NS::PPPM::compute*"]))
+            io, il = (ours[1] - ours[0]) / steps, (theirs[1] - theirs[0]) / steps
+            print(f"instructions per step, accuracy 1e-4, cutoff {rc * 1e3:g} mm: ours {io:.4g}, LAMMPS pppm "
+                  f"(pair + kspace) {il:.4g}: ratio ours/LAMMPS = {io / il:.3f}", flush=True)
+
+
 def main():
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawTextHelpFormatter)
     ap.add_argument("--n", type=int, default=2000)
@@ -183,6 +214,8 @@ def main():
     ap.add_argument("--cutoff", type=float, default=2e-4)
     ap.add_argument("--repeats", type=int, default=3, help="timings: the fastest of this many runs")
     ap.add_argument("--plot-only", action="store_true", help="redraw the PNG from OUT/ewald-accuracy.csv")
+    ap.add_argument("--instructions", action="store_true",
+                    help="instructions per step against LAMMPS pppm at each cutoff (valgrind; no files)")
     a = ap.parse_args()
     out = Path(a.out)
     if a.plot_only:
@@ -197,6 +230,9 @@ def main():
     F = rms(fr)
     print(f"reference (numpy Ewald): RMS force {F:.4e} N", flush=True)
     rows = []
+    if a.instructions:
+        instructions(x, q, F)
+        return
 
     def row(knob, value, err, t, info, note=""):
         rows.append((knob, value, err, err / F, t * 1e3, info.get("mesh", 0), info.get("alpha", float("nan")), note))
