@@ -38,6 +38,7 @@ class FixElectroCoulomb : public FixElectroBase {
   std::vector<class PrimitiveWall *> images_;
   std::vector<class FixMeshSurface *> meshes_;  // image meshes (keyword image)
   tribo::electro::TriangleGrid grid_;             // their triangles, all ranks'
+  std::vector<double> facc_;   // forces on the own sources during the pair sum, N
 };
 
 }  // namespace LAMMPS_NS
