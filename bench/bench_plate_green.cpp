@@ -279,13 +279,18 @@ int main(int argc, char** argv) {
   }
   // converged method
   for (double tol : {1e-3, 1e-4, 1e-6, 1e-8, 1e-10}) {
-    const ConvergedParams cp(tol);
+    const ConvergedParams cp_tab(tol);
+    // variant 3: the series without tables at the former switch 1.25 (the method before the tables)
+    const ConvergedParams cp_series(tol, 1.25, false);
     const double rc = cutoff_radius(tol, L);
-    for (int variant = 0; variant < 3; ++variant) {
+    for (int variant = 0; variant < 4; ++variant) {
       const double rcut = variant == 2 ? 3 * L : rc;
       if (variant == 2 && tol != 1e-6) continue;
+      const ConvergedParams& cp = variant == 3 ? cp_series : cp_tab;
       char name[96];
-      if (variant == 0)
+      if (variant == 3)
+        std::snprintf(name, sizeof name, "converged tol=%.0e r_c=%.2fL (sites, series 1.25)", tol, rc / L);
+      else if (variant == 0)
         std::snprintf(name, sizeof name, "converged tol=%.0e r_c=%.2fL (sites)", tol, rc / L);
       else if (variant == 1)
         std::snprintf(name, sizeof name, "converged tol=%.0e r_c=%.2fL (y only)", tol, rc / L);

@@ -378,6 +378,45 @@ static void test_converged_vs_brute() {
     std::snprintf(buf, sizeof buf, "continuity at s_switch = %.2f (tol 1e-8)", sw);
     check(e <= 1e-8, buf, e, 1e-8);
   }
+  // tabulated radial factors (ConvergedParams::build_tables): present for tol >= 1e-9, each
+  // factor within its delta of bessel_k01 (dense check, 7 points per interval), the kernel
+  // within tol of the brute-force reference and within 0.05 tol of the untabulated series
+  for (double tol : {1e-3, 1e-6, 1e-9}) {
+    const ConvergedParams cp(tol), cs(tol, kDefaultSwitch, false);
+    char buf[112];
+    std::snprintf(buf, sizeof buf, "far-field tables built (tol %.0e)", tol);
+    check(cp.tab_modes >= 1 && cs.tab_modes == 0, buf, cp.tab_modes, 1);
+    double ef = 0.0, dmax = 0.0;
+    for (int m = 1; m <= cp.tab_modes; ++m) {
+      const auto& t = cp.tab[m - 1];
+      for (int i = 0; i < t.n; ++i)
+        for (int q = 1; q < 8; ++q) {
+          const double sv = t.s0 + (i + q / 8.0) / t.inv_h;
+          double k0, k1, t0, t1;
+          bessel_k01(m * kPi * sv, k0, k1);
+          t.eval(sv, t0, t1);
+          dmax = std::fmax(dmax, std::fmax(std::fabs(t0 - k0) / k0, std::fabs(t1 - k1) / k1));
+        }
+    }
+    std::snprintf(buf, sizeof buf, "tabulated K0, K1 within their bound delta = 0.02 tol / C (tol %.0e)", tol);
+    check(dmax <= 1.5 * cp.tab_delta && cp.tab_delta <= 0.02 * tol, buf, dmax, 1.5 * cp.tab_delta);
+    double eser = 0.0;
+    for (const Cfg& c : make_configs(400, 77u, cp.s_switch, 7.9)) {
+      const PlateSite sa = make_site_dimless(c.a), sb = make_site_dimless(c.b);
+      const KernelGrad g = fourier_bessel_kernel(c.s, sa, sb, cp);
+      ef = std::fmax(ef, force_err(g, ref_fourier(c.s, c.a, c.b)));
+      const KernelGrad h = fourier_bessel_kernel(c.s, sa, sb, cs);
+      const double n = std::hypot(h.dk_ds, h.dk_da), nj = std::hypot(h.dk_ds, h.dk_db);
+      eser = std::fmax(eser, std::fmax(std::hypot(g.dk_ds - h.dk_ds, g.dk_da - h.dk_da) / n,
+                                       std::hypot(g.dk_ds - h.dk_ds, g.dk_db - h.dk_db) / nj));
+    }
+    std::printf("far-field tables tol=%.0e: %d modes, factor err %.2e, force err vs reference %.2e, vs series %.2e\n",
+                tol, cp.tab_modes, dmax, ef, eser);
+    std::snprintf(buf, sizeof buf, "tabulated far field within tol of the reference (tol %.0e)", tol);
+    check(ef <= tol, buf, ef, tol);
+    std::snprintf(buf, sizeof buf, "tabulated far field within 0.05 tol of the series (tol %.0e)", tol);
+    check(eser <= 0.05 * tol, buf, eser, 0.05 * tol);
+  }
   // a priori Fourier-Bessel term counts are safe also for adversarial a, b (scan)
   {
     const ConvergedParams cp(1e-6, 0.65);

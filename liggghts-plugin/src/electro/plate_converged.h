@@ -8,6 +8,7 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <vector>
 
 #include "plate_geometry.h"
 
@@ -263,7 +264,7 @@ inline KernelGrad near_image_core(double s, double a, double b, bool include_dir
 
 }  // namespace detail
 
-inline constexpr double kDefaultSwitch = 1.25;  // s = r/L where near field -> Fourier-Bessel (bench-tuned)
+inline constexpr double kDefaultSwitch = 1.0;  // s = r/L where near field -> Fourier-Bessel (bench-tuned)
 
 namespace detail {
 constexpr double csqrt_newton(double x) {
@@ -309,6 +310,80 @@ inline constexpr double kFixedMinS = 0.65;  // a-priori term counts used for s >
 inline constexpr int kFixedMaxM = 48;
 }  // namespace detail
 
+namespace detail {
+// Tabulated radial factors of one Fourier-Bessel mode m: K0(m pi s) and K1(m pi s) on
+// [s0, s0 + n h) as cubic Hermite interpolants in s (values and exact derivatives at the
+// nodes, dK0(m pi s)/ds = -m pi K1, dK1(m pi s)/ds = -m pi (K0 + K1/(m pi s))), each
+// interval's two cubics as 8 monomial coefficients in u = (s - s_k)/h (one cache line).
+// Relative error of each factor <= delta on its whole range, checked at construction
+// against bessel_k01 at three points per interval (the spacing from the Hermite bound
+// h^4 max|f|/384 with |f| <= (m pi)^4 (1 + 2/(m pi s0))^4 f).
+struct FBModeTable {
+  double s0 = 0.0, inv_h = 0.0, s_end = 0.0;
+  int n = 0;
+  std::vector<double> c;  // 8 per interval
+  bool build(int m, double s_lo, double s_hi, double delta) {
+    const double w = m * kPi;
+    const double grow = 1.0 + 2.0 / (w * s_lo);
+    double h = 0.8 * std::pow(384.0 * delta, 0.25) / (w * grow);
+    for (int attempt = 0; attempt < 4; ++attempt, h *= 0.5) {
+      n = static_cast<int>(std::ceil((s_hi - s_lo) / h));
+      if (n < 1) n = 1;
+      if (n > 200000) return false;
+      s0 = s_lo;
+      inv_h = 1.0 / h;
+      s_end = s_lo + n * h;
+      c.assign(8 * static_cast<size_t>(n), 0.0);
+      double k0a, k1a;
+      bessel_k01(w * s0, k0a, k1a);
+      for (int i = 0; i < n; ++i) {
+        const double sa = s0 + i * h, sb = s0 + (i + 1) * h;
+        double k0b, k1b;
+        bessel_k01(w * sb, k0b, k1b);
+        // f and h f' at both ends, for K0 and K1
+        const double f[2][4] = {{k0a, -w * k1a * h, k0b, -w * k1b * h},
+                                {k1a, -w * (k0a + k1a / (w * sa)) * h, k1b, -w * (k0b + k1b / (w * sb)) * h}};
+        for (int q = 0; q < 2; ++q) {
+          const double y0 = f[q][0], d0 = f[q][1], y1 = f[q][2], d1 = f[q][3];
+          double* cc = &c[8 * static_cast<size_t>(i) + 4 * q];
+          cc[0] = y0;
+          cc[1] = d0;
+          cc[2] = 3.0 * (y1 - y0) - 2.0 * d0 - d1;
+          cc[3] = 2.0 * (y0 - y1) + d0 + d1;
+        }
+        k0a = k0b;
+        k1a = k1b;
+      }
+      if (max_rel_error(m) <= delta) return true;
+    }
+    return false;
+  }
+  double max_rel_error(int m) const {
+    double e = 0.0;
+    for (int i = 0; i < n; ++i)
+      for (double u : {0.25, 0.5, 0.75}) {
+        const double s = s0 + (i + u) / inv_h;
+        double k0, k1, t0, t1;
+        bessel_k01(m * kPi * s, k0, k1);
+        eval(s, t0, t1);
+        e = std::fmax(e, std::fmax(std::fabs(t0 - k0) / k0, std::fabs(t1 - k1) / k1));
+      }
+    return e;
+  }
+  // s in [s0, s_end)
+  void eval(double s, double& k0, double& k1) const {
+    const double x = (s - s0) * inv_h;
+    int i = static_cast<int>(x);
+    i = i < n ? i : n - 1;
+    const double u = x - i;
+    const double* cc = &c[8 * static_cast<size_t>(i)];
+    k0 = cc[0] + u * (cc[1] + u * (cc[2] + u * cc[3]));
+    k1 = cc[4] + u * (cc[5] + u * (cc[6] + u * cc[7]));
+  }
+};
+inline constexpr double kTabMaxS = 8.0;  // tables cover s < this (beyond: the polynomials)
+}  // namespace detail
+
 // Converged-method settings. tol = target relative force error (clamped to [1e-13, 0.1]);
 // s_switch = r/L below which the image series is used (clamped to [0.65, 1.5]).
 // The constructor precomputes (i) the lowest polynomial degree of the K0/K1 approximations
@@ -328,7 +403,11 @@ struct ConvergedParams {
   double s_thr[detail::kFixedMaxM + 1] = {};       // decreasing; s_thr[m_cap] <= kFixedMinS
   static constexpr int kLutPerUnit = 64, kLutSize = 64 * 12;  // covers s in [0.65, 12.65)
   unsigned char m_lut[kLutSize] = {};
-  explicit ConvergedParams(double tol_ = 1e-6, double s_switch_ = kDefaultSwitch) {
+  // tabulated radial factors (tab_modes > 0): mode m on [s_switch, tab[m-1].s_end)
+  int tab_modes = 0;
+  double tab_delta = 0.0;  // relative error bound of each tabulated factor
+  std::vector<detail::FBModeTable> tab;
+  explicit ConvergedParams(double tol_ = 1e-6, double s_switch_ = kDefaultSwitch, bool tabulate = true) {
     tol = std::fmin(std::fmax(tol_, 1e-13), 0.1);
     if (std::isnan(tol_)) tol = 1e-6;
     s_switch = std::fmin(std::fmax(s_switch_, 0.65), 1.5);
@@ -384,6 +463,41 @@ struct ConvergedParams {
       while (M < m_cap && s_lo < s_thr[M]) ++M;
       m_lut[i] = static_cast<unsigned char>(M);
     }
+    if (tabulate) build_tables();
+  }
+  // (iv) the tables: relative error delta of each factor, so that the error of grad k is
+  // <= delta C(s_switch) |grad k| <= 0.02 tol (C(s) = sum m^2 (K0+K1)(m pi s) / ((1 - rho)
+  // K0(pi s)), the bound of fb_apriori_ratio with |sin(m x)| <= m |sin x|, decreasing in s);
+  // mode m is tabulated where fb_terms(s) >= m, up to kTabMaxS. Off below delta = 1e-13.
+  void build_tables() {
+    tab.clear();
+    tab_modes = 0;
+    const double s_lo = s_switch;
+    const double k0 = bessel_k0(kPi * s_lo);
+    const double rho = 1.4142135623730951 * detail::fb_m2k1_tail(s_lo, 2) / k0;
+    if (!(rho < 0.98)) return;
+    double sum = 0.0;
+    for (int m = 1; m < 200; ++m) {
+      double a, b;
+      bessel_k01(m * kPi * s_lo, a, b);
+      const double t = static_cast<double>(m) * m * (a + b);
+      sum += t;
+      if (t <= 1e-18 * sum) break;
+    }
+    const double C = sum / ((1.0 - rho) * k0);
+    const double delta = 0.02 * tol / C;
+    if (!(delta >= 1e-13)) return;
+    const int M = fb_terms(s_lo);
+    std::vector<detail::FBModeTable> t(M);
+    for (int m = 1; m <= M; ++m) {
+      // fb_terms(s) >= m only below s_thr[m-1] (+ one LUT bin of quantisation)
+      double s_hi = m == 1 ? detail::kTabMaxS : s_thr[m - 1] + 2.0 / kLutPerUnit;
+      s_hi = std::fmin(std::fmax(s_hi, s_lo + 1e-3), detail::kTabMaxS);
+      if (!t[m - 1].build(m, s_lo, s_hi, delta)) return;
+    }
+    tab = std::move(t);
+    tab_modes = M;
+    tab_delta = delta;
   }
   int near_order(double s) const {
     int ib = static_cast<int>(s * kNearBinsPerUnit);
@@ -412,14 +526,37 @@ struct ConvergedParams {
 // decreasing, K0 <= K1, |sin(m pi b)| <= min(1, m pi b^)) is below 0.5 tol |grad k|.
 inline KernelGrad fourier_bessel_kernel(double s, const PlateSite& si, const PlateSite& sj, const ConvergedParams& cp) {
   KernelGrad g;
+  const double s1a = si.sa, c1a = si.ca, s1b = sj.sa, c1b = sj.ca;
+  double sa = s1a, ca = c1a, sb = s1b, cb = c1b;
+  double k = 0.0, ks = 0.0, ka = 0.0, kb = 0.0;
+  if (cp.tab_modes > 0 && s >= cp.tab[0].s0 && s < detail::kTabMaxS) {
+    const int M = cp.fb_terms(s);
+    if (M <= cp.tab_modes && s < cp.tab[M - 1].s_end) {
+      for (int m = 1; m <= M; ++m) {
+        double K0, K1;
+        cp.tab[m - 1].eval(s, K0, K1);
+        const double dm = static_cast<double>(m);
+        const double sab = sa * sb, mK0 = dm * K0;
+        k += sab * K0;
+        ks -= dm * sab * K1;
+        ka += mK0 * ca * sb;
+        kb += mK0 * sa * cb;
+        const double sa2 = sa * c1a + ca * s1a, ca2 = ca * c1a - sa * s1a;
+        const double sb2 = sb * c1b + cb * s1b, cb2 = cb * c1b - sb * s1b;
+        sa = sa2; ca = ca2; sb = sb2; cb = cb2;
+      }
+      g.k = 4.0 * k;
+      g.dk_ds = 4.0 * kPi * ks;
+      g.dk_da = 4.0 * kPi * ka;
+      g.dk_db = 4.0 * kPi * kb;
+      return g;
+    }
+  }
   const double ps = kPi * s;
   const double e1 = std::exp(-ps);
   if (!(e1 > 0.0)) return g;  // s huge (or +inf): everything underflows to 0
   const double sips = 1.0 / std::sqrt(ps), ips = sips * sips;
-  const double s1a = si.sa, c1a = si.ca, s1b = sj.sa, c1b = sj.ca;
-  double sa = s1a, ca = c1a, sb = s1b, cb = c1b;
   double em = 1.0;
-  double k = 0.0, ks = 0.0, ka = 0.0, kb = 0.0;
   if (s >= detail::kFixedMinS) {
     const int M = cp.fb_terms(s);
     const int D = cp.deg;
