@@ -75,7 +75,8 @@ while [ "$(jobs -rp | wc -l)" -gt 0 ]; do wait -n || failed=$((failed + 1)); don
 echo "verdict: ${#specs[@]} runs in $(( $(date +%s) - start )) s ($jobs at a time), $failed failed (see $out/*.log)"
 # the time series, one figure per group of runs
 # (windows of 10 ms, drift from 10 ms at 10 mg/s; windows of 4 ms, drift from 8 ms at 100 mg/s,
-# where the gathering builds up over 8 ms; the curves smoothed over 2 ms)
+# where the gathering builds up over 8 ms; the curves smoothed; dotted: the paper's mean charges,
+# Fig. 4, 2.21e-13 C at 10 mg/s, alpha 100, and 6.3e-14 C at 100 mg/s, alpha 30)
 series() {  # OUTNAME TITLE "duct-series options" NAME...
   local fig=$1 title=$2 opts=$3; shift 3
   local runs=()
@@ -85,8 +86,8 @@ series() {  # OUTNAME TITLE "duct-series options" NAME...
   $py -m tribopost duct-series --run "${runs[@]}" --qsat 3.05e-13 --title "$title" $opts -o "$out/$fig.png"
 }
 t10=$($py -c "print(min(0.01, 0.5 * $tend10))")
-series verdict_10mg "10 mg/s, alpha 100" "--window 1e-2 --trend $t10 1 --trend-block 5e-3 --smooth 2e-3" correct_m1e-5_i1_a100 correct_m1e-5_i0_a100 literal-all_m1e-5_i1_a100 \
+series verdict_10mg "10 mg/s, alpha 100" "--window 1e-2 --trend $t10 1 --trend-block 5e-3 --smooth 2e-3 --ref-q 2.21e-13" correct_m1e-5_i1_a100 correct_m1e-5_i0_a100 literal-all_m1e-5_i1_a100 \
   literal-contact_m1e-5_i1_a100 literal-mirror_m1e-5_i1_a100 literal-axial_m1e-5_i1_a100 literal-every_m1e-5_i1_a100
-series verdict_100mg "100 mg/s, images on" "--window 4e-3 --trend 8e-3 1 --trend-block 2e-3 --smooth 1e-3" correct_m1e-4_i1_a300 literal-contact+mirror+axial_m1e-4_i1_a300 \
+series verdict_100mg "100 mg/s, images on" "--window 4e-3 --trend 8e-3 1 --trend-block 2e-3 --smooth 1e-3 --ref-q 6.3e-14" correct_m1e-4_i1_a300 literal-contact+mirror+axial_m1e-4_i1_a300 \
   correct_m1e-4_i1_a30 literal-contact+mirror+axial_m1e-4_i1_a30
 ls "$out"/*.png "$out"/*.csv 2>/dev/null || true

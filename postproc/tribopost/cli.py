@@ -534,7 +534,7 @@ def cmd_duct_series(args):
         raise SystemExit(f"tribopost: --smooth {args.smooth} must not be negative (s)")
     spacing = min((float(np.median(np.diff(s["time"]))) for s in series.values() if len(s["time"]) > 1), default=0.0)
     nsmooth = max(1, int(round(args.smooth / spacing))) if spacing > 0 else 1
-    plots.duct_series(series, _out(args.output), args.qsat, args.title, nsmooth)
+    plots.duct_series(series, _out(args.output), args.qsat, args.title, nsmooth, args.ref_q or ())
     yfig = O.sibling(args.output, ".png", "_ypdf")
     plots.duct_ypdf_windows(ypdfs, yfig, args.title)
     tlo, thi = (args.trend if args.trend else (0.5 * tmax, tmax + 1.0))
@@ -752,6 +752,8 @@ def build_parser():
     s.add_argument("--trend-block", type=float, default=2e-3, help="block of the drift fits (s, default 2e-3)")
     s.add_argument("--smooth", type=float, default=0.0,
                    help="figure only: moving average over this time (s, default 0: the snapshots as they are)")
+    s.add_argument("--ref-q", type=float, nargs="+", metavar="Q",
+                   help="figure only: reference mean charges (C) drawn dotted (e.g. the paper's)")
     fig(s)
     s.set_defaults(func=cmd_duct_series)
 

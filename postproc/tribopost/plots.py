@@ -213,11 +213,12 @@ def _smooth(v, w):
     return v
 
 
-def duct_series(series, path, qsat=None, title=None, smooth=1):
+def duct_series(series, path, qsat=None, title=None, smooth=1, ref_q=()):
     """Issue 15: per run against time, the mean charge, the fractions at and near q_sat, the
     fraction within L/20 of a plate (dashed: of an inert wall) and <y'^2>/<x'^2> - 1, with
     bands of one standard error; the rms transverse velocities and the number of particles.
-    smooth: moving average over this many snapshots (the bands too, not narrowed).  series: {label: table of tribopost.duct.time_series}."""
+    smooth: moving average over this many snapshots (the bands too, not narrowed); ref_q:
+    reference mean charges (C), dotted lines (the paper's values).  series: {label: table of tribopost.duct.time_series}."""
     fig = Figure(figsize=(15.0, 7.5), layout="constrained")
     FigureCanvasAgg(fig)
     axes = [fig.add_subplot(2, 3, k + 1) for k in range(6)]
@@ -237,6 +238,8 @@ def duct_series(series, path, qsat=None, title=None, smooth=1):
         axes[5].plot(t, np.asarray(s["n"], float), color=col, lw=1.2)
     if qsat is not None:
         axes[0].axhline(qsat * PC, color="k", ls="--", lw=0.8, label=r"$q_{sat}$")
+    for k, q in enumerate(ref_q):
+        axes[0].axhline(q * PC, color="k", ls=":", lw=1.0, label=f"reference {q:.3g} C" if k == 0 else None)
     axes[0].set_ylabel("mean charge per particle (pC)")
     axes[1].set_ylabel(r"% with q >= 0.9 $q_{sat}$ (dotted: >= 0.99 $q_{sat}$)")
     axes[2].set_ylabel(r"% within L/20 of a plate (dashed: of an inert wall)")
