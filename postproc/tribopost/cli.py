@@ -510,9 +510,10 @@ def cmd_duct_series(args):
     if args.window <= 0 or args.block <= 0 or args.trend_block <= 0:
         raise SystemExit(f"tribopost: --window {args.window}, --block {args.block} and --trend-block "
                          f"{args.trend_block} must be positive (s)")
-    edges = np.arange(0.0, tmax + args.window, args.window)
-    if edges[-1] <= tmax:
-        edges = np.append(edges, edges[-1] + args.window)
+    # windows of --window from 0; the last one closed, so that a snapshot at its end is in it
+    nwin = max(1, int(np.ceil(tmax / args.window - 1e-6)))
+    edges = args.window * np.arange(nwin + 1, dtype=float)
+    edges[-1] = max(edges[-1], tmax) * (1 + 1e-9) + 1e-15
     wrows, wunits = duct.window_table(series, edges, args.block)
     windows = list(zip(edges[:-1], edges[1:]))
     yrows = {k: [] for k in duct.YPDF_UNITS}
