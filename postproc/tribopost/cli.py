@@ -510,9 +510,10 @@ def cmd_duct_series(args):
     if args.window <= 0 or args.block <= 0 or args.trend_block <= 0:
         raise SystemExit(f"tribopost: --window {args.window}, --block {args.block} and --trend-block "
                          f"{args.trend_block} must be positive (s)")
-    edges = np.arange(0.0, tmax + args.window, args.window)
-    if edges[-1] <= tmax:
-        edges = np.append(edges, edges[-1] + args.window)
+    # windows of --window from 0; the last one closed, so that a snapshot at its end is in it
+    nwin = max(1, int(np.ceil(tmax / args.window - 1e-6)))
+    edges = args.window * np.arange(nwin + 1, dtype=float)
+    edges[-1] = max(edges[-1], tmax) * (1 + 1e-9) + 1e-15
     wrows, wunits = duct.window_table(series, edges, args.block)
     windows = list(zip(edges[:-1], edges[1:]))
     yrows = {k: [] for k in duct.YPDF_UNITS}
@@ -534,7 +535,7 @@ def cmd_duct_series(args):
         raise SystemExit(f"tribopost: --smooth {args.smooth} must not be negative (s)")
     spacing = min((float(np.median(np.diff(s["time"]))) for s in series.values() if len(s["time"]) > 1), default=0.0)
     nsmooth = max(1, int(round(args.smooth / spacing))) if spacing > 0 else 1
-    plots.duct_series(series, _out(args.output), args.qsat, args.title, nsmooth)
+    plots.duct_series(series, _out(args.output), args.qsat, args.title, nsmooth, args.ref_q or ())
     yfig = O.sibling(args.output, ".png", "_ypdf")
     plots.duct_ypdf_windows(ypdfs, yfig, args.title)
     tlo, thi = (args.trend if args.trend else (0.5 * tmax, tmax + 1.0))
@@ -766,6 +767,8 @@ def build_parser():
     s.add_argument("--trend-block", type=float, default=2e-3, help="block of the drift fits (s, default 2e-3)")
     s.add_argument("--smooth", type=float, default=0.0,
                    help="figure only: moving average over this time (s, default 0: the snapshots as they are)")
+    s.add_argument("--ref-q", type=float, nargs="+", metavar="Q",
+                   help="figure only: reference mean charges (C) drawn dotted (e.g. the paper's)")
     fig(s)
     s.set_defaults(func=cmd_duct_series)
 
