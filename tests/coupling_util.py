@@ -483,3 +483,34 @@ boundaryField
 }}
 """)
     return case
+
+
+def pids_with(tag):
+    """The lines 'PID ARGS' of the running processes whose command line holds tag."""
+    out = subprocess.run(["ps", "-eo", "pid,args"], stdout=subprocess.PIPE, text=True).stdout
+    return [l for l in out.splitlines() if tag in l and "ps -eo" not in l]
+
+
+def kill_mid_run(run, logdir, tag, name):
+    """Starts run() in a thread, waits until the coupler's handshake is done and a few exchanges
+    ran (coupler.log in logdir), SIGKILLs the first process whose command line holds tag and name
+    (not mpirun), and returns (seconds from the kill until run() returned, the thread still
+    alive after 60 s). Asserts a victim was found within 90 s."""
+    import signal
+    import threading
+    import time
+    th = threading.Thread(target=run)
+    th.start()
+    deadline = time.time() + 90
+    victims = []
+    log = Path(logdir) / "coupler.log"
+    while time.time() < deadline and not victims:
+        if log.exists() and "handshake done" in log.read_text():
+            time.sleep(1.0)   # a few exchanges in
+            victims = [l for l in pids_with(tag) if name in l and "mpirun" not in l]
+        time.sleep(0.2)
+    assert victims, pids_with(tag)
+    t0 = time.time()
+    os.kill(int(victims[0].split()[0]), signal.SIGKILL)
+    th.join(60)
+    return time.time() - t0, th.is_alive()

@@ -3,15 +3,13 @@ exchange point to point, the coupler only supervises.  It gives today's results 
 daemon's data path) to round-off on every combination of DEM and CFD ranks, and a dead peer
 still stops everything within seconds."""
 import math
-import os
-import signal
 import subprocess
 import time
 
 import numpy as np
 import pytest
 
-from coupling_util import PY, RUNNER, foam_field, last_time
+from coupling_util import PY, RUNNER, foam_field, kill_mid_run, last_time, pids_with
 from harness import ROOT
 from test_coupling_cfd import D, H, LX, NX, RHO_P, bed_atoms, ergun, fixed_bed, openfoam_built  # noqa: F401
 
@@ -88,30 +86,15 @@ def test_direct_moving_particles_and_one_way(tmp_path):
 
 def test_direct_dead_cfd_rank_stops_everything(tmp_path):
     """Killing a CFD rank mid-run in the direct path ends the run within 10 s, nothing left."""
-    from test_coupling_cfd import _pids_with
-    import threading
     res = {}
 
     def go():
         res["out"] = fixed_bed(tmp_path, end=5.0, nyz=2, vf="divided", dem_np=2, cfd_np=2, data_path="direct")
-    th = threading.Thread(target=go)
-    th.start()
     tag = str(tmp_path / "case")
-    deadline = time.time() + 90
-    victims = []
-    while time.time() < deadline and not victims:
-        log = tmp_path / "run" / "coupler.log"
-        if log.exists() and "handshake done" in log.read_text():
-            time.sleep(1.0)   # a few exchanges in
-            victims = [l for l in _pids_with(tag) if "triboGasFoam" in l and "mpirun" not in l]
-        time.sleep(0.2)
-    assert victims, _pids_with(tag)
-    t0 = time.time()
-    os.kill(int(victims[0].split()[0]), signal.SIGKILL)
-    th.join(60)
-    assert not th.is_alive()
-    assert time.time() - t0 < 10
+    dt, alive = kill_mid_run(go, tmp_path / "run", tag, "triboGasFoam")
+    assert not alive
+    assert dt < 10
     out = res["out"][0]
     assert out.returncode != 0
     time.sleep(0.5)
-    assert not _pids_with(tag)
+    assert not pids_with(tag)

@@ -4,16 +4,13 @@ whose interval runs while the DEM runs the next.  Exact where it must be: the la
 interval (a gas that does not see the particles), a steady state is the synchronous one, the
 result does not depend on the DEM and CFD ranks, a dead peer still stops everything."""
 import math
-import os
-import signal
-import threading
 import time
 
 import numpy as np
 import pytest
 
-from coupling_util import MU, RHO_G, foam_case, run_coupled
-from test_coupling_cfd import D, H, LX, NX, _pids_with, bed_atoms, box, ergun, openfoam_built  # noqa: F401
+from coupling_util import MU, RHO_G, foam_case, kill_mid_run, pids_with, run_coupled
+from test_coupling_cfd import D, H, LX, NX, bed_atoms, box, ergun, openfoam_built  # noqa: F401
 from test_coupling_direct import p_field
 
 NYZ = 2
@@ -111,23 +108,10 @@ def test_overlap_dead_dem_rank_stops_everything(tmp_path):
             bed(tmp_path, True, dem_np=2, cfd_np=2, end=5.0)
         except AssertionError as e:   # bed() asserts success: here the run must fail
             res["failed"] = str(e)
-    th = threading.Thread(target=go)
-    th.start()
     tag = str(tmp_path / "run")
-    deadline = time.time() + 90
-    victims = []
-    while time.time() < deadline and not victims:
-        log = tmp_path / "run" / "coupler.log"
-        if log.exists() and "handshake done" in log.read_text():
-            time.sleep(1.0)   # a few exchanges in
-            victims = [l for l in _pids_with(tag) if "liggghts-tribo" in l and "mpirun" not in l]
-        time.sleep(0.2)
-    assert victims, _pids_with(tag)
-    t0 = time.time()
-    os.kill(int(victims[0].split()[0]), signal.SIGKILL)
-    th.join(60)
-    assert not th.is_alive()
-    assert time.time() - t0 < 10
+    dt, alive = kill_mid_run(go, tmp_path / "run", tag, "liggghts-tribo")
+    assert not alive
+    assert dt < 10
     assert "failed" in res
     time.sleep(0.5)
-    assert not _pids_with(tag)
+    assert not pids_with(tag)
