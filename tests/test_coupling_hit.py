@@ -338,3 +338,89 @@ run 250
     tot = chk["gas_momentum"][:, 0] + pp
     start = chk["gas_momentum"][0, 0] + rows[0]["p"]
     assert np.abs(tot[1:] - start).max() < 1e-10 * abs(start)
+
+
+def restart_body(x, steps, held, save=""):
+    """30 particles at x in the gas, two-way with lift; held (no integrator: x and v stay) or
+    free; per exchange a thermo row of the coupling force and the particle momentum."""
+    body = "".join(f"create_atoms 1 single {p[0]} {p[1]} {p[2]}\n" for p in x) if x is not None else ""
+    if x is not None:
+        body += "set group all diameter 20e-6 density 300\n"
+    if not held:
+        body += "fix integr all nve/sphere\n"
+    body += f"""variable px atom mass*vx
+variable py atom mass*vy
+variable pz atom mass*vz
+compute p all reduce sum v_px v_py v_pz
+fix cpl all cfd/coupling timeout 30
+thermo_style custom step time c_p[1] c_p[2] c_p[3] f_cpl[2] f_cpl[3] f_cpl[4]
+thermo_modify format float %.17g
+thermo 10
+run {steps}
+"""
+    if save:
+        body += f"write_restart {save}\n"
+    return body
+
+
+def restarted(script, L, path):
+    """The DEM head of `script` with its box and atoms read from the restart file `path`."""
+    head, rest = script.split("region reg", 1)
+    rest = rest.split("\n", 2)[2]          # drop the region and create_box lines
+    return head + f"read_restart {path}\n" + rest
+
+
+@pytest.mark.parametrize("held", [True, False], ids=["held", "free"])
+def test_restart_continues_the_run(tmp_path, held):
+    """--hit-save + the DEM's restart file: 10 + 10 intervals equal 20 in one run, two-way with
+    lift.  Held particles (the DEM state is the restart file's exactly; the second run on 2 DEM
+    ranks): the gas (its Fourier coefficients) and the coupling forces to round-off.  Free particles: LIGGGHTS's setup of the
+    second run computes the step's force with the full-step velocity v(t) where the uninterrupted
+    run used v(t - dt/2) (the exchange of that step too), so they agree to O(dt/tau_p) of the
+    first interval's forces: measured 1.3e-3 at the restart step, 5e-5 after it, 1.1e-5 of the
+    gas momentum."""
+    L, n, T, dt = 2e-3, 16, 2e-5, 2e-6
+    gas_state(tmp_path / "gas.h5", n, L, energy=0.02, power=1e3, cfl=0.5, dt=1e-4)
+    x = np.random.default_rng(7).uniform(0.05 * L, 0.95 * L, (30, 3))
+    args = lambda state, save: hit_args(state, L, n, T, "--hit-coupling", "two-way", "--hit-effects",
+                                        "lift", "--hit-save", save)
+    go = lambda script, d, state, save: run_coupled(dem(L, script, dt), tmp_path / d, args(state, save))
+    full = go(restart_body(x, 200, held), "full", tmp_path / "gas.h5", tmp_path / "full.h5")
+    first = go(restart_body(x, 100, held, save=tmp_path / "dem.100"), "first", tmp_path / "gas.h5",
+               tmp_path / "half.h5")
+    second = run_coupled(restarted(dem(L, restart_body(None, 100, held), dt), L, tmp_path / "dem.100"),
+                         tmp_path / "second", args(tmp_path / "half.h5", tmp_path / "end.h5"),
+                         dem_np=2 if held else 1)
+    for out in (full, first, second):
+        assert out.returncode == 0, out.runner + out.coupler[-2000:] + out.stdout[-2000:]
+    a, b = hit.HIT.load_checkpoint(tmp_path / "full.h5"), hit.HIT.load_checkpoint(tmp_path / "end.h5")
+    assert b.t == pytest.approx(200 * dt, rel=1e-12) and a.step_count == b.step_count
+    moved = np.abs(a.u_hat - hit.HIT.load_checkpoint(tmp_path / "gas.h5").u_hat).max()
+    du = np.abs(a.u_hat - b.u_hat).max()
+    rf, rs = full.thermo(), first.thermo()[:-1] + second.thermo()
+    assert [r["Step"] for r in rf] == [r["Step"] for r in rs] == list(range(0, 201, 10))
+    cols = ("cpl[2]", "cpl[3]", "cpl[4]") + (() if held else ("p[1]", "p[2]", "p[3]"))
+    F = np.array([[r[c] for c in cols] for r in rf])
+    G = np.array([[r[c] for c in cols] for r in rs])
+    rel = np.abs(F - G) / np.abs(F).max(axis=0)
+    dF = np.delete(rel, 10, axis=0).max(axis=0)          # the restart step's row apart
+    chk = full.checks()["gas_momentum"][10:], second.checks()["gas_momentum"]
+    dp = np.abs(chk[0] - chk[1]).max() / np.abs(chk[0]).max()
+    print(f"held={held}: gas moved {moved:.3g}, |du_hat| {du:.3g}, forces/momenta {dF}, gas p {dp:.3g}")
+    if held:
+        assert du <= 1e-12 * moved and dp < 1e-12 and rel.max() < 1e-12
+    else:     # measured: u_hat 1.8e-7 of its change, gas momentum 1.1e-5, forces 7e-6, particle
+        # momenta 5e-5, the restart step's forces 1.3e-3 (computed from v(t), not v(t - dt/2);
+        # dt/tau_p = 3e-3), the F_exp of that exchange held over the first interval
+        assert du <= 1e-6 * moved and dp < 1e-4 and dF.max() < 2e-4 and rel[10].max() < 3e-3
+    # the restarted gas is the saved one: a second run from the start state would be far off
+    assert np.abs(a.u_hat - hit.HIT.load_checkpoint(tmp_path / "half.h5").u_hat).max() > 1e3 * max(du, 1e-300)
+
+
+def test_hit_save_needs_hit_mode():
+    from tribocoupler import daemon
+    base = ["--endpoint", "ipc:///tmp/x", "--interval", "1e-4", "--grid", *["0"] * 3, *["1"] * 3,
+            *["2"] * 3, "--rho-g", "1", "--mu-g", "1e-5", "--mode", "analytic"]
+    with pytest.raises(SystemExit):
+        daemon.parse_args(base + ["--hit-save", "end.h5"])
+    assert daemon.parse_args(base).hit_save == ""

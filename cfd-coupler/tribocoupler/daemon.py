@@ -268,6 +268,9 @@ class Coupler:
             self.progress(k, tc, t1 - t_wait)
             k += 1
         self.checklog.close()
+        if self.gas is not None and a.hit_save and k:
+            self.gas.save(a.hit_save, k)
+            log(f"gas of exchange {k - 1} (t = {self.gas.h.t:.9g} s) written to {a.hit_save}")
         log(f"done: {k} exchanges, {time.time() - self.t0:.1f} s wall, "
             f"{self.net.refused} refused message(s)")
 
@@ -525,6 +528,9 @@ def parse_args(argv=None):
                     help="hit mode: interpolation points per axis")
     ap.add_argument("--hit-kernel", choices=("peskin4", "lagrange4"), default="peskin4",
                     help="hit mode: the kernel that spreads the particle forces on the gas nodes")
+    ap.add_argument("--hit-save", default="",
+                    help="hit mode: at the end, write the gas of the last exchange here; a run started "
+                         "from it (--hit-state) with the DEM's restart continues the run")
     ap.add_argument("--hit-workers", type=int, default=1, help="hit mode: FFT threads")
     ap.add_argument("--eps-min", type=float, default=0.2)
     ap.add_argument("--data-path", choices=("auto", "daemon", "direct"), default="auto",
@@ -594,6 +600,8 @@ def parse_args(argv=None):
             ap.error(str(e))
         if a.hit_workers < 1:
             ap.error(f"--hit-workers must be >= 1, got {a.hit_workers}")
+    elif a.hit_save:
+        ap.error(f"--hit-save {a.hit_save}: only --mode hit has a gas in the daemon to save")
     if a.overlap and a.data_path != "direct":
         ap.error("--overlap needs --data-path direct")
     if not (a.interval > 0 and a.rho_g > 0 and a.mu_g > 0 and 0 < a.eps_min < 1):

@@ -24,6 +24,13 @@ over the cell volume; the averaging cells divide the box into m^3 cubes of side 
 particle diameters (a node cell of the gas grid is often no bigger than a particle), and
 1 - phi is bounded below by --eps-min.
 
+Restart (`--hit-save FILE`): at the end of a run the daemon writes the gas of the last exchange
+(a hit checkpoint, marked as a coupled run's end); a run started from it (`--hit-state FILE`) with
+the DEM restarted at that exchange continues as if it had not stopped: its exchange 0 is the old
+last one (the gas is not advanced, the forces at the particles are computed again), and its first
+interval is a whole one (the DEM's restart file carries the half step of drag taken after that
+exchange, so no first-interval factor on F_exp).
+
 The gas gets, per particle, the mean drag of the interval for a constant gas velocity,
 K (u - v) (1 - exp(-a))/a with a = K T / m (the DEM's implicit drag relaxes a particle with
 a >> 1 within the interval; K (u - v) would overstate its push by a), then corrected as above.
@@ -33,6 +40,7 @@ import numpy as np
 from . import drag as draglaws
 
 EFFECTS = ("lift", "magnus", "torque")
+RESTART_MARK = "tribocoupler_end_of_run"   # attribute of a gas state written by --hit-save
 SAFFMAN = 2.18 * np.pi / 6.0 * np.sqrt(2.0)   # Eq. 2.8 with m rho_f/rho_p = rho_f pi d^3/6: 1.6144
 
 
@@ -74,8 +82,11 @@ class HitGas:
     """The gas state and the per-exchange physics of `--mode hit`."""
 
     def __init__(self, a):
+        import h5py
         import hit
         self.h = hit.HIT.load_checkpoint(a.hit_state, workers=a.hit_workers)
+        with h5py.File(a.hit_state, "r") as f:
+            self.restarted = bool(f.attrs.get(RESTART_MARK, 0))
         h = self.h
         g = h.grid
         lo, hi, n = np.asarray(a.grid[0:3], float), np.asarray(a.grid[3:6], float), a.grid[6:9]
@@ -99,8 +110,20 @@ class HitGas:
         self.drag = a.drag
         self.rho, self.mu = a.rho_g, a.mu_g
         self.interval = a.interval
+        # the first interval of a fresh DEM run takes (1 - 1/(2 nsteps)) of F_exp; after a restart
+        # (the gas of --hit-save, the DEM from its restart file) a whole one
+        self.half_first = not self.restarted
         self.prev = None          # (x, drag force, F_exp) of the last exchange
         self._fe_sum_prev = np.zeros(3)
+
+    def save(self, path, exchanges):
+        """The gas of the last exchange, from which a restarted run continues (--hit-save)."""
+        import h5py
+        self.h.save_checkpoint(path)
+        with h5py.File(path, "a") as f:
+            f.attrs[RESTART_MARK] = 1
+            f.attrs["tribocoupler_exchanges"] = exchanges
+            f.attrs["tribocoupler_interval"] = self.interval
 
     def local_phi(self, x, d):
         if not len(d):
@@ -121,7 +144,7 @@ class HitGas:
         if k >= 1:
             if self.two_way and self.prev is not None and len(self.prev[0]):
                 xp, fd, fe = self.prev
-                if k == 1 and nsteps:
+                if k == 1 and nsteps and self.half_first:
                     fe = fe * (1.0 - 0.5 / nsteps)
                 corr = (np.asarray(impulse, float) / T - fd.sum(axis=0)) / len(xp)
                 h.set_particle_forces(xp, fd + corr + fe, kernel=self.kernel)
@@ -149,7 +172,7 @@ class HitGas:
                    gas_energy=h.energy(), gas_dissipation=h.dissipation())
         # the balance of the interval just done: gas change + DEM drag impulse + T sum F_exp(k-1)
         if k >= 1 and self.two_way:
-            first = (1.0 - 0.5 / nsteps) if (k == 1 and nsteps) else 1.0
+            first = (1.0 - 0.5 / nsteps) if (k == 1 and nsteps and self.half_first) else 1.0
             res = (p_gas - p_before) + np.asarray(impulse, float) + T * first * self._fe_sum_prev
             chk["p_residual"] = float(np.abs(res).max() / (T * scale))
         self._fe_sum_prev = fexp.sum(axis=0)

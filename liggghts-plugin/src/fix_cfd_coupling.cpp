@@ -114,6 +114,9 @@ FixCfdCoupling::FixCfdCoupling(LAMMPS *lmp, int narg, char **arg)
   create_attribute = 1;
   impulse_[0] = impulse_[1] = impulse_[2] = 0.0;
   half_pending_[0] = half_pending_[1] = half_pending_[2] = 0.0;
+  carry_[0] = carry_[1] = carry_[2] = 0.0;
+  carry_pending_ = false;
+  restart_global = 1;
   force_last_[0] = force_last_[1] = force_last_[2] = 0.0;
   grow_arrays(atom->nmax);
   atom->add_callback(0);
@@ -359,6 +362,10 @@ void FixCfdCoupling::post_force(int) {
     double c0 = cpu_now();
     exchange();
     cpu_ += cpu_now() - c0;
+  }
+  if (carry_pending_) {   // after read_restart: the interval's impulse starts with the carry
+    for (int c = 0; c < 3; ++c) impulse_[c] += carry_[c];
+    carry_pending_ = false;
   }
   bool sample = update->ntimestep % CPU_SAMPLE == 0;
   double s0 = sample ? cpu_now() : 0.0;
@@ -987,4 +994,23 @@ void FixCfdCoupling::exchange_mesh() {
   impulse_[0] = impulse_[1] = impulse_[2] = 0.0;
   ++nexchange_;
   last_step_ = update->ntimestep;
+}
+
+/* Global restart record: the drag impulse (3, N s, all ranks) the particles took after the last
+ * exchange of the run that writes it: velocity Verlet applied half of that step's drag in its
+ * final_integrate, and the next run's first interval must count it (docs/fix_cfd_coupling.md). */
+void FixCfdCoupling::write_restart(FILE *fp) {
+  double tot[3];
+  MPI_Allreduce(impulse_, tot, 3, MPI_DOUBLE, MPI_SUM, world);
+  if (comm->me != 0) return;
+  int size = (int)sizeof(tot);
+  fwrite(&size, sizeof(int), 1, fp);
+  fwrite(tot, sizeof(double), 3, fp);
+}
+
+void FixCfdCoupling::restart(char *buf) {
+  const double *rec = (const double *)buf;
+  if (comm->me != 0) return;   // the coupler sums the ranks' impulses: rank 0 carries the total
+  for (int c = 0; c < 3; ++c) carry_[c] = rec[c];
+  carry_pending_ = true;
 }

@@ -41,6 +41,8 @@ class FixCfdCoupling : public Fix {
   int pack_exchange(int, double *);
   int unpack_exchange(int, double *);
   double memory_usage();
+  void write_restart(FILE *);
+  void restart(char *);
 
  private:
   void handshake();
@@ -81,6 +83,8 @@ class FixCfdCoupling : public Fix {
   double impulse_[3];    // drag impulse given to this rank's particles since the last exchange
   double half_pending_[3];  // the second half (next initial_integrate) of the last step's drag impulse
   bool in_setup_;        // post_force called from setup: its force acts only in the next half step
+  double carry_[3];      // read_restart: the drag impulse the particles took after the last exchange
+  bool carry_pending_;   //   of the run that wrote the file (added after this run's first exchange)
   double force_last_[3]; // drag + explicit force of the last step, this rank
   double time_;          // wall time in exchanges, s
   double cpu_;           // time of this rank's own work in the fix (exchange CPU + drag loop), s
