@@ -197,6 +197,34 @@ def test_cutoff_gravity_follows_late_charges(tmp_path):
     assert np.abs(f2 - f).max() <= 1e-12 * np.abs(f).max()
 
 
+def test_cutoff_gravity_reads_the_runs_gravity(tmp_path):
+    """`cutoff gravity F` weighs with the run's `fix gravity` (9.81 m/s^2 without one): F = 0.01
+    with no gravity fix and F = 1e-4 with g = 981 m/s^2 ask for the same weight F m g, so the
+    forces are the same; F = 0.01 with g = 981 (100 times the weight) cuts shorter: its error
+    stays within its own bound and breaks the bound of g = 9.81."""
+    def forces(frac, grav, d):
+        fix = f"fix el all electro/plates axis y lo 0 hi {L!r} method converged cutoff gravity {frac}"
+        if grav:      # no integrator here: the particles stay where they were inserted
+            fix = f"fix g all gravity {grav} vector 0 0 -1\n" + fix
+        script, mpart = inlet_scene(fix, 15)
+        out = run(script, tmp_path / d)
+        assert out.returncode == 0, out.stdout[-3000:]
+        return (*inserted(out), mpart)
+    x, f, mpart = forces(0.01, 0, "none")
+    x2, f2, _ = forces(1e-4, 981.0, "g981")
+    x3, f3, _ = forces(0.01, 981.0, "g981big")
+    assert np.array_equal(x2, x) and np.array_equal(x3, x)
+    assert np.abs(f2 - f).max() <= 1e-14 * np.abs(f).max()
+    q = np.where(np.arange(len(x)) == 0, 0.0, Q)
+    ref, fp = full_reference(x, q)
+    npart = (q != 0).sum() - 1
+    err = np.abs(f3 - ref).max(axis=1)
+    small = npart * 0.01 * mpart * 9.81 + 1e-6 * np.abs(fp).sum(axis=1).max(axis=1)
+    big = npart * 0.01 * mpart * 981.0 + 1e-6 * np.abs(fp).sum(axis=1).max(axis=1)
+    assert np.all(err <= big), (err / big).max()
+    assert np.any(err > small), (err / small).max()
+
+
 @pytest.mark.parametrize("method", ["converged", "paper"])
 def test_clamping_at_each_particles_radius_late_insertion(tmp_path, method):
     """Large spheres (radius 0.15 L) inserted later into a duct holding one 60 um particle, with

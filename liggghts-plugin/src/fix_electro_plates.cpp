@@ -8,6 +8,8 @@
 #include "comm.h"
 #include "domain.h"
 #include "error.h"
+#include "fix_gravity.h"
+#include "modify.h"
 
 #include "style_args.h"
 #include "tribo_util.h"
@@ -145,16 +147,27 @@ void FixElectroPlates::init_style() {
 }
 
 /* cutoff gravity F: the in-plane distance beyond which every pair force is below
- * F m_min g for the largest charge, i.e. cutoff_radius at the tolerance
+ * F m_min g (g of the run's fix gravity) for the largest charge, i.e. cutoff_radius at the tolerance
  * F m_min g L^2 / (q_max^2 / (4 pi eps0)).  The tolerance is rounded down to a
  * grid of 1/32 decade (a cutoff at most 1/32 decade too conservative), so that
  * the bisection runs only when the grid point changes, not at every evaluation
  * of a powder whose charge grows. */
+namespace {
+/* |g| of the run's `fix gravity` (the first one), m/s^2; without one the project's g_earth */
+double run_gravity(Modify *modify) {
+  Fix *f = modify->find_fix_style("gravity", 0);
+  if (!f) return tribo::phys::g_earth;
+  double g[3];
+  static_cast<FixGravity *>(f)->get_gravity(g);
+  return sqrt(g[0] * g[0] + g[1] * g[1] + g[2] * g[2]);
+}
+}  // namespace
+
 void FixElectroPlates::update_cutoff(const ChargedStats &st) {
   if (!st.any || !(st.mmin < 1e300)) return;  // nothing charged (or no masses): nothing to cut
   const double L = hi_ - lo_;
   const double F0 = el::kCoulomb * st.qmax * st.qmax / (L * L);
-  double lt = log10(cut_value_ * st.mmin * 9.81 / F0);
+  double lt = log10(cut_value_ * st.mmin * run_gravity(modify) / F0);
   if (!(lt < 10.0)) lt = 10.0;
   if (!(lt > -30.0)) lt = -30.0;
   const int key = (int)floor(32.0 * lt);

@@ -8,6 +8,9 @@ namespace tribo {
 namespace phys {
 inline constexpr double eps0 = 8.8541878128e-12;  // vacuum permittivity, F/m (CODATA 2018)
 inline constexpr double pi = 3.14159265358979323846;
+// the gravity of the project's scenes, m/s^2: the weight scale of a style when the run has no
+// `fix gravity` (fix electro/plates `cutoff gravity F`)
+inline constexpr double g_earth = 9.81;
 }  // namespace phys
 }  // namespace tribo
 
