@@ -14,6 +14,8 @@
 #  * channel-ddt-eps (voidfraction decreasing in time, read from the time
 #    directories): the d(eps)/dt term pushes the gas out, phi = -deps/dt A x;
 #    with ddtVoidfraction off there is no flow;
+#  * periodic-meanflux (a periodic channel driven by meanFlux from rest): a restart
+#    continues from the driving gradient reached (uniform/meanFluxProperties);
 #  * an invalid modelType is rejected;
 #
 # and of the compressible triboRhoGasFoam:
@@ -208,6 +210,29 @@ if prep_cc channel-ddt-eps ddt_on && prep_cc channel-ddt-eps ddt_off; then
     check "channel-ddt-eps, ddtVoidfraction off: phi = 0" t_ddt ddt_off off 0
 else
     check "channel-ddt-eps setup" false
+fi
+
+echo "== periodic-meanflux: start-up of a driven periodic channel, meanFlux"
+t_mf_restart() {  # stop at 0.1, continue from latestTime to 0.2: the gradient reached is read back
+    solve mf_full triboGasFoam \
+        && setkey mf_restart system/controlDict endTime 0.1 \
+        && solve mf_restart triboGasFoam \
+        && [ -f "$WORK/mf_restart/0.1/uniform/meanFluxProperties" ] \
+        && cp -r "$WORK/mf_restart" "$WORK/mf_nostate" \
+        && rm "$WORK/mf_nostate/0.1/uniform/meanFluxProperties" \
+        && for d in mf_restart mf_nostate; do
+               setkey $d system/controlDict endTime 0.2 && setkey $d system/controlDict startFrom latestTime \
+                   && solve $d triboGasFoam || return 1
+           done \
+        && grep -q "read from uniform/meanFluxProperties" "$WORK/mf_restart/log.triboGasFoam" \
+        && $CHECK compare "$WORK/mf_full" "$WORK/mf_restart"
+}
+if prep periodic-meanflux mf_full && prep periodic-meanflux mf_restart; then
+    check "meanFlux restart from t=0.1 == uninterrupted run" t_mf_restart
+    echo "info: a restart from the dictionary's gradient instead (the file removed):" \
+        "$($CHECK compare "$WORK/mf_full" "$WORK/mf_nostate" --tol 1 2>&1)"
+else
+    check "periodic-meanflux setup" false
 fi
 
 echo "== input errors"

@@ -91,7 +91,7 @@ mesh.setFluxRequired(p.name());
 // * * * * * * * * * * * * Mean-flux driving gradient * * * * * * * * * * * //
 
 #include "meanFlux.H"
-meanFluxDriver meanFlux(couplingProperties);
+meanFluxDriver meanFlux(couplingProperties, mesh);
 
 
 // * * * * * * * * * * * * * * * Socket coupler * * * * * * * * * * * * * * //

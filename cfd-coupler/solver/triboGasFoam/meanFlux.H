@@ -16,17 +16,23 @@
 //     G = G0 + (flux - <eps U>.dir) / <eps rAU w>,   w = eps (model A) or 1 (model B),
 // and U is corrected by rAU w dG dir.  The coupler sends the particles grad(p) - a, so that in
 // model A they feel the buoyancy of the driving gradient (docs/triboGasFoam.md).
+//
+// Restart: at every write time G is written to <time>/uniform/meanFluxProperties (`gradient`,
+// 17 digits); a run that starts from a time with that file continues from it (the dictionary's
+// `gradient` is only the value of a run that starts without one), as if it had not stopped.
 
 class meanFluxDriver
 {
+    const fvMesh& mesh_;
     bool active_;
     vector dir_;
     scalar target_;
     scalar G0_, G_;
 
 public:
-    explicit meanFluxDriver(const dictionary& props)
+    meanFluxDriver(const dictionary& props, const fvMesh& mesh)
     :
+        mesh_(mesh),
         active_(props.found("meanFlux")),
         dir_(Zero),
         target_(0),
@@ -45,8 +51,30 @@ public:
         dir_ /= mag(dir_);
         target_ = d.get<scalar>("flux");
         G0_ = G_ = d.lookupOrDefault<scalar>("gradient", 0.0);
+        IOdictionary state(stateIO(IOobject::READ_IF_PRESENT));
+        const bool restarted = state.found("gradient");
+        if (restarted) G0_ = G_ = state.get<scalar>("gradient");
         Info<< "meanFlux: <eps U> . " << dir_ << " held at " << target_
-            << " m/s by a uniform driving gradient (start " << G0_ << " m/s^2)" << nl << endl;
+            << " m/s by a uniform driving gradient (start " << G0_ << " m/s^2"
+            << (restarted ? ", read from uniform/meanFluxProperties)" : ")") << nl << endl;
+    }
+
+    //- The stored gradient of a time directory: <time>/uniform/meanFluxProperties
+    IOobject stateIO(IOobject::readOption r) const
+    {
+        return IOobject("meanFluxProperties", mesh_.time().timeName(), "uniform", mesh_, r,
+                        IOobject::NO_WRITE, false);
+    }
+
+    //- At a write time: the gradient reached, for a restart from this time
+    void write() const
+    {
+        if (!active_ || !mesh_.time().writeTime()) return;
+        IOdictionary state(stateIO(IOobject::NO_READ));
+        state.add("gradient", G_);
+        const unsigned prec = IOstream::defaultPrecision(max(IOstream::defaultPrecision(), 17u));
+        state.regIOobject::write();
+        IOstream::defaultPrecision(prec);
     }
 
     bool active() const { return active_; }

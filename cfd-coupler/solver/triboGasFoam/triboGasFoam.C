@@ -89,6 +89,7 @@ int main(int argc, char *argv[])
         }
 
         runTime.write();
+        meanFlux.write();   // the driving gradient reached, for a restart (uniform/)
 
         runTime.printExecutionTime(Info);
     }
