@@ -8,12 +8,13 @@ the loop time.
   bench/charging_timestep.py [--out docs]  -> charging-timestep.{csv,png}
 """
 import argparse
-import csv
 import re
 import sys
 import tempfile
 import time
 from pathlib import Path
+
+import benchutil  # noqa: E402  (paths, driver, CSV, figures of the benches)
 
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT / "tests"))
@@ -47,13 +48,9 @@ def main():
                   f"first-impact charge error {err:9.2e}  loop {loop:.4f} s", flush=True)
     out = Path(a.out)
     out.mkdir(parents=True, exist_ok=True)
-    with open(out / "charging-timestep.csv", "w", newline="") as fh:
-        w = csv.writer(fh)
-        w.writerow(["dt_s", "area", "steps_per_collision", "rel_error_first_impact", "loop_time_s"])
-        w.writerows(rows)
-    import matplotlib
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    benchutil.write_csv(out / "charging-timestep.csv", rows,
+                        ["dt_s", "area", "steps_per_collision", "rel_error_first_impact", "loop_time_s"])
+    plt = benchutil.pyplot()
     fig, ax = plt.subplots(figsize=(6, 4.5))
     for area, m in (("overlap", "o-"), ("hertz", "s-")):
         sel = [r for r in rows if r[1] == area]

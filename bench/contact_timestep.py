@@ -8,11 +8,12 @@ them at a fixed particle count).
   bench/contact_timestep.py [--out docs]  -> contact-timestep.{csv,png}
 """
 import argparse
-import csv
 import sys
 import tempfile
 import time
 from pathlib import Path
+
+import benchutil  # noqa: E402  (paths, driver, CSV, figures of the benches)
 
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT / "tests"))
@@ -39,13 +40,8 @@ def main():
                       f"max error {100 * err:5.1f} %, {1e-3 / dt:8.0f} steps per ms", flush=True)
     out = Path(a.out)
     out.mkdir(parents=True, exist_ok=True)
-    with open(out / "contact-timestep.csv", "w", newline="") as f:
-        w = csv.DictWriter(f, fieldnames=list(rows[0]))
-        w.writeheader()
-        w.writerows(rows)
-    import matplotlib
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    benchutil.write_csv(out / "contact-timestep.csv", rows)
+    plt = benchutil.pyplot()
     fig, ax = plt.subplots(figsize=(5.5, 4))
     for kind in ("pair", "wall"):
         r = [x for x in rows if x["kind"] == kind]

@@ -12,7 +12,6 @@
   /usr/bin/python3 bench/coupling_bench.py [--quick]
 """
 import json
-import os
 import re
 import subprocess
 import sys
@@ -23,10 +22,12 @@ from pathlib import Path
 import numpy as np
 import zmq
 
+import benchutil  # noqa: E402  (paths, driver, CSV, figures of the benches)
+
 ROOT = Path(__file__).resolve().parent.parent
 COUPLER = ROOT / "cfd-coupler" / "coupler" / "tribocoupler.py"
 RUNNER = ROOT / "cfd-coupler" / "run-coupled.py"
-DRIVER = os.environ.get("TRIBO_LIGGGHTS", str(ROOT / "build" / "bin" / "liggghts-tribo"))
+DRIVER = str(benchutil.DRIVER)
 sys.path.insert(0, str(ROOT / "tests"))
 from coupling_util import granular_head  # noqa: E402  (the test scenes' granular box)
 PY = "/usr/bin/python3"
@@ -92,7 +93,7 @@ run %d
     plain = tmp / "plain"
     plain.mkdir()
     (plain / "in.dem").write_text(body % "")
-    r = subprocess.run([DRIVER, "-in", "in.dem", "-log", "none", "-echo", "none"], cwd=plain,
+    r = subprocess.run(benchutil.driver_cmd("in.dem"), cwd=plain,
                        stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
     t_plain = loop_time(r.stdout)
     cdir = tmp / "coupled"

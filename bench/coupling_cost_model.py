@@ -24,6 +24,8 @@ from pathlib import Path
 
 import numpy as np
 
+import benchutil  # noqa: E402  (paths, driver, CSV, figures of the benches)
+
 ROOT = Path(__file__).resolve().parent.parent
 
 
@@ -92,9 +94,7 @@ def main():
         print(f"  N = {n:8.0e}, {p:5d} DEM + {c:4d} CFD ranks: {1e3 * tt:9.2f} ms "
               f"(particles {1e3 * coef[1] * n / p:7.2f}, cells {1e3 * coef[2] * n / c:7.2f}, "
               f"messages {1e3 * coef[3] * messages(p, c, 8):7.2f} ms)")
-    import matplotlib
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    plt = benchutil.pyplot()
     fig, axs = plt.subplots(1, 2, figsize=(11, 4.5))
     ax = axs[0]
     sel = (P == 1) & (C == 1)

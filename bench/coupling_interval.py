@@ -23,6 +23,8 @@ import tempfile
 import time
 from pathlib import Path
 
+import benchutil  # noqa: E402  (paths, driver, CSV, figures of the benches)
+
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT / "tests"))
 from coupling_util import MU, dem_script, run_coupled  # noqa: E402
@@ -85,10 +87,8 @@ def relaxation(out):
             rows.append((force, per_tau, T, err, wall))
             print(f"{force:8s} interval tau/{per_tau:<5g} = {T:9.3e} s: max error {err:9.3e}, wall {wall:6.2f} s",
                   flush=True)
-    with open(out / "coupling-interval.csv", "w", newline="") as fh:
-        w = csv.writer(fh)
-        w.writerow(["force", "intervals_per_tau", "interval_s", "max_rel_error", "wall_s"])
-        w.writerows(rows)
+    benchutil.write_csv(out / "coupling-interval.csv", rows,
+                        ["force", "intervals_per_tau", "interval_s", "max_rel_error", "wall_s"])
     return rows
 
 
@@ -156,17 +156,12 @@ def twoway(out):
         print(f"two-way interval {steps:3d} CFD steps = tau/{tau / T:<6.3g}: max error v, u synchronous "
               f"{a[0]:8.2e} {a[1]:8.2e}, overlapped {b[0]:8.2e} {b[1]:8.2e}; wall {a[2]:6.2f} s, "
               f"{b[2]:6.2f} s, ratio synchronous/overlapped {a[2] / b[2]:5.2f}", flush=True)
-    with open(out / "coupling-interval-twoway.csv", "w", newline="") as fh:
-        w = csv.DictWriter(fh, fieldnames=list(rows[0]))
-        w.writeheader()
-        w.writerows(rows)
+    benchutil.write_csv(out / "coupling-interval-twoway.csv", rows)
     return rows
 
 
 def plot(out, rows, two):
-    import matplotlib
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    plt = benchutil.pyplot()
     fig, axs = plt.subplots(1, 2, figsize=(11, 4.5))
     ax = axs[0]
     for force, m in (("implicit", "o-"), ("explicit", "s-")):

@@ -15,6 +15,8 @@ import tempfile
 import time
 from pathlib import Path
 
+import benchutil  # noqa: E402  (paths, driver, CSV, figures of the benches)
+
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT / "tests"))
 sys.path.insert(0, str(ROOT / "bench"))
@@ -78,19 +80,14 @@ def main():
                       f"exchange ({1e6 * r['t_exchange'] / r['n']:6.2f} us per particle), ratio to the grid path "
                       f"{r['t_exchange'] / ref['t_exchange']:5.2f}", flush=True)
     out = Path(a.out)
-    with open(out / "coupling-mesh-cost.csv", "w", newline="") as f:
-        w = csv.DictWriter(f, fieldnames=list(rows[0]))
-        w.writeheader()
-        w.writerows(rows)
+    benchutil.write_csv(out / "coupling-mesh-cost.csv", rows)
     print(f"wrote {out / 'coupling-mesh-cost.csv'}")
     figure(rows, out)
 
 
 def figure(rows, out):
     """Error (bench/coupling_samples.py, docs/coupling-samples.csv) against time per exchange."""
-    import matplotlib
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    plt = benchutil.pyplot()
     with open(out / "coupling-samples.csv") as f:
         err = {r["samples"]: r for r in csv.DictReader(f)}
     fig, ax = plt.subplots(figsize=(5.5, 4))

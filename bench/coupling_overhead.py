@@ -26,7 +26,6 @@ with the direct path.
       [--csv FILE]
 """
 import argparse
-import csv
 import os
 import re
 import subprocess
@@ -35,12 +34,14 @@ import tempfile
 import time
 from pathlib import Path
 
+import benchutil  # noqa: E402  (paths, driver, CSV, figures of the benches)
+
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT / "cfd-coupler"))
 from tribocoupler import scene as scenes  # noqa: E402
 
 PY = "/usr/bin/python3"
-DRIVER = os.environ.get("TRIBO_LIGGGHTS", str(ROOT / "build" / "bin" / "liggghts-tribo"))
+DRIVER = str(benchutil.DRIVER)
 SCENES = {
     "bed": (ROOT / "inputs" / "coupled-bed" / "scene.toml", "gas.velocity=[0.8,0.0,0.0]"),
     "duct": (ROOT / "inputs" / "duct" / "scene.toml", "gas.velocity=[0.0,0.0,10.0]"),
@@ -95,7 +96,7 @@ def dem_alone(path, sets, run):
     run.mkdir(parents=True, exist_ok=True)
     (run / "in.alone").write_text(text)
     drv, env = wrapped(run)
-    cmd = [drv, "-in", "in.alone", "-log", "none", "-echo", "none"]
+    cmd = benchutil.driver_cmd("in.alone", drv)
     for n, v in scenes.liggghts_vars(s):
         cmd += ["-var", n, v]
     t0 = time.time()
@@ -178,10 +179,7 @@ def main():
                                  overhead=over, dem_cpu_s=cpu, cpu_overhead=cover, fix_wall_s=t_ex,
                                  fix_cpu_s=c_fix, fix_cpu_share=c_fix / cpu, wall_s=wall))
     if a.csv:
-        with open(a.csv, "w", newline="") as fh:
-            w = csv.DictWriter(fh, fieldnames=list(rows[0]))
-            w.writeheader()
-            w.writerows(rows)
+        benchutil.write_csv(a.csv, rows)
 
 
 if __name__ == "__main__":

@@ -15,11 +15,12 @@ docs/coupling-paths.csv (--out).
   /usr/bin/python3 bench/coupling_paths.py [--out docs] [--quick]
 """
 import argparse
-import csv
 import sys
 import tempfile
 import time
 from pathlib import Path
+
+import benchutil  # noqa: E402  (paths, driver, CSV, figures of the benches)
 
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT / "tests"))
@@ -101,10 +102,7 @@ def main():
             report(r, dn, cn)
     out = Path(a.out)
     out.mkdir(parents=True, exist_ok=True)
-    with open(out / "coupling-paths.csv", "w", newline="") as f:
-        w = csv.DictWriter(f, fieldnames=list(rows[0]))
-        w.writeheader()
-        w.writerows(rows)
+    benchutil.write_csv(out / "coupling-paths.csv", rows)
     print(f"wrote {out / 'coupling-paths.csv'}")
 
 

@@ -19,7 +19,6 @@ particles.
 The driver is build/bin/liggghts-tribo, or $TRIBO_LIGGGHTS.
 """
 import argparse
-import csv
 import math
 import re
 import subprocess
@@ -27,6 +26,8 @@ import tempfile
 from pathlib import Path
 
 import numpy as np
+
+import benchutil  # noqa: E402  (paths, driver, CSV, figures of the benches)
 
 import electro_run  # noqa: E402  (the one run of an electro fix for these benches)
 
@@ -53,25 +54,9 @@ def configuration(n, seed=1):
 
 
 def head(x, q, vel=False):
-    lines = [f"""atom_style hybrid granular charge
-atom_modify map array
-boundary f f f
-newton off
-communicate single vel yes
-units si
-hard_particles yes
-region reg block {-W / 2} {W / 2} {-0.1 * L} {1.1 * L} {-0.01 * LEN} {1.01 * LEN} units box
-create_box 2 reg
-neighbor 2e-5 bin
-neigh_modify delay 0
-fix m1 all property/global youngsModulus peratomtype 3e9 69e9
-fix m2 all property/global poissonsRatio peratomtype 0.35 0.35
-fix m3 all property/global coefficientRestitution peratomtypepair 2 0.97 0.97 0.97 0.97
-fix m4 all property/global coefficientFriction peratomtypepair 2 0.46 0.46 0.46 0.46
-pair_style gran model hertz tangential history
-pair_coeff * *
-timestep 1e-7
-"""]
+    lines = [electro_run.granular_head(
+        "f f f", f"region reg block {-W / 2} {W / 2} {-0.1 * L} {1.1 * L} {-0.01 * LEN} {1.01 * LEN} units box\n"
+        "create_box 2 reg", [3e9, 69e9], [0.35, 0.35], 0.97, 0.46, 2e-5)]
     for p in x:
         lines.append(f"create_atoms 1 single {p[0]!r} {p[1]!r} {p[2]!r}")
     lines.append(f"set group all diameter {2 * R} density 1050")
@@ -141,10 +126,10 @@ def peer_instructions(work, base, x, q, rc, steps):
             if name == "ours":
                 (work / "in.ir").write_text(base + f"fix el all electro/coulomb cutoff {rc}\n"
                                             f"fix integr all nve/sphere\nrun {n}\n")
-                cmd = [str(electro_run.DRIVER), "-in", "in.ir", "-log", "none", "-echo", "none"]
+                cmd = benchutil.driver_cmd("in.ir", electro_run.DRIVER)
             else:
                 (work / "in.ir").write_text(lammps_script(x, q, rc, n, False))
-                cmd = ["lmp", "-in", "in.ir", "-log", "none", "-echo", "none"]
+                cmd = benchutil.driver_cmd("in.ir", "lmp")
             ir.append(electro_run.callgrind(cmd, work, [toggle]))
         res[name] = (ir[1] - ir[0]) / steps
     return res["ours"], res["lammps"]
@@ -160,7 +145,7 @@ def peer(a, work, base, x, q):
     out, _ = electro_run.run_fix(work, base, f"fix el all electro/coulomb cutoff {rc}", 0, "coul", 1)
     ours = read_forces(work / "f_coul.txt")[0]
     (work / "in.lmp").write_text(lammps_script(x, q, rc, a.timing_steps, True))
-    lo = subprocess.run(["lmp", "-in", "in.lmp", "-log", "none", "-echo", "none"], cwd=work,
+    lo = subprocess.run(benchutil.driver_cmd("in.lmp", "lmp"), cwd=work,
                         stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, timeout=3600).stdout
     pair_t = [float(v) for v in re.findall(r"^Pair\s*\|\s*\S+\s*\|\s*(\S+)", lo, re.M)]
     loop = float(re.findall(r"Loop time of (\S+)", lo)[-1])
@@ -238,13 +223,9 @@ def main():
                   f"{per_step:8.3f} ms/step", flush=True)
         rows.append(peer(a, work, base, x, q))
     out.mkdir(parents=True, exist_ok=True)
-    with open(out / "electro-accuracy.csv", "w", newline="") as fh:
-        w = csv.writer(fh)
-        w.writerow(["method", "knob", "cutoff_over_L", "rms_rel_error", "max_rel_error", "ms_per_step"])
-        w.writerows(rows)
-    import matplotlib
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    benchutil.write_csv(out / "electro-accuracy.csv", rows,
+                        ["method", "knob", "cutoff_over_L", "rms_rel_error", "max_rel_error", "ms_per_step"])
+    plt = benchutil.pyplot()
     fig, ax = plt.subplots(figsize=(7, 5))
     for method, marker in (("paper", "s"), ("converged", "o")):
         sel = [r for r in rows if r[0] == method and not r[1].startswith("every")]

@@ -2,13 +2,36 @@
 bench/ewald_accuracy.py): a head script plus one electro fix, optionally a force dump
 (f_<tag>.txt, full precision) and integration, run by liggghts-tribo in `work`; and the
 instructions of a run's functions under valgrind (for the peers on a loaded machine)."""
-import os
 import re
 import subprocess
 from pathlib import Path
 
+import benchutil  # noqa: E402  (paths, driver, CSV, figures of the benches)
+
 ROOT = Path(__file__).resolve().parent.parent
-DRIVER = Path(os.environ.get("TRIBO_LIGGGHTS", ROOT / "build" / "bin" / "liggghts-tribo"))
+DRIVER = benchutil.DRIVER
+
+
+def granular_head(boundary, box, E, nu, e, mu, skin):
+    """The head of the electro benches' scripts: charged granular atoms (SI, hard particles),
+    `boundary` and the `box` lines (region + create_box, or read_data), one material per
+    atom type (harness.materials: Young's moduli E, Poisson ratios nu, restitution e, friction
+    mu), a binned neighbour list of `skin`, Hertz contacts and a time step of 1e-7 s."""
+    from harness import materials
+    return f"""atom_style hybrid granular charge
+atom_modify map array
+boundary {boundary}
+newton off
+communicate single vel yes
+units si
+{box}
+neighbor {skin} bin
+neigh_modify delay 0
+{materials(E, nu, e, mu).strip()}
+pair_style gran model hertz tangential history
+pair_coeff * *
+timestep 1e-7
+"""
 
 
 def run_fix(work, base, fix, steps, tag, dump_every=None):
@@ -21,7 +44,7 @@ def run_fix(work, base, fix, steps, tag, dump_every=None):
         script += "fix integr all nve/sphere\n"
     script += f"run {steps}\n"
     (work / f"in.{tag}").write_text(script)
-    out = subprocess.run([str(DRIVER), "-in", f"in.{tag}", "-log", "none", "-echo", "none"], cwd=work,
+    out = subprocess.run(benchutil.driver_cmd(f"in.{tag}", DRIVER), cwd=work,
                          stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, errors="replace",
                          timeout=3600).stdout
     if "ERROR" in out:

@@ -36,6 +36,8 @@ from pathlib import Path
 
 import numpy as np
 
+import benchutil  # noqa: E402  (paths, driver, CSV, figures of the benches)
+
 import electro_run  # noqa: E402  (the driver of the electro benches)
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -68,7 +70,7 @@ def ewald_fixes(work, ns):
     the length, beyond the 1024 points per axis the automatic choice allows)."""
     fix = METHODS[-1][1]
     (work / "in.probe").write_text(script(f"data.{ns[0]}", fix, "p", 0, ""))
-    out = subprocess.run([str(electro_run.DRIVER), "-in", "in.probe", "-log", "none", "-echo", "none"],
+    out = subprocess.run(benchutil.driver_cmd("in.probe", electro_run.DRIVER),
                          cwd=work, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
                          errors="replace", timeout=3600).stdout
     m = re.search(r"mesh (\d+) x (\d+) x (\d+), alpha (\S+) 1/m", out)
@@ -100,27 +102,8 @@ def data_file(path, n, seed=1):
 
 
 def script(data, fix, bnd, steps, procs):
-    return f"""atom_style hybrid granular charge
-atom_modify map array
-boundary {bnd} {bnd} {bnd}
-newton off
-communicate single vel yes
-units si
-hard_particles yes
-{procs}
-read_data {data}
-neighbor 2e-5 bin
-neigh_modify delay 0
-fix m1 all property/global youngsModulus peratomtype 3e9
-fix m2 all property/global poissonsRatio peratomtype 0.35
-fix m3 all property/global coefficientRestitution peratomtypepair 1 0.97
-fix m4 all property/global coefficientFriction peratomtypepair 1 0.46
-pair_style gran model hertz tangential history
-pair_coeff * *
-timestep 1e-7
-{fix}
-run {steps}
-"""
+    return electro_run.granular_head(f"{bnd} {bnd} {bnd}", f"{procs}\nread_data {data}", [3e9], [0.35], 0.97,
+                                     0.46, 2e-5) + f"{fix}\nrun {steps}\n"
 
 
 def time_per_step(work, n, fix, bnd, steps, nprocs):
@@ -128,7 +111,7 @@ def time_per_step(work, n, fix, bnd, steps, nprocs):
     tag = f"{n}_{nprocs}_{abs(hash(fix)) % 10**6}"
     (work / f"in.{tag}").write_text(script(f"data.{n}", fix, bnd, steps,
                                            "processors 1 1 2" if nprocs == 2 else ""))
-    cmd = [str(electro_run.DRIVER), "-in", f"in.{tag}", "-log", "none", "-echo", "none"]
+    cmd = benchutil.driver_cmd(f"in.{tag}", electro_run.DRIVER)
     if nprocs > 1:
         # a waiting rank yields its core (on a shared machine it would spin in MPI and count the
         # other rank's waits for a core as its own CPU time)
@@ -151,7 +134,7 @@ def instructions_per_step(work, n, fix, bnd, nprocs):
                                                "processors 1 1 2" if nprocs == 2 else ""))
         cmd = ["valgrind", "--tool=callgrind", f"--callgrind-out-file=cg.{tag}.%p",
                "--toggle-collect=LAMMPS_NS::FixElectroBase::evaluate*",
-               str(electro_run.DRIVER), "-in", f"in.{tag}", "-log", "none", "-echo", "none"]
+               *benchutil.driver_cmd(f"in.{tag}", electro_run.DRIVER)]
         if nprocs > 1:
             cmd = ["mpirun", "--allow-run-as-root", "--oversubscribe", "-np", str(nprocs)] + cmd
         p = subprocess.run(cmd, cwd=work, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
@@ -193,10 +176,8 @@ def instructions_main(a):
               f"(N = {sel[0][1]} .. {sel[-1][1]})")
     out = Path(a.out)
     out.mkdir(parents=True, exist_ok=True)
-    with open(out / "electro-scaling-ir.csv", "w", newline="") as fh:
-        w = csv.writer(fh)
-        w.writerow(["method", "n_particles", "ranks", "instructions_per_step"])
-        w.writerows(rows)
+    benchutil.write_csv(out / "electro-scaling-ir.csv", rows,
+                        ["method", "n_particles", "ranks", "instructions_per_step"])
 
 
 def exponent(ns, ts):
@@ -285,13 +266,9 @@ def main():
         print(f"  {name:18s} b = {expo[name]:.2f} (N = {sel[0][1]} .. {sel[-1][1]}){extra}")
     out = Path(a.out)
     out.mkdir(parents=True, exist_ok=True)
-    with open(out / "electro-scaling.csv", "w", newline="") as fh:
-        w = csv.writer(fh)
-        w.writerow(["method", "n_particles", "ranks", "wall_ms_per_step", "cpu_ms_per_step"])
-        w.writerows(rows)
-    import matplotlib
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    benchutil.write_csv(out / "electro-scaling.csv", rows,
+                        ["method", "n_particles", "ranks", "wall_ms_per_step", "cpu_ms_per_step"])
+    plt = benchutil.pyplot()
     fig, ax = plt.subplots(figsize=(7, 5))
     for (name, _, _), marker in zip(METHODS + [("coupler", "", "")], "osD^v"):
         for ranks, style in ((1, "-"), (2, "--")):

@@ -33,6 +33,8 @@ from pathlib import Path
 
 import numpy as np
 
+import benchutil  # noqa: E402  (paths, driver, CSV, figures of the benches)
+
 import electro_run  # noqa: E402  (the one run of an electro fix for these benches)
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -58,25 +60,8 @@ def configuration(n, seed=1):
 
 
 def head(x, q, vel=False):
-    lines = [f"""atom_style hybrid granular charge
-atom_modify map array
-boundary p p p
-newton off
-communicate single vel yes
-units si
-hard_particles yes
-region reg block 0 {L!r} 0 {L!r} 0 {L!r} units box
-create_box 1 reg
-neighbor 1e-5 bin
-neigh_modify delay 0
-fix m1 all property/global youngsModulus peratomtype 70e9
-fix m2 all property/global poissonsRatio peratomtype 0.22
-fix m3 all property/global coefficientRestitution peratomtypepair 1 0.9
-fix m4 all property/global coefficientFriction peratomtypepair 1 0.5
-pair_style gran model hertz tangential history
-pair_coeff * *
-timestep 1e-7
-"""]
+    lines = [electro_run.granular_head("p p p", f"region reg block 0 {L!r} 0 {L!r} 0 {L!r} units box\ncreate_box 1 reg",
+                                       [70e9], [0.22], 0.9, 0.5, 1e-5)]
     for p in x:
         lines.append(f"create_atoms 1 single {p[0]!r} {p[1]!r} {p[2]!r}")
     lines.append(f"set group all diameter {2 * RAD!r} density 2500")
@@ -139,7 +124,7 @@ def lammps_once(work, x, q, kspace, rc, steps, tag, modify=""):
            f"dump d all custom 1 f_{tag}.txt id fx fy fz", 'dump_modify d format line "%d %.17g %.17g %.17g"',
            "run 0", "undump d", "fix nve all nve", "timestep 1e-30", f"run {steps}"]
     (work / f"in.{tag}").write_text("\n".join(lmp) + "\n")
-    lo = subprocess.run(["lmp", "-in", f"in.{tag}", "-log", "none", "-echo", "none"], cwd=work,
+    lo = subprocess.run(benchutil.driver_cmd(f"in.{tag}", "lmp"), cwd=work,
                         stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, timeout=3600).stdout
     if "ERROR" in lo:
         raise RuntimeError(lo[-3000:])
@@ -155,9 +140,7 @@ def lammps_once(work, x, q, kspace, rc, steps, tag, modify=""):
 def plot(rows, n, out):
     """ewald-accuracy.png from the rows (the fresh evaluations, error 0, are the references of
     'every' and 'kspace_every' and are left out)."""
-    import matplotlib
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    plt = benchutil.pyplot()
     fig, ax = plt.subplots(figsize=(7.5, 5.5))
     for knob, marker in (("accuracy", "o"), ("order", "s"), ("mesh", "D"), ("every", "^"), ("kspace_every", "v"),
                          ("cutoff", "p"),
@@ -192,14 +175,13 @@ def instructions(x, q, F, steps=2):
             for n in (0, steps):
                 (work / "in.o").write_text(head(x, q) + f"fix el all electro/ewald accuracy {acc!r} cutoff {rc!r}\n"
                                            f"run {n}\n")
-                ours.append(electro_run.callgrind([str(electro_run.DRIVER), "-in", "in.o", "-log", "none", "-echo",
-                                                   "none"], work, ["LAMMPS_NS::FixElectroBase::evaluate*"]))
+                ours.append(electro_run.callgrind(benchutil.driver_cmd("in.o", electro_run.DRIVER), work, ["LAMMPS_NS::FixElectroBase::evaluate*"]))
                 lmp = ["units si", "atom_style charge", "boundary p p p", "atom_modify map array",
                        "read_data l.data", f"pair_style coul/long {rc!r}", "pair_coeff * *", "pair_modify table 0",
                        "kspace_style pppm 1e-4", f"kspace_modify force {acc!r}", "neighbor 1e-5 bin",
                        "neigh_modify one 20000 page 200000", "fix nve all nve", "timestep 1e-30", f"run {n}"]
                 (work / "in.l").write_text("\n".join(lmp) + "\n")
-                theirs.append(electro_run.callgrind(["lmp", "-in", "in.l", "-log", "none", "-echo", "none"], work,
+                theirs.append(electro_run.callgrind(benchutil.driver_cmd("in.l", "lmp"), work,
                                                     ["LAMMPS_NS::PairCoulLong::compute*", "LAMMPS_NS::PPPM::compute*"]))
             io, il = (ours[1] - ours[0]) / steps, (theirs[1] - theirs[0]) / steps
             print(f"instructions per step, accuracy 1e-4, cutoff {rc * 1e3:g} mm: ours {io:.4g}, LAMMPS pppm "
@@ -287,7 +269,7 @@ def main():
             if M > 1:
                 script += "fix integr all nve/sphere\n"
             (work / "in.km").write_text(script + f"run {M - 1}\n")
-            o = subprocess.run([str(electro_run.DRIVER), "-in", "in.km", "-log", "none", "-echo", "none"], cwd=work,
+            o = subprocess.run(benchutil.driver_cmd("in.km", electro_run.DRIVER), cwd=work,
                                stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, timeout=3600).stdout
             if "ERROR" in o:
                 raise RuntimeError(o[-3000:])
@@ -346,10 +328,8 @@ def main():
               f"LAMMPS {rms(fl - fr) / F:.2e}); time ratio ours/LAMMPS = {t / tl:.3f}", flush=True)
         rows.append(("lammps-same", f"{m}", d, d / F, tl * 1e3, m, info["alpha"], f"max |ours - LAMMPS|; ours/LAMMPS time {t / tl:.3f}"))
     out.mkdir(parents=True, exist_ok=True)
-    with open(out / "ewald-accuracy.csv", "w", newline="") as fh:
-        w = csv.writer(fh)
-        w.writerow(["knob", "value", "rms_error_N", "rms_error_over_rms_force", "ms_per_step", "mesh", "alpha_per_m", "note"])
-        w.writerows(rows)
+    benchutil.write_csv(out / "ewald-accuracy.csv", rows,
+                        ["knob", "value", "rms_error_N", "rms_error_over_rms_force", "ms_per_step", "mesh", "alpha_per_m", "note"])
     plot(rows, a.n, out)
 
 

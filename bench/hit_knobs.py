@@ -9,12 +9,13 @@ against the exact Fourier series of the same state (direct sum over all modes), 
 (omega'), and the cost per particle.  Writes hit-timestep.csv/.png, hit-interp.csv to --out.
 """
 import argparse
-import csv
 import sys
 import time
 from pathlib import Path
 
 import numpy as np
+
+import benchutil  # noqa: E402  (paths, driver, CSV, figures of the benches)
 
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT / "cfd-coupler"))
@@ -82,10 +83,8 @@ def main():
             print(f"{scheme} Courant {cfl:4.2f}: {steps:4d} steps, mean dt {a.t / steps:.4f} s "
                   f"(tau_eta/dt {s0['tau_eta'] * steps / a.t:5.1f}), CPU {cpu:6.2f} s, ||du||/||u|| {err:.2e}, "
                   f"eps error {derr:.2e}", flush=True)
-    with open(out / "hit-timestep.csv", "w", newline="") as f:
-        w = csv.writer(f)
-        w.writerow(["scheme", "courant", "steps", "mean_dt_s", "cpu_s", "u_rel_error", "eps_rel_error"])
-        w.writerows(rows)
+    benchutil.write_csv(out / "hit-timestep.csv", rows,
+                        ["scheme", "courant", "steps", "mean_dt_s", "cpu_s", "u_rel_error", "eps_rel_error"])
     # interpolation
     rng = np.random.default_rng(2024)
     pts = rng.uniform(0, h0.grid.length, (2000, 3))
@@ -113,18 +112,14 @@ def main():
     print(f"(grid step: {h0.grid.n}^3 step cost ~ "
           f"{rows[2][4] / rows[2][2] * 1e3:.1f} ms CPU = interpolating "
           f"{rows[2][4] / rows[2][2] / (irows[1][2] * 1e-6):.0f} particles at order 4)")
-    with open(out / "hit-interp.csv", "w", newline="") as f:
-        w = csv.writer(f)
-        w.writerow(["refine", "order", "us_per_particle", "ms_node_fields", "u_rms_rel_error",
+    benchutil.write_csv(out / "hit-interp.csv", irows,
+                        ["refine", "order", "us_per_particle", "ms_node_fields", "u_rms_rel_error",
                     "omega_rms_rel_error"])
-        w.writerows(irows)
     plot(rows, irows, out)
 
 
 def plot(rows, irows, out):
-    import matplotlib
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    plt = benchutil.pyplot()
     fig, ax = plt.subplots(1, 2, figsize=(10, 4))
     for scheme, m in (("rk3", "o-"), ("rk2", "s--")):
         r = [x for x in rows if x[0] == scheme and np.isfinite(x[5])]

@@ -20,6 +20,8 @@ from pathlib import Path
 
 import numpy as np
 
+import benchutil  # noqa: E402  (paths, driver, CSV, figures of the benches)
+
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT / "cfd-coupler"))
 import hit  # noqa: E402
@@ -146,9 +148,7 @@ def main():
 
 
 def plot(res, a, out):
-    import matplotlib
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    plt = benchutil.pyplot()
     fig, ax = plt.subplots(1, 2, figsize=(10, 4))
     for n, mean, std, k, E, cost, steps in res:
         ax[0].loglog(k, E, label=f"{n}$^3$ ($k_{{max}}\\eta$ = {mean['kmax_eta']:.2f})")

@@ -17,6 +17,8 @@ from pathlib import Path
 
 import numpy as np
 
+import benchutil  # noqa: E402  (paths, driver, CSV, figures of the benches)
+
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT / "cfd-coupler"))
 sys.path.insert(0, str(ROOT / "bench"))
@@ -113,9 +115,7 @@ def main():
 
 
 def plot(k, E, mean, rows, a, out):
-    import matplotlib
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    plt = benchutil.pyplot()
     fig, ax = plt.subplots(1, 3, figsize=(14, 4))
     eps, eta = mean["eps"], mean["eta"]
     ax[0].loglog(k, E, "o-", ms=3, label=f"{a.n}$^3$, Re$_\\lambda$ = {mean['Re_lambda']:.1f}")

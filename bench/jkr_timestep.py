@@ -12,13 +12,14 @@ against the steps per contact time (touch to break of an impact at 3 v_c),
   bench/jkr_timestep.py [--out docs]  -> jkr-timestep.{csv,png}
 """
 import argparse
-import csv
 import sys
 import tempfile
 import time
 from pathlib import Path
 
 import numpy as np
+
+import benchutil  # noqa: E402  (paths, driver, CSV, figures of the benches)
 
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT / "tests"))
@@ -124,13 +125,8 @@ def main():
               f"jkr {times['jkr']:.3f} s, ratio jkr/hertz {times['jkr'] / times['hertz']:.2f}", flush=True)
     out = Path(a.out)
     out.mkdir(parents=True, exist_ok=True)
-    with open(out / "jkr-timestep.csv", "w", newline="") as f:
-        w = csv.DictWriter(f, fieldnames=list(rows[0]))
-        w.writeheader()
-        w.writerows(rows)
-    import matplotlib
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    benchutil.write_csv(out / "jkr-timestep.csv", rows)
+    plt = benchutil.pyplot()
     fig, ax = plt.subplots(figsize=(5.5, 4))
     n = [r["steps_per_contact"] for r in rows]
     ax.loglog(n, [max(abs(r["vc_rel_error_min"]), abs(r["vc_rel_error_max"]), 1e-4) for r in rows], "o-",

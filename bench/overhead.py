@@ -16,13 +16,14 @@ options: --n 22 (spheres per box edge) --steps 4000 --repeats 3 --skin 0.5
 """
 import argparse
 import re
-import resource
 import subprocess
 import tempfile
 from pathlib import Path
 
+import benchutil  # noqa: E402  (paths, driver, CSV, figures of the benches)
+
 ROOT = Path(__file__).resolve().parent.parent
-DRIVER = ROOT / "build" / "bin" / "liggghts-tribo"
+DRIVER = benchutil.DRIVER
 BOX = ROOT / "inputs" / "box-flow" / "in.box"
 
 CASES = {  # name: (variables without the effect, variables with it)
@@ -36,14 +37,13 @@ CASES = {  # name: (variables without the effect, variables with it)
 def run(work, n, steps, skin, extra, driver=DRIVER):
     var = {"n": n, "box": n * 1.25 * 100e-6, "steps": steps, "every": 1000, "speed": 2.0,
            "dump": 0, "skin": skin, **extra}
-    cmd = [str(driver), "-in", str(BOX), "-log", "none", "-echo", "none"]
+    cmd = benchutil.driver_cmd(str(BOX), driver)
     for k, v in var.items():
         cmd += ["-var", k, str(v)]
-    r0 = resource.getrusage(resource.RUSAGE_CHILDREN)
+    c0 = benchutil.children_cpu()
     out = subprocess.run(cmd, cwd=work, stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
                          text=True, errors="replace", timeout=1800).stdout
-    r1 = resource.getrusage(resource.RUSAGE_CHILDREN)
-    cpu = (r1.ru_utime - r0.ru_utime) + (r1.ru_stime - r0.ru_stime)
+    cpu = benchutil.children_cpu() - c0
     loop = float(re.search(r"^Loop time of (\S+)", out, re.M).group(1))
     fix = re.search(r"tribo/\w+: (\S+) s in \d+ steps", out)
     rows = [l.split() for l in out.splitlines() if re.match(r"^\s+\d+\s+\d+\s+\S+\s+\S+\s+\S+", l)]
@@ -55,7 +55,7 @@ def instructions(work, n, steps, skin, extra, driver):
     var = {"n": n, "box": n * 1.25 * 100e-6, "steps": steps, "every": 1000, "speed": 2.0,
            "dump": 0, "skin": skin, **extra}
     cmd = ["valgrind", "--tool=cachegrind", "--cache-sim=no", "--cachegrind-out-file=/dev/null",
-           str(driver), "-in", str(BOX), "-log", "none", "-echo", "none"]
+           *benchutil.driver_cmd(BOX, driver)]
     for k, v in var.items():
         cmd += ["-var", k, str(v)]
     p = subprocess.run(cmd, cwd=work, stdout=subprocess.PIPE, stderr=subprocess.STDOUT,

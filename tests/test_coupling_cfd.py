@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 
 from coupling_util import (MU, PY, RHO_G, RUNNER, dem_script, foam_case, granular_head, foam_field, last_time,
-                           run_coupled)
+                           pids_with, run_coupled)
 from harness import ROOT, rel
 
 
@@ -131,11 +131,6 @@ def test_ranks_dem_x_cfd_agree(tmp_path):
         assert np.abs(res[k + ("f",)] - f0).max() <= 1e-9 * np.abs(f0).max(), (res[k + ("f",)], f0)
 
 
-def _pids_with(tag):
-    out = subprocess.run(["ps", "-eo", "pid,args"], stdout=subprocess.PIPE, text=True).stdout
-    return [l for l in out.splitlines() if tag in l and "ps -eo" not in l]
-
-
 def test_kill_cfd_ends_everything(tmp_path):
     """SIGKILL of the CFD process mid-run: everything ends within 10 s,
     non-zero exit, no process left."""
@@ -155,15 +150,15 @@ def test_kill_cfd_ends_everything(tmp_path):
         assert runner.poll() is None, runner.communicate()[0]
         time.sleep(0.2)
     time.sleep(1.5)
-    victims = [l for l in _pids_with(str(case)) if "triboGasFoam" in l]
-    assert victims, _pids_with(str(tmp_path))
+    victims = [l for l in pids_with(str(case)) if "triboGasFoam" in l]
+    assert victims, pids_with(str(tmp_path))
     t0 = time.time()
     os.kill(int(victims[0].split()[0]), signal.SIGKILL)
     out, _ = runner.communicate(timeout=30)
     assert runner.returncode != 0, out
     assert time.time() - t0 < 10
     time.sleep(0.5)
-    assert not _pids_with(str(tmp_path)), _pids_with(str(tmp_path))
+    assert not pids_with(str(tmp_path)), pids_with(str(tmp_path))
 
 
 def test_fluidised_bed_weight(tmp_path):

@@ -11,7 +11,8 @@ import numpy as np
 import pytest
 import zmq
 
-from coupling_util import (COUPLER, LAWS, MU, PY, RHO_G, bisect, dem_script, k_bvk, k_bvk_poly, run_coupled)
+from coupling_util import (COUPLER, LAWS, MU, PY, RHO_G, bisect, dem_script, k_bvk, k_bvk_poly, pids_with,
+                           run_coupled)
 from harness import DRIVER, rel, run
 
 G = 9.81
@@ -347,11 +348,6 @@ def test_tcp_needs_token(tmp_path):
     assert r.returncode != 0 and "needs a per-run token" in r.stdout
 
 
-def _pids_with(tag):
-    out = subprocess.run(["ps", "-eo", "pid,args"], stdout=subprocess.PIPE, text=True).stdout
-    return [l for l in out.splitlines() if tag in l and "ps -eo" not in l]
-
-
 @pytest.mark.parametrize("victim", ["coupler", "dem", "dem-stall"])
 def test_kill_peer_ends_everything(tmp_path, victim):
     """Killing the coupler or a DEM rank mid-run, or stopping a DEM rank
@@ -375,8 +371,8 @@ def test_kill_peer_ends_everything(tmp_path, victim):
     time.sleep(1.0)
     assert runner.poll() is None, runner.communicate()[0]
     pat = "tribocoupler.py" if victim == "coupler" else "liggghts-tribo -in"
-    victims = [l for l in _pids_with(tag) if pat in l and "mpirun" not in l]
-    assert victims, _pids_with(tag)
+    victims = [l for l in pids_with(tag) if pat in l and "mpirun" not in l]
+    assert victims, pids_with(tag)
     t0 = time.time()
     os.kill(int(victims[0].split()[0]), signal.SIGSTOP if victim == "dem-stall" else signal.SIGKILL)
     out, _ = runner.communicate(timeout=30)
@@ -386,7 +382,7 @@ def test_kill_peer_ends_everything(tmp_path, victim):
     assert runner.returncode != 0, out
     assert took < 10, took
     time.sleep(0.5)
-    assert not _pids_with(tag), _pids_with(tag)
+    assert not pids_with(tag), pids_with(tag)
 
 
 @pytest.mark.parametrize("fix,msg", [
