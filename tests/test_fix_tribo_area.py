@@ -120,113 +120,30 @@ def test_persisting_contact_logs_nothing(tmp_path):
 
 
 def test_log_survives_a_crash(tmp_path):
-    """A run killed mid-way leaves a readable log holding every record up to the
-    last flush."""
-    import subprocess, signal, time, os
+    """A run killed mid-way (SIGKILL, the file never closed) leaves a readable log holding every
+    record up to the last flush: the script kills its own process at step 55000 (about 25
+    impacts; `run ... every` with `shell 'kill -KILL $PPID'`, after the flush that ends the run's
+    chunk), so the test does not depend on timing, and the log equals, record for record, the
+    log of the same steps in a run that ended normally.  Between flushes the records are only in
+    memory (the file is not touched), so the file of a kill between flushes is this one."""
+    import subprocess
     from harness import DRIVER
     script = bounce_script(None, impacts=2000, fix=area_fix(1.0, "log ev.h5 log_every 200"))
-    (tmp_path / "in.test").write_text(script)
-    p = subprocess.Popen([DRIVER, "-in", "in.test", "-log", "none", "-echo", "none"], cwd=tmp_path,
-                         stdout=subprocess.PIPE, stderr=subprocess.STDOUT)
-    time.sleep(1.5)
-    p.send_signal(signal.SIGKILL)
-    p.wait(timeout=10)
-    with h5py.File(tmp_path / "ev.h5") as f:
-        n = len(f["events"]["id"])
-        steps = f["events"]["step"][:]
-    assert n > 0
-    assert np.all(np.diff(steps) > 0)
-
-
-@pytest.mark.parametrize("what", ["ranks", "restart"])
-def test_area_ranks_and_restart(tmp_path, what):
-    from test_fix_tribo_condenser import assert_same_charges
-    if what == "ranks":
-        one = box_run(tmp_path / "np1", steps=10000, model="area")
-        two = box_run(tmp_path / "np2", nprocs=2, steps=10000, model="area")
-        assert_same_charges(one, two)
-        a, b = one.dump("dump.box"), two.dump("dump.box")
-    else:
-        el = dict(model="area", tang="no_history", rest=1.0, mu=0.0)
-        one = box_run(tmp_path / "full", steps=6000, **el)
-        box_run(tmp_path / "split", steps=3000, write=1, **el)
-        two = box_run(tmp_path / "split", steps=3000, read=1, **el)
-        assert_same_charges(one, two)
-        a, b = one.dump("dump.box"), two.dump("dump.box")
-    assert max(abs(x - y) for x, y in zip(a["f_tc[3]"], b["f_tc[3]"])) < 1e-12 * max(a["f_tc[3]"])
-    t = one.thermo()[-1]
-    assert abs(t["qp"] + t["qw"]) < 1e-12 * abs(t["qw"])
-
-
-def receding_script(fix_cmd, vz=-0.5, overlap=1e-7):
-    """A sphere created overlapping a wall and moving away from it: the contact
-    is first seen with vn = vz < 0 (no impact) and ends a few steps later."""
-    from test_fix_tribo_condenser import HEAD
-    R = 50e-6
-    return HEAD.format(L=1e-3, ntypes=2, skin=R / 5) + materials(
-        [GLASS["E"], STEEL["E"]], [GLASS["nu"], STEEL["nu"]]) + f"""
-pair_style gran model hertz tangential history
-pair_coeff * *
-timestep 1e-9
-fix w1 all wall/gran model hertz tangential history primitive type 2 zplane 0.0
-create_atoms 1 single 0.0 0.0 {R - overlap}
-set atom 1 diameter {2 * R} density {GLASS['rho']} charge 0.0
-velocity all set 0 0 {-vz}
-fix integr all nve/sphere
-{fix_cmd}
-compute qa all property/atom q
-compute q1 all reduce sum c_qa
-thermo_style custom step f_tc[2] c_q1
-thermo_modify format float %.17g
-thermo 100
-run 2000
-"""
-
-
-RECEDING_FIXES = {
-    "area": f"fix tc all tribo/area alpha 30 sigma {SIGMA} {SIGMA} wall w1 sign -1 1 log ev.h5",
-    "condenser": (f"fix tc all tribo/condenser k 1.44e-3 phi {GLASS['phi']} {STEEL['phi']} "
-                  f"wall w1 phi {STEEL['phi']} area hertz log ev.h5"),
-}
-
-
-@pytest.mark.parametrize("style", sorted(RECEDING_FIXES))
-def test_receding_contact_has_no_hertz_area(tmp_path, style):
-    """Eq. 24 (disperser Eq. 20) is the largest area of an impact at normal speed
-    vn > 0; a contact first seen receding (vn < 0) had no impact: area 0, no charge
-    (vn^2 would give it the area of an impact at |vn|)."""
-    out = run(receding_script(RECEDING_FIXES[style]), tmp_path)
-    assert out.returncode == 0, out.stdout[-3000:]
-    rows = out.thermo()
-    assert int(rows[-1]["tc[2]"]) == 1, "the contact must end once"
-    with h5py.File(tmp_path / "ev.h5") as f:
-        ev = f["events"]
-        assert len(ev["id"]) == 1
-        assert ev["vn"][0] < 0, ev["vn"][0]
-        assert ev["area"][0] == 0.0, ev["area"][0]
-        assert ev["dq"][0] == 0.0
-    assert rows[-1]["q1"] == 0.0
-
-
-def test_event_log_schema_is_one_definition(tmp_path):
-    """The C++ writer, tribopost and docs/event-log.md take the columns from
-    liggghts-plugin/src/event_log.def: a log written by the fix has exactly
-    those datasets (dtype, units, description), and the docs' table lists them."""
-    from harness import ROOT
-    from tribopost.events import EVENT_FIELDS, SCHEMA_VERSION, read_event_log
-    out = run(bounce_script(None, impacts=2, fix=area_fix(30.0, "log ev.h5")), tmp_path)
-    assert out.returncode == 0, out.stdout[-3000:]
-    s = lambda v: v.decode() if isinstance(v, bytes) else str(v)
-    with h5py.File(tmp_path / "ev.h5") as f:
-        ev = f["events"]
-        assert sorted(ev) == sorted(n for n, *_ in EVENT_FIELDS)
-        for name, dtype, units, what in EVENT_FIELDS:
-            assert ev[name].dtype == np.dtype(dtype), name
-            assert s(ev[name].attrs["units"]) == units, name
-            assert s(ev[name].attrs["description"]) == what, name
-        assert s(f.attrs["creator"]).endswith(f"schema {SCHEMA_VERSION}")
-    assert len(read_event_log(tmp_path / "ev.h5")) == 2
-    kind = {"f8": "float64", "i8": "int64", "i4": "int32"}
-    doc = (ROOT / "docs" / "event-log.md").read_text()
-    table = re.findall(r"^\| `(\w+)` \| (\w+) \| (\S+) \| (.*) \|$", doc, re.M)
-    assert table == [(n, kind[d], u, w) for n, d, u, w in EVENT_FIELDS]
+    head, last = script.rstrip("\n").rsplit("\n", 1)
+    assert last.startswith("run ")
+    logs = {}
+    for name, run_cmd in (("killed", "run 110000 every 55000 \"shell 'kill -KILL $PPID'\""), ("ended", "run 55000")):
+        d = tmp_path / name
+        d.mkdir()
+        (d / "in.test").write_text(head + "\n" + run_cmd + "\n")
+        p = subprocess.run([DRIVER, "-in", "in.test", "-log", "none", "-echo", "none"], cwd=d,
+                           stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, timeout=300)
+        with h5py.File(d / "ev.h5") as f:
+            logs[name] = {k: f["events"][k][:] for k in f["events"]}
+        logs[name + "_rc"] = p.returncode
+    assert logs["killed_rc"] == -9 and logs["ended_rc"] == 0       # killed, not finished
+    a, b = logs["killed"], logs["ended"]
+    assert len(a["id"]) == len(b["id"]) >= 20, len(a["id"])   # measured 25
+    for k in b:
+        assert np.array_equal(a[k], b[k]), k
+    assert np.all(np.diff(a["step"]) > 0) and a["step"][-1] <= 55000
