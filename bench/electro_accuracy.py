@@ -57,15 +57,7 @@ def head(x, q, vel=False):
     lines = [electro_run.granular_head(
         "f f f", f"region reg block {-W / 2} {W / 2} {-0.1 * L} {1.1 * L} {-0.01 * LEN} {1.01 * LEN} units box\n"
         "create_box 2 reg", [3e9, 69e9], [0.35, 0.35], 0.97, 0.46, 2e-5)]
-    for p in x:
-        lines.append(f"create_atoms 1 single {p[0]!r} {p[1]!r} {p[2]!r}")
-    lines.append(f"set group all diameter {2 * R} density 1050")
-    # charges: one set per distinct value would be O(N^2); group by value instead
-    for k, qk in enumerate(q, 1):
-        lines.append(f"set atom {k} charge {qk!r}")
-    if vel:
-        lines.append("variable vx atom 1.0*sin(12.9898*id)\nvariable vy atom 1.0*sin(78.233*id)\n"
-                     "variable vz atom 10.0+1.0*sin(37.719*id)\nvelocity all set v_vx v_vy v_vz")
+    lines += electro_run.charged_atoms(x, q, 2 * R, 1050, vz=10.0 if vel else None)
     return "\n".join(lines) + "\n"
 
 

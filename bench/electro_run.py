@@ -34,6 +34,18 @@ timestep 1e-7
 """
 
 
+def charged_atoms(x, q, diameter, density, vz=None):
+    """The lines that create spheres of `diameter` and `density` at x (n, 3) with charges q; with
+    vz, velocities of about 1 m/s per axis (deterministic in the atom id) plus vz along z."""
+    lines = [f"create_atoms 1 single {p[0]!r} {p[1]!r} {p[2]!r}" for p in x]
+    lines.append(f"set group all diameter {diameter!r} density {density!r}")
+    lines += [f"set atom {k} charge {qk!r}" for k, qk in enumerate(q, 1)]
+    if vz is not None:
+        lines.append("variable vx atom 1.0*sin(12.9898*id)\nvariable vy atom 1.0*sin(78.233*id)\n"
+                     f"variable vz atom {vz!r}+1.0*sin(37.719*id)\nvelocity all set v_vx v_vy v_vz")
+    return lines
+
+
 def run_fix(work, base, fix, steps, tag, dump_every=None):
     """The run's output and its electrostatics time per evaluation, s (nan if none)."""
     script = base + fix + "\n"

@@ -62,15 +62,9 @@ def configuration(n, seed=1):
 def head(x, q, vel=False):
     lines = [electro_run.granular_head("p p p", f"region reg block 0 {L!r} 0 {L!r} 0 {L!r} units box\ncreate_box 1 reg",
                                        [70e9], [0.22], 0.9, 0.5, 1e-5)]
-    for p in x:
-        lines.append(f"create_atoms 1 single {p[0]!r} {p[1]!r} {p[2]!r}")
-    lines.append(f"set group all diameter {2 * RAD!r} density 2500")
-    for k, qk in enumerate(q, 1):
-        lines.append(f"set atom {k} charge {qk!r}")
     if vel:   # about 1 m/s: 1e-7 m per step; no contacts (dt is far above their time scale)
         lines.append("neigh_modify exclude type 1 1")
-        lines.append("variable vx atom 1.0*sin(12.9898*id)\nvariable vy atom 1.0*sin(78.233*id)\n"
-                     "variable vz atom 1.0*sin(37.719*id)\nvelocity all set v_vx v_vy v_vz")
+    lines += electro_run.charged_atoms(x, q, 2 * RAD, 2500, vz=0.0 if vel else None)
     return "\n".join(lines) + "\n"
 
 
