@@ -1,8 +1,8 @@
 """Hard case: fast impacts with the duct scene's own contact settings stay bounded.
 
 Powder at 10-20 m/s in a duct meets slower powder near the walls: head-on impacts reach 20-40 m/s.
-The contact lines (materials, pair style, walls) are taken from inputs/duct/in.duct with the
-values of its scene file, the time step is the scene's. Closed form: with the Hertz model and its restitution damping, the
+The contact lines (materials, pair style) are inputs/contacts.in, which in.duct includes, and the
+wall is in.duct's, with the values of its scene file; the time step is the scene's. Closed form: with the Hertz model and its restitution damping, the
 rebound speed is e times the impact speed (e = 0.97 particle-particle, 0.85 particle-wall) for
 every impact speed; a resolved collision gives it (checked at dt / 10). At the paper's 1e-7 s the
 collision lasts about two steps and impacts above 15 m/s come out faster than they went in
@@ -29,13 +29,13 @@ def scene_value(name):
 
 
 def contact_lines():
-    """in.duct's contact block (materials, the model chosen by particles.contact, pair style) as
-    it stands, and its wall at y = -1 mm."""
-    lines = SCENE.splitlines()
-    start = next(k for k, l in enumerate(lines) if l.startswith("# contacts ("))
-    end = next(k for k, l in enumerate(lines) if l.startswith("# contacts end"))
-    wall = next(l for l in lines if l.startswith("fix ylo all wall/gran"))
-    return "hard_particles yes\n" + "\n".join(lines[start:end]), wall
+    """The contact block that in.duct includes (inputs/contacts.in: materials, the model chosen by
+    particles.contact, pair style) as it stands, and in.duct's wall at y = -1 mm."""
+    assert "include ${inputs_dir}/contacts.in" in (ROOT / "inputs/duct/in.duct").read_text()
+    block = re.sub(r"\$\{(\w+)\}", lambda m: VARS.get(m.group(1), m.group(0)),
+                   (ROOT / "inputs/contacts.in").read_text())
+    wall = next(l for l in SCENE.splitlines() if l.startswith("fix ylo all wall/gran"))
+    return "hard_particles yes\n" + block, wall
 
 
 def restitution(tmp_path, kind, v, dt, phase):

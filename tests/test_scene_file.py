@@ -118,3 +118,61 @@ def test_run_coupled_and_coupler_reject_bad_keys_without_hanging(tmp_path):
 def test_key_table_in_the_docs_is_the_schema():
     doc = (ROOT / "docs" / "scene-file.md").read_text()
     assert scenes.describe() in doc, "docs/scene-file.md: paste tribocoupler.scene.describe() into it"
+
+
+@pytest.mark.parametrize("contact", ["hooke", "hertz"])
+def test_bed_contacts_come_from_the_scene(tmp_path, contact):
+    """The coupled bed's DEM script takes its materials and its contact model from the scene file
+    through inputs/contacts.in, as the duct does: with particles.contact = hooke the bottom wall
+    is the linear spring of particles.stiffness K with the damping of walls.restitution e, so a
+    particle (mass m) that hits it at 0.5 m/s stays in contact pi / (w0 sqrt(1 - z^2)),
+    w0 = sqrt(K/m), z = -ln e / sqrt(pi^2 + ln^2 e), and leaves at e times its speed (closed form
+    of the spring-dashpot, 1 %); with the default hertz (elastic: e = 1) the contact lasts the
+    Hertz time 2.87 (m^2 / (R E*^2 v))^(1/5) (E* = E / (2 (1 - nu^2)), two equal materials), 3 %.
+    Before, in.bed gave particles.contact to the pair style as it stood (LIGGGHTS's own hooke,
+    not the scene's spring: the hooke case fails there)."""
+    import math
+    import re
+    from harness import run
+    K, v0 = 25.0, 0.5
+    elastic = ["particles.restitution=1.0", "walls.restitution=1.0"] if contact == "hertz" else []
+    s = scenes.load(BED, [f"particles.contact={contact}", f"particles.stiffness={K}", *elastic])
+    var = dict(scenes.liggghts_vars(s))
+    text = re.sub(r"\$\{(\w+)\}", lambda m: var.get(m.group(1), m.group(0)),
+                  (ROOT / "inputs/coupled-bed/in.bed").read_text())
+    lines = text.splitlines()
+    head = "\n".join(lines[:next(k for k, l in enumerate(lines) if l.startswith("timestep")) + 1])
+    bottom = next(l for l in lines if l.startswith("fix bottom"))
+    d, rho, dt = s["particles"]["diameter"], s["particles"]["density"], s["dem"]["dt"]
+    nsteps = 600
+    script = f"""{head}
+{bottom}
+create_atoms 1 single {d / 2 + 2 * v0 * dt!r} 0.0025 0.0025
+set atom 1 diameter {d!r} density {rho!r}
+velocity all set {-v0} 0 0
+fix integr all nve/sphere
+variable gap equal x[1]-{d / 2!r}
+variable vx equal vx[1]
+thermo_style custom step v_gap v_vx
+thermo_modify format float %.15g
+thermo 1
+run {nsteps}
+"""
+    # the included contacts.in gets the scene's values as the run script gives them: -var
+    out = run(script, tmp_path, args=[x for kv in var.items() for x in ("-var", *kv)])
+    assert out.returncode == 0, out.stdout[-3000:]
+    rows = out.thermo()
+    touching = [r for r in rows if r["gap"] < 0]
+    t_c = len(touching) * dt
+    m = rho * math.pi / 6 * d ** 3
+    if contact == "hooke":
+        e = s["walls"]["restitution"]
+        z = -math.log(e) / math.sqrt(math.pi ** 2 + math.log(e) ** 2)
+        expect = math.pi / (math.sqrt(K / m) * math.sqrt(1 - z * z))
+        assert rows[-1]["vx"] == pytest.approx(e * v0, rel=0.01)
+        assert t_c == pytest.approx(expect, rel=0.01), (t_c, expect)
+    else:
+        E, nu = s["particles"]["youngs_modulus"], s["particles"]["poisson_ratio"]
+        Es = E / (2 * (1 - nu ** 2))
+        expect = 2.87 * (m ** 2 / (d / 2 * Es ** 2 * v0)) ** 0.2
+        assert t_c == pytest.approx(expect, rel=0.03), (t_c, expect)

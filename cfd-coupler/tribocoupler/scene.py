@@ -19,6 +19,8 @@ from pathlib import Path
 from . import drag as draglaws
 from .grid import SAMPLE_SETS, VOIDFRACTION_MODELS
 
+INPUTS = Path(__file__).resolve().parents[2] / "inputs"   # the scenes' shared DEM include files
+
 
 class SceneError(Exception):
     pass
@@ -148,7 +150,7 @@ SCHEMA = {
         "restitution": k("float", REQUIRED, "particle-particle restitution", (lambda v: 0 < v <= 1, "a number in (0, 1]")),
         "friction": k("float", 0.5, "particle-particle friction", NONNEG),
         "contact": k("choice", "hertz", "normal contact model: hertz (from the moduli) or hooke (the linear "
-                     "spring `stiffness`, its damping from the restitution coefficients; in.duct)",
+                     "spring `stiffness`, its damping from the restitution coefficients; inputs/contacts.in)",
                      choices=("hertz", "hooke")),
         "stiffness": k("float", 0.0, "hooke: spring constant, N/m", NONNEG),
     },
@@ -462,7 +464,8 @@ def liggghts_vars(s):
     """(name, value) of every variable the DEM script gets: [dem.vars] by their own names,
     every other value as SECTION_KEY (vectors as SECTION_KEY_X/Y/Z), and derived ones:
     gravity_mag and gravity_ux/uy/uz (unit vector; for `fix gravity`), coupling_nsteps (DEM
-    steps per interval), run_nsteps (DEM steps of the run)."""
+    steps per interval), run_nsteps (DEM steps of the run), inputs_dir (the project's inputs/, whose
+    contacts.in every scene's DEM script includes)."""
     out = [(n, _fmt(v)) for n, v in s["dem"]["vars"].items()]
     for sec, keys in s.items():
         if sec == "scene":
@@ -482,6 +485,7 @@ def liggghts_vars(s):
     out.append(("coupling_nsteps", str(whole(s["coupling"]["interval"], s["dem"]["dt"]))))
     out.append(("run_restart_steps", str(round(s["run"]["restart_interval"] / s["dem"]["dt"]))))
     out.append(("run_nsteps", str(round(s["run"]["end_time"] / s["dem"]["dt"]))))
+    out.append(("inputs_dir", str(INPUTS)))   # inputs/contacts.in: the scene's contacts, one place
     return out
 
 
