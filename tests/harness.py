@@ -128,6 +128,19 @@ def hertz_area(r_eq, m_eq, E_eq, vn):
     return math.pi * r_eq ** 2 * (15 * m_eq * vn ** 2 / (16 * E_eq * r_eq ** 3)) ** 0.4
 
 
+def box_head(region, ntypes, neighbor, boundary="f f f", charge=True, procs="", delay0=True):
+    """The start of a test scene in SI units: granular atoms (with charge: hybrid granular
+    charge), `boundary`, `procs` (a processors line or ""), the box `region reg block REGION`
+    of ntypes atom types, `neighbor NEIGHBOR` and (delay0) `neigh_modify delay 0`.  The
+    arguments may be {placeholders} of a template that is .format()ed later."""
+    lines = [f"atom_style {'hybrid granular charge' if charge else 'granular'}", "atom_modify map array",
+             f"boundary {boundary}", "newton off", "communicate single vel yes", "units si", procs,
+             f"region reg block {region} units box", f"create_box {ntypes} reg", f"neighbor {neighbor}"]
+    if delay0:
+        lines.append("neigh_modify delay 0")
+    return "\n".join(l for l in lines if l) + "\n"
+
+
 def rel(a, b):
     return abs(a - b) / max(abs(b), 1e-300)
 

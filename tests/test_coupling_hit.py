@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 from coupling_util import run_coupled
-from harness import ROOT
+from harness import ROOT, box_head
 
 sys.path.insert(0, str(ROOT / "cfd-coupler"))
 import hit  # noqa: E402
@@ -35,17 +35,7 @@ def nodes(h):
 
 
 def dem(L, body, dt, ntypes=1):
-    return f"""atom_style granular
-atom_modify map array
-boundary p p p
-newton off
-communicate single vel yes
-units si
-region reg block 0 {L} 0 {L} 0 {L} units box
-create_box {ntypes} reg
-neighbor 2e-5 bin
-neigh_modify delay 0
-fix m1 all property/global youngsModulus peratomtype 1e7
+    return box_head(f"0 {L} 0 {L} 0 {L}", ntypes, "2e-5 bin", boundary="p p p", charge=False) + f"""fix m1 all property/global youngsModulus peratomtype 1e7
 fix m2 all property/global poissonsRatio peratomtype 0.3
 fix m3 all property/global coefficientRestitution peratomtypepair 1 0.7
 fix m4 all property/global coefficientFriction peratomtypepair 1 0.3

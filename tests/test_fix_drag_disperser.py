@@ -7,7 +7,7 @@ import sys
 import numpy as np
 import pytest
 
-from harness import ROOT, run
+from harness import ROOT, box_head, run
 
 sys.path.insert(0, str(ROOT / "cfd-coupler"))
 from tribocoupler import drag as D  # noqa: E402
@@ -19,16 +19,8 @@ UJ, UH, UD = 100.0, 90.0, 2.0
 FIX = (f"fix gas all drag/disperser viscosity {MU} density {RHO} well {RW} holes {NH} {RH} {TB} {RING} "
        f"duct {ZF} {RD} {RO} {LF} speeds {UJ} {UH} {UD}")
 
-HEAD = """atom_style granular
-atom_modify map array
-boundary f f f
-newton off
-communicate single vel yes
-units si
-region box block -0.0125 0.0125 -0.0125 0.0125 -0.026 0.008 units box
-create_box 1 box
-neighbor 1e-5 bin
-fix m1 all property/global youngsModulus peratomtype 5e7
+HEAD = box_head("-0.0125 0.0125 -0.0125 0.0125 -0.026 0.008", 1, "1e-5 bin", charge=False,
+                delay0=False) + """fix m1 all property/global youngsModulus peratomtype 5e7
 fix m2 all property/global poissonsRatio peratomtype 0.3
 fix m3 all property/global coefficientRestitution peratomtypepair 1 1
 fix m4 all property/global coefficientFriction peratomtypepair 1 0

@@ -9,7 +9,7 @@ import sys
 import numpy as np
 import pytest
 
-from harness import ROOT, materials, run
+from harness import ROOT, box_head, materials, run
 
 sys.path.insert(0, str(ROOT / "cfd-coupler" / "tools"))
 import duct_inlet  # noqa: E402
@@ -21,19 +21,7 @@ MP = RHO * 4 / 3 * math.pi * R ** 3
 DT = 1e-6
 U = 1.0
 
-HEAD = """
-atom_style hybrid granular charge
-atom_modify map array
-boundary f f f
-newton off
-communicate single vel yes
-units si
-{procs}
-region reg block 0 {A} 0 {B} -1e-4 {L} units box
-create_box 2 reg
-neighbor {D} bin
-neigh_modify delay 0
-"""
+HEAD = box_head("0 {A} 0 {B} -1e-4 {L}", 2, "{D} bin", procs="{procs}")
 
 
 def script(mdot, steps, every=10, zout=3e-3, extra="", fix_extra="", procs="",

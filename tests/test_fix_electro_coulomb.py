@@ -6,22 +6,11 @@ import numpy as np
 import pytest
 
 from harness import (EPS0, ELECTRO_DUMP, electro_forces, electro_pair_list_builds, electro_snapshots,
-                     materials, rel, run)
+                     box_head, materials, rel, run)
 
 K = 1.0 / (4 * math.pi * EPS0)
 
-HEAD = """
-atom_style hybrid granular charge
-atom_modify map array
-boundary {bnd}
-newton off
-communicate single vel yes
-units si
-hard_particles yes
-region reg block -{L} {L} -{L} {L} -{L} {L} units box
-create_box 2 reg
-neighbor 1e-5 bin
-"""
+HEAD = box_head("-{L} {L} -{L} {L} -{L} {L}", 2, "1e-5 bin", boundary="{bnd}", delay0=False)
 
 
 def scene(atoms, fix, L=1e-3, walls="", bnd="f f f", steps=0, extra=""):

@@ -6,24 +6,13 @@ from pathlib import Path
 
 import pytest
 
-from harness import EPS0, e_eq, hertz_area, materials, rel, run
+from harness import EPS0, box_head, e_eq, hertz_area, materials, rel, run
 
 GLASS = dict(E=70e9, nu=0.22, rho=2500.0, phi=5.32)
 STEEL = dict(E=200e9, nu=0.27, phi=5.05)
 ZS, XI, ZP = 130e-9, 2.0, 260e-9
 
-HEAD = """
-atom_style hybrid granular charge
-atom_modify map array
-boundary f f f
-newton off
-communicate single vel yes
-units si
-region reg block -{L} {L} -{L} {L} -{L} {L} units box
-create_box {ntypes} reg
-neighbor {skin} bin
-neigh_modify delay 0
-"""
+HEAD = box_head("-{L} {L} -{L} {L} -{L} {L}", "{ntypes}", "{skin} bin")
 
 
 def bounce_script(k_spec, v=10.0, R=50e-6, gap=10e-6, dmax=1e-6, impacts=20, area="hertz",

@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 
 import jkr_ref as J
-from harness import rel, run
+from harness import box_head, rel, run
 
 # the paper's particles (Table 2): r_p = 10 um, E_p ~ 1e8 Pa, sigma_p = 0.33; a
 # larger surface energy than the paper's 0.5-6 mJ/m^2 for a visible hysteresis
@@ -20,18 +20,7 @@ E_W, NU_W = 2e8, 0.3                 # wall material (type 2)
 GAMMA = 0.01                         # J/m^2
 TAU_F = 0.3
 
-HEAD = """atom_style granular
-atom_modify map array
-boundary f f f
-newton off
-communicate single vel yes
-units si
-{procs}
-region reg block -{L} {L} -{L} {L} -{L} {L} units box
-create_box 2 reg
-neighbor {skin} bin
-neigh_modify delay 0
-fix m1 all property/global youngsModulus peratomtype {E} {Ew}
+HEAD = box_head("-{L} {L} -{L} {L} -{L} {L}", 2, "{skin} bin", charge=False, procs="{procs}") + """fix m1 all property/global youngsModulus peratomtype {E} {Ew}
 fix m2 all property/global poissonsRatio peratomtype {nu} {nuw}
 fix m3 all property/global coefficientRestitution peratomtypepair 2 {e} {e} {e} {e}
 fix m4 all property/global coefficientFriction peratomtypepair 2 {mu} {mu} {mu} {mu}
