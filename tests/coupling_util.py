@@ -9,7 +9,7 @@ from pathlib import Path
 
 import numpy as np
 
-from harness import ROOT, Run
+from harness import ROOT, Run, box_head
 
 PY = "/usr/bin/python3"
 RUNNER = ROOT / "cfd-coupler" / "run-coupled.py"
@@ -55,17 +55,7 @@ def run_coupled(script, workdir, coupler_args, dem_np=1, cfd_case=None, cfd_np=1
 def granular_head(region, dt, neighbor, boundary="f f f", ntypes=1, friction=0.5):
     """The start of a coupled test scene: a granular box (`region` is the bounds of
     `region reg block`, m) of one soft material, up to the time step."""
-    return f"""atom_style granular
-atom_modify map array
-boundary {boundary}
-newton off
-communicate single vel yes
-units si
-region reg block {region} units box
-create_box {ntypes} reg
-{neighbor}
-neigh_modify delay 0
-fix m1 all property/global youngsModulus peratomtype 5e6
+    return box_head(region, ntypes, neighbor.split(None, 1)[1], boundary, charge=False) + f"""fix m1 all property/global youngsModulus peratomtype 5e6
 fix m2 all property/global poissonsRatio peratomtype 0.3
 fix m3 all property/global coefficientRestitution peratomtypepair 1 0.5
 fix m4 all property/global coefficientFriction peratomtypepair 1 {friction}

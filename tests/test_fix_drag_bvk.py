@@ -6,20 +6,11 @@ import math
 import pytest
 from scipy.optimize import brentq
 
-from harness import run
+from harness import box_head, run
 
 MU, RHOG = 19.1e-6, 1.29
 
-BASE = """atom_style granular
-atom_modify map array
-boundary p p p
-newton off
-communicate single vel yes
-units si
-region box block 0 0.01 0 0.01 0 0.01 units box
-create_box 2 box
-neighbor 1e-4 bin
-fix m1 all property/global youngsModulus peratomtype 5e7 5e7
+BASE = box_head("0 0.01 0 0.01 0 0.01", 2, "1e-4 bin", boundary="p p p", charge=False, delay0=False) + """fix m1 all property/global youngsModulus peratomtype 5e7 5e7
 fix m2 all property/global poissonsRatio peratomtype 0.3 0.3
 fix m3 all property/global coefficientRestitution peratomtypepair 2 1 1 1 1
 fix m4 all property/global coefficientFriction peratomtypepair 2 0 0 0 0

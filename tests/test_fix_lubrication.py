@@ -6,22 +6,12 @@ import math
 import numpy as np
 import pytest
 
-from harness import run, thermo_rows
+from harness import box_head, run, thermo_rows
 
 MU = 19.1e-6
 D1, D2 = 1e-3, 2e-3
 
-BASE = """atom_style granular
-atom_modify map array
-boundary p p p
-newton off
-communicate single vel yes
-units si
-region box block 0 0.02 0 0.02 0 0.02 units box
-create_box 2 box
-neighbor {skin} bin
-neigh_modify delay 0
-fix m1 all property/global youngsModulus peratomtype 5e7 5e7
+BASE = box_head("0 0.02 0 0.02 0 0.02", 2, "{skin} bin", boundary="p p p", charge=False) + """fix m1 all property/global youngsModulus peratomtype 5e7 5e7
 fix m2 all property/global poissonsRatio peratomtype 0.3 0.3
 fix m3 all property/global coefficientRestitution peratomtypepair 2 1 1 1 1
 fix m4 all property/global coefficientFriction peratomtypepair 2 0 0 0 0
