@@ -67,22 +67,6 @@ def run_fix(work, base, fix, steps, tag, dump_every=None):
     return t, float(rc.group(1)) if rc else float("nan")
 
 
-def read_forces(path):
-    """{step: array (N, 3)} sorted by id."""
-    snaps, lines = {}, path.read_text().splitlines()
-    k = 0
-    while k < len(lines):
-        if lines[k].startswith("ITEM: TIMESTEP"):
-            step = int(lines[k + 1]); n = int(lines[k + 3])
-            rows = np.array([[float(v) for v in l.split()] for l in lines[k + 9:k + 9 + n]])
-            rows = rows[np.argsort(rows[:, 0])]
-            snaps[step] = rows[:, 1:]
-            k += 9 + n
-        else:
-            k += 1
-    return snaps
-
-
 def errors(f, ref):
     e = np.linalg.norm(f - ref, axis=1) / np.linalg.norm(ref, axis=1).mean()
     return float(np.sqrt(np.mean(e ** 2))), float(e.max())
@@ -135,7 +119,7 @@ def peer(a, work, base, x, q):
     m = re.search(r"electro/\w+: \S+ s in (\d+) evaluations.*?CPU time (\S+) s", o_t)
     c_ours = float(m.group(2)) / int(m.group(1))
     out, _ = electro_run.run_fix(work, base, f"fix el all electro/coulomb cutoff {rc}", 0, "coul", 1)
-    ours = read_forces(work / "f_coul.txt")[0]
+    ours = electro_run.read_forces(work / "f_coul.txt")[0]
     (work / "in.lmp").write_text(lammps_script(x, q, rc, a.timing_steps, True))
     lo = subprocess.run(benchutil.driver_cmd("in.lmp", "lmp"), cwd=work,
                         stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, timeout=3600).stdout
@@ -145,7 +129,7 @@ def peer(a, work, base, x, q):
     t_lmp_all = loop / a.timing_steps
     cpu_pct = float(re.findall(r"^([0-9.]+)% CPU use", lo, re.M)[-1])
     c_lmp = t_lmp * cpu_pct / 100.0   # the loop's CPU share (the pair is nearly all of the loop)
-    theirs = read_forces(work / "f_lmp.txt")[0]
+    theirs = electro_run.read_forces(work / "f_lmp.txt")[0]
     diff = np.abs(ours - theirs).max() / np.abs(theirs).max()
     print(f"peer: electro/coulomb vs LAMMPS coul/cut ({a.n} charges, cutoff {rc / L:g} L): "
           f"max force difference {diff:.3e} (relative to the largest force)")
@@ -183,7 +167,7 @@ def main():
             return
         plates = f"fix el all electro/plates axis y lo 0 hi {L}"
         run_fix(work, base, f"{plates} method converged tol 1e-12 cutoff {10 * L}", 0, "ref", 1)
-        ref = read_forces(work / "f_ref.txt")[0]
+        ref = electro_run.read_forces(work / "f_ref.txt")[0]
         cases = [("paper", f"N_im={n}", f"method paper nim {n}") for n in (1, 2, 4, 8)]
         cases += [("paper", f"z_c={zc}L", f"method paper nim 2 zc {zc}") for zc in (2, 3, 4)]
         cases += [("converged", f"tol={t:g}", f"method converged tol {t:g}") for t in (1e-3, 1e-4, 1e-6, 1e-8)]
@@ -192,7 +176,7 @@ def main():
         for method, knob, args in cases:
             tag = re.sub(r"[^A-Za-z0-9]", "_", knob)
             run_fix(work, base, f"{plates} {args}", 0, tag, 1)
-            f = read_forces(work / f"f_{tag}.txt")[0]
+            f = electro_run.read_forces(work / f"f_{tag}.txt")[0]
             t, rc = run_fix(work, base, f"{plates} {args}", a.timing_steps, tag + "_t")
             rms, mx = errors(f, ref)
             rows.append((method, knob, rc / L, rms, mx, t * 1e3))
@@ -203,7 +187,7 @@ def main():
         mov = head(x, q, vel=True)
         nsteps = 100
         run_fix(work, mov, f"{plates} method converged tol 1e-6", nsteps, "mv1", 1)
-        f1 = read_forces(work / "f_mv1.txt")
+        f1 = electro_run.read_forces(work / "f_mv1.txt")
         t1, _ = run_fix(work, mov, f"{plates} method converged tol 1e-6", a.timing_steps, "mv1t")
         for every in (1, 5, 20, 100):
             errs = [errors(f1[s - s % every], f1[s]) for s in sorted(f1) if s > 0]

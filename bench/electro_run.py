@@ -46,6 +46,12 @@ def charged_atoms(x, q, diameter, density, vz=None):
     return lines
 
 
+def read_forces(path):
+    """{step: array (N, 3)} of a force dump of run_fix (f_<tag>.txt), sorted by id."""
+    from harness import dump_tables
+    return {s: r[:, 1:] for s, r in dump_tables(path).items()}
+
+
 def run_fix(work, base, fix, steps, tag, dump_every=None):
     """The run's output and its electrostatics time per evaluation, s (nan if none)."""
     script = base + fix + "\n"

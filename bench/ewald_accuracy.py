@@ -75,23 +75,6 @@ def run_fix(work, base, fix, steps, tag, dump_every=None):
     return t, info
 
 
-def read_forces(path):
-    """{step: array (N, 3)} sorted by id."""
-    snaps, lines = {}, path.read_text().splitlines()
-    k = 0
-    while k < len(lines):
-        if lines[k].startswith("ITEM: TIMESTEP"):
-            step = int(lines[k + 1])
-            n = int(lines[k + 3])
-            rows = np.array([[float(v) for v in l.split()] for l in lines[k + 9:k + 9 + n]])
-            rows = rows[np.argsort(rows[:, 0])]
-            snaps[step] = rows[:, 1:]
-            k += 9 + n
-        else:
-            k += 1
-    return snaps
-
-
 def rms(f):
     return float(np.sqrt(np.mean(np.sum(f ** 2, axis=1))))
 
@@ -127,7 +110,7 @@ def lammps_once(work, x, q, kspace, rc, steps, tag, modify=""):
     t = (pair_t + (float(ks[-1]) if ks else 0.0)) / steps
     g = re.findall(r"G vector \(1/distance\) = (\S+)", lo)
     grid = re.findall(r"grid = (\d+) (\d+) (\d+)", lo)
-    return read_forces(work / f"f_{tag}.txt")[0], t, (float(g[-1]) if g else float("nan")), \
+    return electro_run.read_forces(work / f"f_{tag}.txt")[0], t, (float(g[-1]) if g else float("nan")), \
         (int(grid[-1][0]) if grid else 0)
 
 
@@ -230,7 +213,7 @@ def main():
 
         def fix_case(fix, tag):
             run_fix(work, base, fix, 0, tag, 1)
-            f = read_forces(work / f"f_{tag}.txt")[0]
+            f = electro_run.read_forces(work / f"f_{tag}.txt")[0]
             t, info = timed(base, fix, a.timing_steps, tag + "t")
             return rms(f - fr), t, info
 
@@ -248,7 +231,7 @@ def main():
         mov = head(x, q, vel=True)
         fix = f"fix el all electro/ewald accuracy {1e-5 * F!r} cutoff {rc!r}"
         run_fix(work, mov, fix, 100, "mv", 1)
-        f1 = read_forces(work / "f_mv.txt")
+        f1 = electro_run.read_forces(work / "f_mv.txt")
         t1, info = timed(mov, fix, a.timing_steps, "mvt")
         for every in (1, 5, 20, 100):
             errs = [rms(f1[s - s % every] - f1[s]) for s in sorted(f1) if s > 0]
@@ -267,16 +250,16 @@ def main():
                                stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, timeout=3600).stdout
             if "ERROR" in o:
                 raise RuntimeError(o[-3000:])
-            snap = read_forces(work / "f_km.txt")[M - 1]
+            snap = electro_run.read_forces(work / "f_km.txt")[M - 1]
             xs, fm = np.mod(snap[:, :3], L), snap[:, 3:]
             run_fix(work, head(xs, q), fix, 0, "kmf", 1)
-            ff = read_forces(work / "f_kmf.txt")[0]
+            ff = electro_run.read_forces(work / "f_kmf.txt")[0]
             tm, info = timed(mov, fixm, max(M, a.timing_steps), "kmt")
             row("kspace_every", str(M), rms(fm - ff), tm, info, "accuracy 1e-5, 1 m/s, dt 1e-7 s, worst step")
         # the paper's image-box sum
         t_im, _ = timed(base, "fix el all electro/ewald images 2", 1, "im2t")
         run_fix(work, base, "fix el all electro/ewald images 2", 0, "im2", 1)
-        fi = read_forces(work / "f_im2.txt")[0]
+        fi = electro_run.read_forces(work / "f_im2.txt")[0]
         s = surface_term(x, q, L)
         print(f"images 2: {t_im * 1e3:.1f} ms per evaluation; RMS difference from Ewald {rms(fi - fr):.3e} N "
               f"({rms(fi - fr) / F:.3f} of the RMS force), surface term {rms(s):.3e} N, "
@@ -312,7 +295,7 @@ def main():
                          f"ours/LAMMPS time {t / tl:.3f}"))
         # same splitting, mesh and order: the same method, forces alike to far below the accuracy
         err, t, info = fix_case(f"fix el all electro/ewald accuracy {1e-5 * F!r} cutoff {rc!r}", "same")
-        fo = read_forces(work / "f_same.txt")[0]
+        fo = electro_run.read_forces(work / "f_same.txt")[0]
         m = info["mesh"]
         fl, tl, g, grid = lammps(work, x, q, "pppm 1e-4", rc, a.timing_steps, "lsame",
                                  f"kspace_modify gewald {info['alpha']!r} mesh {m} {m} {m} order 5", a.repeats)

@@ -71,19 +71,25 @@ def electro_forces(out):
     return np.array([d["f_el[1]"], d["f_el[2]"], d["f_el[3]"]]).T
 
 
-def electro_snapshots(path):
-    """{step: (ids, array (N, 6) of x y z fx fy fz)} of every snapshot of ELECTRO_DUMP, sorted by id."""
+def dump_tables(path):
+    """{step: array (N, columns)} of every snapshot of a LIGGGHTS custom dump (all columns
+    numbers), the rows sorted by the first column (the id)."""
     lines, snaps, k = Path(path).read_text().splitlines(), {}, 0
     while k < len(lines):
         if lines[k].startswith("ITEM: TIMESTEP"):
             step, n = int(lines[k + 1]), int(lines[k + 3])
-            rows = np.array([[float(v) for v in l.split()] for l in lines[k + 9:k + 9 + n]]).reshape(-1, 7)
-            rows = rows[np.argsort(rows[:, 0])]
-            snaps[step] = (rows[:, 0].astype(int), rows[:, 1:])
+            ncol = len(lines[k + 8].split()) - 2          # ITEM: ATOMS col1 col2 ...
+            rows = np.array([[float(v) for v in l.split()] for l in lines[k + 9:k + 9 + n]]).reshape(-1, ncol)
+            snaps[step] = rows[np.argsort(rows[:, 0], kind="stable")]
             k += 9 + n
         else:
             k += 1
     return snaps
+
+
+def electro_snapshots(path):
+    """{step: (ids, array (N, 6) of x y z fx fy fz)} of every snapshot of ELECTRO_DUMP, sorted by id."""
+    return {s: (r[:, 0].astype(int), r[:, 1:]) for s, r in dump_tables(path).items()}
 
 
 def electro_pair_list_builds(out):
