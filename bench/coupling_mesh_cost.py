@@ -20,8 +20,8 @@ import benchutil  # noqa: E402  (paths, driver, CSV, figures of the benches)
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT / "tests"))
 sys.path.insert(0, str(ROOT / "bench"))
-from coupling_paths import D, H, bed  # noqa: E402
-from coupling_util import MU, RHO_G, foam_case, granular_head, run_coupled  # noqa: E402
+from coupling_paths import H, bed, bed_script  # noqa: E402
+from coupling_util import MU, RHO_G, foam_case, run_coupled  # noqa: E402
 
 
 def run(tmp, n, locate, samples, nint=20):
@@ -30,16 +30,7 @@ def run(tmp, n, locate, samples, nint=20):
     dt_dem, steps = 1e-5, 10
     T = dt_dem * steps
     case = foam_case(tmp / "case", (0, 0, 0), L, (nx, ny, nz), 0.5, end=nint * T, dt=T, timeout=60)
-    script = granular_head(f"0 {L[0]!r} 0 {L[1]!r} 0 {L[2]!r}", dt_dem, "neighbor 1e-4 bin") + f"""
-lattice sc {H / 2!r} origin 0.5 0.5 0.5
-create_atoms 1 box
-set group all diameter {D} density 2500
-fix cpl all cfd/coupling timeout 60
-thermo_style custom step atoms f_cpl[1] f_cpl[5]
-thermo_modify format float %.10g
-thermo {nint * steps}
-run {nint * steps}
-"""
+    script = bed_script(L, dt_dem, nint * steps)
     extra = ["--locate", "mesh", "--samples", samples] if locate == "mesh" else \
         ["--voidfraction", "divided", "--grid", 0, 0, 0, *L, nx, ny, nz]
     t0 = time.time()

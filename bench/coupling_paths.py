@@ -38,6 +38,21 @@ def bed(n):
     return nx, ny, nz
 
 
+def bed_script(L, dt_dem, nsteps):
+    """The DEM script of the bench: a simple-cubic lattice of spheres (d, 2500 kg/m^3) at H/2 in the
+    box L (m), coupled, run for nsteps with one thermo row at the end."""
+    return granular_head(f"0 {L[0]!r} 0 {L[1]!r} 0 {L[2]!r}", dt_dem, "neighbor 1e-4 bin") + f"""
+lattice sc {H / 2!r} origin 0.5 0.5 0.5
+create_atoms 1 box
+set group all diameter {D} density 2500
+fix cpl all cfd/coupling timeout 60
+thermo_style custom step atoms f_cpl[1] f_cpl[5]
+thermo_modify format float %.10g
+thermo {nsteps}
+run {nsteps}
+"""
+
+
 def run(tmp, n, path, dem_np, cfd_np, nint=20):
     nx, ny, nz = bed(n)
     L = (nx * H, ny * H, nz * H)
@@ -45,17 +60,7 @@ def run(tmp, n, path, dem_np, cfd_np, nint=20):
     T = dt_dem * steps
     end = nint * T
     case = foam_case(tmp / "case", (0, 0, 0), L, (nx, ny, nz), 0.5, end=end, dt=T, timeout=60)
-    s = H / 2
-    script = granular_head(f"0 {L[0]!r} 0 {L[1]!r} 0 {L[2]!r}", dt_dem, "neighbor 1e-4 bin") + f"""
-lattice sc {s!r} origin 0.5 0.5 0.5
-create_atoms 1 box
-set group all diameter {D} density 2500
-fix cpl all cfd/coupling timeout 60
-thermo_style custom step atoms f_cpl[1] f_cpl[5]
-thermo_modify format float %.10g
-thermo {nint * steps}
-run {nint * steps}
-"""
+    script = bed_script(L, dt_dem, nint * steps)
     t0 = time.time()
     out = run_coupled(script, tmp / "run", ["--mode", "two-way", "--interval", T, "--drag", "gidaspow",
                                             "--voidfraction", "divided", "--grid", 0, 0, 0, *L, nx, ny, nz,
