@@ -4,7 +4,8 @@ scene, so that each fact of the run is written once, in the scene file:
 
   system/blockMeshDict          [mesh] lo, hi, cells, patches (cfd.mesh = 'blockMesh'; with 'case'
                                 the template's own constant/polyMesh, any mesh)
-  system/controlDict            run.end_time, cfd.dt, cfd.write_interval, run.restart_interval
+  system/controlDict            run.end_time, cfd.dt, cfd.write_interval, run.restart_interval (and
+                                the template's own function objects, system/functions, if it has them)
   system/decomposeParDict       cfd.ranks (> 1)
   constant/transportProperties  gas.density, gas.viscosity (nu = mu / rho)
   constant/couplingProperties   coupling.model, cfd.ddt_voidfraction, cfd.viscous_stress, cfd.timeout,
@@ -75,7 +76,9 @@ def _rest(s, out):
         + f"endTime {_num(s['run']['end_time'])}; deltaT {_num(dt)};\n"
         + f"writeControl timeStep; writeInterval {wint}; purgeWrite 0; writeFormat ascii;\n"
         + "writePrecision 17; writeCompression off; timeFormat general; timePrecision 8;\n"
-        + "runTimeModifiable false;\n")
+        + "runTimeModifiable false;\n"
+        # function objects of the template's own (system/functions), e.g. the patch fluxes
+        + ('functions\n{\n    #include "functions"\n}\n' if _template_has(s, "system/functions") else ""))
     if cfd["ranks"] > 1:
         out["system/decomposeParDict"] = (
             HEAD.format(loc="system", obj="decomposeParDict") + GENERATED.format(src=src)
@@ -92,6 +95,11 @@ def _rest(s, out):
         + (f"meanFlux {{ direction ({' '.join(_num(x) for x in cfd['mean_flux_direction'])}); "
            f"flux {_num(cfd['mean_flux'])}; }}\n" if any(cfd["mean_flux_direction"]) else ""))
     return out
+
+
+def _template_has(s, rel):
+    case = s.resolve(s["cfd"]["case"]) if s.dir is not None else None
+    return bool(case) and (case / rel).exists()
 
 
 def write_case(s, dest, env, logdir, timeout=300):

@@ -10,9 +10,12 @@ charging, electrostatics on the STL walls, outputs.
 The materials are those of inputs/disperser/materials.toml (read through tribopost.disperser),
 the geometry that of disperser_geometry.Params (its --set names are given as geom.NAME).
 
-THE GAS IS A STAND-IN until the coupling on the unstructured snappy mesh lands: an analytic
-velocity field (gas_model = "standin": fix drag/disperser, `standin_field()` below) acting
-through the Syamlal-O'Brien drag, NOT the paper's compressible pulse.  gas_model = "none" runs the
+The gas: gas_model = "coupled" is the paper's compressible pulse, triboRhoGasFoam on the
+snappyHexMesh mesh of the STL set, coupled two-way (Syamlal-O'Brien drag and the pressure-gradient
+force): the deposition runs alone (DEM only), then cfd-coupler/run-coupled.py runs the pulse from
+the scene file OUT/scene.toml that `scene_file()` writes (the gas case of disperser_gascase).
+gas_model = "standin" is an analytic velocity field (fix drag/disperser, `standin_field()` below)
+acting through the Syamlal-O'Brien drag, NOT the paper's compressible pulse; "none" runs the
 particles without gas.
 """
 import argparse
@@ -31,10 +34,14 @@ ROOT = HERE.parent.parent
 sys.path.insert(0, str(HERE))
 sys.path.insert(0, str(ROOT / "postproc"))
 
+import disperser_gascase as GC  # noqa: E402
 import disperser_geometry as G  # noqa: E402
 from tribopost import disperser as DP  # noqa: E402
 
 DRIVER = os.environ.get("TRIBO_LIGGGHTS", str(ROOT / "build" / "bin" / "liggghts-tribo"))
+RUN_COUPLED = ROOT / "cfd-coupler" / "run-coupled.py"
+sys.path.insert(0, str(ROOT / "cfd-coupler"))
+from tribocoupler.scene import whole as S_whole  # noqa: E402
 
 # air at 25 C and 1 bar (section 4.1): mu of the paper, rho = p/(R T)
 MU_AIR = 1.827e-5
@@ -61,7 +68,12 @@ class Scene:
     electro: int = 1                 # Coulomb + images (Eqs. 17-19)
     electro_every: int = 10          # steps between electrostatic updates
     area: str = "overlap"            # contact area of a collision: overlap (the linear model's) or hertz
-    gas_model: str = "standin"       # standin (analytic field, labelled) or none
+    gas_model: str = "standin"       # coupled (the compressible pulse), standin (analytic field, labelled) or none
+    cfd_dt: float = 1e-6             # coupled: gas time step, s
+    interval: float = 1e-5           # coupled: coupling interval, s (whole DEM and gas steps)
+    samples: int = 14                # coupled: sample points per particle (docs/coupling-mesh.md)
+    gas_write: float = 1e-3          # coupled: s between written gas fields (a whole number of intervals)
+    cfd_ranks: int = 1               # coupled: MPI ranks of the gas solver
     u_jet: float = 100.0             # stand-in: radial speed over the well edge, m/s
     u_holes: float = 90.0            # stand-in: speed into the nearest hole (design estimate 92), m/s
     u_duct: float = 2.0              # stand-in: speed down the duct (design estimate 1.9), m/s
@@ -73,6 +85,9 @@ class Scene:
     binsize: float = 5e-4            # neighbour bin size, m (LIGGGHTS' default, half the cutoff, makes
                                      # millions of bins in this box: 6x slower with 17k triangles)
     timeout: float = 3600.0          # s, deadline of liggghts-tribo
+
+
+GAS_MODELS = ("coupled", "standin", "none")
 
 
 def parse_sets(items):
@@ -101,9 +116,10 @@ def parse_sets(items):
         raise SystemExit(f"scene.py: --set pair={s.pair}: expected yes or no")
     if s.area not in ("overlap", "hertz"):
         raise SystemExit(f"scene.py: --set area={s.area}: expected overlap or hertz")
-    if s.gas_model not in ("standin", "none"):
-        raise SystemExit(f"scene.py: --set gas_model={s.gas_model}: expected standin or none")
-    for k in ("diameter", "volume", "spacing", "dep_time", "dt_dep", "kscale_dep", "kscale", "dt", "dump_time"):
+    if s.gas_model not in GAS_MODELS:
+        raise SystemExit(f"scene.py: --set gas_model={s.gas_model}: expected {', '.join(GAS_MODELS)}")
+    for k in ("diameter", "volume", "spacing", "dep_time", "dt_dep", "kscale_dep", "kscale", "dt", "dump_time",
+              "cfd_dt", "interval", "gas_write", "cfd_ranks"):
         if getattr(s, k) <= 0:
             raise SystemExit(f"scene.py: --set {k}={getattr(s, k)}: must be positive")
     return s, G.params(G.parse_sets(geom)) if geom else G.params()
@@ -187,6 +203,108 @@ def variables(s, p, t):
     return {k: (repr(x) if isinstance(x, float) else str(x)) for k, x in v.items()}
 
 
+# in.disperser's variables that the scene file of a coupled run (scene_file) holds under its own
+# keys: coupled.in gives them back to the script (variable NAME index ${SECTION_KEY})
+SCENE_KEYS = {
+    "dt": "dem_dt", "d_p": "particles_diameter", "rho_p": "particles_density",
+    "E_p": "particles_youngs_modulus", "nu_p": "particles_poisson_ratio", "e_pp": "particles_restitution",
+    "mu_pp": "particles_friction", "E_w": "walls_youngs_modulus", "nu_w": "walls_poisson_ratio",
+    "e_pw": "walls_restitution", "mu_pw": "walls_friction", "kn_pp": "particles_stiffness",
+    "nc": "charging_nc", "electro_every": "electrostatics_every", "pulse_steps": "run_nsteps",
+    "pulse_time": "run_end_time",
+}
+
+
+def _toml(v):
+    if isinstance(v, bool):
+        return "true" if v else "false"
+    if isinstance(v, (int, float)):
+        return repr(v)
+    return json.dumps(str(v))
+
+
+def _num(text):
+    """A LIGGGHTS variable's text as a TOML number where it is one."""
+    for conv in (int, float):
+        try:
+            return conv(text)
+        except ValueError:
+            pass
+    return text
+
+
+def scene_file(s, p, t, n, var):
+    """The scene file (docs/scene-file.md) of the coupled pulse: in.disperser from the deposit
+    (coupled = 1), the gas case `gascase` (disperser_gascase) on its own snappy mesh, triboRhoGasFoam,
+    two-way, Syamlal-O'Brien drag with the pressure-gradient force (model A), particles located in
+    the gas mesh.  The values in.disperser reads under other names are in the sections of the
+    scene file (SCENE_KEYS); the springs are those of the pulse (Table 2 times kscale)."""
+    mat, wall, ch = t["materials"][s.material], t["wall"], t["charging"]
+    c = DP.contact_parameters(mat, wall, s.diameter, ch["vref"])
+    est = G.design_estimates(p)
+    q_eq = DP.equilibrium_charge(mat, wall, ch, s.diameter)
+    v_p = math.pi / 6 * s.diameter ** 3
+    dvars = {k: _num(v) for k, v in var.items() if k not in SCENE_KEYS}
+    dvars.update(coupled=1, particles="deposit.in", kscale=1.0, kscale_pulse=1.0, kn_pw=s.kscale * c["K_pw"])
+    sec = {
+        "scene": {"name": "disperser", "description": f"the disperser's pulse: {n} particles of "
+                  f"{s.diameter * 1e6:g} um {s.material}, the coupled compressible gas (written by "
+                  "inputs/disperser/scene.py: change its parameters, not this file)"},
+        "run": {"end_time": s.pulse_time, "max_wall_time": s.timeout},
+        "dem": {"input": "in.disperser", "ranks": s.ranks, "dt": s.dt},
+        "cfd": {"case": "gascase", "ranks": s.cfd_ranks, "dt": s.cfd_dt, "write_interval": s.gas_write,
+                "mesh": "case", "solver": "triboRhoGasFoam", "timeout": s.timeout},
+        "gas": {"density": RHO_AIR, "viscosity": MU_AIR},
+        "gravity": {"vector": [0.0, 0.0, -9.81]},
+        "effects": {"coupling": "two-way", "charging": "condenser",
+                    "electrostatics": "coulomb" if s.electro else "none"},
+        "coupling": {"interval": s.interval, "drag": "syamlal", "model": "A", "data_path": "direct",
+                     "locate": "mesh", "samples": s.samples, "timeout": s.timeout},
+        "particles": {"diameter": s.diameter, "density": mat["density"], "youngs_modulus": mat["youngs_modulus"],
+                      "poisson_ratio": mat["poisson_ratio"], "restitution": mat["restitution_pp"],
+                      "friction": mat["friction_pp"], "contact": "hooke", "stiffness": s.kscale * c["K_pp"]},
+        "walls": {"youngs_modulus": wall["youngs_modulus"], "poisson_ratio": wall["poisson_ratio"],
+                  "restitution": mat["restitution_pw"], "friction": mat["friction_pw"]},
+        "charging": {"nc": ch["nc"], "q_max": abs(q_eq)},
+        "electrostatics": {"every": s.electro_every, "cutoff": 2 * s.diameter},   # cutoff radii 2: 2 (R_i + R_j)
+        "flow": {"u_max": est["inlet_jet_first_m_per_s"], "length": 2 * p.r_inlet * 1e-3, "axis": "z",
+                 "solids_fraction": n * v_p / (G.analytic_volume(p)["total"] * 1e-9)},
+    }
+    lines = ["# The disperser's coupled pulse (docs/disperser-scene.md), written by inputs/disperser/scene.py",
+             "#   cfd-coupler/run-coupled.py scene.toml --dir ."]
+    for name, keys in sec.items():
+        lines.append(f"\n[{name}]")
+        lines += [f"{k} = " + ("[" + ", ".join(_toml(x) for x in v) + "]" if isinstance(v, list) else _toml(v))
+                  for k, v in keys.items()]
+        if name == "dem":
+            lines.append("[dem.vars]   # in.disperser's own variables (the springs are already scaled by kscale)")
+            lines += [f"{k} = {_toml(v)}" for k, v in dvars.items()]
+    names = "".join(f'if "${{coupled}} == 1" then "variable {k} index ${{{v}}}"\n' for k, v in SCENE_KEYS.items())
+    return "\n".join(lines) + "\n", SCENE_IN + "# the scene file's values under in.disperser's names\n" + names
+
+
+SCENE_IN = "# written by inputs/disperser/scene.py (included by in.disperser)\n"
+# the coupled pulse starts from the deposit (a deposition-only run wrote deposited.dump)
+DEPOSIT_IN = ("# written by inputs/disperser/scene.py: the deposit of the deposition run\n"
+              "read_dump deposited.dump ${dep_steps} x y z vx vy vz radius box no add yes\n")
+
+
+def gas_mesh(out, s, p, log=print):
+    """The snappyHexMesh mesh of the STL set in OUT/gasmesh (made once; `gasmesh/mesh.json` holds
+    its numbers and the parameters it was made for), and the template gas case OUT/gascase."""
+    import disperser_gasmesh as GM
+    out = Path(out)
+    done = out / "gasmesh" / "mesh.json"
+    if not done.exists() or json.loads(done.read_text()).get("geometry") != asdict(p):
+        GM.write_case(p, out / "stl", out / "gasmesh")
+        r = GM.mesh(out / "gasmesh", p, timeout=s.timeout)
+        r["geometry"] = asdict(p)
+        done.write_text(json.dumps(r, indent=1))
+        log(f"disperser: gas mesh of {r['cells']} cells (mean {r['mean_size_mm']:.3f} mm)")
+    GC.write_template(out / "gascase", out / "gasmesh", s.pulse_time, MU_AIR)
+    return json.loads(done.read_text())
+
+
 def n_particles(s, t):
     return s.n_particles or DP.sample_particles(t, s.diameter, s.volume)
 
@@ -206,18 +324,33 @@ def run(outdir, s, p, log=print):
     pts = lattice(n, s.diameter, s.spacing, p, s.jitter, s.seed)
     (out / "particles.in").write_text("".join(f"create_atoms 1 single {x!r} {y!r} {z!r} units box\n"
                                               for x, y, z in pts))
-    (out / "gas.in").write_text(standin_field(s, p) if s.gas_model == "standin" else
-                                "# gas_model none: no gas acts on the particles\n")
+    (out / "gas.in").write_text(
+        standin_field(s, p) if s.gas_model == "standin" else
+        f"# gas_model coupled: the compressible pulse of triboRhoGasFoam (scene.toml)\n"
+        f"fix cpl all cfd/coupling timeout {s.timeout!r}\n" if s.gas_model == "coupled" else
+        "# gas_model none: no gas acts on the particles\n")
     shutil.copyfile(HERE / "in.disperser", out / "in.disperser")
+    scene_in = SCENE_IN
     var = variables(s, p, t)
     meta = {"scene": asdict(s), "n_particles": n, "geometry": asdict(p), "vars": var,
             "q_eq": DP.equilibrium_charge(t["materials"][s.material], t["wall"], t["charging"], s.diameter),
             "k": DP.charging_coefficient(t["materials"][s.material], t["wall"], t["charging"]),
-            "gas": "analytic stand-in (not the coupled pulse)" if s.gas_model == "standin" else "none"}
+            "gas": {"standin": "analytic stand-in (not the coupled pulse)", "none": "none",
+                    "coupled": "coupled compressible pulse (triboRhoGasFoam, two-way)"}[s.gas_model]}
+    if s.gas_model == "coupled":
+        for k in ("dt", "cfd_dt"):
+            if S_whole(s.interval, getattr(s, k)) is None:
+                raise SystemExit(f"scene.py: interval {s.interval:g} s is not a whole number of {k} "
+                                 f"{getattr(s, k):g} s")
+        meta["gas_mesh"] = gas_mesh(out, s, p, log)
+        toml, scene_in = scene_file(s, p, t, n, var)
+        (out / "scene.toml").write_text(toml)
+        (out / "deposit.in").write_text(DEPOSIT_IN)
+    (out / "scene.in").write_text(scene_in)
     (out / "scene.json").write_text(json.dumps(meta, indent=1))
     cmd = [DRIVER, "-in", "in.disperser", "-log", "log.disperser", "-echo", "none"]
     for k, v in var.items():
-        cmd += ["-var", k, v]
+        cmd += ["-var", k, "0" if s.gas_model == "coupled" and k == "pulse_steps" else v]
     if s.ranks > 1:
         cmd = ["mpirun", "--allow-run-as-root", "--oversubscribe", "-np", str(s.ranks)] + cmd
     log(f"disperser: {n} particles of {s.diameter * 1e6:g} um {s.material} in {out}; "
@@ -234,6 +367,20 @@ def run(outdir, s, p, log=print):
     if proc.returncode != 0:
         tail = (out / "stdout.txt").read_text(errors="replace")[-3000:]
         raise SystemExit(f"scene.py: liggghts-tribo failed (exit {proc.returncode}) in {out}:\n{tail}")
+    if s.gas_model == "coupled":    # the pulse: DEM + gas + coupler from the scene file
+        log(f"disperser: deposition done in {wall:.0f} s; the coupled pulse (run-coupled.py scene.toml)")
+        t1 = time.time()
+        r = subprocess.run([sys.executable, str(RUN_COUPLED), str(out / "scene.toml"), "--dir", str(out), "--quiet"],
+                           cwd=out, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
+                           timeout=s.timeout + 120)
+        (out / "run-coupled.txt").write_text(r.stdout)
+        meta["pulse_wall_time_s"] = time.time() - t1
+        meta["pulse_returncode"] = r.returncode
+        wall = time.time() - t0
+        meta["wall_time_s"] = wall
+        (out / "scene.json").write_text(json.dumps(meta, indent=1))
+        if r.returncode != 0:
+            raise SystemExit(f"scene.py: run-coupled failed (exit {r.returncode}) in {out}:\n{r.stdout[-3000:]}")
     log(f"disperser: done in {wall:.0f} s")
     return wall
 
