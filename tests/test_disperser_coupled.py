@@ -1,0 +1,170 @@
+"""A tiny coupled disperser end to end (inputs/disperser/scene.py, gas_model = coupled;
+docs/disperser-scene.md, "The coupled gas"): 27 glass beads settle in the well (DEM only), then
+the paper's pulse runs through cfd-coupler/run-coupled.py from the scene file the scene writes:
+triboRhoGasFoam on a coarse snappyHexMesh mesh of the STL set, two-way, Syamlal-O'Brien drag and
+the pressure-gradient force.  Checks that can fail: the gas mass balance closes (from the
+solver's own patch fluxes, every step, and the cell volumes); particles + walls conserve charge;
+inserted = inside + left through the outlet; no particle outside the walls; |q| <= |q_eq|; the
+jet entering the nozzle against the isentropic estimate of design_estimates()."""
+import json
+import re
+import sys
+
+import numpy as np
+import pytest
+
+from harness import DRIVER, ROOT, thermo_rows
+from test_disperser_geometry import inside as ray_inside
+
+sys.path.insert(0, str(ROOT / "inputs" / "disperser"))
+sys.path.insert(0, str(ROOT / "postproc"))
+
+import disperser_geometry as G  # noqa: E402
+import disperser_gasmesh as GM  # noqa: E402
+import scene as S  # noqa: E402
+from tribopost import disperser_figures as F  # noqa: E402
+from tribopost.dump import iter_snapshots  # noqa: E402
+
+# 27 beads, 3 ms of deposition, 0.5 ms of the pulse; softened springs (1 %) and 0.4 us DEM steps;
+# the coarse STL set and a coarse gas mesh (background cells of 1.1 mm, 0.55 mm in the holes and
+# the nozzle, refined only closely around them: about 11k cells); gas steps of 2.5 us
+SETS = ["gas_model=coupled", "n_particles=27", "dep_time=3e-3", "dt_dep=1e-6", "pulse_time=5e-4", "skin=3e-4",
+        "dt=4e-7", "kscale=1e-2", "dump_time=5e-5", "ranks=1", "electro_every=1", "cfd_dt=2.5e-6",
+        "interval=1e-5", "gas_write=2.5e-4", "timeout=900",
+        "geom.stl_size=1.2", "geom.stl_curvature=12", "geom.cell=1.1", "geom.hole_level=1",
+        "geom.ring_width=0.75", "geom.ring_above=0.1", "geom.ring_below=0.1", "geom.jet_radius=1.0"]
+
+
+def openfoam_ready():
+    return (ROOT / "build" / "openfoam" / "bin" / "triboRhoGasFoam").exists()
+
+
+@pytest.fixture(scope="module")
+def tiny(tmp_path_factory):
+    import os
+    if not os.path.exists(DRIVER) or not openfoam_ready():
+        pytest.skip("liggghts-tribo or triboRhoGasFoam is not built")
+    out = tmp_path_factory.mktemp("disperser-coupled")
+    s, p = S.parse_sets(SETS)
+    S.run(out, s, p, log=lambda m: None)
+    return out, s, p
+
+
+def _dat(path):
+    """(t, value) rows of a function object's .dat file (vectors: the three components)."""
+    rows = []
+    for line in path.read_text().splitlines():
+        if line.startswith("#") or not line.strip():
+            continue
+        rows.append([float(x) for x in re.sub(r"[()]", " ", line).split()])
+    return np.array(rows)
+
+
+def _fo(case, name):
+    files = sorted((case / "postProcessing" / name / "0").glob("*.dat"))
+    assert len(files) == 1, files
+    return _dat(files[0])
+
+
+def test_gas_mass_balance_closes(tiny):
+    """Mass in through the inlet - out through the outlet = change of sum(eps rho V) in the domain,
+    from the solver's own patch fluxes (every step, implicit Euler: dM = -dt sum_patches phi) and
+    the cell volumes; to 1e-6 of the mass that came in (the solver's continuity errors are
+    about 1e-12 of the gas mass per step)."""
+    out, s, p = tiny
+    case = out / "case"
+    fin, fout = _fo(case, "inletFlux"), _fo(case, "outletFlux")
+    n = int(round(s.pulse_time / s.cfd_dt))
+    assert len(fin) == len(fout) == n
+    assert np.allclose(np.diff(fin[:, 0]), s.cfd_dt, rtol=1e-6)
+    m_in = -s.cfd_dt * fin[:, 1].sum()
+    m_out = s.cfd_dt * fout[:, 1].sum()
+    V = GM.read_scalar_field(case / "constant" / "V")
+    t_end = f"{s.pulse_time:g}"
+    rho = GM.read_scalar_field(case / t_end / "rho")
+    eps = GM.read_scalar_field(case / t_end / "voidfraction")
+    m0 = V.sum() * G.P_OUTLET / (G.R_AIR * G.T0)        # air at rest, 1 bar, 25 C, no particle volume yet
+    m1 = float(np.sum(eps * rho * V))
+    print(f"mass in {m_in:.6e} kg, out {m_out:.6e} kg, in - out {m_in - m_out:.6e}, "
+          f"gas mass change {m1 - m0:.6e} kg; mismatch {(m_in - m_out - (m1 - m0)) / m_in:.2e} of the inflow")
+    assert m_in > 1e-7 and m_out > 0          # the pulse ran: air came in, and out at the outlet
+    assert m1 - m0 > 0.1 * m_in               # the capsule pressurised
+    assert abs(m_in - m_out - (m1 - m0)) < 1e-6 * m_in
+    # the solver's own mass history agrees (volFieldValue of eps rho every step)
+    mass = _fo(case, "gasMass")
+    assert abs(mass[-1, 1] - m1) < 1e-9 * m1
+
+
+def test_jet_against_the_isentropic_estimate(tiny):
+    """The area-averaged speed entering the inlet nozzle, averaged over the hold (from the end of
+    the 0.1 ms rise to 0.5 ms), against the isentropic quasi-steady estimates of design_estimates()
+    (241 m/s once the capsule holds 1.051 bar, 256 m/s with the capsule at 1 bar): within
+    [0.9 x 241, 1.15 x 256] m/s.  Why these bounds: the nozzle's slug of air and the capsule's
+    compliance make a Helmholtz resonator (period 2 pi sqrt(V L / A) / c = 0.58 ms for the
+    1081 mm^3 capsule and the 3 mm x 3.1 mm^2 nozzle), and the first 0.5 ms hold its overshooting
+    half (the jet peaks near 310 m/s at 0.27 ms, the paper's "above 300 m/s in the first
+    instants"), so the mean lies above the quasi-steady value (+15 %); the coarse nozzle (4 cells
+    across) puts the no-slip wall's slow cells into the area mean (-10 %).  A pulse of 0.25 barg
+    (185 m/s) or a gas of the wrong gamma or R falls outside."""
+    out, s, p = tiny
+    est = G.design_estimates(p)
+    a = _fo(out / "case", "inletU")
+    t, u = a[:, 0], -a[:, 3]     # z component, downwards into the capsule
+    lo, hi = est["inlet_jet_steady_m_per_s"], est["inlet_jet_first_m_per_s"]
+    hold = u[t >= S.GC.PULSE_RISE].mean()
+    print(f"inlet speed over the hold {hold:.1f} m/s, largest {u.max():.1f} at {t[u.argmax()] * 1e3:.3f} ms, "
+          f"at the end {u[-1]:.1f}; isentropic {lo:.1f}-{hi:.1f} m/s")
+    assert 0.9 * lo < hold < 1.15 * hi
+    assert u.max() < 1.3 * hi
+
+
+def _dem_thermo(out):
+    rows = thermo_rows((out / "dem.log").read_text(errors="replace"))
+    return [r for r in rows if "tc[1]" in r]
+
+
+def test_charge_particles_outlet_walls(tiny):
+    out, s, p = tiny
+    meta = json.loads((out / "scene.json").read_text())
+    assert meta["pulse_returncode"] == 0
+    run = F.Run(out)
+    n = meta["n_particles"]
+    assert n == 27
+    row = run.summary()
+    assert row["n_pw_events"] > 0                       # the jet threw beads at the walls: charge moved
+    last = run.snaps[-1]
+    inside = set(np.asarray(last["id"]).tolist())
+    left = set(run.exits.tolist())
+    assert not inside & left
+    assert inside | left == set(range(1, n + 1))        # inserted = inside + left through the outlet
+    th = _dem_thermo(out)
+    assert th and int(th[-1]["Step"]) == int(run.steps[-1])
+    assert int(th[-1]["Atoms"]) == len(inside)
+    scale = abs(n * run.q_eq)
+    assert row["q_inside"] + row["q_left"] + row["q_walls_received"] == pytest.approx(0, abs=1e-12 * scale)
+    assert row["q_walls_received"] == pytest.approx(th[-1]["qw"], rel=1e-8, abs=1e-12 * scale)
+    assert abs(row["q_sample"]) > 1e-6 * scale
+    for snap in run.snaps:
+        q = np.asarray(snap["q"])
+        assert np.all(np.abs(q) <= abs(run.q_eq) * (1 + 1e-9))
+    # the coupler located every particle at every exchange and the gas took their momentum
+    import h5py
+    with h5py.File(out / "checks.h5", "r") as f:
+        c = {k: f[k][()] for k in f}
+    assert np.all(c["n_lost"] == 0) and np.all(c["n_located"] == n)
+    assert np.all(c["p_residual"] < 1e-12)
+
+
+def test_no_particle_outside_the_walls(tiny):
+    out, s, p = tiny
+    tri = np.concatenate([G.read_stl(out / f"{name}.stl")[0] for name in ("walls", "inlet", "outlet")])
+    snaps = list(iter_snapshots(out / "dump.deposition")) + list(iter_snapshots(out / "dump.disperser"))
+    pts = np.concatenate([np.column_stack([s_["x"], s_["y"], s_["z"]]) for s_ in snaps])
+    assert len(pts) > 27 * 10
+    mm = 1e-3
+    leaving = (pts[:, 2] < p.z_outlet * mm) & (np.hypot(pts[:, 0], pts[:, 1]) < p.r_outlet * mm)
+    ok = ray_inside(pts, tri) | leaving
+    assert ok.all(), pts[~ok][:5]
+    # the particles moved with the gas: the pulse started them (the deposit rolls at cm/s)
+    v = np.concatenate([np.column_stack([s_["vx"], s_["vy"], s_["vz"]]) for s_ in snaps[-3:]])
+    assert np.linalg.norm(v, axis=1).max() > 1.0
