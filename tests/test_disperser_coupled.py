@@ -168,3 +168,29 @@ def test_no_particle_outside_the_walls(tiny):
     # the particles moved with the gas: the pulse started them (the deposit rolls at cm/s)
     v = np.concatenate([np.column_stack([s_["vx"], s_["vy"], s_["vz"]]) for s_ in snaps[-3:]])
     assert np.linalg.norm(v, axis=1).max() > 1.0
+
+
+def test_the_pages_coupled_example_is_a_valid_scene(tmp_path):
+    """The coupled example of docs/disperser-scene.md parses, and its scene file loads and passes
+    the preflight (run-coupled.py --preflight-only on the file the scene writes)."""
+    import subprocess
+    from harness import PY
+    page = (ROOT / "docs" / "disperser-scene.md").read_text()
+    line = next(ln for ln in page.splitlines() if ln.startswith("inputs/disperser/scene.py run") and
+                "gas_model=coupled" in ln)
+    sets = line.split("--set ")[1:]
+    s, p = S.parse_sets([x.strip() for x in sets])
+    assert s.gas_model == "coupled" and S.S_whole(s.interval, s.dt) and S.S_whole(s.interval, s.cfd_dt)
+    t = S.DP.load_materials()
+    n = S.n_particles(s, t)
+    toml, scene_in = S.scene_file(s, p, t, n, S.variables(s, p, t))
+    (tmp_path / "gascase").mkdir()
+    (tmp_path / "in.disperser").write_text("")
+    (tmp_path / "scene.toml").write_text(toml)
+    r = subprocess.run([PY, str(S.RUN_COUPLED), str(tmp_path / "scene.toml"), "--dir", str(tmp_path),
+                        "--preflight-only"], capture_output=True, text=True, timeout=60)
+    assert r.returncode == 0, r.stdout + r.stderr
+    assert not re.search(r"\s{2}refuse\s{2}", r.stdout), r.stdout      # no verdict 'refuse'
+    # every variable in.disperser reads under another name comes back through scene.in
+    for k, v in S.SCENE_KEYS.items():
+        assert f"variable {k} index ${{{v}}}" in scene_in
