@@ -14,7 +14,7 @@ import numpy as np
 import pytest
 
 from harness import DRIVER, ROOT, thermo_rows
-from test_disperser_geometry import inside as ray_inside
+from test_disperser_scene import assert_inside_walls, run_tiny
 
 sys.path.insert(0, str(ROOT / "inputs" / "disperser"))
 sys.path.insert(0, str(ROOT / "postproc"))
@@ -44,10 +44,7 @@ def tiny(tmp_path_factory):
     import os
     if not os.path.exists(DRIVER) or not openfoam_ready():
         pytest.skip("liggghts-tribo or triboRhoGasFoam is not built")
-    out = tmp_path_factory.mktemp("disperser-coupled")
-    s, p = S.parse_sets(SETS)
-    S.run(out, s, p, log=lambda m: None)
-    return out, s, p
+    return run_tiny(tmp_path_factory, SETS, "disperser-coupled")
 
 
 def _dat(path):
@@ -157,14 +154,9 @@ def test_charge_particles_outlet_walls(tiny):
 
 def test_no_particle_outside_the_walls(tiny):
     out, s, p = tiny
-    tri = np.concatenate([G.read_stl(out / f"{name}.stl")[0] for name in ("walls", "inlet", "outlet")])
     snaps = list(iter_snapshots(out / "dump.deposition")) + list(iter_snapshots(out / "dump.disperser"))
-    pts = np.concatenate([np.column_stack([s_["x"], s_["y"], s_["z"]]) for s_ in snaps])
+    _, pts = assert_inside_walls(out, p, snaps)
     assert len(pts) > 27 * 10
-    mm = 1e-3
-    leaving = (pts[:, 2] < p.z_outlet * mm) & (np.hypot(pts[:, 0], pts[:, 1]) < p.r_outlet * mm)
-    ok = ray_inside(pts, tri) | leaving
-    assert ok.all(), pts[~ok][:5]
     # the particles moved with the gas: the pulse started them (the deposit rolls at cm/s)
     v = np.concatenate([np.column_stack([s_["vx"], s_["vy"], s_["vz"]]) for s_ in snaps[-3:]])
     assert np.linalg.norm(v, axis=1).max() > 1.0

@@ -30,14 +30,33 @@ SETS = ["n_particles=27", "dep_time=3e-3", "dt_dep=1e-6", "pulse_time=6e-3", "sk
         "electro_every=1"]
 
 
+def run_tiny(tmp_path_factory, sets, name="disperser"):
+    """scene.py run of `sets` in a fresh folder: (folder, Scene, Params)."""
+    out = tmp_path_factory.mktemp(name)
+    s, p = S.parse_sets(sets)
+    S.run(out, s, p, log=lambda m: None)
+    return out, s, p
+
+
+def assert_inside_walls(out, p, snaps):
+    """Every position of the snapshots inside the STL solid (ray parity), or past the outlet disc
+    in the outlet pipe (leaving)."""
+    tri = np.concatenate([G.read_stl(out / f"{name}.stl")[0] for name in ("walls", "inlet", "outlet")])
+    pts = np.concatenate([np.column_stack([s_["x"], s_["y"], s_["z"]]) for s_ in snaps])
+    # a particle that crossed the outlet disc between two checks of fix massflow/mesh is leaving
+    # (seen in a study run: 12 um below it), not outside the walls
+    mm = 1e-3
+    leaving = (pts[:, 2] < p.z_outlet * mm) & (np.hypot(pts[:, 0], pts[:, 1]) < p.r_outlet * mm)
+    ok = ray_inside(pts, tri) | leaving
+    assert ok.all(), pts[~ok][:5]
+    return tri, pts
+
+
 @pytest.fixture(scope="module")
 def tiny(tmp_path_factory):
     if not __import__("os").path.exists(DRIVER):
         pytest.skip("liggghts-tribo is not built")
-    out = tmp_path_factory.mktemp("disperser")
-    s, p = S.parse_sets(SETS)
-    S.run(out, s, p, log=lambda m: None)
-    return out, s, p
+    return run_tiny(tmp_path_factory, SETS)
 
 
 def test_charge_particles_outlet_walls(tiny):
@@ -77,16 +96,9 @@ def test_charge_particles_outlet_walls(tiny):
 
 def test_no_particle_outside_the_walls(tiny):
     out, s, p = tiny
-    tri = np.concatenate([G.read_stl(out / f"{name}.stl")[0] for name in ("walls", "inlet", "outlet")])
     snaps = list(iter_snapshots(out / "dump.deposition")) + list(iter_snapshots(out / "dump.disperser"))[::3]
-    pts = np.concatenate([np.column_stack([s_["x"], s_["y"], s_["z"]]) for s_ in snaps])
+    tri, pts = assert_inside_walls(out, p, snaps)
     assert len(pts) > 27 * 10
-    # a particle that crossed the outlet disc between two checks of fix massflow/mesh is leaving
-    # (seen in a study run: 12 um below it), not outside the walls
-    mm = 1e-3
-    leaving = (pts[:, 2] < p.z_outlet * mm) & (np.hypot(pts[:, 0], pts[:, 1]) < p.r_outlet * mm)
-    ok = ray_inside(pts, tri) | leaving
-    assert ok.all(), pts[~ok][:5]
     # the test can fail: a point beyond the outer wall and one under the floor of the well
     assert not ray_inside(np.array([[0, 0, -0.5e-3], [0.0125, 0, 0.5e-3]]), tri).any()
 
