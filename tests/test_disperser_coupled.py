@@ -186,3 +186,16 @@ def test_the_pages_coupled_example_is_a_valid_scene(tmp_path):
     # every variable in.disperser reads under another name comes back through scene.in
     for k, v in S.SCENE_KEYS.items():
         assert f"variable {k} index ${{{v}}}" in scene_in
+
+
+@pytest.mark.parametrize("sets,msg", [
+    (["gas_model=coupled", "dt=3e-8"], "interval=1e-05: not a whole number of dt"),
+    (["gas_model=coupled", "cfd_dt=3e-6"], "interval=1e-05: not a whole number of cfd_dt"),
+    (["gas_model=coupled", "gas_write=1.5e-5"], "gas_write=1.5e-05: not a whole number of coupling"),
+    (["gas_model=replay"], "expected coupled, standin, none"),
+    (["gas_model=coupled", "cfd_dt=-1e-6"], "cfd_dt=-1e-06: must be positive"),
+])
+def test_bad_coupled_parameters_are_named(sets, msg):
+    with pytest.raises(SystemExit) as e:
+        S.parse_sets(sets)
+    assert msg in str(e.value), str(e.value)

@@ -122,6 +122,15 @@ def parse_sets(items):
               "cfd_dt", "interval", "gas_write", "cfd_ranks"):
         if getattr(s, k) <= 0:
             raise SystemExit(f"scene.py: --set {k}={getattr(s, k)}: must be positive")
+    if s.gas_model == "coupled":
+        for k in ("dt", "cfd_dt"):
+            if S_whole(s.interval, getattr(s, k)) is None:
+                raise SystemExit(f"scene.py: --set interval={s.interval:g}: not a whole number of {k} "
+                                 f"= {getattr(s, k):g} s")
+        for k in ("pulse_time", "gas_write"):
+            if S_whole(getattr(s, k), s.interval) is None:
+                raise SystemExit(f"scene.py: --set {k}={getattr(s, k):g}: not a whole number of coupling "
+                                 f"intervals (interval = {s.interval:g} s)")
     return s, G.params(G.parse_sets(geom)) if geom else G.params()
 
 
@@ -338,10 +347,6 @@ def run(outdir, s, p, log=print):
             "gas": {"standin": "analytic stand-in (not the coupled pulse)", "none": "none",
                     "coupled": "coupled compressible pulse (triboRhoGasFoam, two-way)"}[s.gas_model]}
     if s.gas_model == "coupled":
-        for k in ("dt", "cfd_dt"):
-            if S_whole(s.interval, getattr(s, k)) is None:
-                raise SystemExit(f"scene.py: interval {s.interval:g} s is not a whole number of {k} "
-                                 f"{getattr(s, k):g} s")
         meta["gas_mesh"] = gas_mesh(out, s, p, log)
         toml, scene_in = scene_file(s, p, t, n, var)
         (out / "scene.toml").write_text(toml)
