@@ -27,10 +27,11 @@ from tribopost.dump import iter_snapshots  # noqa: E402
 
 # 27 beads, 3 ms of deposition, 0.5 ms of the pulse; softened springs (1 %) and 0.4 us DEM steps;
 # the coarse STL set and a coarse gas mesh (background cells of 1.1 mm, 0.55 mm in the holes and
-# the nozzle, refined only closely around them: about 11k cells); gas steps of 2.5 us
+# the nozzle, refined only closely around them: about 11k cells); gas steps of 4 us (largest Courant
+# number 3.5; 2.5 us gave the same jet mean to 0.02 % and the same balance), coupling every 20 us
 SETS = ["gas_model=coupled", "n_particles=27", "dep_time=3e-3", "dt_dep=1e-6", "pulse_time=5e-4", "skin=3e-4",
-        "dt=4e-7", "kscale=1e-2", "dump_time=5e-5", "ranks=1", "electro_every=1", "cfd_dt=2.5e-6",
-        "interval=1e-5", "gas_write=2.5e-4", "timeout=900",
+        "dt=4e-7", "kscale=1e-2", "dump_time=5e-5", "ranks=1", "electro_every=1", "cfd_dt=4e-6",
+        "interval=2e-5", "gas_write=5e-4", "timeout=900",
         "geom.stl_size=1.2", "geom.stl_curvature=12", "geom.cell=1.1", "geom.hole_level=1",
         "geom.ring_width=0.75", "geom.ring_above=0.1", "geom.ring_below=0.1", "geom.jet_radius=1.0"]
 
