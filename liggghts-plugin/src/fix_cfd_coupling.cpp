@@ -7,8 +7,6 @@
 #include <cstring>
 #include <ctime>
 #include <sstream>
-#include <unordered_map>
-#include <unordered_set>
 #include <vector>
 
 #include "atom.h"
@@ -68,6 +66,7 @@ FixCfdCoupling::FixCfdCoupling(LAMMPS *lmp, int narg, char **arg)
       in_setup_(false),
       time_(0.0),
       cpu_(0.0),
+      cpu_ex_(0.0),
       direct_(false),
       spin_(false),
       ncfd_(0),
@@ -105,7 +104,7 @@ FixCfdCoupling::FixCfdCoupling(LAMMPS *lmp, int narg, char **arg)
     fail(error, cmd_, "a tcp:// endpoint needs a token ('token T' or TRIBO_COUPLER_TOKEN)");
 
   vector_flag = 1;
-  size_vector = 7;
+  size_vector = 8;
   global_freq = 1;
   extvector = 0;
   peratom_flag = 1;
@@ -180,6 +179,7 @@ void FixCfdCoupling::handshake() {
   if (mesh_) {
     namespace ml = tribowire::meshlayout;
     model_ = tc::json_string(rh, "model");
+    model_a_ = model_ == "A";
     mode_ = tc::json_string(rh, "mode");
     double ncfd = 0;
     if (!tribocpl::drag_law(tc::json_string(rh, "drag"), law_) ||
@@ -198,6 +198,7 @@ void FixCfdCoupling::handshake() {
     overlap_ = tc::json_number(rh, "overlap", ov) && ov != 0;
     namespace lw = tribowire::layout;
     model_ = tc::json_string(rh, "model");
+    model_a_ = model_ == "A";
     mode_ = tc::json_string(rh, "mode");
     double ncfd = 0;
     if (!tribocpl::drag_law(tc::json_string(rh, "drag"), law_) ||
@@ -217,6 +218,9 @@ void FixCfdCoupling::handshake() {
     const double *lc = reinterpret_cast<const double *>(fr[lw::local].data());
     owner_.resize(nc);
     local_.resize(nc);
+    row_.assign(nc, -1);
+    mark_.assign(nc, 0);
+    val_.assign(nc, nullptr);
     for (size_t c = 0; c < nc; ++c) {
       owner_[c] = (int)ow[c];
       local_[c] = (long)lc[c];
@@ -354,30 +358,24 @@ void FixCfdCoupling::step_coefficients(const std::vector<int> &idx) {
   }
 }
 
-void FixCfdCoupling::post_force(int) {
-  if (update->ntimestep % nsteps_ == 0 && update->ntimestep != last_step_) {
-    double c0 = cpu_now();
-    exchange();
-    cpu_ += cpu_now() - c0;
-  }
-  bool sample = update->ntimestep % CPU_SAMPLE == 0;
-  double s0 = sample ? cpu_now() : 0.0;
-  int nlocal = atom->nlocal;
-  int *mask = atom->mask;
-  double **v = atom->v, **f = atom->f;
-  double *rmass = atom->rmass;
-  double dt = update->dt;
-  // local sums (the members would be stored and reloaded for every particle: f may alias them);
-  // im: the half step of this step's drag impulse that velocity Verlet applies in this step
+/* The drag of every step, F = K (u - v) + F_exp with the current velocity (implicit: K the
+ * coefficient of every step) or the velocity at the exchange (explicit), on every particle of the
+ * group; im: its impulse over this step, fl: the force's sum.  No branch but the group's: a row
+ * that has had no exchange yet is all zeros and adds nothing. */
+template <bool IMPLICIT>
+void FixCfdCoupling::step_drag(double im[3], double fl[3]) {
+  const int nlocal = atom->nlocal, *mask = atom->mask;
+  const double *v = atom->v[0];
+  double *f = atom->f[0];
+  const double dt = update->dt;
+  // local sums (the members would be stored and reloaded for every particle: f may alias them)
   double fl0 = 0.0, fl1 = 0.0, fl2 = 0.0, im0 = 0.0, im1 = 0.0, im2 = 0.0;
-  const int voff = implicit_ ? -1 : C_V;
   for (int i = 0; i < nlocal; ++i) {
     if (!(mask[i] & groupbit)) continue;
     const double *row = data_[i];
-    if (row[C_VALID] == 0.0) continue;
     const double K = row[C_KSTEP];
-    const double *vref = voff < 0 ? v[i] : row + voff;
-    double *fi = f[i];
+    const double *vref = IMPLICIT ? v + 3 * i : row + C_V;
+    double *fi = f + 3 * i;
     const double d0 = K * (row[C_U] - vref[0]), d1 = K * (row[C_U + 1] - vref[1]),
                  d2 = K * (row[C_U + 2] - vref[2]);
     const double t0 = d0 + row[C_F], t1 = d1 + row[C_F + 1], t2 = d2 + row[C_F + 2];
@@ -390,9 +388,36 @@ void FixCfdCoupling::post_force(int) {
     fl0 += t0;
     fl1 += t1;
     fl2 += t2;
-    if (spin_ && row[C_KR] > 0.0) {
-      // drag torque K_r (O - omega), implicit as the drag: K_r_eff = I (1 - exp(-K_r dt/I)) / dt
-      double I = 0.4 * rmass[i] * atom->radius[i] * atom->radius[i];
+  }
+  im[0] = im0, im[1] = im1, im[2] = im2;
+  fl[0] = fl0, fl[1] = fl1, fl[2] = fl2;
+}
+
+void FixCfdCoupling::post_force(int) {
+  if (update->ntimestep % nsteps_ == 0 && update->ntimestep != last_step_) {
+    double c0 = cpu_now();
+    exchange();
+    double c = cpu_now() - c0;
+    cpu_ += c;
+    cpu_ex_ += c;
+  }
+  bool sample = update->ntimestep % CPU_SAMPLE == 0;
+  double s0 = sample ? cpu_now() : 0.0;
+  // im: the half step of this step's drag impulse that velocity Verlet applies in this step
+  double im[3], fl[3];
+  if (implicit_)
+    step_drag<true>(im, fl);
+  else
+    step_drag<false>(im, fl);
+  const double im0 = im[0], im1 = im[1], im2 = im[2], fl0 = fl[0], fl1 = fl[1], fl2 = fl[2];
+  if (spin_) {
+    // drag torque K_r (O - omega), implicit as the drag: K_r_eff = I (1 - exp(-K_r dt/I)) / dt
+    const int nlocal = atom->nlocal, *mask = atom->mask;
+    const double *rmass = atom->rmass, *radius = atom->radius, dt = update->dt;
+    for (int i = 0; i < nlocal; ++i) {
+      const double *row = data_[i];
+      if (!(mask[i] & groupbit) || row[C_VALID] == 0.0 || !(row[C_KR] > 0.0)) continue;
+      double I = 0.4 * rmass[i] * radius[i] * radius[i];
       double a = row[C_KR] * dt / I;
       double kr = a > 1e-8 ? I * (1.0 - std::exp(-a)) / dt : row[C_KR] * (1.0 - 0.5 * a);
       for (int c = 0; c < 3; ++c) atom->torque[i][c] += kr * (row[C_O + c] - atom->omega[i][c]);
@@ -431,9 +456,9 @@ double FixCfdCoupling::compute_vector(int n) {
     MPI_Allreduce(&f, &s, 1, MPI_DOUBLE, MPI_SUM, world);
     return s;
   }
-  if (n == 6) {
+  if (n == 6 || n == 7) {
     double t = 0.0;
-    MPI_Allreduce(&cpu_, &t, 1, MPI_DOUBLE, MPI_MAX, world);
+    MPI_Allreduce(n == 6 ? &cpu_ : &cpu_ex_, &t, 1, MPI_DOUBLE, MPI_MAX, world);
     return t;
   }
   return 0.0;
@@ -460,58 +485,65 @@ int FixCfdCoupling::unpack_exchange(int nlocal, double *buf) {
 
 double FixCfdCoupling::memory_usage() { return (double)atom->nmax * NCOL * sizeof(double); }
 
-/* The drag of this rank's particles (tribocoupler/physics.py, one particle at a time) from the
- * values of their stencil cells (cv: per stencil slot the cellvalues row, null for no cell),
- * into the per-atom rows; adds the particle sources to the rows so (per slot, may be null). */
-void FixCfdCoupling::drag_particles(const std::vector<int> &idx, const std::vector<double> &buf,
-                                    const std::vector<tribocpl::Stencil> &st,
-                                    const std::vector<const double *> &cv, const std::vector<double *> &so,
-                                    double pp[3], double &pabs) {
+/* Step 4 of both direct exchanges: the drag of this rank's particles (tribocoupler/physics.py,
+ * one particle at a time) from the values of their stencil cells (val[c][k]: the cellvalues row
+ * of row k of CFD rank c's list), into the per-atom rows and their coefficients of every step,
+ * and the particle sources of those cells (src[c]: the sources rows of CFD rank c). */
+void FixCfdCoupling::drag_sources(const std::vector<int> &idx, const std::vector<double> &buf, const Touch &t,
+                                  const std::vector<std::vector<const double *>> &val,
+                                  std::vector<std::vector<double>> &src, double pp[3], double &pabs) {
   namespace cw = tribowire::cellvalues;
   namespace sw = tribowire::sources;
   const double pi = tribo::phys::pi;
   double **v = atom->v;
+  src.resize(ncfd_);
+  for (int c = 0; c < ncfd_; ++c) {
+    src[c].assign(t.cells[c].size() * sw::ncol, 0.0);
+    for (size_t k = 0; k < t.cells[c].size(); ++k) src[c][sw::ncol * k + sw::cell] = (double)local_[t.cells[c][k]];
+  }
   for (size_t p = 0; p < idx.size(); ++p) {
     const double *row = &buf[pw::ncol * p];
+    const tribocpl::Stencil &st = t.st[p];
+    const Slot *slot = &t.slot[8 * p];
     double *out = data_[idx[p]];
     double d = row[pw::d], vp = pi / 6.0 * d * d * d;
     double epsp = 0.0, u[3] = {0, 0, 0}, gp[3] = {0, 0, 0};
-    for (int b = 0; b < st[p].m; ++b) {
-      const double *c = cv[8 * p + b];
-      if (!c) continue;
-      double w = st[p].w[b];
+    for (int b = 0; b < st.m; ++b) {
+      if (slot[b].c < 0) continue;
+      const double *c = val[slot[b].c][slot[b].k];
+      double w = st.w[b];
       epsp += w * c[cw::eps];
       for (int a = 0; a < 3; ++a) {
         u[a] += w * c[cw::Ux + a];
         gp[a] += w * c[cw::gx + a] * rho_g_;
       }
     }
-    if (!st[p].located) epsp = 1.0;
+    if (!st.located) epsp = 1.0;
     double du[3], w = 0.0;
     for (int a = 0; a < 3; ++a) {
       du[a] = u[a] - row[pw::vx + a];
       w += du[a] * du[a];
     }
     w = std::sqrt(w);
-    double ka = st[p].located ? tribocpl::drag_ka(law_, epsp, d, rho_g_, mu_g_, w, dmean_) : 0.0;
-    double K = model_ == "A" ? ka : ka / epsp;
-    double loc = st[p].located ? 1.0 : 0.0;
+    double ka = st.located ? tribocpl::drag_ka(law_, epsp, d, rho_g_, mu_g_, w, dmean_) : 0.0;
+    double K = model_a_ ? ka : ka / epsp;
+    double loc = st.located ? 1.0 : 0.0;
     out[C_K] = K;
     for (int a = 0; a < 3; ++a) {
       double buoy = -rho_g_ * vp * gravity_[a] * loc;
       out[C_U + a] = u[a];
-      out[C_F + a] = (model_ == "A" ? -vp * gp[a] * loc : 0.0) + buoy;
+      out[C_F + a] = (model_a_ ? -vp * gp[a] * loc : 0.0) + buoy;
       out[C_V + a] = v[idx[p]][a];
       double fd = K * du[a];
       pp[a] += fd;
       pabs += std::fabs(fd);
     }
     out[C_VALID] = 1.0;
-    for (int b = 0; b < st[p].m; ++b) {
-      const double *c = cv[8 * p + b];
-      double *o = so[8 * p + b];
-      if (!c || !o) continue;
-      double kw = st[p].w[b] * K;
+    for (int b = 0; b < st.m; ++b) {
+      if (slot[b].c < 0) continue;
+      const double *c = val[slot[b].c][slot[b].k];
+      double *o = &src[slot[b].c][sw::ncol * slot[b].k];
+      double kw = st.w[b] * K;
       o[sw::ksum] += kw;
       for (int a = 0; a < 3; ++a) {
         o[sw::kvx + a] += kw * row[pw::vx + a];
@@ -519,6 +551,7 @@ void FixCfdCoupling::drag_particles(const std::vector<int> &idx, const std::vect
       }
     }
   }
+  step_coefficients(idx);
 }
 
 /* Step 1 of both direct exchanges: the stencils of this rank's particles (rows of
@@ -530,7 +563,7 @@ void FixCfdCoupling::touch_cells(const std::vector<double> &buf, Touch &t) {
   t.st.assign(n, tribocpl::Stencil());
   t.slot.assign(8 * n, Slot{-1, 0});
   t.dep.assign(ncfd_, std::vector<double>());
-  t.where.assign(ncfd_, std::unordered_map<long, int>());
+  t.cells.assign(ncfd_, std::vector<long>());
   t.vp_sum = t.vp_lost = 0.0;
   t.nlost = 0;
   for (size_t p = 0; p < n; ++p) {
@@ -550,21 +583,20 @@ void FixCfdCoupling::touch_cells(const std::vector<double> &buf, Touch &t) {
       if (w == 0.0) continue;
       long cell = t.st[p].cell[b];
       int c = owner_[cell];
-      auto it = t.where[c].find(cell);
-      int k;
-      if (it == t.where[c].end()) {
-        k = (int)t.where[c].size();
-        t.where[c][cell] = k;
+      int k = row_[cell];
+      if (k < 0) {
+        k = row_[cell] = (int)t.cells[c].size();
+        t.cells[c].push_back(cell);
         t.dep[c].push_back((double)local_[cell]);
         t.dep[c].push_back(0.0);
-      } else {
-        k = it->second;
       }
       t.dep[c][dw::ncol * k + dw::solid] += w * vp;
       s.c = c;
       s.k = k;
     }
   }
+  for (int c = 0; c < ncfd_; ++c)
+    for (long cell : t.cells[c]) row_[cell] = -1;
 }
 
 /* Every CFD rank learns how many DEM ranks send to it this exchange (rank c hears it from DEM
@@ -645,14 +677,14 @@ void FixCfdCoupling::exchange_direct() {
   std::vector<size_t> want(ncfd_);
   for (int c = 0; c < ncfd_; ++c) {
     touch[c] = t.dep[c].empty() ? 0 : 1;
-    want[c] = t.where[c].size();
+    want[c] = t.cells[c].size();
   }
   send_senders(touch);
   std::string ex = tc::json_num(nexchange_);
   for (int c = 0; c < ncfd_; ++c) {
     if (!touch[c]) continue;
     std::string h = std::string("{\"type\":\"") + tribowire::msg::deposit + "\",\"exchange\":" + ex +
-                    ",\"rank\":" + tc::json_num(comm->me) + ",\"m\":" + tc::json_num(t.where[c].size()) + "}";
+                    ",\"rank\":" + tc::json_num(comm->me) + ",\"m\":" + tc::json_num(t.cells[c].size()) + "}";
     std::vector<tc::Frame> fr(1, tc::Frame{t.dep[c].data(), t.dep[c].size() * sizeof(double)});
     if (!client_->send_peer(c, h, fr, err)) die(err);
   }
@@ -660,27 +692,17 @@ void FixCfdCoupling::exchange_direct() {
   std::vector<std::string> vals(ncfd_);
   recv_values(nexchange_, want, vals);
   // 4. drag on the particles and the sources of their cells
-  std::vector<std::vector<double>> src(ncfd_);
-  for (int c = 0; c < ncfd_; ++c) {
-    src[c].assign(t.where[c].size() * sw::ncol, 0.0);
-    for (auto &kv : t.where[c]) src[c][sw::ncol * kv.second + sw::cell] = (double)local_[kv.first];
-  }
-  std::vector<const double *> cv(8 * n, nullptr);
-  std::vector<double *> so(8 * n, nullptr);
-  for (size_t p = 0; p < n; ++p)
-    for (int b = 0; b < t.st[p].m; ++b) {
-      const Slot &s = t.slot[8 * p + b];
-      if (s.c < 0) continue;
-      cv[8 * p + b] = reinterpret_cast<const double *>(vals[s.c].data()) + cw::ncol * s.k;
-      so[8 * p + b] = &src[s.c][sw::ncol * s.k];
-    }
+  std::vector<std::vector<const double *>> val(ncfd_);
+  for (int c = 0; c < ncfd_; ++c)
+    for (size_t k = 0; k < want[c]; ++k)
+      val[c].push_back(reinterpret_cast<const double *>(vals[c].data()) + cw::ncol * k);
+  std::vector<std::vector<double>> src;
   double pp[3] = {0, 0, 0}, pabs = 0.0;
-  drag_particles(idx, buf, t.st, cv, so, pp, pabs);
-  step_coefficients(idx);
+  drag_sources(idx, buf, t, val, src, pp, pabs);
   for (int c = 0; c < ncfd_; ++c) {
     if (!touch[c]) continue;
     std::string h = std::string("{\"type\":\"") + tribowire::msg::sources + "\",\"exchange\":" + ex +
-                    ",\"rank\":" + tc::json_num(comm->me) + ",\"m\":" + tc::json_num(t.where[c].size()) + "}";
+                    ",\"rank\":" + tc::json_num(comm->me) + ",\"m\":" + tc::json_num(t.cells[c].size()) + "}";
     std::vector<tc::Frame> fr(1, tc::Frame{src[c].data(), src[c].size() * sizeof(double)});
     if (!client_->send_peer(c, h, fr, err)) die(err);
   }
@@ -708,19 +730,21 @@ void FixCfdCoupling::exchange_overlap() {
   // interval), per owner; every owner of a requested cell gets an "overlap" message
   std::vector<std::vector<long>> req(ncfd_);
   {
-    std::unordered_set<long> seen;
     const long nx = grid_.n[0], ny = grid_.n[1];
     for (int c = 0; c < ncfd_; ++c)
-      for (auto &kv : t.where[c]) {
-        long cell = kv.first, i = cell % nx, j = (cell / nx) % ny, k = cell / (nx * ny);
+      for (long cell : t.cells[c]) {
+        long i = cell % nx, j = (cell / nx) % ny, k = cell / (nx * ny);
         for (long dk = -1; dk <= 1; ++dk)
           for (long dj = -1; dj <= 1; ++dj)
             for (long di = -1; di <= 1; ++di) {
               long q = grid_.flat(i + di, j + dj, k + dk);
-              if (q < 0 || !seen.insert(q).second) continue;
+              if (q < 0 || mark_[q]) continue;
+              mark_[q] = 1;
               req[owner_[q]].push_back(q);
             }
       }
+    for (int c = 0; c < ncfd_; ++c)
+      for (long q : req[c]) mark_[q] = 0;
   }
   std::vector<int> touch(ncfd_);
   for (int c = 0; c < ncfd_; ++c) touch[c] = req[c].empty() ? 0 : 1;
@@ -733,7 +757,7 @@ void FixCfdCoupling::exchange_overlap() {
     for (int c = 0; c < ncfd_; ++c) {
       if (!touch[c]) continue;
       std::string h = std::string("{\"type\":\"") + tribowire::msg::prologue + "\",\"exchange\":" + ex +
-                      ",\"rank\":" + me + ",\"m\":" + tc::json_num(t.where[c].size()) +
+                      ",\"rank\":" + me + ",\"m\":" + tc::json_num(t.cells[c].size()) +
                       ",\"r\":" + tc::json_num(req[c].size()) + "}";
       std::vector<tc::Frame> fr;
       fr.push_back(tc::Frame{t.dep[c].data(), t.dep[c].size() * sizeof(double)});
@@ -747,19 +771,18 @@ void FixCfdCoupling::exchange_overlap() {
   for (int c = 0; c < ncfd_; ++c) want[c] = asked_[c].size();
   std::vector<std::string> vals(ncfd_);
   recv_values(nexchange_ == 0 ? 0 : nexchange_ - 1, want, vals);
-  std::unordered_map<long, const double *> cache;
   for (int c = 0; c < ncfd_; ++c)
     for (size_t k = 0; k < asked_[c].size(); ++k)
-      cache[asked_[c][k]] = reinterpret_cast<const double *>(vals[c].data()) + cw::ncol * k;
+      val_[asked_[c][k]] = reinterpret_cast<const double *>(vals[c].data()) + cw::ncol * k;
   // cells not among them (a particle inserted, moved more than a cell or came from another
   // rank): fetched now, with the values of the same exchange n - 1 (so that the drag does not
   // depend on which rank asked for which cells)
   std::vector<std::vector<long>> miss(ncfd_);
   long nmiss = 0;
   for (int c = 0; c < ncfd_; ++c)
-    for (auto &kv : t.where[c])
-      if (!cache.count(kv.first)) {
-        miss[c].push_back(kv.first);
+    for (long cell : t.cells[c])
+      if (!val_[cell]) {
+        miss[c].push_back(cell);
         ++nmiss;
       }
   std::vector<std::string> fvals(ncfd_);
@@ -778,32 +801,25 @@ void FixCfdCoupling::exchange_overlap() {
     recv_values(nexchange_ - 1, fwant, fvals);
     for (int c = 0; c < ncfd_; ++c)
       for (size_t k = 0; k < miss[c].size(); ++k)
-        cache[miss[c][k]] = reinterpret_cast<const double *>(fvals[c].data()) + cw::ncol * k;
+        val_[miss[c][k]] = reinterpret_cast<const double *>(fvals[c].data()) + cw::ncol * k;
   }
   nfetched_ += nmiss;
   // the drag and the sources
-  std::vector<std::vector<double>> src(ncfd_);
+  std::vector<std::vector<const double *>> val(ncfd_);
+  for (int c = 0; c < ncfd_; ++c)
+    for (long cell : t.cells[c]) val[c].push_back(val_[cell]);
   for (int c = 0; c < ncfd_; ++c) {
-    src[c].assign(t.where[c].size() * sw::ncol, 0.0);
-    for (auto &kv : t.where[c]) src[c][sw::ncol * kv.second + sw::cell] = (double)local_[kv.first];
+    for (long q : asked_[c]) val_[q] = nullptr;
+    for (long q : miss[c]) val_[q] = nullptr;
   }
-  std::vector<const double *> cv(8 * n, nullptr);
-  std::vector<double *> so(8 * n, nullptr);
-  for (size_t p = 0; p < n; ++p)
-    for (int b = 0; b < t.st[p].m; ++b) {
-      const Slot &s = t.slot[8 * p + b];
-      if (s.c < 0) continue;
-      cv[8 * p + b] = cache[t.st[p].cell[b]];
-      so[8 * p + b] = &src[s.c][sw::ncol * s.k];
-    }
+  std::vector<std::vector<double>> src;
   double pp[3] = {0, 0, 0}, pabs = 0.0;
-  drag_particles(idx, buf, t.st, cv, so, pp, pabs);
-  step_coefficients(idx);
+  drag_sources(idx, buf, t, val, src, pp, pabs);
   // deposit, sources and the request of exchange n, answered for exchange n + 1
   for (int c = 0; c < ncfd_; ++c) {
     if (!touch[c]) continue;
     std::string h = std::string("{\"type\":\"") + tribowire::msg::overlap + "\",\"exchange\":" + ex +
-                    ",\"rank\":" + me + ",\"m\":" + tc::json_num(t.where[c].size()) +
+                    ",\"rank\":" + me + ",\"m\":" + tc::json_num(t.cells[c].size()) +
                     ",\"r\":" + tc::json_num(req[c].size()) + "}";
     std::vector<tc::Frame> fr;
     fr.push_back(tc::Frame{t.dep[c].data(), t.dep[c].size() * sizeof(double)});
@@ -944,13 +960,13 @@ void FixCfdCoupling::exchange_mesh() {
     }
     w = std::sqrt(w);
     double ka = tribocpl::drag_ka(law_, eps, d, rho, mu_g_, w);
-    double K = model_ == "A" ? ka : ka / eps;
+    double K = model_a_ ? ka : ka / eps;
     kp[p] = K;
     out[C_K] = K;
     for (int a = 0; a < 3; ++a) {
       out[C_U + a] = r[mv::Ux + a];
       // model A: the pressure-gradient force -V_p grad(p) (disperser paper Eq. 10); buoyancy
-      out[C_F + a] = (model_ == "A" ? -vp * r[mv::gx + a] : 0.0) - rho * vp * gravity_[a];
+      out[C_F + a] = (model_a_ ? -vp * r[mv::gx + a] : 0.0) - rho * vp * gravity_[a];
       double fd = K * du[a];
       pp[a] += fd;
       pabs += std::fabs(fd);

@@ -11,7 +11,6 @@
 #define TRIBO_FIX_CFD_COUPLING_H
 
 #include <string>
-#include <unordered_map>
 #include <vector>
 
 #include "fix.h"
@@ -54,17 +53,18 @@ class FixCfdCoupling : public Fix {
     std::vector<tribocpl::Stencil> st;
     std::vector<Slot> slot;                              // 8 per particle
     std::vector<std::vector<double>> dep;                // deposit rows per CFD rank
-    std::vector<std::unordered_map<long, int>> where;    // per CFD rank: grid cell -> row
+    std::vector<std::vector<long>> cells;                // per CFD rank: the grid cell of each row
     double vp_sum, vp_lost;
     long nlost;
   };
   void touch_cells(const std::vector<double> &buf, Touch &t);
+  void drag_sources(const std::vector<int> &idx, const std::vector<double> &buf, const Touch &t,
+                    const std::vector<std::vector<const double *>> &val, std::vector<std::vector<double>> &src,
+                    double pp[3], double &pabs);
+  template <bool IMPLICIT> void step_drag(double im[3], double fl[3]);
   void send_senders(const std::vector<int> &touch);
   void recv_values(long ex, const std::vector<size_t> &want, std::vector<std::string> &vals);
   void send_checks(const Touch &t, size_t n, const double pp[3], double pabs, double t0, const std::string &extra);
-  void drag_particles(const std::vector<int> &idx, const std::vector<double> &buf,
-                      const std::vector<tribocpl::Stencil> &st, const std::vector<const double *> &cv,
-                      const std::vector<double *> &so, double pp[3], double &pabs);
   void particle_rows(std::vector<int> &idx, std::vector<double> &buf);
   [[noreturn]] void die(const std::string &msg);
 
@@ -84,6 +84,7 @@ class FixCfdCoupling : public Fix {
   double force_last_[3]; // drag + explicit force of the last step, this rank
   double time_;          // wall time in exchanges, s
   double cpu_;           // time of this rank's own work in the fix (exchange CPU + drag loop), s
+  double cpu_ex_;        // the exchanges' part of cpu_, s
   // the direct data path (the coupler's welcome says datapath "direct")
   bool direct_;
   bool spin_;            // the coupler wants spins and sends torques (--mode hit: magnus, torque)
@@ -93,8 +94,14 @@ class FixCfdCoupling : public Fix {
   double rho_g_, mu_g_, eps_min_, vcell_, gravity_[3];
   double dmean_ = 0.0;  // drag bvk-poly: the Sauter mean diameter of the mixture, m
   std::string model_, mode_;
+  bool model_a_ = false;       // model_ == "A" (pressure-gradient force on the particles, K = K_A)
   std::vector<int> owner_;     // per grid cell: the CFD rank that owns it
   std::vector<long> local_;    // per grid cell: its index on that rank
+  // per grid cell, scratch of one exchange (reset before it returns): the cell's row in its
+  // owner's list (touch_cells, -1: not touched), a mark (the overlapped request), its values
+  std::vector<int> row_;
+  std::vector<char> mark_;
+  std::vector<const double *> val_;
   int ncfd_;
   bool overlap_;                        // the overlapped direct path (welcome "overlap": 1)
   std::vector<std::vector<long>> asked_;  // per CFD rank: grid cells of the last request
