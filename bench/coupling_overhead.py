@@ -1,34 +1,46 @@
 #!/usr/bin/python3
-"""What the coupling costs a scene, side by side in one run (docs/tribocoupler.md): the coupled
-bed (inputs/coupled-bed/scene.toml) and a short run of the duct scene (inputs/duct/scene.toml),
-each
+"""What the coupling costs a scene, side by side in one run (docs/tribocoupler.md, "What the
+coupling costs a scene"): the coupled bed (inputs/coupled-bed/scene.toml, from its start) and
+the duct scene with the duct full (inputs/duct/scene.toml, continued from a restart point of
+a full duct, ~2450 particles: a run from the empty duct measures its start-up, not the scene),
+each as
 
-  off       the DEM alone (the scene's DEM script without fix cfd/coupling);
-  frozen    a frozen, uniform gas (effects.coupling = "analytic": the exchange through the
-            coupler daemon, no gas solver);
+  off       the DEM alone (the scene's DEM script without fix cfd/coupling): no gas force;
+  frozen    a frozen uniform gas (effects.coupling = "analytic") with ONE coupling interval
+            over the whole run: the same drag of every step as the coupled runs (the physics)
+            and no exchange but the first and the last;
   daemon    two-way, every particle through the coupler daemon (coupling.data_path "daemon");
   direct    two-way, the direct data path;
   overlap   two-way, the direct path overlapped (coupling.overlap = true).
 
-Printed per variant: the DEM loop time (LIGGGHTS' "Loop time", the DEM ranks' wall time of the
-run), its ratio to `off`, and the coupling overhead (loop - loop_off) / loop, i.e. the part of
-the wall time the coupling adds (exchange, drag, waiting for the gas solver); the CPU time of
-the DEM processes (user + system, a wrapper around liggghts-tribo reads it with wait4) and its
-overhead (cpu - cpu_off) / cpu: the work the coupling adds to the DEM ranks, without the waits
-(on a machine shared with other jobs the wall times measure the sharing as much as the
-coupling); the fix's own time (fix cfd/coupling vector [5]: wall time in the exchanges, with
-the waits for the other side; [7]: its CPU time, exchanges and the drag of every step, without
-the waits) against the loop and the DEM CPU time: the profile of the overhead; and the wall
-time of the whole run (with start-up).  The goal of issue 16: <= 2 %
-with the direct path.
+The coupling's overhead is what a coupled run costs beyond `frozen` (which has the per-step
+drag too, a part of the physics), against the coupled run:
 
-  /usr/bin/python3 bench/coupling_overhead.py [--scenes bed,duct] [--bed-time S] [--duct-time S]
-      [--csv FILE]
+  CPU overhead   (cpu - cpu_frozen) / cpu, cpu the DEM process's CPU time (user + system,
+                 wait4 of a wrapper around liggghts-tribo): the work the coupling adds;
+  fix exchange   the fix's own CPU time in the exchanges (fix cfd/coupling vector [8], thread
+                 CPU clock, without the waits) over the DEM CPU: the same work measured inside,
+                 without the scatter of two processes' CPU times;
+  wall overhead  (loop - loop_frozen) / loop, loop LIGGGHTS' "Loop time" of the DEM rank: with
+                 the waits for the gas solver; on a machine shared with other jobs it scatters
+                 by the load (printed with the run).
+
+For the coupled runs it also prints, per interval: the DEM's own time (loop minus the wall time
+in the fix, vector [5]), the gas solver's CPU time (cfd.log ExecutionTime), the exchange's CPU
+time and the wall time the DEM spent in the fix, with the model of the wait of the overlapped
+path on one core per process, max(0, CFD - DEM) + exchange (synchronous paths: CFD + exchange).
+
+  /usr/bin/python3 bench/coupling_overhead.py [--scenes bed,duct] [--bed-time S]
+      [--duct-from DIR] [--duct-window S] [--eevery N] [--csv FILE] [--keep DIR]
+
+--duct-from: a duct run directory with restart.<step> files and case/<time> (its latest common
+point is used; it is copied, never changed). TRIBO_LIGGGHTS selects the DEM driver.
 """
 import argparse
 import csv
 import os
 import re
+import shutil
 import subprocess
 import sys
 import tempfile
@@ -43,7 +55,7 @@ PY = "/usr/bin/python3"
 DRIVER = os.environ.get("TRIBO_LIGGGHTS", str(ROOT / "build" / "bin" / "liggghts-tribo"))
 SCENES = {
     "bed": (ROOT / "inputs" / "coupled-bed" / "scene.toml", "gas.velocity=[0.8,0.0,0.0]"),
-    "duct": (ROOT / "inputs" / "duct" / "scene.toml", "gas.velocity=[0.0,0.0,10.0]"),
+    "duct": (ROOT / "inputs" / "duct" / "scene.toml", "gas.velocity=[0.0,0.0,20.0]"),
 }
 VARIANTS = {
     "frozen": ["effects.coupling=analytic"],
@@ -51,6 +63,9 @@ VARIANTS = {
     "direct": ["coupling.data_path=direct"],
     "overlap": ["coupling.data_path=direct", "coupling.overlap=true"],
 }
+# the full duct of docs/duct-scene.md's costliest run (100 mg/s, images, alpha 300)
+DUCT_FROM = Path("/work/perf-duct/new")
+DUCT_SETS = ["flow.mass_rate=1e-4", "charging.alpha=300", 'effects.electrostatics="plates"']
 
 
 WRAPPER = """#!/usr/bin/python3
@@ -86,6 +101,11 @@ def loop_time(text):
     return sum(float(x) for x in m)
 
 
+def nsteps_of(path, sets):
+    """The scene's DEM steps per coupling interval (coupling_nsteps of its DEM variables)."""
+    return dict(scenes.liggghts_vars(scenes.load(path, sets)))["coupling_nsteps"]
+
+
 def dem_alone(path, sets, run):
     """The scene's DEM script without the coupling fix, with the scene's variables."""
     s = scenes.load(path, sets)
@@ -100,10 +120,10 @@ def dem_alone(path, sets, run):
         cmd += ["-var", n, v]
     t0 = time.time()
     r = subprocess.run(cmd, cwd=run, env=env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
-                       timeout=3600)
+                       timeout=7200)
     if r.returncode:
         raise SystemExit(r.stdout[-3000:])
-    return loop_time(r.stdout), cpu_time(run), time.time() - t0, 0.0, 0.0
+    return dict(loop=loop_time(r.stdout), cpu=cpu_time(run), wall=time.time() - t0)
 
 
 def last_thermo(text, keys):
@@ -126,57 +146,166 @@ def last_thermo(text, keys):
     return out
 
 
-def coupled(path, sets, run):
+def cfd_cpu(run):
+    """The gas solver's CPU time of the run (its last ExecutionTime minus its first), s; None
+    without a gas solver."""
+    log = run / "cfd.log"
+    if not log.exists():
+        return None
+    t = [float(x) for x in re.findall(r"^ExecutionTime = ([0-9.eE+-]+) s", log.read_text(), flags=re.M)]
+    return t[-1] - t[0] if len(t) > 1 else None
+
+
+def coupled(path, sets, run, extra_args=(), nsteps_scene=None):
     """A coupled run of the scene; its DEM script prints the fix's wall time in exchanges
-    (f_cpl[5]) and CPU time (f_cpl[7]) too."""
+    (f_cpl[5]), its CPU time (f_cpl[7]) and that of the exchanges alone (f_cpl[8]) too.
+    nsteps_scene: the scene's interval in DEM steps where the run's differs (the frozen gas),
+    for what the DEM script does once per interval (the duct's insertion)."""
     _, env = wrapped(run)
     s = scenes.load(path, sets)
     src = s.resolve(s["dem"]["input"]).read_text()
-    text = re.sub(r"^(thermo_style custom .*?)\s*$", r"\1 f_cpl[5] f_cpl[7]", src, count=1, flags=re.M)
+    text = re.sub(r"^(thermo_style custom .*?)\s*$", r"\1 f_cpl[1] f_cpl[5] f_cpl[7] f_cpl[8]", src,
+                  count=1, flags=re.M)
+    if nsteps_scene is not None:
+        text = text.replace("${coupling_nsteps}", str(nsteps_scene))
     (run / "in.timed").write_text(text)
     sets = sets + [f"dem.input={str(run / 'in.timed')!r}".replace("'", '"')]
     t0 = time.time()
-    cmd = [PY, str(ROOT / "cfd-coupler" / "run-coupled.py"), str(path), "--dir", str(run), "--quiet", "--force"]
+    cmd = [PY, str(ROOT / "cfd-coupler" / "run-coupled.py"), str(path), "--dir", str(run), "--quiet", "--force",
+           *extra_args]
     for kv in sets:
         cmd += ["--set", kv]
-    r = subprocess.run(cmd, env=env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, timeout=3600)
+    r = subprocess.run(cmd, env=env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, timeout=7200)
     if r.returncode:
         raise SystemExit(r.stdout[-3000:] + (run / "coupler.log").read_text()[-2000:])
     log = (run / "dem.log").read_text()
-    th = last_thermo(log, ("cpl[5]", "cpl[7]"))
-    return loop_time(log), cpu_time(run), time.time() - t0, th["cpl[5]"], th["cpl[7]"]
+    th = last_thermo(log, ("cpl[1]", "cpl[5]", "cpl[7]", "cpl[8]"))
+    return dict(loop=loop_time(log), cpu=cpu_time(run), wall=time.time() - t0, nex=th["cpl[1]"],
+                fix_wall=th["cpl[5]"], fix_cpu=th["cpl[7]"], ex_cpu=th["cpl[8]"], cfd_cpu=cfd_cpu(run))
+
+
+def restart_point(src, dt):
+    """(restart file, its step, the gas time directory) of the latest point of a duct run with
+    both a DEM restart file and a gas time directory."""
+    times = {}
+    for d in (src / "case").iterdir():
+        try:
+            times[round(float(d.name) / dt)] = d
+        except ValueError:
+            pass
+    steps = sorted((int(f.name.split(".")[1]) for f in src.glob("restart.*") if f.name.split(".")[1].isdigit()),
+                   reverse=True)
+    for st in steps:
+        if st in times and st > 0:
+            return src / f"restart.{st}", st, times[st]
+    raise SystemExit(f"{src}: no restart.<step> with a gas time directory case/<step dt>")
+
+
+def duct_copy(run, rfile, gas_time):
+    """A fresh run directory with a copy of the restart file and of the gas case at that time."""
+    run.mkdir(parents=True, exist_ok=True)
+    shutil.copy2(rfile, run / rfile.name)
+    case = gas_time.parent
+    for d in case.iterdir():
+        if d.name in ("constant", "system") or d == gas_time:
+            shutil.copytree(d, run / "case" / d.name, symlinks=True)
+    return run / rfile.name
+
+
+def load():
+    try:
+        return os.getloadavg()[0]
+    except OSError:
+        return float("nan")
+
+
+def report(name, note, res, nint):
+    """Prints one scene's variants side by side and returns their csv rows."""
+    fz = res["frozen"]
+    print(f"{name}: {note}; {nint} coupling intervals", flush=True)
+    print("  variant   DEM loop   x off  x frozen | DEM CPU   x frozen  CPU overhead | fix exchange CPU "
+          "| wall overhead | load", flush=True)
+    rows = []
+    for var, r in res.items():
+        cover = (r["cpu"] - fz["cpu"]) / r["cpu"]
+        wover = (r["loop"] - fz["loop"]) / r["loop"]
+        ex = r.get("ex_cpu", 0.0)
+        print(f"  {var:8s} {r['loop']:8.2f} s {r['loop'] / res['off']['loop']:6.3f} {r['loop'] / fz['loop']:7.3f}"
+              f"  | {r['cpu']:7.2f} s {r['cpu'] / fz['cpu']:7.3f}  {100 * cover:9.2f} %  | "
+              f"{1e3 * ex:8.1f} ms {100 * ex / r['cpu']:5.2f} % | {100 * wover:10.2f} %  | {r['load']:.1f}",
+              flush=True)
+        rows.append(dict(scene=name, variant=var, intervals=nint, loop_s=r["loop"], loop_x_off=r["loop"] / res["off"]["loop"],
+                         loop_x_frozen=r["loop"] / fz["loop"], dem_cpu_s=r["cpu"], cpu_x_frozen=r["cpu"] / fz["cpu"],
+                         cpu_overhead=cover, fix_exchange_cpu_s=ex, fix_exchange_share=ex / r["cpu"],
+                         fix_cpu_s=r.get("fix_cpu", 0.0), fix_wall_s=r.get("fix_wall", 0.0), wall_overhead=wover,
+                         cfd_cpu_s=r.get("cfd_cpu") or 0.0, load=r["load"], wall_s=r["wall"]))
+    print("  per interval (ms):  DEM own   CFD CPU   exchange CPU   in the fix (wall)   model "
+          "max(0, CFD - DEM) + exchange (overlap) / CFD + exchange (synchronous)", flush=True)
+    for var in ("daemon", "direct", "overlap"):
+        r = res[var]
+        n = max(1.0, r["nex"] - 1)
+        dem = (r["loop"] - r["fix_wall"]) / n
+        cfd = (r["cfd_cpu"] or 0.0) / n
+        ex = r["ex_cpu"] / r["nex"]
+        model = (max(0.0, cfd - dem) if var == "overlap" else cfd) + ex
+        print(f"  {var:8s}          {1e3 * dem:8.2f}  {1e3 * cfd:8.2f}  {1e3 * ex:10.3f}     "
+              f"{1e3 * r['fix_wall'] / n:12.2f}        {1e3 * model:10.2f}", flush=True)
+    return rows
 
 
 def main():
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawTextHelpFormatter)
     ap.add_argument("--scenes", default="bed,duct")
     ap.add_argument("--bed-time", type=float, default=0.1, help="simulated time of the bed, s")
-    ap.add_argument("--duct-time", type=float, default=3e-4, help="simulated time of the duct, s")
+    ap.add_argument("--duct-from", type=Path, default=DUCT_FROM, help="a full duct's run directory")
+    ap.add_argument("--duct-window", type=float, default=6e-5, help="simulated time of the duct from its restart point, s")
+    ap.add_argument("--eevery", type=int, default=10, help="the duct's electrostatics.every")
     ap.add_argument("--csv", default=None)
+    ap.add_argument("--keep", type=Path, default=None, help="keep the runs in this directory")
     a = ap.parse_args()
     rows = []
-    with tempfile.TemporaryDirectory() as tmp:
+    with tempfile.TemporaryDirectory() as tmpd:
+        tmp = a.keep or Path(tmpd)
         for name in a.scenes.split(","):
             path, frozen_gas = SCENES[name]
-            end = a.bed_time if name == "bed" else a.duct_time
-            base = [f"run.end_time={end!r}", "run.restart_interval=0"] if name == "duct" else [f"run.end_time={end!r}"]
-            if name == "duct":
-                base += ["dem.vars.every=2000"]
-            res = {"off": dem_alone(path, base, Path(tmp) / f"{name}-off")}
+            res = {}
+            if name == "bed":
+                base = [f"run.end_time={a.bed_time!r}"]
+                nint = round(a.bed_time / scenes.load(path, base)["coupling"]["interval"])
+                note = f"{a.bed_time:g} s simulated from the start, 480 particles"
+                prepare = lambda run: []  # noqa: E731
+            else:
+                s0 = scenes.load(path, DUCT_SETS)
+                dt = s0["dem"]["dt"]
+                rfile, step, gas = restart_point(a.duct_from, dt)
+                t0 = step * dt
+                nint = round(a.duct_window / s0["coupling"]["interval"])
+                base = DUCT_SETS + [f"run.end_time={t0 + a.duct_window!r}", "run.restart_interval=0",
+                                    f"electrostatics.every={a.eevery}", "dem.vars.resume=1",
+                                    "dem.vars.every=1000000"]
+                note = (f"{a.duct_window:g} s simulated from t = {t0:g} s ({rfile}), electrostatics every "
+                        f"{a.eevery} steps")
+
+                def prepare(run, rfile=rfile, gas=gas):
+                    r = duct_copy(run, rfile, gas)
+                    return [f'dem.vars.restartfile="{r}"']
+            nsteps = nsteps_of(path, base)
+            run = tmp / f"{name}-off"
+            res["off"] = dem_alone(path, base + prepare(run), run)
+            res["off"]["load"] = load()
             for var, sets in VARIANTS.items():
-                extra = sets + ([frozen_gas] if var == "frozen" else [])
-                res[var] = coupled(path, base + extra, Path(tmp) / f"{name}-{var}")
-            off, cpu_off = res["off"][:2]
-            print(f"{name}: {end:g} s simulated", flush=True)
-            for var, (loop, cpu, wall, t_ex, c_fix) in res.items():
-                over, cover = (loop - off) / loop, (cpu - cpu_off) / cpu
-                print(f"  {var:8s} DEM loop {loop:7.2f} s x{loop / off:5.2f} of off (overhead {100 * over:5.1f} %); "
-                      f"DEM CPU {cpu:7.2f} s x{cpu / cpu_off:5.2f} ({100 * cover:5.1f} %); in the fix: wall "
-                      f"{t_ex:6.2f} s = {100 * t_ex / loop:5.1f} % of the loop, CPU {c_fix:6.3f} s = "
-                      f"{100 * c_fix / cpu:5.2f} % of the DEM CPU; whole run {wall:6.1f} s", flush=True)
-                rows.append(dict(scene=name, variant=var, sim_time=end, loop_s=loop, ratio_off=loop / off,
-                                 overhead=over, dem_cpu_s=cpu, cpu_overhead=cover, fix_wall_s=t_ex,
-                                 fix_cpu_s=c_fix, fix_cpu_share=c_fix / cpu, wall_s=wall))
+                run = tmp / f"{name}-{var}"
+                extra = sets + prepare(run)
+                kw = {}
+                if var == "frozen":
+                    # one interval over the whole run: the drag of every step, no exchange between
+                    T = nint * scenes.load(path, base)["coupling"]["interval"]
+                    extra += [frozen_gas, f"coupling.interval={T!r}", f"cfd.write_interval={T!r}"]
+                    kw["nsteps_scene"] = nsteps
+                args = ["--keep-case"] if name == "duct" else []
+                res[var] = coupled(path, base + extra, run, args, **kw)
+                res[var]["load"] = load()
+            rows += report(name, note, res, nint)
     if a.csv:
         with open(a.csv, "w", newline="") as fh:
             w = csv.DictWriter(fh, fieldnames=list(rows[0]))
