@@ -39,20 +39,30 @@ void deposit(const Grid &g, const double x[3], double r, VoidModel model, Stenci
     s.located = s.cell[0] >= 0;
     return;
   }
+  // per axis: the factor of the own cell (bit 0) and of the neighbour across the nearer face
+  // (bit 1), and their grid index along the axis (-1 outside); corner b = bits (x, y, z)
+  double fa[3][2];
+  long ia[3][2];
   for (int a = 0; a < 3; ++a) {
     frac[a] = f[a] - (double)i0[a];
     double dlo = frac[a] * g.h[a], dhi = (1.0 - frac[a]) * g.h[a];
     side[a] = dlo < dhi ? -1 : 1;
     double dist = std::min(dlo, dhi);
     q[a] = cap_fraction(std::min(std::max(dist / r, 0.0), 1.0));
+    fa[a][0] = 1.0 - q[a];
+    fa[a][1] = q[a];
+    for (int bit = 0; bit < 2; ++bit) {
+      long i = i0[a] + side[a] * bit;
+      ia[a][bit] = i >= 0 && i < g.n[a] ? i : -1;
+    }
   }
   s.m = 8;
   double wsum = 0.0;
   for (int b = 0; b < 8; ++b) {
-    int bit[3] = {b & 1, (b >> 1) & 1, (b >> 2) & 1};
-    s.cell[b] = g.flat(i0[0] + side[0] * bit[0], i0[1] + side[1] * bit[1], i0[2] + side[2] * bit[2]);
-    double w = 1.0;
-    for (int a = 0; a < 3; ++a) w *= bit[a] ? q[a] : 1.0 - q[a];
+    const int bx = b & 1, by = (b >> 1) & 1, bz = (b >> 2) & 1;
+    const long i = ia[0][bx], j = ia[1][by], k = ia[2][bz];
+    s.cell[b] = i < 0 || j < 0 || k < 0 ? -1 : (k * g.n[1] + j) * g.n[0] + i;   // Grid::flat
+    const double w = fa[0][bx] * fa[1][by] * fa[2][bz];
     s.w[b] = s.cell[b] >= 0 ? w : 0.0;
     wsum += s.w[b];
   }
