@@ -410,7 +410,7 @@ public:
     }
 
     //- The fields of the gas from eps and the summed particle sources, then the checks of
-    //  this rank to the coupler (both direct paths)
+    //  this rank to the coupler (both direct paths, on the uniform grid)
     void setFields
     (
         const volVectorField& U,
@@ -427,9 +427,37 @@ public:
         volVectorField& Fexp
     )
     {
+        setFields
+        (
+            U, eps.data(), ksum.data(), kv.data(), corr.data(), nullptr, vSolid, vDropped, t0,
+            voidfraction, Ksl, Us, Fexp
+        );
+    }
+
+    //- The same on any mesh: per cell eps, ksum = sum K, kv = sum K v (3 per cell), corr =
+    //  sum K (U - u_p) (3 per cell), the sums of the particle sources in the cell; vol: the
+    //  cells' volumes (null: the uniform grid's vcell); every direct path
+    void setFields
+    (
+        const volVectorField& U,
+        const double* eps,
+        const double* ksum,
+        const double* kv,
+        const double* corr,
+        const scalarField* vol,
+        double vSolid,
+        double vDropped,
+        double t0,
+        volScalarField& voidfraction,
+        volScalarField& Ksl,
+        volVectorField& Us,
+        volVectorField& Fexp
+    )
+    {
         const label n = U.mesh().nCells();
         std::string err;
-        // 4. the fields of the gas (model-A convention; model B divides by eps in the solver)
+        // 4. the fields of the gas (model-A convention; model B divides by eps in the solver):
+        //    Ksl (Us - U) + Fexp = sum K (v - u_p) / V, the momentum the particles take
         scalarField& ef = voidfraction.primitiveFieldRef();
         scalarField& kf = Ksl.primitiveFieldRef();
         vectorField& uf = Us.primitiveFieldRef();
@@ -437,12 +465,13 @@ public:
         double pGas[3] = {0, 0, 0};
         for (label i = 0; i < n; ++i)
         {
-            double k = ksum[i]/vcell_;
+            const double vc = vol ? (*vol)[i] : vcell_;
+            double k = ksum[i]/vc;
             vector us(Zero), fx(Zero);
             for (int a = 0; a < 3; ++a)
             {
                 us[a] = ksum[i] > 0 ? kv[3*i + a]/ksum[i] : 0.0;
-                fx[a] = corr[3*i + a]/vcell_;
+                fx[a] = corr[3*i + a]/vc;
             }
             if (!modelA_)
             {
@@ -453,7 +482,7 @@ public:
             {
                 double src = k*(us[a] - U[i][a]) + fx[a];
                 if (!modelA_) src /= eps[i];
-                pGas[a] += src*vcell_;
+                pGas[a] += src*vc;
             }
             if (oneWay_)
             {
@@ -983,8 +1012,7 @@ public:
             if (!client_.reply_peer(who[s], h, fr, err)) fail(err);
         }
         // 3. K and u of the particles: the sources at their sample points in this rank's cells
-        scalarField ks(n, 0.0);
-        vectorField kv(n, Zero), ku(n, Zero);
+        std::vector<double> ks(n, 0.0), kv(3*n, 0.0), ku(3*n, 0.0);
         for (label got = 0; got < label(who.size()); ++got)
         {
             std::string from, rh;
@@ -1017,60 +1045,23 @@ public:
                     ks[i] += K;
                     for (int a = 0; a < 3; ++a)
                     {
-                        kv[i][a] += K*q[mp::vx + a];
-                        ku[i][a] += K*r[ms::ux + a];
+                        kv[3*i + a] += K*q[mp::vx + a];
+                        ku[3*i + a] += K*r[ms::ux + a];
                     }
                 }
             }
         }
-        // 4. the fields of the gas (model-A convention; model B divides by eps in the solver):
-        //    Ksl (Us - U) + Fexp = sum K (v - u_p) / V, the momentum the particles take
-        scalarField& ef = voidfraction.primitiveFieldRef();
-        scalarField& kf = Ksl.primitiveFieldRef();
-        vectorField& uf = Us.primitiveFieldRef();
-        vectorField& ff = Fexp.primitiveFieldRef();
-        double pGas[3] = {0, 0, 0};
+        // 4. the fields of the gas and the checks: sum K (U - u_p) per cell from sum K and sum K u_p
+        std::vector<double> corr(3*n);
         for (label i = 0; i < n; ++i)
         {
-            double k = ks[i]/V[i];
-            const vector us = ks[i] > 0 ? vector(kv[i]/ks[i]) : vector(Zero);
-            vector fx = (ks[i]*U[i] - ku[i])/V[i];
-            if (!modelA_)
-            {
-                k *= ep[i];
-                fx *= ep[i];
-            }
-            for (int a = 0; a < 3; ++a)
-            {
-                double src = k*(us[a] - U[i][a]) + fx[a];
-                if (!modelA_) src /= ep[i];
-                pGas[a] += src*V[i];
-            }
-            if (oneWay_)
-            {
-                ef[i] = 1.0;
-                kf[i] = 0.0;
-                uf[i] = Zero;
-                ff[i] = Zero;
-            }
-            else
-            {
-                ef[i] = ep[i];
-                kf[i] = k;
-                uf[i] = us;
-                ff[i] = fx;
-            }
+            for (int a = 0; a < 3; ++a) corr[3*i + a] = ks[i]*U[i][a] - ku[3*i + a];
         }
-        finishFields(voidfraction, Ksl, Us, Fexp);
-        // 5. the checks of this rank to the coupler
-        using tribocoupler::json_num;
-        std::string h = std::string("{\"type\":\"") + tribowire::msg::checks
-          + "\",\"exchange\":" + json_num(nexchange_) + ",\"role\":\"cfd\",\"rank\":"
-          + json_num(Pstream::myProcNo()) + ",\"v_solid_cells\":" + json_num(vSolid)
-          + ",\"v_dropped\":" + json_num(vDropped) + ",\"p_gas\":[" + json_num(pGas[0]) + ","
-          + json_num(pGas[1]) + "," + json_num(pGas[2]) + "],\"t_compute\":"
-          + json_num(tribocoupler::now_s() - t0) + "}";
-        if (!client_.send(h, std::vector<tribocoupler::Frame>(), err)) fail(err);
+        setFields
+        (
+            U, ep.cdata(), ks.data(), kv.data(), corr.data(), &V, vSolid, vDropped, t0,
+            voidfraction, Ksl, Us, Fexp
+        );
         ++nexchange_;
     }
 };
