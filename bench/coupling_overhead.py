@@ -30,8 +30,14 @@ in the fix, vector [5]), the gas solver's CPU time (cfd.log ExecutionTime), the 
 time and the wall time the DEM spent in the fix, with the model of the wait of the overlapped
 path on one core per process, max(0, CFD - DEM) + exchange (synchronous paths: CFD + exchange).
 
+With --instructions the same variants run with the DEM under valgrind (callgrind, shorter:
+--bed-time 0.02 and one duct interval unless given), and it prints instruction counts, which
+do not depend on the machine's load: of the DEM's run (Verlet::run, inclusive) and its ratio to
+`frozen`, of the fix's exchanges (FixCfdCoupling::exchange, inclusive) and their share of the run,
+of the fix's per-step work (post_force without the exchanges: the drag of every step).
+
   /usr/bin/python3 bench/coupling_overhead.py [--scenes bed,duct] [--bed-time S]
-      [--duct-from DIR] [--duct-window S] [--eevery N] [--csv FILE] [--keep DIR]
+      [--duct-from DIR] [--duct-window S] [--eevery N] [--csv FILE] [--keep DIR] [--instructions]
 
 --duct-from: a duct run directory with restart.<step> files and case/<time> (its latest common
 point is used; it is copied, never changed). TRIBO_LIGGGHTS selects the DEM driver.
@@ -78,6 +84,9 @@ sys.exit(os.waitstatus_to_exitcode(st))
 """
 
 
+CALLGRIND = False   # --instructions: the DEM under valgrind --tool=callgrind
+
+
 def wrapped(run):
     """(command prefix, env) that record the CPU time of the DEM processes in run/cpu.txt."""
     run.mkdir(parents=True, exist_ok=True)
@@ -85,7 +94,8 @@ def wrapped(run):
     w.write_text(WRAPPER)
     w.chmod(0o755)
     drv = run / "liggghts-cpu"
-    drv.write_text(f"#!/bin/sh\nexec {w} {DRIVER} \"$@\"\n")
+    vg = f"valgrind --tool=callgrind --callgrind-out-file={run}/callgrind.%p.out " if CALLGRIND else ""
+    drv.write_text(f"#!/bin/sh\nexec {w} {vg}{DRIVER} \"$@\"\n")
     drv.chmod(0o755)
     return str(drv), dict(os.environ, TRIBO_BENCH_CPU=str(run / "cpu.txt"), TRIBO_LIGGGHTS=str(drv))
 
@@ -212,6 +222,38 @@ def duct_copy(run, rfile, gas_time):
     return run / rfile.name
 
 
+def instructions(run):
+    """Instruction counts of the DEM process of a run (callgrind): its run loop, the fix's
+    exchanges, the fix's post_force (exchanges and the drag of every step)."""
+    (out,) = run.glob("callgrind.*.out")
+    text = subprocess.run(["callgrind_annotate", "--inclusive=yes", "--threshold=100", str(out)],
+                          stdout=subprocess.PIPE, stderr=subprocess.DEVNULL, text=True, check=True).stdout
+
+    def ir(pattern):
+        m = re.search(r"^\s*([0-9,]+) \([ 0-9.]+%\)\s+\S*" + pattern, text, flags=re.M)
+        return float(m.group(1).replace(",", "")) if m else 0.0
+    return dict(ir_run=ir(r"LAMMPS_NS::Verlet::run\(int\)"), ir_ex=ir(r"LAMMPS_NS::FixCfdCoupling::exchange\(\)"),
+                ir_pf=ir(r"LAMMPS_NS::FixCfdCoupling::post_force\(int\)"))
+
+
+def report_ir(name, note, res):
+    """Prints one scene's instruction counts side by side and returns their csv rows."""
+    fz = res["frozen"]
+    print(f"{name}: {note}; instructions of the DEM process (callgrind)", flush=True)
+    print("  variant   DEM run (Ir)   x frozen   exchanges (Ir)  share of the run   per-step drag (Ir)  share",
+          flush=True)
+    rows = []
+    for var, r in res.items():
+        step = r["ir_pf"] - r["ir_ex"]
+        print(f"  {var:8s} {r['ir_run']:14.4g} {r['ir_run'] / fz['ir_run']:9.4f}   {r['ir_ex']:14.4g}"
+              f"   {100 * r['ir_ex'] / r['ir_run']:8.3f} %      {step:14.4g}    {100 * step / r['ir_run']:6.2f} %",
+              flush=True)
+        rows.append(dict(scene=name, variant=var, ir_run=r["ir_run"], ir_x_frozen=r["ir_run"] / fz["ir_run"],
+                         ir_exchange=r["ir_ex"], exchange_share=r["ir_ex"] / r["ir_run"], ir_step_drag=step,
+                         step_drag_share=step / r["ir_run"]))
+    return rows
+
+
 def load():
     try:
         return os.getloadavg()[0]
@@ -262,7 +304,13 @@ def main():
     ap.add_argument("--eevery", type=int, default=10, help="the duct's electrostatics.every")
     ap.add_argument("--csv", default=None)
     ap.add_argument("--keep", type=Path, default=None, help="keep the runs in this directory")
+    ap.add_argument("--instructions", action="store_true", help="instruction counts (callgrind), shorter runs")
     a = ap.parse_args()
+    global CALLGRIND
+    CALLGRIND = a.instructions
+    if a.instructions:
+        a.bed_time = a.bed_time if "--bed-time" in sys.argv else 0.02
+        a.duct_window = a.duct_window if "--duct-window" in sys.argv else 1.5e-5
     rows = []
     with tempfile.TemporaryDirectory() as tmpd:
         tmp = a.keep or Path(tmpd)
@@ -289,10 +337,14 @@ def main():
                 def prepare(run, rfile=rfile, gas=gas):
                     r = duct_copy(run, rfile, gas)
                     return [f'dem.vars.restartfile="{r}"']
+            if a.instructions:   # the DEM is ~50x slower under valgrind: the peers wait longer
+                base += ["coupling.timeout=1200", "cfd.timeout=1200"]
             nsteps = nsteps_of(path, base)
             run = tmp / f"{name}-off"
             res["off"] = dem_alone(path, base + prepare(run), run)
             res["off"]["load"] = load()
+            if a.instructions:
+                res["off"].update(instructions(tmp / f"{name}-off"))
             for var, sets in VARIANTS.items():
                 run = tmp / f"{name}-{var}"
                 extra = sets + prepare(run)
@@ -305,7 +357,9 @@ def main():
                 args = ["--keep-case"] if name == "duct" else []
                 res[var] = coupled(path, base + extra, run, args, **kw)
                 res[var]["load"] = load()
-            rows += report(name, note, res, nint)
+                if a.instructions:
+                    res[var].update(instructions(run))
+            rows += report_ir(name, note, res) if a.instructions else report(name, note, res, nint)
     if a.csv:
         with open(a.csv, "w", newline="") as fh:
             w = csv.DictWriter(fh, fieldnames=list(rows[0]))
