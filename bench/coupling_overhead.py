@@ -323,6 +323,10 @@ def main():
                 note = f"{a.bed_time:g} s simulated from the start, 480 particles"
                 prepare = lambda run: []  # noqa: E731
             else:
+                if not (a.duct_from / "case").is_dir():
+                    print(f"duct: skipped: no full duct run in {a.duct_from} (--duct-from: a directory of "
+                          "inputs/duct/run.sh OUT mdot 1e-4 alpha 300 restart 1.5e-3 ..., run to a full duct)", flush=True)
+                    continue
                 s0 = scenes.load(path, DUCT_SETS)
                 dt = s0["dem"]["dt"]
                 rfile, step, gas = restart_point(a.duct_from, dt)
