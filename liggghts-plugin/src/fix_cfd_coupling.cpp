@@ -365,6 +365,8 @@ void FixCfdCoupling::step_coefficients(const std::vector<int> &idx) {
 template <bool IMPLICIT>
 void FixCfdCoupling::step_drag(double im[3], double fl[3]) {
   const int nlocal = atom->nlocal, *mask = atom->mask;
+  im[0] = im[1] = im[2] = fl[0] = fl[1] = fl[2] = 0.0;
+  if (nlocal == 0) return;   // the per-atom arrays may not exist yet
   const double *v = atom->v[0];
   double *f = atom->f[0];
   const double dt = update->dt;
