@@ -409,34 +409,10 @@ public:
         }
     }
 
-    //- The fields of the gas from eps and the summed particle sources, then the checks of
-    //  this rank to the coupler (both direct paths, on the uniform grid)
-    void setFields
-    (
-        const volVectorField& U,
-        const std::vector<double>& eps,
-        const std::vector<double>& ksum,
-        const std::vector<double>& kv,
-        const std::vector<double>& corr,
-        double vSolid,
-        double vDropped,
-        double t0,
-        volScalarField& voidfraction,
-        volScalarField& Ksl,
-        volVectorField& Us,
-        volVectorField& Fexp
-    )
-    {
-        setFields
-        (
-            U, eps.data(), ksum.data(), kv.data(), corr.data(), nullptr, vSolid, vDropped, t0,
-            voidfraction, Ksl, Us, Fexp
-        );
-    }
-
-    //- The same on any mesh: per cell eps, ksum = sum K, kv = sum K v (3 per cell), corr =
-    //  sum K (U - u_p) (3 per cell), the sums of the particle sources in the cell; vol: the
-    //  cells' volumes (null: the uniform grid's vcell); every direct path
+    //- The fields of the gas from the summed particle sources, then the checks of this rank
+    //  to the coupler (every direct path): per cell eps, ksum = sum K, kv = sum K v (3 per
+    //  cell), corr = sum K (U - u_p) (3 per cell); vol: the cells' volumes (null: the uniform
+    //  grid's vcell)
     void setFields
     (
         const volVectorField& U,
@@ -682,7 +658,7 @@ public:
         std::vector<double> eps;
         double vSolid, vDropped;
         voidFraction(solid, eps, vSolid, vDropped);
-        setFields(U, eps, ksum, kv, corr, vSolid, vDropped, t0, voidfraction, Ksl, Us, Fexp);
+        setFields(U, eps.data(), ksum.data(), kv.data(), corr.data(), nullptr, vSolid, vDropped, t0, voidfraction, Ksl, Us, Fexp);
         for (size_t s = 0; s < who.size(); ++s)
         {
             replyValues(who[s], nexchange_, cellValues(asked[s], eps, U, gradp));
@@ -798,7 +774,7 @@ public:
                 }
             }
         }
-        setFields(U, eps, ksum, kv, corr, vSolid, vDropped, t0, voidfraction, Ksl, Us, Fexp);
+        setFields(U, eps.data(), ksum.data(), kv.data(), corr.data(), nullptr, vSolid, vDropped, t0, voidfraction, Ksl, Us, Fexp);
         ++nexchange_;
     }
 
