@@ -518,6 +518,39 @@ struct ConvergedParams {
 
 
 
+namespace detail {
+// The sum over the Fourier-Bessel modes shared by its three evaluations (tabulated radial
+// factors, polynomials, the series below s = 0.65): mode m's term from K0, K1 of m pi s, and
+// sin/cos(m pi a), sin/cos(m pi b) advanced to the next mode by rotation.
+struct FBSum {
+  double s1a, c1a, s1b, c1b;           // sin, cos of pi a and pi b
+  double sa, ca, sb, cb;               // of m pi a and m pi b
+  double k = 0.0, ks = 0.0, ka = 0.0, kb = 0.0;
+  FBSum(const PlateSite& si, const PlateSite& sj)
+      : s1a(si.sa), c1a(si.ca), s1b(sj.sa), c1b(sj.ca), sa(si.sa), ca(si.ca), sb(sj.sa), cb(sj.ca) {}
+  TRIBO_PLATE_INLINE void add(double dm, double K0, double K1) {
+    const double sab = sa * sb, mK0 = dm * K0;
+    k += sab * K0;
+    ks -= dm * sab * K1;
+    ka += mK0 * ca * sb;
+    kb += mK0 * sa * cb;
+  }
+  TRIBO_PLATE_INLINE void next() {
+    const double sa2 = sa * c1a + ca * s1a, ca2 = ca * c1a - sa * s1a;
+    const double sb2 = sb * c1b + cb * s1b, cb2 = cb * c1b - sb * s1b;
+    sa = sa2; ca = ca2; sb = sb2; cb = cb2;
+  }
+  KernelGrad grad() const {
+    KernelGrad g;
+    g.k = 4.0 * k;
+    g.dk_ds = 4.0 * kPi * ks;
+    g.dk_da = 4.0 * kPi * ka;
+    g.dk_db = 4.0 * kPi * kb;
+    return g;
+  }
+};
+}  // namespace detail
+
 // Fourier-Bessel series (valid for s >= 0.3; used for s >= s_switch):
 //   k = 4 sum_m sin(m pi a) sin(m pi b) K0(m pi s), dk/ds = -4 pi sum m sin sin K1,
 //   dk/da = 4 pi sum m cos(m pi a) sin(m pi b) K0, dk/db likewise.
@@ -525,36 +558,22 @@ struct ConvergedParams {
 // all a, b); below, terms are added until a rigorous bound of the remainder (e^x K1(x)
 // decreasing, K0 <= K1, |sin(m pi b)| <= min(1, m pi b^)) is below 0.5 tol |grad k|.
 inline KernelGrad fourier_bessel_kernel(double s, const PlateSite& si, const PlateSite& sj, const ConvergedParams& cp) {
-  KernelGrad g;
-  const double s1a = si.sa, c1a = si.ca, s1b = sj.sa, c1b = sj.ca;
-  double sa = s1a, ca = c1a, sb = s1b, cb = c1b;
-  double k = 0.0, ks = 0.0, ka = 0.0, kb = 0.0;
+  detail::FBSum fb(si, sj);
   if (cp.tab_modes > 0 && s >= cp.tab[0].s0 && s < detail::kTabMaxS) {
     const int M = cp.fb_terms(s);
     if (M <= cp.tab_modes && s < cp.tab[M - 1].s_end) {
       for (int m = 1; m <= M; ++m) {
         double K0, K1;
         cp.tab[m - 1].eval(s, K0, K1);
-        const double dm = static_cast<double>(m);
-        const double sab = sa * sb, mK0 = dm * K0;
-        k += sab * K0;
-        ks -= dm * sab * K1;
-        ka += mK0 * ca * sb;
-        kb += mK0 * sa * cb;
-        const double sa2 = sa * c1a + ca * s1a, ca2 = ca * c1a - sa * s1a;
-        const double sb2 = sb * c1b + cb * s1b, cb2 = cb * c1b - sb * s1b;
-        sa = sa2; ca = ca2; sb = sb2; cb = cb2;
+        fb.add(static_cast<double>(m), K0, K1);
+        fb.next();
       }
-      g.k = 4.0 * k;
-      g.dk_ds = 4.0 * kPi * ks;
-      g.dk_da = 4.0 * kPi * ka;
-      g.dk_db = 4.0 * kPi * kb;
-      return g;
+      return fb.grad();
     }
   }
   const double ps = kPi * s;
   const double e1 = std::exp(-ps);
-  if (!(e1 > 0.0)) return g;  // s huge (or +inf): everything underflows to 0
+  if (!(e1 > 0.0)) return KernelGrad();  // s huge (or +inf): everything underflows to 0
   const double sips = 1.0 / std::sqrt(ps), ips = sips * sips;
   double em = 1.0;
   if (s >= detail::kFixedMinS) {
@@ -566,15 +585,8 @@ inline KernelGrad fourier_bessel_kernel(double s, const PlateSite& si, const Pla
       const double im = tab ? detail::kInv.inv[m] : 1.0 / m;
       const detail::v2d gk = detail::k01_scaled_deg(ips * im, D);
       const double f = em * sips * (tab ? detail::kInvSqrt.v[m] : std::sqrt(im));
-      const double dm = static_cast<double>(m);
-      const double sab = sa * sb, K0 = detail::lane0(gk) * f, mK0 = dm * K0;
-      k += sab * K0;
-      ks -= dm * sab * (detail::lane1(gk) * f);
-      ka += mK0 * ca * sb;
-      kb += mK0 * sa * cb;
-      const double sa2 = sa * c1a + ca * s1a, ca2 = ca * c1a - sa * s1a;
-      const double sb2 = sb * c1b + cb * s1b, cb2 = cb * c1b - sb * s1b;
-      sa = sa2; ca = ca2; sb = sb2; cb = cb2;
+      fb.add(static_cast<double>(m), detail::lane0(gk) * f, detail::lane1(gk) * f);
+      fb.next();
     }
   } else {
     const double q = e1 * 2.25;  // >= ratio bound ((m+2)/(m+1))^2 e1 of the remainder terms
@@ -595,26 +607,16 @@ inline KernelGrad fourier_bessel_kernel(double s, const PlateSite& si, const Pla
         detail::k01_small(x, K0, K1);
       }
       const double dm = static_cast<double>(m);
-      const double sab = sa * sb;
-      k += sab * K0;
-      ks -= dm * sab * K1;
-      ka += dm * K0 * ca * sb;
-      kb += dm * K0 * sa * cb;
+      fb.add(dm, K0, K1);
       const double base = geo * K1 * (dm + 1.0);
       const double wb = (dm + 1.0) * kPi * bh, wa = (dm + 1.0) * kPi * ah;
       const double Ri = base * (wb < 1.0 ? wb : 1.0), Rj = base * (wa < 1.0 ? wa : 1.0);
-      const double ks2 = ks * ks;
-      if (Ri * Ri <= thr2 * (ks2 + ka * ka) && Rj * Rj <= thr2 * (ks2 + kb * kb)) break;
-      const double sa2 = sa * c1a + ca * s1a, ca2 = ca * c1a - sa * s1a;
-      const double sb2 = sb * c1b + cb * s1b, cb2 = cb * c1b - sb * s1b;
-      sa = sa2; ca = ca2; sb = sb2; cb = cb2;
+      const double ks2 = fb.ks * fb.ks;
+      if (Ri * Ri <= thr2 * (ks2 + fb.ka * fb.ka) && Rj * Rj <= thr2 * (ks2 + fb.kb * fb.kb)) break;
+      fb.next();
     }
   }
-  g.k = 4.0 * k;
-  g.dk_ds = 4.0 * kPi * ks;
-  g.dk_da = 4.0 * kPi * ka;
-  g.dk_db = 4.0 * kPi * kb;
-  return g;
+  return fb.grad();
 }
 namespace detail {
 // Cached ConvergedParams for the convenience overloads taking a bare tol.
