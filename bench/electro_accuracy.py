@@ -86,6 +86,9 @@ timestep 1e-7
 
 def run_fix(work, base, fix, steps, tag, dump_every=None):
     out, t = electro_run.run_fix(work, base, fix, steps, tag, dump_every)
+    cal = re.findall(r"calibrated at step .*?: cutoff (\S+) m", out)   # cutoff rms: the measured one
+    if cal:
+        return t, float(cal[-1])
     rc = re.search(r"cutoff (\S+) m\n", out)
     return t, float(rc.group(1)) if rc else float("nan")
 
@@ -212,9 +215,12 @@ def main():
         cases += [("converged", f"tol={t:g}", f"method converged tol {t:g}") for t in (1e-3, 1e-4, 1e-6, 1e-8)]
         cases += [("converged", f"tol=1e-6 cutoff={c}L", f"method converged tol 1e-6 cutoff {c * L}")
                   for c in (2, 3, 4)]
+        # the cutoff measured for an RMS error of the total force (the forces after the calibration)
+        cases += [("converged", f"tol={t:g} cutoff=rms {e:g}", f"method converged tol {t:g} cutoff rms {e:g}")
+                  for t, e in ((1e-6, 1e-6), (1e-3, 2.5e-3))]
         for method, knob, args in cases:
             tag = re.sub(r"[^A-Za-z0-9]", "_", knob)
-            run_fix(work, base, f"{plates} {args}", 0, tag, 1)
+            run_fix(work, base, f"{plates} {args}" + ("\nrun 0" if "rms" in args else ""), 0, tag, 1)
             f = read_forces(work / f"f_{tag}.txt")[0]
             t, rc = run_fix(work, base, f"{plates} {args}", a.timing_steps, tag + "_t")
             rms, mx = errors(f, ref)

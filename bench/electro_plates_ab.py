@@ -1,10 +1,13 @@
 #!/usr/bin/env python3
-"""fix electro/plates: two builds side by side (before / after a kernel change), alternating,
-best of 3 repeats, on the 5000 particles of bench/electro_accuracy.py: ms per evaluation of the
-paper method (N_im 2) and the converged method (tol 1e-6, 1e-3), and their ratios.
+"""fix electro/plates: two builds side by side (before / after a change), alternating, best of
+3 repeats, on the 5000 particles of bench/electro_accuracy.py: ms per evaluation (wall and CPU
+time of the fix's own timer) of the paper method (N_im 2) and of the converged method's settings,
+and their ratios to the paper method of the same build. A setting the before build does not know
+(a new keyword) is run by the after build only.
 
   bench/electro_plates_ab.py BEFORE_DRIVER [AFTER_DRIVER (default: this tree's build)]
 """
+import re
 import sys
 import tempfile
 from pathlib import Path
@@ -18,18 +21,33 @@ drivers = {"before": Path(sys.argv[1]),
 x, q = ea.configuration(5000)
 base = ea.head(x, q)
 plates = f"fix el all electro/plates axis y lo 0 hi {ea.L}"
-cases = {"paper N_im=2": "method paper nim 2", "converged 1e-6": "method converged tol 1e-6", "converged 1e-3": "method converged tol 1e-3"}
-best = {}
+cases = {"paper N_im=2": "method paper nim 2",
+         "converged 1e-6": "method converged tol 1e-6",
+         "converged 1e-3": "method converged tol 1e-3",
+         "converged 1e-6 rms 1e-6": "method converged tol 1e-6 cutoff rms 1e-6",
+         "converged 1e-3 rms 2.5e-3": "method converged tol 1e-3 cutoff rms 2.5e-3"}
+best, cpu, unknown = {}, {}, set()
 with tempfile.TemporaryDirectory() as tmp:
     work = Path(tmp)
     for rep in range(3):
         for dn, d in drivers.items():
             electro_run.DRIVER = d
             for cn, args in cases.items():
-                _, t = electro_run.run_fix(work, base, f"{plates} {args}", 20, "ab")
+                if (dn, cn) in unknown:
+                    continue
+                try:
+                    out, t = electro_run.run_fix(work, base, f"{plates} {args}", 20, "ab")
+                except RuntimeError:
+                    unknown.add((dn, cn))     # a keyword this build does not have
+                    continue
+                m = re.search(r"electro/\w+: \S+ s in (\d+) evaluations.*?CPU time (\S+) s", out)
+                c = float(m.group(2)) / int(m.group(1))
                 best[(dn, cn)] = min(best.get((dn, cn), 1e9), t)
-                print(rep, dn, cn, f"{t*1e3:.1f} ms", flush=True)
+                cpu[(dn, cn)] = min(cpu.get((dn, cn), 1e9), c)
+                print(rep, dn, cn, f"{t * 1e3:.1f} ms (CPU {c * 1e3:.1f} ms)", flush=True)
 for dn in drivers:
-    p = best[(dn, "paper N_im=2")]
-    print(dn, " ".join(f"{cn}: {best[(dn, cn)]*1e3:.1f} ms" for cn in cases),
-          f"| converged 1e-6 / paper = {best[(dn, 'converged 1e-6')] / p:.3f}, converged 1e-3 / paper = {best[(dn, 'converged 1e-3')] / p:.3f}")
+    p, pc = best[(dn, "paper N_im=2")], cpu[(dn, "paper N_im=2")]
+    print(dn, " ".join(f"{cn}: {best[(dn, cn)] * 1e3:.1f} ms (CPU {cpu[(dn, cn)] * 1e3:.1f})"
+                       for cn in cases if (dn, cn) in best))
+    print(dn, "| / paper N_im=2, wall (CPU): " + ", ".join(
+        f"{cn} {best[(dn, cn)] / p:.3f} ({cpu[(dn, cn)] / pc:.3f})" for cn in cases if (dn, cn) in best and cn != "paper N_im=2"))

@@ -293,12 +293,14 @@ def test_cuts_along_two_axes_same_forces(tmp_path, method):
         assert np.abs(fa - fb).max() <= 1e-12 * np.abs(fa).max(), (cut, np.abs(fa - fb).max() / np.abs(fa).max())
 
 
-def test_restart_between_evaluations(tmp_path):
-    """every 10: a restart at step 15 continues with the held forces."""
+@pytest.mark.parametrize("cut", ["", " cutoff rms 1e-3"])
+def test_restart_between_evaluations(tmp_path, cut):
+    """every 10: a restart at step 15 continues with the held forces; `cutoff rms` with the
+    cutoff measured at step 0 (not measured again after the restart)."""
     rng = np.random.default_rng(2)
     atoms = [(rng.uniform(-L, L), rng.uniform(2 * R, L - 2 * R), rng.uniform(0, 10 * L), Q * rng.uniform(-1, 1))
              for _ in range(40)]
-    fix = f"fix el all electro/plates axis y lo 0 hi {L!r} method converged every 10"
+    fix = f"fix el all electro/plates axis y lo 0 hi {L!r} method converged every 10{cut}"
     extra = "fix integr all nve/sphere\n"
     full = run(scene(atoms, fix, steps=30, extra=extra), tmp_path / "full")
     first = scene(atoms, fix, steps=15, extra=extra) + "write_restart r.15\n"
@@ -318,6 +320,94 @@ timestep 1e-8
 {ELECTRO_DUMP}run 15
 """, tmp_path / "split")
     assert full.returncode == 0 and cont.returncode == 0, cont.stdout[-3000:]
+    if cut:
+        assert calibrated_cutoff(full)[1] == 1 and calibrated_cutoff(cont)[1] == 0
     a, b = full.dump("dump.el"), cont.dump("dump.el")
     for c in ("x", "y", "z", "f_el[1]", "f_el[2]"):
         assert max(abs(u - v) for u, v in zip(a[c], b[c])) <= 1e-12 * max(abs(u) for u in a[c])
+
+
+def strip(n, rng, length, width=L, pos=0.8):
+    """n non-overlapping charged particles at random in a strip of the duct (width along x, length
+    along z), charges 0.2..1 Q, a fraction `pos` of them positive (as bench/electro_accuracy.py)."""
+    pts = []
+    while len(pts) < n:
+        p = rng.uniform([-width / 2 + R, R, 0.0], [width / 2 - R, L - R, length])
+        if all(np.sum((p - o) ** 2) >= (2.5 * R) ** 2 for o in pts):
+            pts.append(p)
+    q = Q * rng.uniform(0.2, 1.0, n) * rng.choice([-1, 1], n, p=[1 - pos, pos])
+    return [(*p, qk) for p, qk in zip(pts, q)]
+
+
+def calibrated_cutoff(out):
+    """The cutoff (m) of the last 'cutoff rms' calibration printed, and the number of calibrations."""
+    lines = [l for l in out.stdout.splitlines() if "calibrated at step" in l]
+    return (float(lines[-1].split("cutoff ")[2].split(" m")[0]) if lines else None), len(lines)
+
+
+@pytest.fixture(scope="module")
+def dense_strip():
+    """220 charges in 12 L of a duct 1 L wide, with the independent reference (every pair)."""
+    atoms = strip(220, np.random.default_rng(21), 12 * L)
+    x, q = np.array([a[:3] for a in atoms]), np.array([a[3] for a in atoms])
+    ref, fp = full_reference(x, q)
+    return atoms, x, ref, fp
+
+
+@pytest.mark.parametrize("target", [1e-2, 1e-4])
+def test_cutoff_rms_meets_its_target(tmp_path, dense_strip, target):
+    """`cutoff rms E`: the cutoff is measured on the charged particles so that the RMS force error
+    is at most E of the mean force, against the independent reference with every pair; it is much
+    shorter than the per-pair cutoff of tol, and a cutoff 0.7 times as long misses the target
+    (the check can fail). The same forces and cutoff on 2 ranks."""
+    atoms, x, ref, fp = dense_strip
+    fix = f"fix el all electro/plates axis y lo 0 hi {L!r} method converged tol 1e-6 cutoff rms {target}"
+    script = scene(atoms, fix, extra="run 0", zmax=13 * L)    # the second run: after the calibration
+    out = run(script, tmp_path / "np1")
+    assert out.returncode == 0, out.stdout[-3000:]
+    rc, ncal = calibrated_cutoff(out)
+    assert ncal == 1 and rc < 0.8 * 4.95 * L, (ncal, rc / L)
+    f = forces(out)
+    err = np.linalg.norm(f - ref, axis=1)
+    mean = np.linalg.norm(ref, axis=1).mean()
+    assert np.sqrt(np.mean(err ** 2)) <= target * mean, np.sqrt(np.mean(err ** 2)) / mean
+    s = np.hypot(x[:, None, 0] - x[None, :, 0], x[:, None, 2] - x[None, :, 2])
+    short = (fp * (s >= 0.7 * rc)[:, :, None]).sum(axis=1)
+    assert np.sqrt(np.mean(np.sum(short ** 2, axis=1))) > target * mean
+    two = run(script.replace("create_box", "processors 1 2 1\ncreate_box"), tmp_path / "np2", nprocs=2)
+    assert two.returncode == 0, two.stdout[-3000:]
+    assert calibrated_cutoff(two) == (rc, 1)
+    assert np.abs(forces(two) - f).max() <= 1e-12 * np.abs(f).max()
+
+
+def test_cutoff_rms_follows_late_charges(tmp_path):
+    """No charged particle at the start: the cutoff is measured at the first evaluation with charged
+    ones (15 inserted by fix duct/inlet at step 5), and the forces then meet the target against the
+    independent reference."""
+    target = 1e-3
+    fix = f"fix el all electro/plates axis y lo 0 hi {L!r} method converged cutoff rms {target}"
+    script, _ = inlet_scene(fix, 15, x0=-0.5 * L, x1=0.5 * L, slab=6 * L)
+    out = run(script, tmp_path)
+    assert out.returncode == 0, out.stdout[-3000:]
+    assert "calibrated at step 5 on 15 charged particles" in out.stdout
+    x, f = inserted(out)
+    q = np.where(np.arange(len(x)) == 0, 0.0, Q)          # id 1 is the neutral one
+    ref, _ = full_reference(x, q)
+    err = np.linalg.norm(f - ref, axis=1)[1:]
+    assert np.sqrt(np.mean(err ** 2)) <= target * np.linalg.norm(ref, axis=1)[1:].mean()
+    assert np.all(f[0] == 0.0)                            # uncharged: no force
+
+
+@pytest.mark.parametrize("bad, expect", [
+    ("method paper cutoff rms 1e-3", ["cutoff rms", "'0.001'", "method paper"]),
+    ("method converged tol 1e-2 cutoff rms 1e-3", ["cutoff rms", "'0.001'", "tol", "'0.01'"]),
+    ("method converged cutoff rms 0", ["cutoff rms", "'0'"]),
+    ("method converged cutoff rms 1e-3x", ["cutoff rms", "'1e-3x'"]),
+])
+def test_cutoff_rms_bad_input(tmp_path, bad, expect):
+    atoms = [(0.0, 0.4 * L, 0.0, Q), (0.5 * L, 0.6 * L, 0.0, -Q)]
+    out = run(scene(atoms, f"fix el all electro/plates axis y lo 0 hi {L!r} {bad}"), tmp_path)
+    assert out.returncode != 0 or "ERROR" in out.stdout
+    line = next(l for l in out.stdout.splitlines() if "ERROR" in l)
+    for e in ["fix el electro/plates"] + expect:
+        assert e in line, (e, line)

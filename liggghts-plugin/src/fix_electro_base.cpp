@@ -447,20 +447,24 @@ void FixElectroBase::evaluate() {
     if (q[i] != 0.0 && (mask[i] & groupbit)) charged.push_back(i);
   for (int i = 0; i < nlocal; ++i) fstore_[i][0] = fstore_[i][1] = fstore_[i][2] = 0.0;
   if (dynamic_cutoff()) {
-    // one reduction: max |q|, max r, min m (the min as the maximum of the negatives)
-    double loc[3] = {0.0, 0.0, -1e300}, glob[3];
+    // max |q|, max r, min m (the min as the maximum of the negatives); count and sum |q|
+    double loc[3] = {0.0, 0.0, -1e300}, glob[3], lsum[2] = {(double)charged.size(), 0.0}, gsum[2];
     for (size_t k = 0; k < charged.size(); ++k) {
       const int i = charged[k];
       loc[0] = fmax(loc[0], fabs(q[i]));
       loc[1] = fmax(loc[1], atom->radius[i]);
       if (atom->rmass_flag) loc[2] = fmax(loc[2], -atom->rmass[i]);
+      lsum[1] += fabs(q[i]);
     }
     MPI_Allreduce(loc, glob, 3, MPI_DOUBLE, MPI_MAX, world);
+    MPI_Allreduce(lsum, gsum, 2, MPI_DOUBLE, MPI_SUM, world);
     ChargedStats st;
     st.any = glob[0] > 0.0;
     st.qmax = glob[0];
     st.rmax = glob[1];
     st.mmin = -glob[2];
+    st.n = gsum[0];
+    st.qsum = gsum[1];
     update_cutoff(st);
   }
   const double rc = cutoff();
@@ -496,6 +500,7 @@ void FixElectroBase::evaluate() {
   prepare_sources();
   compute_pairs();
   for (int k = 0; k < nlocal_src_; ++k) self_force(own_[k], k, fstore_[own_[k]]);
+  finish_evaluation();
   const double now = (double)update->ntimestep;
   for (int i = 0; i < nlocal; ++i) fstore_[i][3] = now;
   npairs_ = npairs_list_;

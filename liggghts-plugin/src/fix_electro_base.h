@@ -67,6 +67,7 @@ class FixElectroBase : public Fix {
    * (the same on every rank; any = false: none charged, the extremes undefined). */
   struct ChargedStats {
     double qmax, rmax, mmin;  // largest |q| (C) and radius (m), smallest mass (kg)
+    double n, qsum;           // number of charged particles and the sum of their |q| (C)
     bool any;
   };
   /* Styles whose cutoff depends on the charged particles return true; they get
@@ -101,6 +102,11 @@ class FixElectroBase : public Fix {
   int nlocal_src() const { return nlocal_src_; }
   /* Force on local atom i (source k) from its own images (and walls), added to f. */
   virtual void self_force(int i, int k, double *f) { (void)i; (void)k; (void)f; }
+  /* Called at the end of each evaluation, the forces of the own sources complete in
+   * fstore_ (collective: every rank calls it). */
+  virtual void finish_evaluation() {}
+  /* The next evaluation builds a new pair list (e.g. after the cutoff shrank). */
+  void request_rebuild() { rebuild_ = true; }
 
   std::string cmd_;
   int every_;              // steps between evaluations

@@ -8,6 +8,7 @@
 #include "comm.h"
 #include "domain.h"
 #include "error.h"
+#include "update.h"
 
 #include "style_args.h"
 #include "tribo_util.h"
@@ -20,7 +21,10 @@ namespace el = tribo::electro;
 FixElectroPlates::FixElectroPlates(LAMMPS *lmp, int narg, char **arg)
     : FixElectroBase(lmp, narg, arg),
       axis_(-1), p1_(0), p2_(2), lo_(0.0), hi_(0.0), method_(CONVERGED), tol_(1e-6),
-      cut_mode_(CUT_AUTO), cut_value_(0.0), rc_(0.0), za_(-1), rc_search_(0.0), rc_key_(0) {
+      cut_mode_(CUT_AUTO), cut_value_(0.0), rc_(0.0), za_(-1), rc_search_(0.0), rc_key_(0),
+      rc_auto_(0.0), bin_w_(0.0), nbins_(64), calibrating_(false), calibrated_(false), n_cal_(0.0),
+      q_cal_(0.0), step_cal_(-1) {
+  restart_global = 1;
   bool have_lo = false, have_hi = false, have_method = false, have_mirror = false;
   static const char *const xyz[] = {"x", "y", "z", 0};
   static const char *const methods[] = {"paper", "converged", 0};
@@ -59,6 +63,12 @@ FixElectroPlates::FixElectroPlates(LAMMPS *lmp, int narg, char **arg)
       if (!strcmp(a.peek(), "auto")) {
         a.word();
         cut_mode_ = CUT_AUTO;
+      } else if (!strcmp(a.peek(), "rms")) {
+        a.word();
+        a.name("cutoff rms");
+        cut_mode_ = CUT_RMS;
+        cut_value_ = a.number();
+        if (!(cut_value_ > 0.0 && cut_value_ <= 0.5)) a.bad("an RMS force error in (0, 0.5] of the mean force");
       } else if (!strcmp(a.peek(), "gravity")) {
         a.word();
         a.name("cutoff gravity");
@@ -66,7 +76,7 @@ FixElectroPlates::FixElectroPlates(LAMMPS *lmp, int narg, char **arg)
         cut_value_ = a.positive("a positive fraction");
       } else {
         cut_mode_ = CUT_VALUE;
-        cut_value_ = a.positive("'auto', 'gravity F' or a positive distance in m");
+        cut_value_ = a.positive("'auto', 'rms E', 'gravity F' or a positive distance in m");
       }
     } else {
       a.unknown();
@@ -80,6 +90,14 @@ FixElectroPlates::FixElectroPlates(LAMMPS *lmp, int narg, char **arg)
     fail(error, cmd_, fmt("keyword 'cutoff gravity' (value '%g') chooses the converged method's "
                           "cutoff; method paper cuts at zc (keyword 'zc')",
                           cut_value_));
+  if (method_ == PAPER && cut_mode_ == CUT_RMS)
+    fail(error, cmd_, fmt("keyword 'cutoff rms' (value '%g') chooses the converged method's "
+                          "cutoff; method paper cuts at zc (keyword 'zc')",
+                          cut_value_));
+  if (cut_mode_ == CUT_RMS && tol_ > cut_value_)
+    fail(error, cmd_, fmt("keyword 'cutoff rms' (value '%g') is a target below the pairs' own "
+                          "tolerance 'tol' (value '%g'): choose tol <= the RMS target",
+                          cut_value_, tol_));
   static const char *const axis_names[] = {"x", "y", "z"};
   if (method_ != PAPER && (have_mirror || za_ >= 0))
     fail(error, cmd_, fmt("keyword '%s' (value '%s') belongs to method paper, not method converged",
@@ -129,6 +147,14 @@ void FixElectroPlates::init_style() {
                 "beyond it below %g of the weight of the lightest charged particle for the "
                 "largest charge, recomputed at each evaluation)",
                 tol_, cut_value_);
+    } else if (cut_mode_ == CUT_RMS) {
+      // measured at the first evaluation (update_cutoff); kept across runs and restarts
+      rc_auto_ = el::cutoff_radius(tol_, L);
+      if (!calibrated_) rc_ = rc_auto_;
+      how = fmt("method converged: tol %g, cutoff for an RMS force error %g of the mean force of "
+                "the charged particles, measured on them with the cutoff of tol (%g L) at the first "
+                "evaluation and whenever their number or total |q| changed by more than 10 %%",
+                tol_, cut_value_, rc_auto_ / L);
     } else {
       rc_ = el::cutoff_radius(tol_, L);
       how = fmt("method converged: tol %g, cutoff %g m = %g L (pair force beyond it below tol x "
@@ -151,6 +177,18 @@ void FixElectroPlates::init_style() {
  * the bisection runs only when the grid point changes, not at every evaluation
  * of a powder whose charge grows. */
 void FixElectroPlates::update_cutoff(const ChargedStats &st) {
+  if (cut_mode_ == CUT_RMS) {
+    // calibrate at the first evaluation with charged particles and when their number or total
+    // charge changed by more than 10 % since (one decision on every rank: global sums)
+    calibrating_ = st.any && (!calibrated_ || fabs(st.n - n_cal_) > 0.1 * n_cal_ ||
+                              fabs(st.qsum - q_cal_) > 0.1 * q_cal_);
+    if (calibrating_) {
+      n_cal_ = st.n;
+      q_cal_ = st.qsum;
+      rc_ = rc_auto_;
+    }
+    return;
+  }
   if (!st.any || !(st.mmin < 1e300)) return;  // nothing charged (or no masses): nothing to cut
   const double L = hi_ - lo_;
   const double F0 = el::kCoulomb * st.qmax * st.qmax / (L * L);
@@ -168,17 +206,95 @@ void FixElectroPlates::prepare_sources() {
   const int n = nsources();
   sites_.resize(n);
   for (int k = 0; k < n; ++k) sites_[k] = el::make_site(ps_, src(k)[axis_] - lo_, src(k)[4]);
+  if (calibrating_) {
+    bin_w_ = rc_auto_ / nbins_;
+    bins_.assign(3 * (size_t)nbins_ * nlocal_src(), 0.0);
+  }
+}
+
+/* calibration: the force F of one pair on own source k, into the bin of its in-plane distance */
+void FixElectroPlates::calibrate_bin(int k, double r2, const double *F) {
+  int b = (int)(sqrt(r2) / bin_w_);
+  b = b < nbins_ ? b : nbins_ - 1;
+  double *t = &bins_[3 * ((size_t)nbins_ * k + b)];
+  t[0] += F[0];
+  t[1] += F[1];
+  t[2] += F[2];
+}
+
+/* cutoff rms E, at a calibrating evaluation (the cutoff of tol): for each bin edge c the RMS over
+ * the charged particles of the force of their pairs beyond c (the error a cutoff at c makes
+ * against this evaluation), the cutoff the smallest edge from which on every edge is within
+ * 0.9 E of the mean force (the kernels' own error, ~0.06 tol RMS, comes on top). */
+void FixElectroPlates::finish_evaluation() {
+  if (!calibrating_) return;
+  const int n = nlocal_src(), nb = nbins_;
+  std::vector<double> loc(nb + 2, 0.0), glob(nb + 2, 0.0);
+  for (int k = 0; k < n; ++k) {
+    const double *F = fstore_[own_atom(k)];
+    loc[nb] += sqrt(F[0] * F[0] + F[1] * F[1] + F[2] * F[2]);
+    loc[nb + 1] += 1.0;
+    double t[3] = {0.0, 0.0, 0.0};
+    for (int b = nb - 1; b >= 1; --b) {
+      const double *e = &bins_[3 * ((size_t)nb * k + b)];
+      t[0] += e[0];
+      t[1] += e[1];
+      t[2] += e[2];
+      loc[b] += t[0] * t[0] + t[1] * t[1] + t[2] * t[2];
+    }
+  }
+  MPI_Allreduce(loc.data(), glob.data(), nb + 2, MPI_DOUBLE, MPI_SUM, world);
+  const double cnt = glob[nb + 1] > 0.0 ? glob[nb + 1] : 1.0;
+  const double mean = glob[nb] / cnt, target = 0.9 * cut_value_ * mean;
+  int best = nb;
+  for (int b = nb - 1; b >= 1 && sqrt(glob[b] / cnt) <= target; --b) best = b;
+  const double L = hi_ - lo_;
+  rc_ = best * bin_w_;
+  calibrating_ = false;
+  calibrated_ = true;
+  step_cal_ = update->ntimestep;
+  std::vector<double>().swap(bins_);
+  if (rc_ < rc_auto_) request_rebuild();  // a list of the shorter cutoff
+  if (comm->me == 0) {
+    const double err = best < nb ? sqrt(glob[best] / cnt) / mean : 0.0;
+    std::string m = fmt("%s: cutoff rms %g calibrated at step " BIGINT_FORMAT " on %.0f charged "
+                        "particles: cutoff %g m = %g L (RMS force of the pairs beyond it %.3g of "
+                        "the mean force; the cutoff of tol %g L)\n",
+                        cmd_.c_str(), cut_value_, step_cal_, cnt, rc_, rc_ / L, err, rc_auto_ / L);
+    if (screen) fputs(m.c_str(), screen);
+    if (logfile) fputs(m.c_str(), logfile);
+  }
+}
+
+/* Global restart record: [calibrated, cutoff, n and sum |q| at the calibration] (cutoff rms:
+ * a restarted run keeps the measured cutoff as the uninterrupted run does). */
+void FixElectroPlates::write_restart(FILE *fp) {
+  if (comm->me != 0) return;
+  const double rec[4] = {calibrated_ ? 1.0 : 0.0, rc_, n_cal_, q_cal_};
+  int size = (int)sizeof(rec);
+  fwrite(&size, sizeof(int), 1, fp);
+  fwrite(rec, sizeof(double), 4, fp);
+}
+
+void FixElectroPlates::restart(char *buf) {
+  const double *rec = (const double *)buf;
+  if (cut_mode_ != CUT_RMS || !(rec[0] > 0.0)) return;
+  calibrated_ = true;
+  rc_ = rec[1];
+  n_cal_ = rec[2];
+  q_cal_ = rec[3];
 }
 
 /* Forces on sources ki and kj from their pair; false beyond the cutoff. */
-bool FixElectroPlates::pair(int ki, int kj, el::PairForce &pf) const {
+bool FixElectroPlates::pair(int ki, int kj, el::PairForce &pf, double &r2) const {
   const double *xi = src(ki), *xj = src(kj);
   const double d1 = xi[p1_] - xj[p1_], d2 = xi[p2_] - xj[p2_];
   double sw = -1.0;  // the switch distance of method paper (< 0: the in-plane one)
+  r2 = d1 * d1 + d2 * d2;
   if (za_ >= 0) {
     sw = fabs(xi[za_] - xj[za_]);
     if (!(sw < rc_)) return false;
-  } else if (d1 * d1 + d2 * d2 >= rc_ * rc_) {
+  } else if (r2 >= rc_ * rc_) {
     return false;
   }
   const double qi = xi[3], qj = xj[3];
@@ -189,7 +305,9 @@ bool FixElectroPlates::pair(int ki, int kj, el::PairForce &pf) const {
 
 void FixElectroPlates::pair_force(int, int ki, int kj, double *f) {
   el::PairForce pf;
-  if (!pair(ki, kj, pf)) return;
+  double r2;
+  if (!pair(ki, kj, pf, r2)) return;
+  if (calibrating_) calibrate_bin(ki, r2, pf.Fi);
   f[p1_] += pf.Fi[0];
   f[axis_] += pf.Fi[1];
   f[p2_] += pf.Fi[2];
@@ -197,7 +315,12 @@ void FixElectroPlates::pair_force(int, int ki, int kj, double *f) {
 
 void FixElectroPlates::pair_force_both(int ki, int kj, double *fi, double *fj) {
   el::PairForce pf;
-  if (!pair(ki, kj, pf)) return;
+  double r2;
+  if (!pair(ki, kj, pf, r2)) return;
+  if (calibrating_) {
+    calibrate_bin(ki, r2, pf.Fi);
+    calibrate_bin(kj, r2, pf.Fj);
+  }
   fi[p1_] += pf.Fi[0];
   fi[axis_] += pf.Fi[1];
   fi[p2_] += pf.Fi[2];

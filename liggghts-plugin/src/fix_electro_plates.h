@@ -20,25 +20,29 @@ class FixElectroPlates : public FixElectroBase {
   void init_style();
   double cutoff() const { return za_ < 0 ? rc_ : rc_search_; }
   int plate_axis() const { return axis_; }
-  bool dynamic_cutoff() const { return method_ == CONVERGED && cut_mode_ == CUT_GRAVITY; }
+  bool dynamic_cutoff() const { return method_ == CONVERGED && (cut_mode_ == CUT_GRAVITY || cut_mode_ == CUT_RMS); }
   void update_cutoff(const ChargedStats &st);
   void prepare_sources();
   void pair_force(int i, int ki, int kj, double *f);
   bool symmetric_pairs() const { return true; }
   void pair_force_both(int ki, int kj, double *fi, double *fj);
   void self_force(int i, int k, double *f);
+  void finish_evaluation();
+  void write_restart(FILE *);
+  void restart(char *);
 
  private:
-  bool pair(int ki, int kj, tribo::electro::PairForce &pf) const;
+  bool pair(int ki, int kj, tribo::electro::PairForce &pf, double &r2) const;
+  void calibrate_bin(int k, double r2, const double *F);
   enum Method { PAPER, CONVERGED };
-  enum CutMode { CUT_AUTO, CUT_VALUE, CUT_GRAVITY };
+  enum CutMode { CUT_AUTO, CUT_VALUE, CUT_GRAVITY, CUT_RMS };
   int axis_, p1_, p2_;           // normal axis and the two in-plane axes
   double lo_, hi_;               // plate positions along the axis, m
   Method method_;
   tribo::electro::PaperParams paper_;
   double tol_;
   CutMode cut_mode_;
-  double cut_value_;             // m (CUT_VALUE) or fraction of gravity (CUT_GRAVITY)
+  double cut_value_;             // m (CUT_VALUE), fraction of gravity (CUT_GRAVITY) or RMS target (CUT_RMS)
   double rc_;                    // cutoff, m (in-plane; along za_ with zaxis x|y|z)
   int za_;                       // zaxis: -1 in-plane distance, else the axis of z_ij
   double rc_search_;             // zaxis x|y|z: in-plane radius holding every pair within rc_ along za_
@@ -46,6 +50,15 @@ class FixElectroPlates : public FixElectroBase {
   tribo::electro::PlateSetup ps_;
   tribo::electro::ConvergedParams cp_;
   std::vector<tribo::electro::PlateSite> sites_;  // per source: height clamped at its radius, sin, cos
+  // CUT_RMS: the cutoff is measured at a calibrating evaluation with the cutoff of tol (rc_auto_):
+  // each own source's pair forces binned by in-plane distance (bins_, nbins_ x 3 per source, width
+  // bin_w_), the cutoff the smallest bin edge whose neglected pairs' RMS force is within the target
+  double rc_auto_, bin_w_;
+  int nbins_;
+  bool calibrating_, calibrated_;
+  double n_cal_, q_cal_;         // charged particles and their sum |q| at the last calibration
+  bigint step_cal_;
+  std::vector<double> bins_;
 };
 
 }  // namespace LAMMPS_NS
