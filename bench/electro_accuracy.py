@@ -242,6 +242,18 @@ def main():
             rows.append(("converged", f"every={every}", float("nan"), rms, mx, per_step))
             print(f"converged every {every:3d} (tol 1e-6, moving): rms {rms:9.3e} max {mx:9.3e} "
                   f"{per_step:8.3f} ms/step", flush=True)
+        # the paper's accuracy at half the evaluations: cutoff rms and every 2 along the same
+        # trajectory (the error of each step against the fresh tol-1e-6 force of that step)
+        hold = "method converged tol 1e-3 cutoff rms 2.5e-3 every 2"
+        run_fix(work, mov, f"{plates} {hold}", nsteps, "mvh", 1)
+        fh = read_forces(work / "f_mvh.txt")
+        th, rch = run_fix(work, mov, f"{plates} {hold}", a.timing_steps, "mvht")
+        errs = [errors(fh[s], f1[s]) for s in sorted(f1) if s > 0]
+        rms = float(np.sqrt(np.mean([e[0] ** 2 for e in errs])))
+        mx = max(e[1] for e in errs)
+        rows.append(("converged", "tol=0.001 cutoff=rms 0.0025 every=2", rch / L, rms, mx, th * 1e3 / 2))
+        print(f"converged {hold} (moving): cutoff {rch / L:5.2f} L rms {rms:9.3e} max {mx:9.3e} "
+              f"{th * 1e3 / 2:8.3f} ms/step", flush=True)
         rows.append(peer(a, work, base, x, q))
     out.mkdir(parents=True, exist_ok=True)
     with open(out / "electro-accuracy.csv", "w", newline="") as fh:
@@ -271,6 +283,9 @@ def main():
     pap = next(r for r in rows if r[1] == "N_im=2")
     print(f"converged tol 1e-6 / paper N_im 2 time per step: {conv[5] / pap[5]:.3f} "
           f"(errors {conv[3]:.2e} vs {pap[3]:.2e})")
+    for knob in ("tol=1e-06 cutoff=rms 1e-06", "tol=0.001 cutoff=rms 0.0025", "tol=0.001 cutoff=rms 0.0025 every=2"):
+        r = next(r for r in rows if r[1] == knob)
+        print(f"converged {knob} / paper N_im 2 time per step: {r[5] / pap[5]:.3f} (errors {r[3]:.2e} vs {pap[3]:.2e})")
 
 
 if __name__ == "__main__":

@@ -329,6 +329,53 @@ void FixElectroPlates::pair_force_both(int ki, int kj, double *fi, double *fj) {
   fj[p2_] += pf.Fj[2];
 }
 
+/* The listed pairs, inlined (no virtual call and no indirection per pair): the force on own
+ * source k summed over its partners in the list's order and added to its atom's after them. */
+template <bool kPaper>
+void FixElectroPlates::sum_pairs() {
+  const int nown = nlocal_src();
+  const double rc2 = rc_ * rc_;
+  const bool cal = calibrating_;
+  for (int k = 0; k < nown; ++k) {
+    const double *xi = src(k);
+    const double xi1 = xi[p1_], xi2 = xi[p2_], qi = xi[3];
+    const el::PlateSite si = sites_[k];
+    double a0 = 0.0, a1 = 0.0, a2 = 0.0;
+    for (int n = first_[k]; n < first_[k + 1]; ++n) {
+      const int j = nbr_[n];
+      const double *xj = src(j);
+      const double d1 = xi1 - xj[p1_], d2 = xi2 - xj[p2_], r2 = d1 * d1 + d2 * d2;
+      if (r2 >= rc2) continue;
+      const el::PairForce pf = kPaper ? el::pair_paper(ps_, paper_, qi, xj[3], d1, d2, si, sites_[j], -1.0)
+                                      : el::pair_converged(ps_, cp_, qi, xj[3], d1, d2, si, sites_[j]);
+      a0 += pf.Fi[0];
+      a1 += pf.Fi[1];
+      a2 += pf.Fi[2];
+      if (cal) calibrate_bin(k, r2, pf.Fi);
+      if (j < nown) {
+        double *fj = fstore_[own_atom(j)];
+        fj[p1_] += pf.Fj[0];
+        fj[axis_] += pf.Fj[1];
+        fj[p2_] += pf.Fj[2];
+        if (cal) calibrate_bin(j, r2, pf.Fj);
+      }
+    }
+    double *fi = fstore_[own_atom(k)];
+    fi[p1_] += a0;
+    fi[axis_] += a1;
+    fi[p2_] += a2;
+  }
+}
+
+void FixElectroPlates::compute_pairs() {
+  if (za_ >= 0)
+    FixElectroBase::compute_pairs();  // zaxis x|y|z: the switch on the axial distance (pair())
+  else if (method_ == PAPER)
+    sum_pairs<true>();
+  else
+    sum_pairs<false>();
+}
+
 void FixElectroPlates::self_force(int, int k, double *f) {
   const double q = src(k)[3];
   el::SelfForce sf = method_ == PAPER ? el::self_paper(ps_, paper_, q, sites_[k])

@@ -26,6 +26,7 @@ class FixElectroPlates : public FixElectroBase {
   void pair_force(int i, int ki, int kj, double *f);
   bool symmetric_pairs() const { return true; }
   void pair_force_both(int ki, int kj, double *fi, double *fj);
+  void compute_pairs();
   void self_force(int i, int k, double *f);
   void finish_evaluation();
   void write_restart(FILE *);
@@ -33,6 +34,7 @@ class FixElectroPlates : public FixElectroBase {
 
  private:
   bool pair(int ki, int kj, tribo::electro::PairForce &pf, double &r2) const;
+  template <bool kPaper> void sum_pairs();
   void calibrate_bin(int k, double r2, const double *F);
   enum Method { PAPER, CONVERGED };
   enum CutMode { CUT_AUTO, CUT_VALUE, CUT_GRAVITY, CUT_RMS };
