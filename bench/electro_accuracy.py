@@ -85,7 +85,12 @@ timestep 1e-7
 
 
 def run_fix(work, base, fix, steps, tag, dump_every=None):
+    """The fix's CPU time per evaluation, s (on a machine shared with other jobs the wall time also
+    counts the waits for a core), and its cutoff, m."""
     out, t = electro_run.run_fix(work, base, fix, steps, tag, dump_every)
+    m = re.search(r"electro/\w+: \S+ s in (\d+) evaluations.*?CPU time (\S+) s", out)
+    if m and int(m.group(1)) > 0:
+        t = float(m.group(2)) / int(m.group(1))
     cal = re.findall(r"calibrated at step .*?: cutoff (\S+) m", out)   # cutoff rms: the measured one
     if cal:
         return t, float(cal[-1])
@@ -186,7 +191,7 @@ def peer(a, work, base, x, q):
         i_ours, i_lmp = peer_instructions(work, base, x, q, rc, 4)
         print(f"peer: instructions per step: ours {i_ours:.4g}, LAMMPS pair {i_lmp:.4g}: "
               f"ratio ours/LAMMPS pair = {i_ours / i_lmp:.3f}")
-    return ("peer", "coulomb vs LAMMPS", rc / L, diff, diff, t_ours * 1e3)
+    return ("peer", "coulomb vs LAMMPS", rc / L, diff, diff, c_ours * 1e3)   # CPU, as the other rows
 
 
 def main():

@@ -6,6 +6,9 @@ and their ratios to the paper method of the same build. A setting the before bui
 (a new keyword) is run by the after build only.
 
   bench/electro_plates_ab.py BEFORE_DRIVER [AFTER_DRIVER (default: this tree's build)]
+  bench/electro_plates_ab.py --instructions [DRIVER]   -> instructions per step of each setting
+      under valgrind (the fix's post_force over 4 steps: sources, list checks, pairs; they do not
+      depend on the machine's load) and their ratios to the paper method
 """
 import re
 import sys
@@ -16,8 +19,13 @@ import electro_accuracy as ea
 import electro_run
 
 ROOT = Path(__file__).resolve().parent.parent
-drivers = {"before": Path(sys.argv[1]),
-           "after": Path(sys.argv[2]) if len(sys.argv) > 2 else ROOT / "build" / "bin" / "liggghts-tribo"}
+INSTR = sys.argv[1:2] == ["--instructions"]
+args = sys.argv[2:] if INSTR else sys.argv[1:]
+if INSTR:
+    drivers = {"this": Path(args[0]) if args else ROOT / "build" / "bin" / "liggghts-tribo"}
+else:
+    drivers = {"before": Path(args[0]),
+               "after": Path(args[1]) if len(args) > 1 else ROOT / "build" / "bin" / "liggghts-tribo"}
 x, q = ea.configuration(5000)
 base = ea.head(x, q)
 plates = f"fix el all electro/plates axis y lo 0 hi {ea.L}"
@@ -25,8 +33,20 @@ cases = {"paper N_im=2": "method paper nim 2",
          "converged 1e-6": "method converged tol 1e-6",
          "converged 1e-3": "method converged tol 1e-3",
          "converged 1e-6 rms 1e-6": "method converged tol 1e-6 cutoff rms 1e-6",
-         "converged 1e-3 rms 2.5e-3": "method converged tol 1e-3 cutoff rms 2.5e-3"}
+         "converged 1e-3 rms 2.5e-3": "method converged tol 1e-3 cutoff rms 2.5e-3",
+         "converged 2.5e-3 rms 2.5e-3": "method converged tol 2.5e-3 cutoff rms 2.5e-3"}
 best, cpu, unknown = {}, {}, set()
+if INSTR:
+    steps, ir = 4, {}
+    with tempfile.TemporaryDirectory() as tmp:
+        work = Path(tmp)
+        for cn, a in cases.items():
+            (work / "in.ir").write_text(base + f"{plates} {a}\nfix integr all nve/sphere\nrun {steps}\n")
+            ir[cn] = electro_run.callgrind([str(drivers["this"]), "-in", "in.ir", "-log", "none", "-echo", "none"],
+                                           work, ["LAMMPS_NS::FixElectroBase::post_force*"]) / steps
+            print(f"{cn}: {ir[cn]:.4g} instructions per step, / paper N_im=2 = "
+                  f"{ir[cn] / ir['paper N_im=2']:.3f}", flush=True)
+    sys.exit(0)
 with tempfile.TemporaryDirectory() as tmp:
     work = Path(tmp)
     for rep in range(3):
