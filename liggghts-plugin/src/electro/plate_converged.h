@@ -314,7 +314,8 @@ namespace detail {
 // Tabulated radial factors of one Fourier-Bessel mode m: K0(m pi s) and K1(m pi s) on
 // [s0, s0 + n h) as cubic Hermite interpolants in s (values and exact derivatives at the
 // nodes, dK0(m pi s)/ds = -m pi K1, dK1(m pi s)/ds = -m pi (K0 + K1/(m pi s))), each
-// interval's two cubics as 8 monomial coefficients in u = (s - s_k)/h (one cache line).
+// interval's two cubics as 8 monomial coefficients in u = (s - s_k)/h (one cache line), the
+// K0 and K1 coefficient of each power side by side (both evaluated in one two-lane Horner).
 // Relative error of each factor <= delta on its whole range, checked at construction
 // against bessel_k01 at three points per interval (the spacing from the Hermite bound
 // h^4 max|f|/384 with |f| <= (m pi)^4 (1 + 2/(m pi s0))^4 f).
@@ -345,11 +346,11 @@ struct FBModeTable {
                                 {k1a, -w * (k0a + k1a / (w * sa)) * h, k1b, -w * (k0b + k1b / (w * sb)) * h}};
         for (int q = 0; q < 2; ++q) {
           const double y0 = f[q][0], d0 = f[q][1], y1 = f[q][2], d1 = f[q][3];
-          double* cc = &c[8 * static_cast<size_t>(i) + 4 * q];
+          double* cc = &c[8 * static_cast<size_t>(i) + q];
           cc[0] = y0;
-          cc[1] = d0;
-          cc[2] = 3.0 * (y1 - y0) - 2.0 * d0 - d1;
-          cc[3] = 2.0 * (y0 - y1) + d0 + d1;
+          cc[2] = d0;
+          cc[4] = 3.0 * (y1 - y0) - 2.0 * d0 - d1;
+          cc[6] = 2.0 * (y0 - y1) + d0 + d1;
         }
         k0a = k0b;
         k1a = k1b;
@@ -377,8 +378,10 @@ struct FBModeTable {
     i = i < n ? i : n - 1;
     const double u = x - i;
     const double* cc = &c[8 * static_cast<size_t>(i)];
-    k0 = cc[0] + u * (cc[1] + u * (cc[2] + u * cc[3]));
-    k1 = cc[4] + u * (cc[5] + u * (cc[6] + u * cc[7]));
+    const v2d uu = v2(u, u);
+    const v2d r = v2(cc[0], cc[1]) + uu * (v2(cc[2], cc[3]) + uu * (v2(cc[4], cc[5]) + uu * v2(cc[6], cc[7])));
+    k0 = lane0(r);
+    k1 = lane1(r);
   }
 };
 inline constexpr double kTabMaxS = 8.0;  // tables cover s < this (beyond: the polynomials)
@@ -566,7 +569,7 @@ inline KernelGrad fourier_bessel_kernel(double s, const PlateSite& si, const Pla
         double K0, K1;
         cp.tab[m - 1].eval(s, K0, K1);
         fb.add(static_cast<double>(m), K0, K1);
-        fb.next();
+        if (m < M) fb.next();
       }
       return fb.grad();
     }
@@ -586,7 +589,7 @@ inline KernelGrad fourier_bessel_kernel(double s, const PlateSite& si, const Pla
       const detail::v2d gk = detail::k01_scaled_deg(ips * im, D);
       const double f = em * sips * (tab ? detail::kInvSqrt.v[m] : std::sqrt(im));
       fb.add(static_cast<double>(m), detail::lane0(gk) * f, detail::lane1(gk) * f);
-      fb.next();
+      if (m < M) fb.next();
     }
   } else {
     const double q = e1 * 2.25;  // >= ratio bound ((m+2)/(m+1))^2 e1 of the remainder terms
