@@ -371,15 +371,18 @@ struct FBModeTable {
       }
     return e;
   }
-  // s in [s0, s_end)
-  void eval(double s, double& k0, double& k1) const {
+  // (K0, K1) at s in [s0, s_end)
+  v2d eval2(double s) const {
     const double x = (s - s0) * inv_h;
     int i = static_cast<int>(x);
     i = i < n ? i : n - 1;
     const double u = x - i;
     const double* cc = &c[8 * static_cast<size_t>(i)];
     const v2d uu = v2(u, u);
-    const v2d r = v2(cc[0], cc[1]) + uu * (v2(cc[2], cc[3]) + uu * (v2(cc[4], cc[5]) + uu * v2(cc[6], cc[7])));
+    return v2(cc[0], cc[1]) + uu * (v2(cc[2], cc[3]) + uu * (v2(cc[4], cc[5]) + uu * v2(cc[6], cc[7])));
+  }
+  void eval(double s, double& k0, double& k1) const {
+    const v2d r = eval2(s);
     k0 = lane0(r);
     k1 = lane1(r);
   }
@@ -526,29 +529,33 @@ namespace detail {
 // factors, polynomials, the series below s = 0.65): mode m's term from K0, K1 of m pi s, and
 // sin/cos(m pi a), sin/cos(m pi b) advanced to the next mode by rotation.
 struct FBSum {
-  double s1a, c1a, s1b, c1b;           // sin, cos of pi a and pi b
-  double sa, ca, sb, cb;               // of m pi a and m pi b
-  double k = 0.0, ks = 0.0, ka = 0.0, kb = 0.0;
+  v2d S1, C1;                          // (sin pi a, sin pi b), (cos pi a, cos pi b)
+  v2d S, C;                            // the same of m pi a, m pi b
+  v2d kk = v2(0.0, 0.0), kab = kk;     // (k, dk/ds), (dk/da, dk/db) without their factors
   FBSum(const PlateSite& si, const PlateSite& sj)
-      : s1a(si.sa), c1a(si.ca), s1b(sj.sa), c1b(sj.ca), sa(si.sa), ca(si.ca), sb(sj.sa), cb(sj.ca) {}
-  TRIBO_PLATE_INLINE void add(double dm, double K0, double K1) {
-    const double sab = sa * sb, mK0 = dm * K0;
-    k += sab * K0;
-    ks -= dm * sab * K1;
-    ka += mK0 * ca * sb;
-    kb += mK0 * sa * cb;
+      : S1(v2(si.sa, sj.sa)), C1(v2(si.ca, sj.ca)), S(S1), C(C1) {}
+  // K01 = (K0, K1) of m pi s: k += sa sb K0, ks -= m sa sb K1, ka += m K0 ca sb, kb += m K0 sa cb
+  TRIBO_PLATE_INLINE void add(double dm, v2d K01) {
+    const double sab = lane0(S) * lane1(S), mK0 = dm * lane0(K01);
+    kk = kk + v2(sab, -(dm * sab)) * K01;
+    kab = kab + v2(mK0, mK0) * v2(lane0(C), lane0(S)) * v2(lane1(S), lane1(C));
   }
+  TRIBO_PLATE_INLINE void add(double dm, double K0, double K1) { add(dm, v2(K0, K1)); }
+  // m -> m + 1: sin((m+1)x) = sin(mx) cos x + cos(mx) sin x, cos((m+1)x) = cos(mx) cos x - sin(mx) sin x
   TRIBO_PLATE_INLINE void next() {
-    const double sa2 = sa * c1a + ca * s1a, ca2 = ca * c1a - sa * s1a;
-    const double sb2 = sb * c1b + cb * s1b, cb2 = cb * c1b - sb * s1b;
-    sa = sa2; ca = ca2; sb = sb2; cb = cb2;
+    const v2d S2 = S * C1 + C * S1, C2 = C * C1 - S * S1;
+    S = S2;
+    C = C2;
   }
+  double ks() const { return lane1(kk); }
+  double ka() const { return lane0(kab); }
+  double kb() const { return lane1(kab); }
   KernelGrad grad() const {
     KernelGrad g;
-    g.k = 4.0 * k;
-    g.dk_ds = 4.0 * kPi * ks;
-    g.dk_da = 4.0 * kPi * ka;
-    g.dk_db = 4.0 * kPi * kb;
+    g.k = 4.0 * lane0(kk);
+    g.dk_ds = 4.0 * kPi * lane1(kk);
+    g.dk_da = 4.0 * kPi * lane0(kab);
+    g.dk_db = 4.0 * kPi * lane1(kab);
     return g;
   }
 };
@@ -566,9 +573,7 @@ inline KernelGrad fourier_bessel_kernel(double s, const PlateSite& si, const Pla
     const int M = cp.fb_terms(s);
     if (M <= cp.tab_modes && s < cp.tab[M - 1].s_end) {
       for (int m = 1; m <= M; ++m) {
-        double K0, K1;
-        cp.tab[m - 1].eval(s, K0, K1);
-        fb.add(static_cast<double>(m), K0, K1);
+        fb.add(static_cast<double>(m), cp.tab[m - 1].eval2(s));
         if (m < M) fb.next();
       }
       return fb.grad();
@@ -588,7 +593,7 @@ inline KernelGrad fourier_bessel_kernel(double s, const PlateSite& si, const Pla
       const double im = tab ? detail::kInv.inv[m] : 1.0 / m;
       const detail::v2d gk = detail::k01_scaled_deg(ips * im, D);
       const double f = em * sips * (tab ? detail::kInvSqrt.v[m] : std::sqrt(im));
-      fb.add(static_cast<double>(m), detail::lane0(gk) * f, detail::lane1(gk) * f);
+      fb.add(static_cast<double>(m), gk * detail::v2(f, f));
       if (m < M) fb.next();
     }
   } else {
@@ -614,8 +619,8 @@ inline KernelGrad fourier_bessel_kernel(double s, const PlateSite& si, const Pla
       const double base = geo * K1 * (dm + 1.0);
       const double wb = (dm + 1.0) * kPi * bh, wa = (dm + 1.0) * kPi * ah;
       const double Ri = base * (wb < 1.0 ? wb : 1.0), Rj = base * (wa < 1.0 ? wa : 1.0);
-      const double ks2 = fb.ks * fb.ks;
-      if (Ri * Ri <= thr2 * (ks2 + fb.ka * fb.ka) && Rj * Rj <= thr2 * (ks2 + fb.kb * fb.kb)) break;
+      const double ks2 = fb.ks() * fb.ks();
+      if (Ri * Ri <= thr2 * (ks2 + fb.ka() * fb.ka()) && Rj * Rj <= thr2 * (ks2 + fb.kb() * fb.kb())) break;
       fb.next();
     }
   }
