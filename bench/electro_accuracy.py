@@ -62,7 +62,15 @@ def head(x, q, vel=False):
 
 
 def run_fix(work, base, fix, steps, tag, dump_every=None):
+    """The fix's CPU time per evaluation, s (on a machine shared with other jobs the wall time also
+    counts the waits for a core), and its cutoff, m."""
     out, t = electro_run.run_fix(work, base, fix, steps, tag, dump_every)
+    m = re.search(r"electro/\w+: \S+ s in (\d+) evaluations.*?CPU time (\S+) s", out)
+    if m and int(m.group(1)) > 0:
+        t = float(m.group(2)) / int(m.group(1))
+    cal = re.findall(r"calibrated at step .*?: cutoff (\S+) m", out)   # cutoff rms: the measured one
+    if cal:
+        return t, float(cal[-1])
     rc = re.search(r"cutoff (\S+) m\n", out)
     return t, float(rc.group(1)) if rc else float("nan")
 
@@ -144,7 +152,7 @@ def peer(a, work, base, x, q):
         i_ours, i_lmp = peer_instructions(work, base, x, q, rc, 4)
         print(f"peer: instructions per step: ours {i_ours:.4g}, LAMMPS pair {i_lmp:.4g}: "
               f"ratio ours/LAMMPS pair = {i_ours / i_lmp:.3f}")
-    return ("peer", "coulomb vs LAMMPS", rc / L, diff, diff, t_ours * 1e3)
+    return ("peer", "coulomb vs LAMMPS", rc / L, diff, diff, c_ours * 1e3)   # CPU, as the other rows
 
 
 def main():
@@ -173,9 +181,12 @@ def main():
         cases += [("converged", f"tol={t:g}", f"method converged tol {t:g}") for t in (1e-3, 1e-4, 1e-6, 1e-8)]
         cases += [("converged", f"tol=1e-6 cutoff={c}L", f"method converged tol 1e-6 cutoff {c * L}")
                   for c in (2, 3, 4)]
+        # the cutoff measured for an RMS error of the total force (the forces after the calibration)
+        cases += [("converged", f"tol={t:g} cutoff=rms {e:g}", f"method converged tol {t:g} cutoff rms {e:g}")
+                  for t, e in ((1e-6, 1e-6), (1e-3, 2.5e-3))]
         for method, knob, args in cases:
             tag = re.sub(r"[^A-Za-z0-9]", "_", knob)
-            run_fix(work, base, f"{plates} {args}", 0, tag, 1)
+            run_fix(work, base, f"{plates} {args}" + ("\nrun 0" if "rms" in args else ""), 0, tag, 1)
             f = electro_run.read_forces(work / f"f_{tag}.txt")[0]
             t, rc = run_fix(work, base, f"{plates} {args}", a.timing_steps, tag + "_t")
             rms, mx = errors(f, ref)
@@ -197,6 +208,18 @@ def main():
             rows.append(("converged", f"every={every}", float("nan"), rms, mx, per_step))
             print(f"converged every {every:3d} (tol 1e-6, moving): rms {rms:9.3e} max {mx:9.3e} "
                   f"{per_step:8.3f} ms/step", flush=True)
+        # the paper's accuracy at half the evaluations: cutoff rms and every 2 along the same
+        # trajectory (the error of each step against the fresh tol-1e-6 force of that step)
+        hold = "method converged tol 1e-3 cutoff rms 2.5e-3 every 2"
+        run_fix(work, mov, f"{plates} {hold}", nsteps, "mvh", 1)
+        fh = electro_run.read_forces(work / "f_mvh.txt")
+        th, rch = run_fix(work, mov, f"{plates} {hold}", a.timing_steps, "mvht")
+        errs = [errors(fh[s], f1[s]) for s in sorted(f1) if s > 0]
+        rms = float(np.sqrt(np.mean([e[0] ** 2 for e in errs])))
+        mx = max(e[1] for e in errs)
+        rows.append(("converged", "tol=0.001 cutoff=rms 0.0025 every=2", rch / L, rms, mx, th * 1e3 / 2))
+        print(f"converged {hold} (moving): cutoff {rch / L:5.2f} L rms {rms:9.3e} max {mx:9.3e} "
+              f"{th * 1e3 / 2:8.3f} ms/step", flush=True)
         rows.append(peer(a, work, base, x, q))
     out.mkdir(parents=True, exist_ok=True)
     benchutil.write_csv(out / "electro-accuracy.csv", rows,
@@ -222,6 +245,9 @@ def main():
     pap = next(r for r in rows if r[1] == "N_im=2")
     print(f"converged tol 1e-6 / paper N_im 2 time per step: {conv[5] / pap[5]:.3f} "
           f"(errors {conv[3]:.2e} vs {pap[3]:.2e})")
+    for knob in ("tol=1e-06 cutoff=rms 1e-06", "tol=0.001 cutoff=rms 0.0025", "tol=0.001 cutoff=rms 0.0025 every=2"):
+        r = next(r for r in rows if r[1] == knob)
+        print(f"converged {knob} / paper N_im 2 time per step: {r[5] / pap[5]:.3f} (errors {r[3]:.2e} vs {pap[3]:.2e})")
 
 
 if __name__ == "__main__":

@@ -314,7 +314,8 @@ namespace detail {
 // Tabulated radial factors of one Fourier-Bessel mode m: K0(m pi s) and K1(m pi s) on
 // [s0, s0 + n h) as cubic Hermite interpolants in s (values and exact derivatives at the
 // nodes, dK0(m pi s)/ds = -m pi K1, dK1(m pi s)/ds = -m pi (K0 + K1/(m pi s))), each
-// interval's two cubics as 8 monomial coefficients in u = (s - s_k)/h (one cache line).
+// interval's two cubics as 8 monomial coefficients in u = (s - s_k)/h (one cache line), the
+// K0 and K1 coefficient of each power side by side (both evaluated in one two-lane Horner).
 // Relative error of each factor <= delta on its whole range, checked at construction
 // against bessel_k01 at three points per interval (the spacing from the Hermite bound
 // h^4 max|f|/384 with |f| <= (m pi)^4 (1 + 2/(m pi s0))^4 f).
@@ -345,11 +346,11 @@ struct FBModeTable {
                                 {k1a, -w * (k0a + k1a / (w * sa)) * h, k1b, -w * (k0b + k1b / (w * sb)) * h}};
         for (int q = 0; q < 2; ++q) {
           const double y0 = f[q][0], d0 = f[q][1], y1 = f[q][2], d1 = f[q][3];
-          double* cc = &c[8 * static_cast<size_t>(i) + 4 * q];
+          double* cc = &c[8 * static_cast<size_t>(i) + q];
           cc[0] = y0;
-          cc[1] = d0;
-          cc[2] = 3.0 * (y1 - y0) - 2.0 * d0 - d1;
-          cc[3] = 2.0 * (y0 - y1) + d0 + d1;
+          cc[2] = d0;
+          cc[4] = 3.0 * (y1 - y0) - 2.0 * d0 - d1;
+          cc[6] = 2.0 * (y0 - y1) + d0 + d1;
         }
         k0a = k0b;
         k1a = k1b;
@@ -370,15 +371,20 @@ struct FBModeTable {
       }
     return e;
   }
-  // s in [s0, s_end)
-  void eval(double s, double& k0, double& k1) const {
+  // (K0, K1) at s in [s0, s_end)
+  v2d eval2(double s) const {
     const double x = (s - s0) * inv_h;
     int i = static_cast<int>(x);
     i = i < n ? i : n - 1;
     const double u = x - i;
     const double* cc = &c[8 * static_cast<size_t>(i)];
-    k0 = cc[0] + u * (cc[1] + u * (cc[2] + u * cc[3]));
-    k1 = cc[4] + u * (cc[5] + u * (cc[6] + u * cc[7]));
+    const v2d uu = v2(u, u);
+    return v2(cc[0], cc[1]) + uu * (v2(cc[2], cc[3]) + uu * (v2(cc[4], cc[5]) + uu * v2(cc[6], cc[7])));
+  }
+  void eval(double s, double& k0, double& k1) const {
+    const v2d r = eval2(s);
+    k0 = lane0(r);
+    k1 = lane1(r);
   }
 };
 inline constexpr double kTabMaxS = 8.0;  // tables cover s < this (beyond: the polynomials)
@@ -518,6 +524,43 @@ struct ConvergedParams {
 
 
 
+namespace detail {
+// The sum over the Fourier-Bessel modes shared by its three evaluations (tabulated radial
+// factors, polynomials, the series below s = 0.65): mode m's term from K0, K1 of m pi s, and
+// sin/cos(m pi a), sin/cos(m pi b) advanced to the next mode by rotation.
+struct FBSum {
+  v2d S1, C1;                          // (sin pi a, sin pi b), (cos pi a, cos pi b)
+  v2d S, C;                            // the same of m pi a, m pi b
+  v2d kk = v2(0.0, 0.0), kab = kk;     // (k, dk/ds), (dk/da, dk/db) without their factors
+  FBSum(const PlateSite& si, const PlateSite& sj)
+      : S1(v2(si.sa, sj.sa)), C1(v2(si.ca, sj.ca)), S(S1), C(C1) {}
+  // K01 = (K0, K1) of m pi s: k += sa sb K0, ks -= m sa sb K1, ka += m K0 ca sb, kb += m K0 sa cb
+  TRIBO_PLATE_INLINE void add(double dm, v2d K01) {
+    const double sab = lane0(S) * lane1(S), mK0 = dm * lane0(K01);
+    kk = kk + v2(sab, -(dm * sab)) * K01;
+    kab = kab + v2(mK0, mK0) * v2(lane0(C), lane0(S)) * v2(lane1(S), lane1(C));
+  }
+  TRIBO_PLATE_INLINE void add(double dm, double K0, double K1) { add(dm, v2(K0, K1)); }
+  // m -> m + 1: sin((m+1)x) = sin(mx) cos x + cos(mx) sin x, cos((m+1)x) = cos(mx) cos x - sin(mx) sin x
+  TRIBO_PLATE_INLINE void next() {
+    const v2d S2 = S * C1 + C * S1, C2 = C * C1 - S * S1;
+    S = S2;
+    C = C2;
+  }
+  double ks() const { return lane1(kk); }
+  double ka() const { return lane0(kab); }
+  double kb() const { return lane1(kab); }
+  KernelGrad grad() const {
+    KernelGrad g;
+    g.k = 4.0 * lane0(kk);
+    g.dk_ds = 4.0 * kPi * lane1(kk);
+    g.dk_da = 4.0 * kPi * lane0(kab);
+    g.dk_db = 4.0 * kPi * lane1(kab);
+    return g;
+  }
+};
+}  // namespace detail
+
 // Fourier-Bessel series (valid for s >= 0.3; used for s >= s_switch):
 //   k = 4 sum_m sin(m pi a) sin(m pi b) K0(m pi s), dk/ds = -4 pi sum m sin sin K1,
 //   dk/da = 4 pi sum m cos(m pi a) sin(m pi b) K0, dk/db likewise.
@@ -525,36 +568,20 @@ struct ConvergedParams {
 // all a, b); below, terms are added until a rigorous bound of the remainder (e^x K1(x)
 // decreasing, K0 <= K1, |sin(m pi b)| <= min(1, m pi b^)) is below 0.5 tol |grad k|.
 inline KernelGrad fourier_bessel_kernel(double s, const PlateSite& si, const PlateSite& sj, const ConvergedParams& cp) {
-  KernelGrad g;
-  const double s1a = si.sa, c1a = si.ca, s1b = sj.sa, c1b = sj.ca;
-  double sa = s1a, ca = c1a, sb = s1b, cb = c1b;
-  double k = 0.0, ks = 0.0, ka = 0.0, kb = 0.0;
+  detail::FBSum fb(si, sj);
   if (cp.tab_modes > 0 && s >= cp.tab[0].s0 && s < detail::kTabMaxS) {
     const int M = cp.fb_terms(s);
     if (M <= cp.tab_modes && s < cp.tab[M - 1].s_end) {
       for (int m = 1; m <= M; ++m) {
-        double K0, K1;
-        cp.tab[m - 1].eval(s, K0, K1);
-        const double dm = static_cast<double>(m);
-        const double sab = sa * sb, mK0 = dm * K0;
-        k += sab * K0;
-        ks -= dm * sab * K1;
-        ka += mK0 * ca * sb;
-        kb += mK0 * sa * cb;
-        const double sa2 = sa * c1a + ca * s1a, ca2 = ca * c1a - sa * s1a;
-        const double sb2 = sb * c1b + cb * s1b, cb2 = cb * c1b - sb * s1b;
-        sa = sa2; ca = ca2; sb = sb2; cb = cb2;
+        fb.add(static_cast<double>(m), cp.tab[m - 1].eval2(s));
+        if (m < M) fb.next();
       }
-      g.k = 4.0 * k;
-      g.dk_ds = 4.0 * kPi * ks;
-      g.dk_da = 4.0 * kPi * ka;
-      g.dk_db = 4.0 * kPi * kb;
-      return g;
+      return fb.grad();
     }
   }
   const double ps = kPi * s;
   const double e1 = std::exp(-ps);
-  if (!(e1 > 0.0)) return g;  // s huge (or +inf): everything underflows to 0
+  if (!(e1 > 0.0)) return KernelGrad();  // s huge (or +inf): everything underflows to 0
   const double sips = 1.0 / std::sqrt(ps), ips = sips * sips;
   double em = 1.0;
   if (s >= detail::kFixedMinS) {
@@ -566,15 +593,8 @@ inline KernelGrad fourier_bessel_kernel(double s, const PlateSite& si, const Pla
       const double im = tab ? detail::kInv.inv[m] : 1.0 / m;
       const detail::v2d gk = detail::k01_scaled_deg(ips * im, D);
       const double f = em * sips * (tab ? detail::kInvSqrt.v[m] : std::sqrt(im));
-      const double dm = static_cast<double>(m);
-      const double sab = sa * sb, K0 = detail::lane0(gk) * f, mK0 = dm * K0;
-      k += sab * K0;
-      ks -= dm * sab * (detail::lane1(gk) * f);
-      ka += mK0 * ca * sb;
-      kb += mK0 * sa * cb;
-      const double sa2 = sa * c1a + ca * s1a, ca2 = ca * c1a - sa * s1a;
-      const double sb2 = sb * c1b + cb * s1b, cb2 = cb * c1b - sb * s1b;
-      sa = sa2; ca = ca2; sb = sb2; cb = cb2;
+      fb.add(static_cast<double>(m), gk * detail::v2(f, f));
+      if (m < M) fb.next();
     }
   } else {
     const double q = e1 * 2.25;  // >= ratio bound ((m+2)/(m+1))^2 e1 of the remainder terms
@@ -595,26 +615,16 @@ inline KernelGrad fourier_bessel_kernel(double s, const PlateSite& si, const Pla
         detail::k01_small(x, K0, K1);
       }
       const double dm = static_cast<double>(m);
-      const double sab = sa * sb;
-      k += sab * K0;
-      ks -= dm * sab * K1;
-      ka += dm * K0 * ca * sb;
-      kb += dm * K0 * sa * cb;
+      fb.add(dm, K0, K1);
       const double base = geo * K1 * (dm + 1.0);
       const double wb = (dm + 1.0) * kPi * bh, wa = (dm + 1.0) * kPi * ah;
       const double Ri = base * (wb < 1.0 ? wb : 1.0), Rj = base * (wa < 1.0 ? wa : 1.0);
-      const double ks2 = ks * ks;
-      if (Ri * Ri <= thr2 * (ks2 + ka * ka) && Rj * Rj <= thr2 * (ks2 + kb * kb)) break;
-      const double sa2 = sa * c1a + ca * s1a, ca2 = ca * c1a - sa * s1a;
-      const double sb2 = sb * c1b + cb * s1b, cb2 = cb * c1b - sb * s1b;
-      sa = sa2; ca = ca2; sb = sb2; cb = cb2;
+      const double ks2 = fb.ks() * fb.ks();
+      if (Ri * Ri <= thr2 * (ks2 + fb.ka() * fb.ka()) && Rj * Rj <= thr2 * (ks2 + fb.kb() * fb.kb())) break;
+      fb.next();
     }
   }
-  g.k = 4.0 * k;
-  g.dk_ds = 4.0 * kPi * ks;
-  g.dk_da = 4.0 * kPi * ka;
-  g.dk_db = 4.0 * kPi * kb;
-  return g;
+  return fb.grad();
 }
 namespace detail {
 // Cached ConvergedParams for the convenience overloads taking a bare tol.
