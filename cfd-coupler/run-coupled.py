@@ -6,7 +6,7 @@ an error or dies, the others are stopped within seconds and the script exits
 non-zero.  See docs/run-coupled.md.
 
   run-coupled.py SCENE.toml --dir RUN [--set KEY=VALUE ...] [--force] [--keep-case]
-                 [--quiet] [--preflight-only]
+                 [--quiet] [--preflight-only] [--gas-only]
       a scene file (docs/scene-file.md): the preflight table, the gas case written
       from the scene into RUN/case, every value passed to the DEM script as a variable,
       the coupler reading the same file.
@@ -145,6 +145,9 @@ def scene_main(argv):
                     help="use RUN/case as it is (a resumed run) instead of writing it anew")
     ap.add_argument("--quiet", action="store_true", help="no progress lines")
     ap.add_argument("--get", metavar="SECTION.KEY", help="print one value of the checked scene and stop")
+    ap.add_argument("--gas-only", action="store_true",
+                    help="only the gas (coupler off, no DEM): the stored history RUN/case of a replay "
+                         "(cfd.replay, docs/replay.md)")
     a = ap.parse_args(argv)
     try:
         s = scenes.load(a.scene, a.set)
@@ -158,6 +161,8 @@ def scene_main(argv):
             return 2
         print(s[sec][key])
         return 0
+    if a.gas_only:
+        return gas_only(s, Path(a.dir).resolve(), foamcase)
     rows = preflight.check(s)
     print(preflight.table(rows, s["scene"]["name"]), flush=True)
     bad = preflight.refused(rows)
@@ -187,6 +192,41 @@ def scene_main(argv):
     return supervise(run, s.resolve(s["dem"]["input"]), s["dem"]["ranks"], scenes.liggghts_vars(s),
                      case if ncfd else None, ncfd, cfd_env, coupler_args, s["coupling"]["transport"],
                      s["run"]["max_wall_time"], a.quiet)
+
+
+def gas_only(s, run, foamcase):
+    """run-coupled SCENE --gas-only: the scene's gas case in RUN/case with the coupler off, the
+    solver alone (its deadline run.max_wall_time); its time directories every cfd.write_interval
+    are the stored history a replay reads (cfd.replay = RUN/case)."""
+    if s["effects"]["coupling"] == "analytic" or not s["cfd"]["case"]:
+        print("run-coupled: --gas-only needs a CFD gas (cfd.case, effects.coupling not 'analytic')",
+              file=sys.stderr)
+        return 2
+    if s["cfd"]["write_interval"] <= 0:
+        print("run-coupled: --gas-only needs cfd.write_interval > 0 (the interval of the stored history)",
+              file=sys.stderr)
+        return 2
+    run.mkdir(parents=True, exist_ok=True)
+    env = foam_cfd_env()
+    case = run / "case"
+    foamcase.write_case(s, case, env, run, gas_only=True)
+    cmd = [case_solver(case), "-case", str(case)]
+    if s["cfd"]["ranks"] > 1:
+        cmd = MPIRUN + ["-np", str(s["cfd"]["ranks"])] + cmd + ["-parallel"]
+    t0 = time.time()
+    say(f"gas only: {' '.join(cmd)} (log {run / 'cfd.log'})")
+    with open(run / "cfd.log", "w") as f:
+        try:
+            r = subprocess.run(cmd, cwd=case, env=env, stdout=f, stderr=subprocess.STDOUT,
+                               timeout=s["run"]["max_wall_time"] or None)
+        except subprocess.TimeoutExpired:
+            say(f"ERROR: the gas solver exceeded run.max_wall_time {s['run']['max_wall_time']:g} s")
+            return 124
+    if r.returncode != 0:
+        say(f"ERROR: the gas solver exited with code {r.returncode} (log {run / 'cfd.log'})")
+        return 1
+    say(f"gas only finished in {time.time() - t0:.1f} s: the stored history is {case}")
+    return 0
 
 
 def foam_cfd_env():

@@ -8,8 +8,9 @@ scene, so that each fact of the run is written once, in the scene file:
   system/decomposeParDict       cfd.ranks (> 1)
   constant/transportProperties  gas.density, gas.viscosity (nu = mu / rho)
   constant/couplingProperties   coupling.model, cfd.ddt_voidfraction, cfd.viscous_stress, cfd.timeout,
-                                cfd.mean_flux_direction, cfd.mean_flux (meanFlux)
+                                cfd.mean_flux_direction, cfd.mean_flux (meanFlux), cfd.replay
 """
+import math
 import shutil
 import subprocess
 from pathlib import Path
@@ -27,12 +28,13 @@ def _num(x):
     return repr(float(x))
 
 
-def dictionaries(s):
-    """{relative path: text} of the dictionaries the scene gives."""
+def dictionaries(s, gas_only=False):
+    """{relative path: text} of the dictionaries the scene gives (gas_only: the case of a gas-only
+    run, coupler off, the store of a replay)."""
     out = {}
     if s["cfd"]["mesh"] == "blockMesh":
         out["system/blockMeshDict"] = block_mesh_dict(s)
-    _rest(s, out)
+    _rest(s, out, gas_only)
     return out
 
 
@@ -61,7 +63,7 @@ def block_mesh_dict(s):
         + "edges ();\nboundary\n(\n" + bnd + ");\nmergePatchPairs ();\n")
 
 
-def _rest(s, out):
+def _rest(s, out, gas_only=False):
     """The dictionaries of the time, the decomposition, the gas and the coupling."""
     src = s.path
     cfd, g, c = s["cfd"], s["gas"], s["coupling"]
@@ -88,13 +90,58 @@ def _rest(s, out):
     out["constant/couplingProperties"] = (
         HEAD.format(loc="constant", obj="couplingProperties") + GENERATED.format(src=src)
         + f"modelType {c['model']};\nddtVoidfraction {'on' if cfd['ddt_voidfraction'] else 'off'};\n"
-        + f"viscousStress {cfd['viscous_stress']};\ncoupler on;\ncouplerTimeout {_num(cfd['timeout'])};\n"
+        + f"viscousStress {cfd['viscous_stress']};\ncoupler {'off' if gas_only else 'on'};\n"
+        + f"couplerTimeout {_num(cfd['timeout'])};\n"
+        + (f'replay "{s.resolve(cfd["replay"])}";\n' if cfd["replay"] and not gas_only else "")
         + (f"meanFlux {{ direction ({' '.join(_num(x) for x in cfd['mean_flux_direction'])}); "
            f"flux {_num(cfd['mean_flux'])}; }}\n" if any(cfd["mean_flux_direction"]) else ""))
     return out
 
 
-def write_case(s, dest, env, logdir, timeout=300):
+def stored_times(case):
+    """[(t, name)] of the time directories of an OpenFOAM case, ascending."""
+    out = []
+    for d in Path(case).iterdir():
+        try:
+            t = float(d.name)
+        except ValueError:
+            continue
+        if d.is_dir() and math.isfinite(t):
+            out.append((t, d.name))
+    return sorted(out)
+
+
+def replay_check(store, end_time, ranks=1):
+    """Why the gas-only run `store` cannot be replayed over 0..end_time on `ranks` CFD ranks
+    (None: it can): its time directories must be evenly spaced, cover the run and hold U, p and
+    rho (the start time may lack rho: the replay takes the run's own start state there).  The
+    solver checks the same (cfd-coupler/solver/common/triboGasReplay.H)."""
+    store = Path(store)
+    root = store / "processor0" if ranks > 1 else store
+    if ranks > 1 and not root.is_dir():
+        return f"cfd.ranks = {ranks} needs the stored history decomposed the same way ({root} missing)"
+    times = stored_times(root)
+    if len(times) < 2:
+        return f"fewer than two stored time directories in {root}"
+    step = times[1][0] - times[0][0]
+    for (ta, na), (tb, nb) in zip(times, times[1:]):
+        if abs(tb - ta - step) > 1e-6 * step:
+            return (f"the stored times are not evenly spaced: {na} to {nb} s is {(tb - ta) / step:.6g} "
+                    f"intervals of {step:g} s (a missing time?)")
+    tol = 1e-6 * step
+    if times[0][0] > tol or times[-1][0] < end_time - tol:
+        return (f"the stored history covers {times[0][1]} to {times[-1][1]} s, the run needs 0 to "
+                f"{end_time:g} s (run.end_time)")
+    for i, (t, name) in enumerate(times):
+        for field in ("U", "p", "rho"):
+            if field == "rho" and i == 0 and abs(t) <= tol:
+                continue
+            if not (root / name / field).is_file():
+                return f"the stored time {name} has no field {field} ({root / name / field})"
+    return None
+
+
+def write_case(s, dest, env, logdir, timeout=300, gas_only=False):
     """A fresh gas case for the scene in `dest`: the template's files without the ones
     written from the scene, those dictionaries, the mesh (blockMesh), the inlet profile, and
     the decomposition for cfd.ranks > 1.  `env`: the OpenFOAM environment."""
@@ -112,7 +159,7 @@ def write_case(s, dest, env, logdir, timeout=300):
         if (tmpl / rel).exists():
             raise SystemExit(f"run-coupled: the template case {tmpl} has {rel}, which the scene file "
                              f"{s.path} gives: remove it from the template")
-    for rel, text in dictionaries(s).items():
+    for rel, text in dictionaries(s, gas_only).items():
         (dest / rel).parent.mkdir(parents=True, exist_ok=True)
         (dest / rel).write_text(text)
 

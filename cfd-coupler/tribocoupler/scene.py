@@ -90,6 +90,11 @@ SCHEMA = {
         "solver": k("choice", "triboGasFoam", "the gas solver: triboGasFoam (incompressible) or triboRhoGasFoam "
                     "(compressible: the template has constant/thermophysicalProperties and 0/T; the drag takes "
                     "the local density with coupling.locate = 'mesh')", choices=("triboGasFoam", "triboRhoGasFoam")),
+        "replay": k("path", "", "one-way from a stored gas history: the case directory of a gas-only run "
+                    "(`run-coupled.py SCENE --gas-only`) whose time directories (U, p, rho) the solver replays, "
+                    "linear in time between them, instead of solving; relative to the scene file; needs "
+                    "effects.coupling = 'one-way' and cfd.solver = 'triboRhoGasFoam' (docs/replay.md; "
+                    "empty: the gas is solved)"),
     },
     "mesh": {
         "lo": k("float3", REQUIRED, "lower corner of the gas domain (and of the coupler's grid), m"),
@@ -331,11 +336,16 @@ def load(path, sets=()):
         raise SceneError(f"scene {path}: {e}") from None
     s.path = path.resolve()
     s.dir = s.path.parent
-    for key in ("dem.input", "cfd.case"):
+    for key in ("dem.input", "cfd.case", "cfd.replay"):
         sec, name = key.split(".")
         p = s.resolve(s[sec][name])
         if p is not None and not p.exists():
             raise SceneError(f"scene {path}: key '{key}': {p} does not exist")
+    if s["cfd"]["replay"]:
+        from .foamcase import replay_check
+        why = replay_check(s.resolve(s["cfd"]["replay"]), s["run"]["end_time"], s["cfd"]["ranks"])
+        if why:
+            raise SceneError(f"scene {path}: key 'cfd.replay' = '{s['cfd']['replay']}': {why}")
     return s
 
 
@@ -383,6 +393,10 @@ def _check_relations(s, raw):
         if c["locate"] != "mesh":
             raise SceneError("cfd.mesh = 'case' needs coupling.locate = 'mesh' (the grid locator knows only "
                              "the uniform grid of [mesh])")
+    if cfd["replay"] and (eff["coupling"] != "one-way" or cfd["solver"] != "triboRhoGasFoam"):
+        raise SceneError(f"cfd.replay = '{cfd['replay']}' replays a stored gas one-way: it needs "
+                         f"effects.coupling = 'one-way' (got '{eff['coupling']}') and cfd.solver = "
+                         f"'triboRhoGasFoam' (got '{cfd['solver']}')")
     if c["locate"] == "mesh" and c["data_path"] != "direct":
         raise SceneError("coupling.locate = 'mesh' needs coupling.data_path = 'direct'")
     if gas_needed:

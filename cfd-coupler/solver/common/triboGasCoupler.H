@@ -127,6 +127,9 @@ public:
 
     bool active() const { return active_; }
 
+    //- The next step() exchanges (the replay loads the stored gas only then)
+    bool due() const { return active_ && count_ % nsteps_ == 0; }
+
     void connect
     (
         const dictionary& dict,

@@ -47,6 +47,7 @@ Description
 #include "fixedFluxPressureFvPatchScalarField.H"
 #include "triboGasCoupler.H"
 #include "readFieldIfPresent.H"
+#include "triboGasReplay.H"
 
 // * * * * * * * * * * * * * * * * * * * * * * * * * * * * * * * * * * * * * //
 
@@ -74,6 +75,16 @@ int main(int argc, char *argv[])
     #include "epsCourantNo.H"
     #include "setInitialDeltaT.H"
 
+    // replay "DIR": the stored gas of a gas-only run instead of solving (triboGasReplay.H)
+    triboGasReplay replay;
+    replay.setup(couplingProperties, runTime, U, p, rho);
+    if (replay.active() && !useCoupler)
+    {
+        FatalIOErrorInFunction(couplingProperties)
+            << "replay needs coupler on (the stored gas is for the particles)" << nl
+            << exit(FatalIOError);
+    }
+
     // * * * * * * * * * * * * * * * * * * * * * * * * * * * * * * * * * * //
 
     Info<< "\nStarting time loop\n" << endl;
@@ -87,6 +98,18 @@ int main(int argc, char *argv[])
         ++runTime;
 
         Info<< "Time = " << runTime.timeName() << nl << endl;
+
+        if (replay.active())
+        {
+            // the fields of the step's start, as a live run hands them to the hook
+            if (coupler.due())
+            {
+                replay.set(runTime.value() - runTime.deltaTValue(), U, p, rho);
+            }
+            #include "updateCouplingFields.H"
+            runTime.printExecutionTime(Info);
+            continue;
+        }
 
         // Coupler hook: voidfraction, Ksl, Us and Fexp are current here
         #include "updateCouplingFields.H"
@@ -122,6 +145,10 @@ int main(int argc, char *argv[])
     }
 
     // the coupler's exchange at the end time, then bye
+    if (replay.active() && coupler.due())
+    {
+        replay.set(runTime.value(), U, p, rho);
+    }
     coupler.finish(U, p, voidfraction, Ksl, Us, Fexp, couplerRho);
 
     Info<< "End\n" << endl;
