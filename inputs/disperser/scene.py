@@ -276,8 +276,13 @@ def study(out, extra=(), jobs=2, cases=None, log=print):
         s, p = parse_sets(REDUCED + STUDY[name] + list(extra))
         return name, run(d, s, p, log=log)
 
+    # the largest samples first (longest processing time first: the two lanes end together;
+    # the default's 1331-particle glass-78 last made the study 517 s instead of 413 s here)
+    tab = DP.load_materials()
+    order = sorted(names, key=lambda m: -n_particles(parse_sets(REDUCED + STUDY[m] + list(extra))[0], tab))
     with ThreadPoolExecutor(max_workers=jobs) as ex:
-        walls = dict(ex.map(one, names))
+        walls = dict(ex.map(one, order))
+    walls = {m: walls[m] for m in names}
     (out / "wall_times.json").write_text(json.dumps(walls, indent=1))
     from tribopost import disperser_figures
     disperser_figures.all_figures([out / n for n in names], out / "figures", log=log)
