@@ -215,15 +215,18 @@ def gas_only(s, run, foamcase):
         cmd = MPIRUN + ["-np", str(s["cfd"]["ranks"])] + cmd + ["-parallel"]
     t0 = time.time()
     say(f"gas only: {' '.join(cmd)} (log {run / 'cfd.log'})")
-    with open(run / "cfd.log", "w") as f:
-        try:
-            r = subprocess.run(cmd, cwd=case, env=env, stdout=f, stderr=subprocess.STDOUT,
-                               timeout=s["run"]["max_wall_time"] or None)
-        except subprocess.TimeoutExpired:
-            say(f"ERROR: the gas solver exceeded run.max_wall_time {s['run']['max_wall_time']:g} s")
-            return 124
-    if r.returncode != 0:
-        say(f"ERROR: the gas solver exited with code {r.returncode} (log {run / 'cfd.log'})")
+    part = Part("cfd", cmd, case, env, run / "cfd.log")     # its own process group: stopped with us
+    try:
+        rc = part.proc.wait(s["run"]["max_wall_time"] or None)
+    except subprocess.TimeoutExpired:
+        say(f"ERROR: the gas solver exceeded run.max_wall_time {s['run']['max_wall_time']:g} s")
+        return 124
+    finally:
+        part.stop()
+        part.thread.join(2)
+        part.log.close()
+    if rc != 0:
+        say(f"ERROR: the gas solver exited with code {rc} (log {run / 'cfd.log'})")
         return 1
     say(f"gas only finished in {time.time() - t0:.1f} s: the stored history is {case}")
     return 0

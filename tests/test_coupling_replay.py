@@ -291,3 +291,22 @@ def test_replay_equals_the_live_one_way_run(tmp_path):
         assert np.max(np.abs(a[step][:, 4:] - b[step][:, 4:])) <= 1e-12 * max(1.0, np.max(np.abs(a[step][:, 4:])))
         assert np.max(np.abs(a[step][:, 1:4] - b[step][:, 1:4])) <= 1e-12 * np.max(hi - lo)
     assert np.max(np.abs(a[max(a)][:, 4:])) > 1.0    # the jet did move them
+
+
+@pytest.mark.usefixtures("openfoam_built")
+def test_replay_on_two_cfd_ranks(tmp_path):
+    """The nozzle on two CFD ranks: the gas-only run stores a decomposed history (each rank's
+    processorN), the replay on two ranks reads it, and the spheres move as in the live one-way
+    run on two ranks, bitwise (1e-12 bound) at every exchange."""
+    tmpl = _template(tmp_path / "template", NOZZLE)
+    end, two = 1e-4, ("--set", "cfd.ranks=2")
+    _run(nozzle_scene(tmp_path / "gas", tmpl, end), tmp_path / "gas" / "run", "--gas-only", *two)
+    assert (tmp_path / "gas" / "run" / "case" / "processor1" / "0.0001" / "rho").exists()
+    _run(nozzle_scene(tmp_path / "live", tmpl, end), tmp_path / "live" / "run", *two)
+    _run(nozzle_scene(tmp_path / "replay", tmpl, end, replay=tmp_path / "gas" / "run" / "case"),
+         tmp_path / "replay" / "run", *two)
+    a, b = (snapshots(tmp_path / k / "run" / "dump.p") for k in ("live", "replay"))
+    assert sorted(a) == sorted(b) and len(a) == round(end / 1e-5) + 1
+    for step in a:
+        assert a[step].shape == (4, 7)
+        assert np.max(np.abs(a[step][:, 4:] - b[step][:, 4:])) <= 1e-12 * max(1.0, np.max(np.abs(a[step][:, 4:])))
