@@ -19,7 +19,6 @@ particles.
 The driver is build/bin/liggghts-tribo, or $TRIBO_LIGGGHTS.
 """
 import argparse
-import csv
 import math
 import re
 import subprocess
@@ -27,6 +26,8 @@ import tempfile
 from pathlib import Path
 
 import numpy as np
+
+import benchutil  # noqa: E402  (paths, driver, CSV, figures of the benches)
 
 import electro_run  # noqa: E402  (the one run of an electro fix for these benches)
 
@@ -53,34 +54,10 @@ def configuration(n, seed=1):
 
 
 def head(x, q, vel=False):
-    lines = [f"""atom_style hybrid granular charge
-atom_modify map array
-boundary f f f
-newton off
-communicate single vel yes
-units si
-hard_particles yes
-region reg block {-W / 2} {W / 2} {-0.1 * L} {1.1 * L} {-0.01 * LEN} {1.01 * LEN} units box
-create_box 2 reg
-neighbor 2e-5 bin
-neigh_modify delay 0
-fix m1 all property/global youngsModulus peratomtype 3e9 69e9
-fix m2 all property/global poissonsRatio peratomtype 0.35 0.35
-fix m3 all property/global coefficientRestitution peratomtypepair 2 0.97 0.97 0.97 0.97
-fix m4 all property/global coefficientFriction peratomtypepair 2 0.46 0.46 0.46 0.46
-pair_style gran model hertz tangential history
-pair_coeff * *
-timestep 1e-7
-"""]
-    for p in x:
-        lines.append(f"create_atoms 1 single {p[0]!r} {p[1]!r} {p[2]!r}")
-    lines.append(f"set group all diameter {2 * R} density 1050")
-    # charges: one set per distinct value would be O(N^2); group by value instead
-    for k, qk in enumerate(q, 1):
-        lines.append(f"set atom {k} charge {qk!r}")
-    if vel:
-        lines.append("variable vx atom 1.0*sin(12.9898*id)\nvariable vy atom 1.0*sin(78.233*id)\n"
-                     "variable vz atom 10.0+1.0*sin(37.719*id)\nvelocity all set v_vx v_vy v_vz")
+    lines = [electro_run.granular_head(
+        "f f f", f"region reg block {-W / 2} {W / 2} {-0.1 * L} {1.1 * L} {-0.01 * LEN} {1.01 * LEN} units box\n"
+        "create_box 2 reg", [3e9, 69e9], [0.35, 0.35], 0.97, 0.46, 2e-5)]
+    lines += electro_run.charged_atoms(x, q, 2 * R, 1050, vz=10.0 if vel else None)
     return "\n".join(lines) + "\n"
 
 
@@ -88,22 +65,6 @@ def run_fix(work, base, fix, steps, tag, dump_every=None):
     out, t = electro_run.run_fix(work, base, fix, steps, tag, dump_every)
     rc = re.search(r"cutoff (\S+) m\n", out)
     return t, float(rc.group(1)) if rc else float("nan")
-
-
-def read_forces(path):
-    """{step: array (N, 3)} sorted by id."""
-    snaps, lines = {}, path.read_text().splitlines()
-    k = 0
-    while k < len(lines):
-        if lines[k].startswith("ITEM: TIMESTEP"):
-            step = int(lines[k + 1]); n = int(lines[k + 3])
-            rows = np.array([[float(v) for v in l.split()] for l in lines[k + 9:k + 9 + n]])
-            rows = rows[np.argsort(rows[:, 0])]
-            snaps[step] = rows[:, 1:]
-            k += 9 + n
-        else:
-            k += 1
-    return snaps
 
 
 def errors(f, ref):
@@ -141,10 +102,10 @@ def peer_instructions(work, base, x, q, rc, steps):
             if name == "ours":
                 (work / "in.ir").write_text(base + f"fix el all electro/coulomb cutoff {rc}\n"
                                             f"fix integr all nve/sphere\nrun {n}\n")
-                cmd = [str(electro_run.DRIVER), "-in", "in.ir", "-log", "none", "-echo", "none"]
+                cmd = benchutil.driver_cmd("in.ir", electro_run.DRIVER)
             else:
                 (work / "in.ir").write_text(lammps_script(x, q, rc, n, False))
-                cmd = ["lmp", "-in", "in.ir", "-log", "none", "-echo", "none"]
+                cmd = benchutil.driver_cmd("in.ir", "lmp")
             ir.append(electro_run.callgrind(cmd, work, [toggle]))
         res[name] = (ir[1] - ir[0]) / steps
     return res["ours"], res["lammps"]
@@ -158,9 +119,9 @@ def peer(a, work, base, x, q):
     m = re.search(r"electro/\w+: \S+ s in (\d+) evaluations.*?CPU time (\S+) s", o_t)
     c_ours = float(m.group(2)) / int(m.group(1))
     out, _ = electro_run.run_fix(work, base, f"fix el all electro/coulomb cutoff {rc}", 0, "coul", 1)
-    ours = read_forces(work / "f_coul.txt")[0]
+    ours = electro_run.read_forces(work / "f_coul.txt")[0]
     (work / "in.lmp").write_text(lammps_script(x, q, rc, a.timing_steps, True))
-    lo = subprocess.run(["lmp", "-in", "in.lmp", "-log", "none", "-echo", "none"], cwd=work,
+    lo = subprocess.run(benchutil.driver_cmd("in.lmp", "lmp"), cwd=work,
                         stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, timeout=3600).stdout
     pair_t = [float(v) for v in re.findall(r"^Pair\s*\|\s*\S+\s*\|\s*(\S+)", lo, re.M)]
     loop = float(re.findall(r"Loop time of (\S+)", lo)[-1])
@@ -168,7 +129,7 @@ def peer(a, work, base, x, q):
     t_lmp_all = loop / a.timing_steps
     cpu_pct = float(re.findall(r"^([0-9.]+)% CPU use", lo, re.M)[-1])
     c_lmp = t_lmp * cpu_pct / 100.0   # the loop's CPU share (the pair is nearly all of the loop)
-    theirs = read_forces(work / "f_lmp.txt")[0]
+    theirs = electro_run.read_forces(work / "f_lmp.txt")[0]
     diff = np.abs(ours - theirs).max() / np.abs(theirs).max()
     print(f"peer: electro/coulomb vs LAMMPS coul/cut ({a.n} charges, cutoff {rc / L:g} L): "
           f"max force difference {diff:.3e} (relative to the largest force)")
@@ -206,7 +167,7 @@ def main():
             return
         plates = f"fix el all electro/plates axis y lo 0 hi {L}"
         run_fix(work, base, f"{plates} method converged tol 1e-12 cutoff {10 * L}", 0, "ref", 1)
-        ref = read_forces(work / "f_ref.txt")[0]
+        ref = electro_run.read_forces(work / "f_ref.txt")[0]
         cases = [("paper", f"N_im={n}", f"method paper nim {n}") for n in (1, 2, 4, 8)]
         cases += [("paper", f"z_c={zc}L", f"method paper nim 2 zc {zc}") for zc in (2, 3, 4)]
         cases += [("converged", f"tol={t:g}", f"method converged tol {t:g}") for t in (1e-3, 1e-4, 1e-6, 1e-8)]
@@ -215,7 +176,7 @@ def main():
         for method, knob, args in cases:
             tag = re.sub(r"[^A-Za-z0-9]", "_", knob)
             run_fix(work, base, f"{plates} {args}", 0, tag, 1)
-            f = read_forces(work / f"f_{tag}.txt")[0]
+            f = electro_run.read_forces(work / f"f_{tag}.txt")[0]
             t, rc = run_fix(work, base, f"{plates} {args}", a.timing_steps, tag + "_t")
             rms, mx = errors(f, ref)
             rows.append((method, knob, rc / L, rms, mx, t * 1e3))
@@ -226,7 +187,7 @@ def main():
         mov = head(x, q, vel=True)
         nsteps = 100
         run_fix(work, mov, f"{plates} method converged tol 1e-6", nsteps, "mv1", 1)
-        f1 = read_forces(work / "f_mv1.txt")
+        f1 = electro_run.read_forces(work / "f_mv1.txt")
         t1, _ = run_fix(work, mov, f"{plates} method converged tol 1e-6", a.timing_steps, "mv1t")
         for every in (1, 5, 20, 100):
             errs = [errors(f1[s - s % every], f1[s]) for s in sorted(f1) if s > 0]
@@ -238,13 +199,9 @@ def main():
                   f"{per_step:8.3f} ms/step", flush=True)
         rows.append(peer(a, work, base, x, q))
     out.mkdir(parents=True, exist_ok=True)
-    with open(out / "electro-accuracy.csv", "w", newline="") as fh:
-        w = csv.writer(fh)
-        w.writerow(["method", "knob", "cutoff_over_L", "rms_rel_error", "max_rel_error", "ms_per_step"])
-        w.writerows(rows)
-    import matplotlib
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    benchutil.write_csv(out / "electro-accuracy.csv", rows,
+                        ["method", "knob", "cutoff_over_L", "rms_rel_error", "max_rel_error", "ms_per_step"])
+    plt = benchutil.pyplot()
     fig, ax = plt.subplots(figsize=(7, 5))
     for method, marker in (("paper", "s"), ("converged", "o")):
         sel = [r for r in rows if r[0] == method and not r[1].startswith("every")]

@@ -33,6 +33,8 @@ from pathlib import Path
 
 import numpy as np
 
+import benchutil  # noqa: E402  (paths, driver, CSV, figures of the benches)
+
 import electro_run  # noqa: E402  (the one run of an electro fix for these benches)
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -58,34 +60,11 @@ def configuration(n, seed=1):
 
 
 def head(x, q, vel=False):
-    lines = [f"""atom_style hybrid granular charge
-atom_modify map array
-boundary p p p
-newton off
-communicate single vel yes
-units si
-hard_particles yes
-region reg block 0 {L!r} 0 {L!r} 0 {L!r} units box
-create_box 1 reg
-neighbor 1e-5 bin
-neigh_modify delay 0
-fix m1 all property/global youngsModulus peratomtype 70e9
-fix m2 all property/global poissonsRatio peratomtype 0.22
-fix m3 all property/global coefficientRestitution peratomtypepair 1 0.9
-fix m4 all property/global coefficientFriction peratomtypepair 1 0.5
-pair_style gran model hertz tangential history
-pair_coeff * *
-timestep 1e-7
-"""]
-    for p in x:
-        lines.append(f"create_atoms 1 single {p[0]!r} {p[1]!r} {p[2]!r}")
-    lines.append(f"set group all diameter {2 * RAD!r} density 2500")
-    for k, qk in enumerate(q, 1):
-        lines.append(f"set atom {k} charge {qk!r}")
+    lines = [electro_run.granular_head("p p p", f"region reg block 0 {L!r} 0 {L!r} 0 {L!r} units box\ncreate_box 1 reg",
+                                       [70e9], [0.22], 0.9, 0.5, 1e-5)]
     if vel:   # about 1 m/s: 1e-7 m per step; no contacts (dt is far above their time scale)
         lines.append("neigh_modify exclude type 1 1")
-        lines.append("variable vx atom 1.0*sin(12.9898*id)\nvariable vy atom 1.0*sin(78.233*id)\n"
-                     "variable vz atom 1.0*sin(37.719*id)\nvelocity all set v_vx v_vy v_vz")
+    lines += electro_run.charged_atoms(x, q, 2 * RAD, 2500, vz=0.0 if vel else None)
     return "\n".join(lines) + "\n"
 
 
@@ -94,23 +73,6 @@ def run_fix(work, base, fix, steps, tag, dump_every=None):
     p = re.search(r"mesh (\d+) x (\d+) x (\d+), alpha (\S+) 1/m", out)
     info = {"mesh": int(p.group(1)), "alpha": float(p.group(4))} if p else {"mesh": 0, "alpha": float("nan")}
     return t, info
-
-
-def read_forces(path):
-    """{step: array (N, 3)} sorted by id."""
-    snaps, lines = {}, path.read_text().splitlines()
-    k = 0
-    while k < len(lines):
-        if lines[k].startswith("ITEM: TIMESTEP"):
-            step = int(lines[k + 1])
-            n = int(lines[k + 3])
-            rows = np.array([[float(v) for v in l.split()] for l in lines[k + 9:k + 9 + n]])
-            rows = rows[np.argsort(rows[:, 0])]
-            snaps[step] = rows[:, 1:]
-            k += 9 + n
-        else:
-            k += 1
-    return snaps
 
 
 def rms(f):
@@ -139,7 +101,7 @@ def lammps_once(work, x, q, kspace, rc, steps, tag, modify=""):
            f"dump d all custom 1 f_{tag}.txt id fx fy fz", 'dump_modify d format line "%d %.17g %.17g %.17g"',
            "run 0", "undump d", "fix nve all nve", "timestep 1e-30", f"run {steps}"]
     (work / f"in.{tag}").write_text("\n".join(lmp) + "\n")
-    lo = subprocess.run(["lmp", "-in", f"in.{tag}", "-log", "none", "-echo", "none"], cwd=work,
+    lo = subprocess.run(benchutil.driver_cmd(f"in.{tag}", "lmp"), cwd=work,
                         stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, timeout=3600).stdout
     if "ERROR" in lo:
         raise RuntimeError(lo[-3000:])
@@ -148,16 +110,14 @@ def lammps_once(work, x, q, kspace, rc, steps, tag, modify=""):
     t = (pair_t + (float(ks[-1]) if ks else 0.0)) / steps
     g = re.findall(r"G vector \(1/distance\) = (\S+)", lo)
     grid = re.findall(r"grid = (\d+) (\d+) (\d+)", lo)
-    return read_forces(work / f"f_{tag}.txt")[0], t, (float(g[-1]) if g else float("nan")), \
+    return electro_run.read_forces(work / f"f_{tag}.txt")[0], t, (float(g[-1]) if g else float("nan")), \
         (int(grid[-1][0]) if grid else 0)
 
 
 def plot(rows, n, out):
     """ewald-accuracy.png from the rows (the fresh evaluations, error 0, are the references of
     'every' and 'kspace_every' and are left out)."""
-    import matplotlib
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    plt = benchutil.pyplot()
     fig, ax = plt.subplots(figsize=(7.5, 5.5))
     for knob, marker in (("accuracy", "o"), ("order", "s"), ("mesh", "D"), ("every", "^"), ("kspace_every", "v"),
                          ("cutoff", "p"),
@@ -192,14 +152,13 @@ def instructions(x, q, F, steps=2):
             for n in (0, steps):
                 (work / "in.o").write_text(head(x, q) + f"fix el all electro/ewald accuracy {acc!r} cutoff {rc!r}\n"
                                            f"run {n}\n")
-                ours.append(electro_run.callgrind([str(electro_run.DRIVER), "-in", "in.o", "-log", "none", "-echo",
-                                                   "none"], work, ["LAMMPS_NS::FixElectroBase::evaluate*"]))
+                ours.append(electro_run.callgrind(benchutil.driver_cmd("in.o", electro_run.DRIVER), work, ["LAMMPS_NS::FixElectroBase::evaluate*"]))
                 lmp = ["units si", "atom_style charge", "boundary p p p", "atom_modify map array",
                        "read_data l.data", f"pair_style coul/long {rc!r}", "pair_coeff * *", "pair_modify table 0",
                        "kspace_style pppm 1e-4", f"kspace_modify force {acc!r}", "neighbor 1e-5 bin",
                        "neigh_modify one 20000 page 200000", "fix nve all nve", "timestep 1e-30", f"run {n}"]
                 (work / "in.l").write_text("\n".join(lmp) + "\n")
-                theirs.append(electro_run.callgrind(["lmp", "-in", "in.l", "-log", "none", "-echo", "none"], work,
+                theirs.append(electro_run.callgrind(benchutil.driver_cmd("in.l", "lmp"), work,
                                                     ["LAMMPS_NS::PairCoulLong::compute*", "LAMMPS_NS::PPPM::compute*"]))
             io, il = (ours[1] - ours[0]) / steps, (theirs[1] - theirs[0]) / steps
             print(f"instructions per step, accuracy 1e-4, cutoff {rc * 1e3:g} mm: ours {io:.4g}, LAMMPS pppm "
@@ -254,7 +213,7 @@ def main():
 
         def fix_case(fix, tag):
             run_fix(work, base, fix, 0, tag, 1)
-            f = read_forces(work / f"f_{tag}.txt")[0]
+            f = electro_run.read_forces(work / f"f_{tag}.txt")[0]
             t, info = timed(base, fix, a.timing_steps, tag + "t")
             return rms(f - fr), t, info
 
@@ -272,7 +231,7 @@ def main():
         mov = head(x, q, vel=True)
         fix = f"fix el all electro/ewald accuracy {1e-5 * F!r} cutoff {rc!r}"
         run_fix(work, mov, fix, 100, "mv", 1)
-        f1 = read_forces(work / "f_mv.txt")
+        f1 = electro_run.read_forces(work / "f_mv.txt")
         t1, info = timed(mov, fix, a.timing_steps, "mvt")
         for every in (1, 5, 20, 100):
             errs = [rms(f1[s - s % every] - f1[s]) for s in sorted(f1) if s > 0]
@@ -287,20 +246,20 @@ def main():
             if M > 1:
                 script += "fix integr all nve/sphere\n"
             (work / "in.km").write_text(script + f"run {M - 1}\n")
-            o = subprocess.run([str(electro_run.DRIVER), "-in", "in.km", "-log", "none", "-echo", "none"], cwd=work,
+            o = subprocess.run(benchutil.driver_cmd("in.km", electro_run.DRIVER), cwd=work,
                                stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, timeout=3600).stdout
             if "ERROR" in o:
                 raise RuntimeError(o[-3000:])
-            snap = read_forces(work / "f_km.txt")[M - 1]
+            snap = electro_run.read_forces(work / "f_km.txt")[M - 1]
             xs, fm = np.mod(snap[:, :3], L), snap[:, 3:]
             run_fix(work, head(xs, q), fix, 0, "kmf", 1)
-            ff = read_forces(work / "f_kmf.txt")[0]
+            ff = electro_run.read_forces(work / "f_kmf.txt")[0]
             tm, info = timed(mov, fixm, max(M, a.timing_steps), "kmt")
             row("kspace_every", str(M), rms(fm - ff), tm, info, "accuracy 1e-5, 1 m/s, dt 1e-7 s, worst step")
         # the paper's image-box sum
         t_im, _ = timed(base, "fix el all electro/ewald images 2", 1, "im2t")
         run_fix(work, base, "fix el all electro/ewald images 2", 0, "im2", 1)
-        fi = read_forces(work / "f_im2.txt")[0]
+        fi = electro_run.read_forces(work / "f_im2.txt")[0]
         s = surface_term(x, q, L)
         print(f"images 2: {t_im * 1e3:.1f} ms per evaluation; RMS difference from Ewald {rms(fi - fr):.3e} N "
               f"({rms(fi - fr) / F:.3f} of the RMS force), surface term {rms(s):.3e} N, "
@@ -336,7 +295,7 @@ def main():
                          f"ours/LAMMPS time {t / tl:.3f}"))
         # same splitting, mesh and order: the same method, forces alike to far below the accuracy
         err, t, info = fix_case(f"fix el all electro/ewald accuracy {1e-5 * F!r} cutoff {rc!r}", "same")
-        fo = read_forces(work / "f_same.txt")[0]
+        fo = electro_run.read_forces(work / "f_same.txt")[0]
         m = info["mesh"]
         fl, tl, g, grid = lammps(work, x, q, "pppm 1e-4", rc, a.timing_steps, "lsame",
                                  f"kspace_modify gewald {info['alpha']!r} mesh {m} {m} {m} order 5", a.repeats)
@@ -346,10 +305,8 @@ def main():
               f"LAMMPS {rms(fl - fr) / F:.2e}); time ratio ours/LAMMPS = {t / tl:.3f}", flush=True)
         rows.append(("lammps-same", f"{m}", d, d / F, tl * 1e3, m, info["alpha"], f"max |ours - LAMMPS|; ours/LAMMPS time {t / tl:.3f}"))
     out.mkdir(parents=True, exist_ok=True)
-    with open(out / "ewald-accuracy.csv", "w", newline="") as fh:
-        w = csv.writer(fh)
-        w.writerow(["knob", "value", "rms_error_N", "rms_error_over_rms_force", "ms_per_step", "mesh", "alpha_per_m", "note"])
-        w.writerows(rows)
+    benchutil.write_csv(out / "ewald-accuracy.csv", rows,
+                        ["knob", "value", "rms_error_N", "rms_error_over_rms_force", "ms_per_step", "mesh", "alpha_per_m", "note"])
     plot(rows, a.n, out)
 
 

@@ -71,19 +71,25 @@ def electro_forces(out):
     return np.array([d["f_el[1]"], d["f_el[2]"], d["f_el[3]"]]).T
 
 
-def electro_snapshots(path):
-    """{step: (ids, array (N, 6) of x y z fx fy fz)} of every snapshot of ELECTRO_DUMP, sorted by id."""
+def dump_tables(path):
+    """{step: array (N, columns)} of every snapshot of a LIGGGHTS custom dump (all columns
+    numbers), the rows sorted by the first column (the id)."""
     lines, snaps, k = Path(path).read_text().splitlines(), {}, 0
     while k < len(lines):
         if lines[k].startswith("ITEM: TIMESTEP"):
             step, n = int(lines[k + 1]), int(lines[k + 3])
-            rows = np.array([[float(v) for v in l.split()] for l in lines[k + 9:k + 9 + n]]).reshape(-1, 7)
-            rows = rows[np.argsort(rows[:, 0])]
-            snaps[step] = (rows[:, 0].astype(int), rows[:, 1:])
+            ncol = len(lines[k + 8].split()) - 2          # ITEM: ATOMS col1 col2 ...
+            rows = np.array([[float(v) for v in l.split()] for l in lines[k + 9:k + 9 + n]]).reshape(-1, ncol)
+            snaps[step] = rows[np.argsort(rows[:, 0], kind="stable")]
             k += 9 + n
         else:
             k += 1
     return snaps
+
+
+def electro_snapshots(path):
+    """{step: (ids, array (N, 6) of x y z fx fy fz)} of every snapshot of ELECTRO_DUMP, sorted by id."""
+    return {s: (r[:, 0].astype(int), r[:, 1:]) for s, r in dump_tables(path).items()}
 
 
 def electro_pair_list_builds(out):
@@ -126,6 +132,19 @@ def e_eq(E1, nu1, E2, nu2):
 def hertz_area(r_eq, m_eq, E_eq, vn):
     """Maximum Hertz contact area (disperser paper Eq. 20)."""
     return math.pi * r_eq ** 2 * (15 * m_eq * vn ** 2 / (16 * E_eq * r_eq ** 3)) ** 0.4
+
+
+def box_head(region, ntypes, neighbor, boundary="f f f", charge=True, procs="", delay0=True):
+    """The start of a test scene in SI units: granular atoms (with charge: hybrid granular
+    charge), `boundary`, `procs` (a processors line or ""), the box `region reg block REGION`
+    of ntypes atom types, `neighbor NEIGHBOR` and (delay0) `neigh_modify delay 0`.  The
+    arguments may be {placeholders} of a template that is .format()ed later."""
+    lines = [f"atom_style {'hybrid granular charge' if charge else 'granular'}", "atom_modify map array",
+             f"boundary {boundary}", "newton off", "communicate single vel yes", "units si", procs,
+             f"region reg block {region} units box", f"create_box {ntypes} reg", f"neighbor {neighbor}"]
+    if delay0:
+        lines.append("neigh_modify delay 0")
+    return "\n".join(l for l in lines if l) + "\n"
 
 
 def rel(a, b):
