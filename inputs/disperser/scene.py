@@ -74,6 +74,7 @@ class Scene:
     samples: int = 14                # coupled: sample points per particle (docs/coupling-mesh.md)
     gas_write: float = 1e-3          # coupled: s between written gas fields (a whole number of intervals)
     cfd_ranks: int = 1               # coupled: MPI ranks of the gas solver
+    gas_store: str = ""              # replay: the stored gas, the case directory a `gas-store` run wrote
     u_jet: float = 100.0             # stand-in: radial speed over the well edge, m/s
     u_holes: float = 90.0            # stand-in: speed into the nearest hole (design estimate 92), m/s
     u_duct: float = 2.0              # stand-in: speed down the duct (design estimate 1.9), m/s
@@ -87,7 +88,8 @@ class Scene:
     timeout: float = 3600.0          # s, deadline of liggghts-tribo
 
 
-GAS_MODELS = ("coupled", "standin", "none")
+GAS_MODELS = ("coupled", "replay", "standin", "none")
+COUPLED = ("coupled", "replay")      # the pulse through run-coupled.py (replay: one-way, docs/replay.md)
 
 
 def parse_sets(items):
@@ -118,6 +120,9 @@ def parse_sets(items):
         raise SystemExit(f"scene.py: --set area={s.area}: expected overlap or hertz")
     if s.gas_model not in GAS_MODELS:
         raise SystemExit(f"scene.py: --set gas_model={s.gas_model}: expected {', '.join(GAS_MODELS)}")
+    if s.gas_model == "replay" and not s.gas_store:
+        raise SystemExit("scene.py: gas_model=replay needs --set gas_store=DIR (the case directory of "
+                         "`scene.py gas-store`)")
     for k in ("diameter", "volume", "spacing", "dep_time", "dt_dep", "kscale_dep", "kscale", "dt", "dump_time",
               "cfd_dt", "interval", "gas_write", "cfd_ranks"):
         if getattr(s, k) <= 0:
@@ -253,10 +258,11 @@ def scene_file(s, p, t, n, var):
         "run": {"end_time": s.pulse_time, "max_wall_time": s.timeout},
         "dem": {"input": "in.disperser", "ranks": s.ranks, "dt": s.dt},
         "cfd": {"case": "gascase", "ranks": s.cfd_ranks, "dt": s.cfd_dt, "write_interval": s.gas_write,
-                "mesh": "case", "solver": "triboRhoGasFoam", "timeout": s.timeout},
+                "mesh": "case", "solver": "triboRhoGasFoam", "timeout": s.timeout,
+                **({"replay": str(Path(s.gas_store).resolve())} if s.gas_model == "replay" else {})},
         "gas": {"density": RHO_AIR, "viscosity": MU_AIR},
         "gravity": {"vector": [0.0, 0.0, -9.81]},
-        "effects": {"coupling": "two-way", "charging": "condenser",
+        "effects": {"coupling": "one-way" if s.gas_model == "replay" else "two-way", "charging": "condenser",
                     "electrostatics": "coulomb" if s.electro else "none"},
         "coupling": {"interval": s.interval, "drag": "syamlal", "model": "A", "data_path": "direct",
                      "locate": "mesh", "samples": s.samples, "timeout": s.timeout},
@@ -309,9 +315,10 @@ def n_particles(s, t):
     return s.n_particles or DP.sample_particles(t, s.diameter, s.volume)
 
 
-def run(outdir, s, p, log=print):
+def run(outdir, s, p, log=print, gas_only=False):
     """Writes the run folder OUT (stl/, in.disperser, particles.in, gas.in, scene.json) and runs
-    liggghts-tribo in it on s.ranks ranks.  Returns the wall time (s)."""
+    liggghts-tribo in it on s.ranks ranks.  Returns the wall time (s).  gas_only (gas_model
+    coupled): only the pulse's gas, stored in OUT/case for replays (run-coupled.py --gas-only)."""
     out = Path(outdir)
     out.mkdir(parents=True, exist_ok=True)
     t = DP.load_materials()
@@ -327,7 +334,7 @@ def run(outdir, s, p, log=print):
     (out / "gas.in").write_text(
         standin_field(s, p) if s.gas_model == "standin" else
         f"# gas_model coupled: the compressible pulse of triboRhoGasFoam (scene.toml)\n"
-        f"fix cpl all cfd/coupling timeout {s.timeout!r}\n" if s.gas_model == "coupled" else
+        f"fix cpl all cfd/coupling timeout {s.timeout!r}\n" if s.gas_model in COUPLED else
         "# gas_model none: no gas acts on the particles\n")
     shutil.copyfile(HERE / "in.disperser", out / "in.disperser")
     scene_in = SCENE_IN
@@ -336,8 +343,9 @@ def run(outdir, s, p, log=print):
             "q_eq": DP.equilibrium_charge(t["materials"][s.material], t["wall"], t["charging"], s.diameter),
             "k": DP.charging_coefficient(t["materials"][s.material], t["wall"], t["charging"]),
             "gas": {"standin": "analytic stand-in (not the coupled pulse)", "none": "none",
-                    "coupled": "coupled compressible pulse (triboRhoGasFoam, two-way)"}[s.gas_model]}
-    if s.gas_model == "coupled":
+                    "coupled": "coupled compressible pulse (triboRhoGasFoam, two-way)",
+                    "replay": f"the stored compressible pulse {s.gas_store} (one-way)"}[s.gas_model]}
+    if s.gas_model in COUPLED:
         for k in ("dt", "cfd_dt"):
             if S_whole(s.interval, getattr(s, k)) is None:
                 raise SystemExit(f"scene.py: interval {s.interval:g} s is not a whole number of {k} "
@@ -348,9 +356,19 @@ def run(outdir, s, p, log=print):
         (out / "deposit.in").write_text(DEPOSIT_IN)
     (out / "scene.in").write_text(scene_in)
     (out / "scene.json").write_text(json.dumps(meta, indent=1))
+    if gas_only:     # the stored gas of a replay: the pulse's gas alone, its fields every gas_write
+        t0 = time.time()
+        r = subprocess.run([sys.executable, str(RUN_COUPLED), str(out / "scene.toml"), "--dir", str(out),
+                            "--gas-only", "--quiet"], cwd=out, stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
+                           text=True, timeout=s.timeout + 120)
+        (out / "run-coupled.txt").write_text(r.stdout)
+        if r.returncode != 0:
+            raise SystemExit(f"scene.py: the gas-only run failed (exit {r.returncode}) in {out}:\n{r.stdout[-3000:]}")
+        log(f"disperser: the stored gas is {out / 'case'} ({time.time() - t0:.0f} s)")
+        return time.time() - t0
     cmd = [DRIVER, "-in", "in.disperser", "-log", "log.disperser", "-echo", "none"]
     for k, v in var.items():
-        cmd += ["-var", k, "0" if s.gas_model == "coupled" and k == "pulse_steps" else v]
+        cmd += ["-var", k, "0" if s.gas_model in COUPLED and k == "pulse_steps" else v]
     if s.ranks > 1:
         cmd = ["mpirun", "--allow-run-as-root", "--oversubscribe", "-np", str(s.ranks)] + cmd
     log(f"disperser: {n} particles of {s.diameter * 1e6:g} um {s.material} in {out}; "
@@ -367,7 +385,7 @@ def run(outdir, s, p, log=print):
     if proc.returncode != 0:
         tail = (out / "stdout.txt").read_text(errors="replace")[-3000:]
         raise SystemExit(f"scene.py: liggghts-tribo failed (exit {proc.returncode}) in {out}:\n{tail}")
-    if s.gas_model == "coupled":    # the pulse: DEM + gas + coupler from the scene file
+    if s.gas_model in COUPLED:    # the pulse: DEM + gas + coupler from the scene file
         log(f"disperser: deposition done in {wall:.0f} s; the coupled pulse (run-coupled.py scene.toml)")
         t1 = time.time()
         r = subprocess.run([sys.executable, str(RUN_COUPLED), str(out / "scene.toml"), "--dir", str(out), "--quiet"],
@@ -442,6 +460,9 @@ def main(argv=None):
     r = sub.add_parser("run")
     r.add_argument("out")
     r.add_argument("--set", action="append", default=[])
+    g = sub.add_parser("gas-store", help="the pulse's gas alone, stored for gas_model=replay")
+    g.add_argument("out")
+    g.add_argument("--set", action="append", default=[])
     q = sub.add_parser("params")
     q.add_argument("--set", action="append", default=[])
     st = sub.add_parser("study")
@@ -465,6 +486,11 @@ def main(argv=None):
         t = DP.load_materials()
         print(json.dumps({"scene": asdict(s), "n_particles": n_particles(s, t),
                           "vars": variables(s, p, t)}, indent=1))
+        return 0
+    if a.cmd == "gas-store":
+        if s.gas_model != "coupled":
+            raise SystemExit("scene.py gas-store: the stored gas is the coupled pulse's: --set gas_model=coupled")
+        run(a.out, s, p, gas_only=True)
         return 0
     run(a.out, s, p)
     return 0
