@@ -14,14 +14,12 @@ import argparse
 import csv
 import re
 import subprocess
-import sys
 import tempfile
 from pathlib import Path
 
 import numpy as np
 
-ROOT = Path(__file__).resolve().parent.parent
-sys.path.insert(0, str(ROOT / "tests"))
+from benchutil import pyplot, write_csv
 from test_coupling_replay import NOZZLE, _subsampled, _template, nozzle_scene, snapshots  # noqa: E402
 from coupling_util import PY, RUNNER  # noqa: E402
 
@@ -56,7 +54,7 @@ def error(ref, got):
 
 def main():
     ap = argparse.ArgumentParser()
-    ap.add_argument("--out", default=str(ROOT / "docs"))
+    ap.add_argument("--out", default=str(Path(__file__).resolve().parent.parent / "docs"))
     ap.add_argument("--end", type=float, default=5e-4)
     ap.add_argument("--plot-only", action="store_true", help="redraw the figure from the csv")
     a = ap.parse_args()
@@ -85,10 +83,7 @@ def main():
                              stored_times=round(a.end / (m * INTERVAL)) + 1, bytes_per_stored_time=size))
             print(f"store every {m:2d} exchanges ({m * INTERVAL * 1e6:5.0f} us): velocity error {err:.3e} "
                   f"of {vmax:.1f} m/s; gas CPU {c:.2f} s vs live {live_cpu:.2f} s ({c / live_cpu:.3f})", flush=True)
-    with open(out / "replay-accuracy.csv", "w", newline="") as f:
-        w = csv.DictWriter(f, fieldnames=list(rows[0]))
-        w.writeheader()
-        w.writerows(rows)
+    write_csv(out / "replay-accuracy.csv", rows)
     plot(out)
 
 
@@ -96,9 +91,7 @@ def plot(out):
     """docs/replay-accuracy.png from docs/replay-accuracy.csv."""
     with open(out / "replay-accuracy.csv") as f:
         rows = [{k: float(v) for k, v in r.items()} for r in csv.DictReader(f)]
-    import matplotlib
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    plt = pyplot()
     fig, ax = plt.subplots(figsize=(5, 3.6))
     rows = [r for r in rows if r["exchanges_per_store"] > 1]      # every exchange stored: exact (0)
     ds = np.array([r["store_interval_s"] for r in rows]) * 1e6
