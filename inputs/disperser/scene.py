@@ -14,7 +14,9 @@ The gas: gas_model = "coupled" is the paper's compressible pulse, triboRhoGasFoa
 snappyHexMesh mesh of the STL set, coupled two-way (Syamlal-O'Brien drag and the pressure-gradient
 force): the deposition runs alone (DEM only), then cfd-coupler/run-coupled.py runs the pulse from
 the scene file OUT/scene.toml that `scene_file()` writes (the gas case of disperser_gascase).
-gas_model = "standin" is an analytic velocity field (fix drag/disperser, `standin_field()` below)
+gas_model = "replay" runs the same pulse one-way against a stored gas (gas_store: the case that
+`scene.py gas-store` wrote with the coupled pulse's gas alone; docs/replay.md): one gas solve for
+many cases.  gas_model = "standin" is an analytic velocity field (fix drag/disperser, `standin_field()` below)
 acting through the Syamlal-O'Brien drag, NOT the paper's compressible pulse; "none" runs the
 particles without gas.
 """
