@@ -118,18 +118,18 @@ def k_printed(s, a, b, self=False, N=2):
     return k + 0.5 * (xi[0] + xi[1])
 
 
-def printed_force(p, q):
-    """Force on each of the particles p = (x, y, z, charge) from the printed Eq. 17 (pair + own
-    images), y measured in the duct: central differences of k_printed."""
+def printed_force(p, q, N=2):
+    """Force on each of the particles p = (x, y, z, charge) from the printed Eq. 17 with N image
+    pairs (pair + own images), y measured in the duct: central differences of k_printed."""
     h = 1e-6
     out = []
     for (xi, yi, zi, qi), (xj, yj, zj, qj) in ((p, q), (q, p)):
         a, b = (yi - Y0) / L, (yj - Y0) / L
         d = np.array([xi - xj, zi - zj])
         s = math.hypot(*d) / L
-        dks = (k_printed(s + h, a, b) - k_printed(s - h, a, b)) / (2 * h)
-        dka = (k_printed(s, a + h, b) - k_printed(s, a - h, b)) / (2 * h)
-        dself = (k_printed(0, a + h, a, True) - k_printed(0, a - h, a, True)) / (2 * h)
+        dks = (k_printed(s + h, a, b, N=N) - k_printed(s - h, a, b, N=N)) / (2 * h)
+        dka = (k_printed(s, a + h, b, N=N) - k_printed(s, a - h, b, N=N)) / (2 * h)
+        dself = (k_printed(0, a + h, a, True, N) - k_printed(0, a - h, a, True, N)) / (2 * h)
         c = -KC * qi * qj / L ** 2
         e = d / (s * L)
         out.append([c * dks * e[0], c * dka - KC * qi * qi / L ** 2 * dself, c * dks * e[1]])

@@ -173,6 +173,14 @@ SCHEMA = {
         "cutoff_distance": k("choice", "inplane", "plates, method paper: the distance z_ff and z_c apply to: "
                              "inplane (parallel to the plates) or axial (along flow.axis, the duct paper's "
                              "reading)", choices=("inplane", "axial")),
+        "method": k("choice", "paper", "plates: paper (the duct paper's truncated image sum: `nim` image pairs, "
+                    "the far-field form beyond `zff`, nothing beyond `cutoff`) or converged (a relative force "
+                    "tolerance `tol`, its cutoff chosen from it; docs/fix_electro_plates.md)",
+                    choices=("paper", "converged")),
+        "nim": k("int", 2, "plates, method paper: image pairs N_im", POSINT),
+        "zff": k("float", 1.5, "plates, method paper: the far-field form beyond zff x the plate gap", POS),
+        "tol": k("float", 1e-6, "plates, method converged: relative force tolerance (1e-13 .. 0.1)",
+                 (lambda v: 1e-13 <= v <= 0.1, "a number in [1e-13, 0.1]")),
     },
     "flow": {
         "u_mean": k("float", 0.0, "mean gas speed, m/s", NONNEG),
@@ -442,6 +450,10 @@ def _check_relations(s, raw):
         raise SceneError(f"effects.electrostatics = '{eff['electrostatics']}' needs electrostatics.cutoff > 0")
     if s["electrostatics"]["cutoff_distance"] == "axial" and s["flow"]["axis"] == "none":
         raise SceneError("electrostatics.cutoff_distance = 'axial' needs flow.axis (x, y or z)")
+    es = s["electrostatics"]
+    if es["method"] == "converged" and (not es["mirror"] or es["cutoff_distance"] != "inplane"):
+        raise SceneError("electrostatics.mirror = false and cutoff_distance = 'axial' are options of "
+                         "electrostatics.method = 'paper' (got method 'converged')")
     if c["drag"] == "bvk-poly" and c["dmean"] <= 0:
         raise SceneError("coupling.drag = 'bvk-poly' needs coupling.dmean > 0 (the Sauter mean diameter, m)")
     p = s["particles"]

@@ -1,0 +1,78 @@
+"""The duct scene's electrostatics keys (inputs/duct/scene.toml [electrostatics]: method, nim,
+zff, tol; docs/duct-scene.md, docs/scene-file.md) reach fix electro/plates in inputs/duct/in.duct:
+the real in.duct runs DEM-only with two charges (tests/test_duct_literal.py's probe), and the force
+is the closed form of the method chosen, not of the other:
+- method paper (the scene's default): Eq. 17 with N_im image pairs (an independent quadrature of
+  the printed sum), for nim 2 and nim 4, at a pair where that truncation's pair force is 0.8 % off
+  the exact Green's function; with zff below the pair's distance, the far-field form;
+- method converged: the exact force (Fourier-Bessel series with scipy's K0/K1, trigamma for the
+  own images) within its tolerance; its cutoff follows tol: a pair 3.2 L apart is summed at
+  tol 1e-6 (cutoff 4.95 L) and left out at tol 1e-3 (2.84 L), its own images kept.
+A few seconds of CPU."""
+import numpy as np
+import pytest
+
+from test_duct_literal import (L, Q, R, Y0, exact_force, exact_self, farfield_force, plate_forces,
+                               printed_force)
+
+# near the lower plate (y = 0.05 L and 0.08 L), in-plane 1.3 L: the paper's image sum is 0.8 per
+# cent off there (docs/fix_electro_plates.md: 1 - 1.5 L, centres near a plate)
+P = (0.2e-3, Y0 + 0.05 * L, 0.0, Q)
+S = (0.2e-3 + 0.6e-3, Y0 + 0.08 * L, 1.3 * L * np.sqrt(1 - (0.6e-3 / (1.3 * L)) ** 2), -0.7 * Q)
+
+
+def rel(f, ref):
+    return np.max(np.abs(f - ref)) / np.max(np.abs(ref))
+
+
+def pair(f, p, q):
+    """The pair part: the force less each particle's own images (exact, trigamma)."""
+    return f - exact_self(p, q)
+
+
+def test_method_paper_is_the_default_and_nim_reaches_the_fix(tmp_path):
+    exact = exact_force(P, S)
+    for nim, sets in ((2, []), (4, ["electrostatics.nim=4"])):
+        f, _ = plate_forces(tmp_path, sets, P, S, f"paper{nim}")
+        ref = printed_force(P, S, N=nim)
+        assert rel(f, ref) < 1e-6, (nim, f, ref)
+        if nim == 2:
+            # the truncation's error at this pair: what tells the methods apart below
+            err2 = rel(pair(f, P, S), pair(exact, P, S))
+            assert err2 > 5e-3, err2
+    # more images: nearer the exact force
+    assert rel(pair(f, P, S), pair(exact, P, S)) < 0.5 * err2
+
+
+def test_zff_reaches_the_fix(tmp_path):
+    f, _ = plate_forces(tmp_path, ["electrostatics.zff=1.2"], P, S, "zff")
+    ref = farfield_force(P, S)        # the pair (1.3 L) beyond z_ff = 1.2 L: the far-field form
+    assert rel(f, ref) < 1e-6, (f, ref)
+
+
+def test_method_converged_gives_the_exact_force_within_tol(tmp_path):
+    exact = exact_force(P, S)
+    f, _ = plate_forces(tmp_path, ["electrostatics.method=converged", "electrostatics.tol=1e-6"], P, S, "conv")
+    assert rel(pair(f, P, S), pair(exact, P, S)) < 1e-5, (f, exact)
+    assert rel(pair(f, P, S), pair(printed_force(P, S), P, S)) > 5e-3   # not the paper's sum
+
+
+def test_tol_reaches_the_fix_through_the_cutoff(tmp_path):
+    # in-plane 3.2 L: inside the automatic cutoff at tol 1e-6 (4.95 L), outside at tol 1e-3 (2.84 L)
+    p = (0.0, Y0 + 0.5 * L, 0.0, Q)
+    q = (0.3e-3, Y0 + 0.4 * L, float(np.sqrt((3.2 * L) ** 2 - 0.3e-3 ** 2)), Q)
+    exact = exact_force(p, q)
+    own = exact_self(p, q)
+    conv = ["electrostatics.method=converged"]
+    fine, _ = plate_forces(tmp_path, conv + ["electrostatics.tol=1e-6"], p, q, "tol6")
+    coarse, _ = plate_forces(tmp_path, conv + ["electrostatics.tol=1e-3"], p, q, "tol3")
+    assert rel(fine - own, exact - own) < 1e-4, (fine, exact)
+    assert np.max(np.abs(coarse - own)) < 1e-6 * np.max(np.abs(exact - own)), (coarse, own)
+
+
+def test_paper_only_options_are_refused_with_method_converged(tmp_path):
+    from test_duct_literal import SCENE, scenes
+    with pytest.raises(scenes.SceneError, match="method 'converged'"):
+        scenes.load(SCENE, sets=["electrostatics.method=converged", "electrostatics.mirror=false"])
+    with pytest.raises(scenes.SceneError, match="electrostatics.tol"):
+        scenes.load(SCENE, sets=["electrostatics.tol=0.5"])
