@@ -208,6 +208,32 @@ def test_update_interval_holds_forces(tmp_path):
 
 
 @pytest.mark.parametrize("nprocs", [1, 2])
+def test_refresh_charge_updates_at_a_changed_charge(tmp_path, nprocs):
+    """every 100 refresh charge: the held force follows a changed charge at the next step
+    (Coulomb's law with the new charge), not only at the next multiple of 100; while no charge
+    changes nothing is evaluated; refresh none holds the force of the old charge. 1 and 2 ranks
+    (the two charges on different ranks)."""
+    q1, q2, q2new, r = 1e-12, 1e-12, -3e-12, 4e-4
+    atoms = [(-r / 2, 0, 0, 1e-4, q1), (r / 2, 0, 0, 1e-4, q2)]
+    got = {}
+    for refresh in ("none", "charge"):
+        fix = f"fix el all electro/coulomb cutoff 1e-3 every 100 refresh {refresh}"
+        extra = "thermo_style custom step f_el[1]\nthermo 1"
+        script = scene(atoms, fix, steps=5, extra=extra) + f"set atom 2 charge {q2new!r}\nrun 5\n"
+        out = run(script, tmp_path / refresh, nprocs=nprocs)
+        assert out.returncode == 0, out.stdout[-3000:]
+        got[refresh] = (forces(out), [r_["el[1]"] for r_ in out.thermo()])
+    f_new = K * q1 * q2new / r ** 2     # force on 1 along +x is -F (2 sits at +x)
+    f_old = K * q1 * q2 / r ** 2
+    f, ev = got["charge"]
+    assert rel(f[0, 0], -f_new) < 1e-12 and rel(f[1, 0], f_new) < 1e-12, f
+    # evaluations per run: the first run's at its start, then one for the changed charge
+    assert ev == [1] * 12, ev
+    f, ev = got["none"]
+    assert rel(f[0, 0], -f_old) < 1e-12 and ev == [1] * 6 + [0] * 6, (f, ev)
+
+
+@pytest.mark.parametrize("nprocs", [1, 2])
 def test_periodic_images_across_the_boundary(tmp_path, nprocs):
     """Two charges 0.2 mm apart through a periodic boundary of a 2 mm box: the
     force is that of the nearest image, on 1 and 2 ranks."""
@@ -266,6 +292,9 @@ thermo 20000"""
     ("electro/coulomb cutoff 1e-3 every 2.5", "keyword 'every' expects an integer, got '2.5'"),
     ("electro/plates axis y lo -1e-3 hi 1e-3 method converged every 0",
      "keyword 'every' expects 1..2147483647, got '0'"),
+    ("electro/coulomb cutoff 1e-3 refresh charges", "keyword 'refresh' expects none or charge, got 'charges'"),
+    ("electro/plates axis y lo -1e-3 hi 1e-3 method converged refresh 1",
+     "keyword 'refresh' expects none or charge, got '1'"),
 ])
 def test_bad_input_is_named_and_exits(tmp_path, fix, msg):
     """An error names the command, the keyword and the value in one message and exits non-zero."""

@@ -26,6 +26,8 @@ FixElectroBase::FixElectroBase(LAMMPS *lmp, int narg, char **arg)
     : Fix(lmp, narg, arg),
       cmd_(std::string("fix ") + arg[0] + " " + arg[2]),
       every_(1),
+      refresh_charge_(false),
+      nrefresh_(0),
       fstore_(NULL),
       time_(0.0),
       cpu_(0.0),
@@ -73,6 +75,15 @@ bool FixElectroBase::parse_common(tribo::StyleArgs &a) {
     every_ = (int)a.integer_in(1, 2147483647L, "1..2147483647");
     return true;
   }
+  if (a.key("refresh")) {
+    a.need(1);
+    std::string w = a.peek();
+    if (w != "none" && w != "charge")
+      fail(error, cmd_, fmt("keyword 'refresh' expects none or charge, got '%s'", w.c_str()));
+    a.word();
+    refresh_charge_ = w == "charge";
+    return true;
+  }
   if (a.key("skin")) {
     a.need(1);
     if (!strcmp(a.peek(), "auto")) {
@@ -107,14 +118,20 @@ void FixElectroBase::setup(int) {
   rc_lo_ = 1e300;
   rc_hi_ = 0.0;
   nbuilds_ = 0;
+  nrefresh_ = 0;
   rebuild_ = true;  // the atoms were exchanged and sorted; the box may have changed
   // held forces restored from a restart file stay valid until the next evaluation
   bigint due = update->ntimestep - update->ntimestep % every_;
-  bool restored = atom->nlocal > 0;
+  bool restored = true;  // a rank without atoms holds nothing stale
   for (int i = 0; i < atom->nlocal && restored; ++i) restored = fstore_[i][3] == (double)due;
   int all = 0, mine = restored ? 1 : 0;
   MPI_Allreduce(&mine, &all, 1, MPI_INT, MPI_MIN, world);
-  if (!(all && update->ntimestep % every_ != 0)) evaluate();
+  if (!(all && update->ntimestep % every_ != 0)) {
+    evaluate();
+  } else if (refresh_charge_ && charges_changed()) {  // charges set between two runs
+    evaluate();
+    ++nrefresh_;
+  }
   double **f = atom->f;
   for (int i = 0; i < atom->nlocal; ++i)
     if (atom->mask[i] & groupbit)
@@ -129,8 +146,26 @@ static double cpu_seconds() {
   return t.tv_sec + 1e-9 * t.tv_nsec;
 }
 
+/* refresh charge: whether any charge of the group differs from the one of the last evaluation
+ * (a particle charged at a wall, a charged particle inserted), on any rank. */
+bool FixElectroBase::charges_changed() {
+  int mine = 0, any = 0;
+  double *q = atom->q;
+  int *mask = atom->mask;
+  for (int i = 0; i < atom->nlocal && !mine; ++i)
+    if ((mask[i] & groupbit) && q[i] != fstore_[i][4]) mine = 1;
+  any = mine;
+  if (comm->nprocs > 1) MPI_Allreduce(&mine, &any, 1, MPI_INT, MPI_MAX, world);
+  return any != 0;
+}
+
 void FixElectroBase::post_force(int) {
-  if (update->ntimestep % every_ == 0) {
+  bool due = update->ntimestep % every_ == 0;
+  if (!due && refresh_charge_ && charges_changed()) {
+    due = true;
+    ++nrefresh_;
+  }
+  if (due) {
     double t0 = MPI_Wtime(), c0 = cpu_seconds();
     evaluate();
     time_ += MPI_Wtime() - t0;
@@ -150,10 +185,11 @@ void FixElectroBase::post_run() {
     std::string rc = rc_lo_ == rc_hi_ ? fmt("cutoff %g m", rc_hi_)
                                       : fmt("cutoff %g .. %g m (it follows the charged particles)",
                                             rc_lo_, rc_hi_);
-    std::string m = fmt("%s: %.6g s in %ld evaluations (%.4g ms each, slowest rank; CPU time %.6g s), "
+    std::string rf = refresh_charge_ ? fmt(" (%ld of them for changed charges)", nrefresh_) : "";
+    std::string m = fmt("%s: %.6g s in %ld evaluations%s (%.4g ms each, slowest rank; CPU time %.6g s), "
                         "%ld pair-list builds (skin %g m), %s\n",
-                        cmd_.c_str(), tmax, nevals_, 1e3 * tmax / nevals_, cmax, nbuilds_, skin_built_,
-                        rc.c_str());
+                        cmd_.c_str(), tmax, nevals_, rf.c_str(), 1e3 * tmax / nevals_, cmax, nbuilds_,
+                        skin_built_, rc.c_str());
     if (screen) fputs(m.c_str(), screen);
     if (logfile) fputs(m.c_str(), logfile);
   }
@@ -497,7 +533,10 @@ void FixElectroBase::evaluate() {
   compute_pairs();
   for (int k = 0; k < nlocal_src_; ++k) self_force(own_[k], k, fstore_[own_[k]]);
   const double now = (double)update->ntimestep;
-  for (int i = 0; i < nlocal; ++i) fstore_[i][3] = now;
+  for (int i = 0; i < nlocal; ++i) {
+    fstore_[i][3] = now;
+    fstore_[i][4] = q[i];
+  }
   npairs_ = npairs_list_;
   last_eval_ = update->ntimestep;
   ++nevals_;
@@ -511,43 +550,54 @@ double FixElectroBase::compute_vector(int n) {
 }
 
 void FixElectroBase::grow_arrays(int nmax) {
-  memory->grow(fstore_, nmax, 4, "electro:fstore");
+  memory->grow(fstore_, nmax, 5, "electro:fstore");
   array_atom = fstore_;
 }
 
 void FixElectroBase::copy_arrays(int i, int j, int) {
-  memcpy(fstore_[j], fstore_[i], 4 * sizeof(double));
+  memcpy(fstore_[j], fstore_[i], 5 * sizeof(double));
 }
 
 void FixElectroBase::set_arrays(int i) {
   fstore_[i][0] = fstore_[i][1] = fstore_[i][2] = 0.0;
   fstore_[i][3] = -1.0;
+  fstore_[i][4] = 0.0;  // a particle created charged is a changed charge (refresh charge)
 }
 
 int FixElectroBase::pack_exchange(int i, double *buf) {
-  memcpy(buf, fstore_[i], 4 * sizeof(double));
-  return 4;
+  memcpy(buf, fstore_[i], 5 * sizeof(double));
+  return 5;
 }
 
 int FixElectroBase::unpack_exchange(int nlocal, double *buf) {
-  memcpy(fstore_[nlocal], buf, 4 * sizeof(double));
-  return 4;
+  memcpy(fstore_[nlocal], buf, 5 * sizeof(double));
+  return 5;
 }
 
 int FixElectroBase::pack_restart(int i, double *buf) {
-  buf[0] = 5;
-  memcpy(buf + 1, fstore_[i], 4 * sizeof(double));
-  return 5;
+  buf[0] = 6;
+  memcpy(buf + 1, fstore_[i], 5 * sizeof(double));
+  return 6;
+}
+
+int FixElectroBase::base_restart_len(int nlocal, int nth) const {
+  double **extra = atom->extra;
+  int m = 0;
+  for (int k = 0; k < nth; ++k) m += static_cast<int>(extra[nlocal][m]);
+  return static_cast<int>(extra[nlocal][m]) - 1 - extra_restart() >= 5 ? 5 : 4;
 }
 
 void FixElectroBase::unpack_restart(int nlocal, int nth) {
   double **extra = atom->extra;
   int m = 0;
   for (int k = 0; k < nth; ++k) m += static_cast<int>(extra[nlocal][m]);
-  memcpy(fstore_[nlocal], &extra[nlocal][m + 1], 4 * sizeof(double));
+  const int n = base_restart_len(nlocal, nth);
+  memcpy(fstore_[nlocal], &extra[nlocal][m + 1], n * sizeof(double));
+  // a file without the charges of the last evaluation: the charges as restored
+  if (n == 4) fstore_[nlocal][4] = atom->q[nlocal];
 }
 
 double FixElectroBase::memory_usage() {
-  return (double)atom->nmax * 4 * sizeof(double) + sizeof(int) * (double)(nbr_.size() + first_.size()) +
+  return (double)atom->nmax * 5 * sizeof(double) + sizeof(int) * (double)(nbr_.size() + first_.size()) +
          sizeof(double) * (double)(src_.size() + sbuf_.size() + xbuild_.size());
 }

@@ -49,15 +49,20 @@ class FixElectroBase : public Fix {
   int unpack_exchange(int, double *);
   int pack_restart(int, double *);
   void unpack_restart(int, int);
-  int size_restart(int) { return 5; }
-  int maxsize_restart() { return 5; }
+  int size_restart(int) { return 6; }
+  int maxsize_restart() { return 6; }
   double memory_usage();
 
  protected:
-  /* The keywords every electro style shares (every N, skin D|auto): if the current token of
-   * a is one, consumes it with its values and returns true. */
+  /* The keywords every electro style shares (every N, refresh none|charge, skin D|auto): if
+   * the current token of a is one, consumes it with its values and returns true. */
   bool parse_common(tribo::StyleArgs &a);
   void finish_parse();
+  /* Restart: the doubles of this base's block after the count in atom->extra of local atom
+   * nlocal (5; 4 in files written before `refresh`); styles that append their own values
+   * (extra_restart() of them) read them after it. */
+  int base_restart_len(int nlocal, int nth) const;
+  virtual int extra_restart() const { return 0; }
 
   /* The style's physics. cutoff() is known after init_style() and, for styles
    * whose cutoff follows the particles, after update_cutoff(). */
@@ -104,7 +109,9 @@ class FixElectroBase : public Fix {
 
   std::string cmd_;
   int every_;              // steps between evaluations
-  double **fstore_;        // held force of each atom, N (column 3: step of evaluation)
+  bool refresh_charge_;    // refresh charge: also evaluate when a charge changed since the last one
+  long nrefresh_;          // evaluations of this run due to changed charges
+  double **fstore_;        // held force of each atom, N (column 3: step of evaluation, 4: its charge then)
   double time_, cpu_;       // wall and CPU time of this run's evaluations (setup's excluded), s
   long nevals_, npairs_;
   double rc_lo_, rc_hi_;   // smallest and largest cutoff of this run's evaluations, m
@@ -118,6 +125,7 @@ class FixElectroBase : public Fix {
 
  private:
   void evaluate();
+  bool charges_changed();
   double skin(double rc) const;
   bool list_valid(const std::vector<int> &charged, double rc);
   void sort_own(double reach);

@@ -579,7 +579,7 @@ void FixElectroEwald::unpack_restart(int nlocal, int nth) {
   double **extra = atom->extra;
   int m = 0;
   for (int k = 0; k < nth; ++k) m += static_cast<int>(extra[nlocal][m]);
-  memcpy(fk_[nlocal], &extra[nlocal][m + 5], 4 * sizeof(double));
+  memcpy(fk_[nlocal], &extra[nlocal][m + 1 + base_restart_len(nlocal, nth)], 4 * sizeof(double));
 }
 
 double FixElectroEwald::memory_usage() {

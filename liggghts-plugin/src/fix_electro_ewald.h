@@ -30,8 +30,9 @@ class FixElectroEwald : public FixElectroBase {
   int unpack_exchange(int, double *);
   int pack_restart(int, double *);
   void unpack_restart(int, int);
-  int size_restart(int) { return 9; }
-  int maxsize_restart() { return 9; }
+  int size_restart(int) { return 10; }
+  int maxsize_restart() { return 10; }
+  int extra_restart() const { return 4; }
   double memory_usage();
 
  protected:
