@@ -1,5 +1,5 @@
 """The duct scene's electrostatics keys (inputs/duct/scene.toml [electrostatics]: method, nim,
-zff, tol; docs/duct-scene.md, docs/scene-file.md) reach fix electro/plates in inputs/duct/in.duct:
+zff, tol, refresh; docs/duct-scene.md, docs/scene-file.md) reach fix electro/plates in inputs/duct/in.duct:
 the real in.duct runs DEM-only with two charges (tests/test_duct_literal.py's probe), and the force
 is the closed form of the method chosen, not of the other:
 - method paper (the scene's default): Eq. 17 with N_im image pairs (an independent quadrature of
@@ -7,7 +7,8 @@ is the closed form of the method chosen, not of the other:
   the exact Green's function; with zff below the pair's distance, the far-field form;
 - method converged: the exact force (Fourier-Bessel series with scipy's K0/K1, trigamma for the
   own images) within its tolerance; its cutoff follows tol: a pair 3.2 L apart is summed at
-  tol 1e-6 (cutoff 4.95 L) and left out at tol 1e-3 (2.84 L), its own images kept.
+  tol 1e-6 (cutoff 4.95 L) and left out at tol 1e-3 (2.84 L), its own images kept;
+- refresh charge: a charge changed between two updates is in the force at once.
 A few seconds of CPU."""
 import numpy as np
 import pytest
@@ -76,3 +77,25 @@ def test_paper_only_options_are_refused_with_method_converged(tmp_path):
         scenes.load(SCENE, sets=["electrostatics.method=converged", "electrostatics.mirror=false"])
     with pytest.raises(scenes.SceneError, match="electrostatics.tol"):
         scenes.load(SCENE, sets=["electrostatics.tol=0.5"])
+
+
+def test_refresh_reaches_the_fix(tmp_path):
+    """electrostatics.refresh = charge (every 100): a charge set between two runs is in the force
+    at once (the printed Eq. 17 with the new charge); refresh none holds the old one."""
+    from harness import ELECTRO_DUMP, electro_forces
+    from test_duct_literal import duct_run
+    q_new = -0.4 * Q
+    got = {}
+    for refresh in ("none", "charge"):
+        probe = ""
+        for n, (x, y, z, c) in enumerate((P, S), 1):
+            probe += (f"create_atoms 1 single {x!r} {y!r} {z!r}\n"
+                      f"set atom {n} diameter {2 * R!r} density 1050 charge {c!r}\n")
+        probe += ("velocity all set 0 0 0\nunfix integr\nrun 1\n" + f"set atom 2 charge {q_new!r}\n"
+                  + ELECTRO_DUMP + "run 1\n")
+        r, _ = duct_run(tmp_path, ["electrostatics.every=100", f"electrostatics.refresh={refresh}"], probe,
+                        f"refresh_{refresh}")
+        got[refresh] = electro_forces(r)
+    S_new = S[:3] + (q_new,)
+    assert rel(got["charge"], printed_force(P, S_new)) < 1e-6
+    assert rel(got["none"], printed_force(P, S)) < 1e-6

@@ -181,6 +181,9 @@ SCHEMA = {
         "zff": k("float", 1.5, "plates, method paper: the far-field form beyond zff x the plate gap", POS),
         "tol": k("float", 1e-6, "plates, method converged: relative force tolerance (1e-13 .. 0.1)",
                  (lambda v: 1e-13 <= v <= 0.1, "a number in [1e-13, 0.1]")),
+        "refresh": k("choice", "none", "charge: also update at a step where a particle's charge changed since "
+                     "the last update (wall charging), not only every `every` steps; none: every `every` steps "
+                     "(docs/duct-scene.md: its error and cost)", choices=("none", "charge")),
     },
     "flow": {
         "u_mean": k("float", 0.0, "mean gas speed, m/s", NONNEG),
