@@ -14,9 +14,11 @@
 #     all four switches, or those listed) on the key cases of issue 15 - 10 mg/s alpha 100,
 #     100 mg/s alpha 30 and 300, images off and on - 6 ms, restart points every 1.5 ms
 #     (resumable as `full`); not a recommended set-up: it reproduces the paper's numerics;
-#   full: the paper's 0.2 s, electrostatics every 2 steps (1e-7 s) - see docs/duct-scene.md for its measured
-#     cost before starting it; restart points every 1.5 simulated ms: the same command again skips the
-#     finished runs and resumes the others from their latest restart point.
+#   full: the paper's 0.2 s with the recommended electrostatics (docs/duct-scene.md, measured: below 1 %
+#     RMS force error at about a fifth of the CPU time of the paper's method every 2 steps): the converged method at
+#     tol 1e-2, updated every 10 steps (5e-7 s) and at every step where a charge changed; see
+#     docs/duct-scene.md for its measured cost before starting it; restart points every 1.5 simulated ms:
+#     the same command again skips the finished runs and resumes the others from their latest restart point.
 set -euo pipefail
 here=$(cd "$(dirname "$0")" && pwd)
 root=$(cd "$here/../.." && pwd)
@@ -28,14 +30,17 @@ tlong=""                                            # longer simulated time of t
 every=4000                                          # dump interval, steps (0.2 ms)
 dt=5e-8                                             # DEM step, s (docs/duct-scene.md: why not 1e-7)
 literal=""                                          # the literal switches (run.sh literal ...)
+esets=()                                            # other electrostatics keys (run.sh SECTION.KEY VALUE)
 case "$mode" in
   literal|literal:*)
     literal=${mode#literal}; literal=${literal#:}; literal=${literal:-all}; mode=literal
     tend=6e-3; eevery=20; tpool=3e-3; restart=1.5e-3
     # the contact switch runs at the paper's 1e-7 s: the same 0.2 ms between dumps
     if [ "$literal" = all ] || [[ ",$literal," == *,contact,* ]]; then dt=1e-7; every=2000; fi ;;
-  reduced) tend=6e-3; eevery=20; tpool=3e-3; restart=0; tlong=1e-2 ;;  # electrostatics every 1e-6 s: ~1.5 % force error
-  full)    tend=0.2;  eevery=2;  tpool=0.01; restart=1.5e-3 ;;  # every 1e-7 s, as the paper; restart points every 1.5 ms
+  reduced) tend=6e-3; eevery=20; tpool=3e-3; restart=0; tlong=1e-2 ;;  # electrostatics every 1e-6 s: 4.3 % RMS force error on the full duct (docs/duct-scene.md)
+  full)    tend=0.2;  eevery=10; tpool=0.01; restart=1.5e-3   # restart points every 1.5 ms
+           # the recommended electrostatics (docs/duct-scene.md: 0.85 % RMS force error on the full duct)
+           esets=(electrostatics.method converged electrostatics.tol 1e-2 electrostatics.refresh charge) ;;
   tiny)    tend=4.5e-4; eevery=20; tpool=3e-4; restart=1.5e-4; lz=0.004 ;;  # the study script's own test
   images)  tend=1.6e-2; eevery=20; tpool=8e-3; restart=1.5e-3 ;;  # the images effect: 100 mg/s, alpha 300 only
   *) echo "scenes.sh: mode '$mode' is not 'reduced', 'images', 'full', 'tiny' or 'literal[:SWITCH,...]'" >&2; exit 2 ;;
@@ -78,8 +83,8 @@ fail() {
 launch() {
   IFS=: read -r mdot images alpha <<< "$1"
   local d="$out/m${mdot}_i${images}_a${alpha}"
-  local more=()
-  if [ -n "$literal" ]; then more=(literal "$literal"); fi
+  local more=(${esets[@]+"${esets[@]}"})
+  if [ -n "$literal" ]; then more+=(literal "$literal"); fi
   local resumable=0; if [ "$mode" != reduced ]; then resumable=1; fi
   [ $resumable = 1 ] || : > "$d.log"
   if [ $resumable = 1 ] && [ -e "$d/finished" ]; then
