@@ -43,6 +43,9 @@ ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT / "cfd-coupler"))
 from tribocoupler import scene as scenes  # noqa: E402
 
+sys.path.insert(0, str(ROOT / "tests"))
+from harness import ELECTRO_DUMP, electro_snapshots  # noqa: E402  (the force dump and its reader)
+
 NEW = os.environ.get("TRIBO_LIGGGHTS", str(ROOT / "build" / "bin" / "liggghts-tribo"))
 OLD = os.environ.get("TRIBO_LIGGGHTS_OLD", "/work/main/build/bin/liggghts-tribo")
 # the deadlines of the exchanges raised: an evaluation interval of the old build on a loaded machine
@@ -54,10 +57,8 @@ RC = "electrostatics.refresh=charge"
 CANDIDATES = [
     ("old-paper-e2", "old:1:eevery=2"),
     ("paper-e2", "new:1:eevery=2"),
-    ("conv1e-3-e2", f"new:1:eevery=2,{CONV},electrostatics.tol=1e-3"),
-    ("conv1e-3-e10-rc", f"new:1:eevery=10,{CONV},electrostatics.tol=1e-3,{RC}"),
     ("conv1e-2-e10-rc", f"new:1:eevery=10,{CONV},electrostatics.tol=1e-2,{RC}"),
-    ("conv1e-3-e10-rc-np2", f"new:2:eevery=10,{CONV},electrostatics.tol=1e-3,{RC}"),
+    ("conv1e-3-e10-rc", f"new:1:eevery=10,{CONV},electrostatics.tol=1e-3,{RC}"),
     ("conv1e-2-e10-rc-np2", f"new:2:eevery=10,{CONV},electrostatics.tol=1e-2,{RC}"),
 ]
 ERROR_METHODS = [
@@ -95,8 +96,10 @@ def dem_numbers(log):
     out = {}
     m = re.search(r"Loop time of (\S+) on (\d+) procs for (\d+) steps with (\d+) atoms", text)
     out["loop_s"], out["procs"], out["steps"], out["atoms"] = float(m[1]), int(m[2]), int(m[3]), int(m[4])
-    m = re.search(r"electro/plates: (\S+) s in (\d+) evaluations.*?CPU time (\S+) s", text)
-    out["el_wall_s"], out["el_evals"], out["el_cpu_s"] = float(m[1]), int(m[2]), float(m[3])
+    m = re.search(r"electro/\w+: (\S+) s in (\d+) evaluations(.*)", text)
+    out["el_wall_s"], out["el_evals"] = float(m[1]), int(m[2])
+    c = re.search(r"CPU time (\S+) s", m[3])   # the session-4 build does not report it
+    out["el_cpu_s"] = float(c[1]) if c else float("nan")
     thermo = [l.split() for l in text.splitlines() if re.match(r"^\s*\d+ \S+\s+\d+ ", l)]
     out["last_thermo"] = " ".join(thermo[-1]) if thermo else ""
     return out
@@ -162,21 +165,6 @@ def cost(a):
     return rows
 
 
-def forces(path):
-    """{step: (N, 3)} of f_el sorted by id."""
-    lines, snaps, k = Path(path).read_text().splitlines(), {}, 0
-    while k < len(lines):
-        if lines[k].startswith("ITEM: TIMESTEP"):
-            step, n = int(lines[k + 1]), int(lines[k + 3])
-            rows = np.array([[float(v) for v in l.split()] for l in lines[k + 9:k + 9 + n]]).reshape(-1, 6)
-            rows = rows[np.argsort(rows[:, 0])]
-            snaps[step] = (rows[:, 0].astype(int), rows[:, 1:])
-            k += 9 + n
-        else:
-            k += 1
-    return snaps
-
-
 def dem_forces(work, src, step0, sets, steps, tag, driver, evaluations=False, nprocs=1):
     """in.duct DEM-only from restart.<step0>, the electrostatic force of every particle at every
     step of `steps` steps."""
@@ -188,9 +176,7 @@ def dem_forces(work, src, step0, sets, steps, tag, driver, evaluations=False, np
     for k, v in scenes.liggghts_vars(s):
         args += ["-var", k, v]
     script = (f"include {ROOT}/inputs/duct/in.duct\nundump d\n"
-              f"dump f all custom 1 f_{tag}.txt id f_el[1] f_el[2] f_el[3] y q\n"
-              'dump_modify f format "%d %.17g %.17g %.17g %.17g %.17g"\n'
-              f"run {steps}\n")
+              + ELECTRO_DUMP.replace("dump.el", f"f_{tag}.txt") + f"run {steps}\n")
     (work / f"in.{tag}").write_text(script)
     mpi = ["mpirun", "--allow-run-as-root", "--oversubscribe", "-np", str(nprocs)] if nprocs > 1 else []
     p = subprocess.run([*mpi, driver, "-in", f"in.{tag}", "-log", f"log.{tag}", "-echo", "none", *args], cwd=work,
@@ -198,7 +184,8 @@ def dem_forces(work, src, step0, sets, steps, tag, driver, evaluations=False, np
     if p.returncode != 0 or "ERROR" in p.stdout:
         raise SystemExit(f"duct_cost: the DEM run {tag} failed:\n{p.stdout[-3000:]}")
     m = re.findall(r"electro/plates: (\S+) s in (\d+) evaluations.*?CPU time (\S+) s", p.stdout)[-1]
-    f = forces(work / f"f_{tag}.txt")
+    # {step: (ids, x y z fx fy fz)}: the forces in columns 3-5
+    f = {k: (ids, v[:, 3:]) for k, (ids, v) in electro_snapshots(work / f"f_{tag}.txt").items()}
     # the evaluations of the `steps` steps (the fix's count; its setup's evaluation is not counted)
     return (f, float(m[2]) / int(m[1]), int(m[1])) if evaluations else (f, float(m[2]) / int(m[1]))
 
