@@ -38,9 +38,8 @@ case "$mode" in
     # the contact switch runs at the paper's 1e-7 s: the same 0.2 ms between dumps
     if [ "$literal" = all ] || [[ ",$literal," == *,contact,* ]]; then dt=1e-7; every=2000; fi ;;
   reduced) tend=6e-3; eevery=20; tpool=3e-3; restart=0; tlong=1e-2 ;;  # electrostatics every 1e-6 s: 4.3 % RMS force error on the full duct (docs/duct-scene.md)
-  full)    tend=0.2;  eevery=10; tpool=0.01; restart=1.5e-3   # restart points every 1.5 ms
-           # the recommended electrostatics (docs/duct-scene.md: 0.85 % RMS force error on the full duct)
-           esets=(electrostatics.method converged electrostatics.tol 1e-2 electrostatics.refresh charge) ;;
+  # full: restart points every 1.5 ms; the recommended electrostatics (docs/duct-scene.md: 0.85 % RMS force error on the full duct)
+  full)    tend=0.2;  eevery=10; tpool=0.01; restart=1.5e-3; esets=(electrostatics.method converged electrostatics.tol 1e-2 electrostatics.refresh charge) ;;
   tiny)    tend=4.5e-4; eevery=20; tpool=3e-4; restart=1.5e-4; lz=0.004 ;;  # the study script's own test
   images)  tend=1.6e-2; eevery=20; tpool=8e-3; restart=1.5e-3 ;;  # the images effect: 100 mg/s, alpha 300 only
   *) echo "scenes.sh: mode '$mode' is not 'reduced', 'images', 'full', 'tiny' or 'literal[:SWITCH,...]'" >&2; exit 2 ;;
