@@ -233,6 +233,36 @@ def test_refresh_charge_updates_at_a_changed_charge(tmp_path, nprocs):
     assert rel(f[0, 0], -f_old) < 1e-12 and ev == [1] * 6 + [0] * 6, (f, ev)
 
 
+def test_refresh_charge_survives_a_restart(tmp_path):
+    """A charge changed after the last evaluation and a restart written before the refresh: the
+    run read from the restart refreshes as the one that went through (the charges of the last
+    evaluation are in the restart file)."""
+    q1, q2, q2new, r = 1e-12, 1e-12, -3e-12, 4e-4
+    atoms = [(-r / 2, 0, 0, 1e-4, q1), (r / 2, 0, 0, 1e-4, q2)]
+    fix = "fix el all electro/coulomb cutoff 1e-3 every 100 refresh charge"
+    first = scene(atoms, fix, steps=10) + f"set atom 2 charge {q2new!r}\n"
+    through = run(first + "run 5\n", tmp_path / "through")
+    run(first + "write_restart r.10\n", tmp_path / "split")
+    cont = run(f"""
+atom_modify map array
+newton off
+communicate single vel yes
+read_restart r.10
+neighbor 1e-5 bin
+""" + materials([70e9, 200e9], [0.22, 0.27]) + f"""
+pair_style gran model hertz tangential history
+pair_coeff * *
+timestep 1e-9
+{fix}
+{ELECTRO_DUMP}run 5
+""", tmp_path / "split")
+    assert through.returncode == 0 and cont.returncode == 0, cont.stdout[-3000:]
+    f_new = K * q1 * q2new / r ** 2
+    for out in (through, cont):
+        f = forces(out)
+        assert rel(f[0, 0], -f_new) < 1e-12 and rel(f[1, 0], f_new) < 1e-12, f
+
+
 @pytest.mark.parametrize("nprocs", [1, 2])
 def test_periodic_images_across_the_boundary(tmp_path, nprocs):
     """Two charges 0.2 mm apart through a periodic boundary of a 2 mm box: the
