@@ -60,6 +60,8 @@ CANDIDATES = [
     ("conv1e-2-e10-rc", f"new:1:eevery=10,{CONV},electrostatics.tol=1e-2,{RC}"),
     ("conv1e-3-e10-rc", f"new:1:eevery=10,{CONV},electrostatics.tol=1e-3,{RC}"),
     ("conv1e-2-e10-rc-np2", f"new:2:eevery=10,{CONV},electrostatics.tol=1e-2,{RC}"),
+    ("conv1e-2-e7-rc", f"new:1:eevery=7,{CONV},electrostatics.tol=1e-2,{RC}"),
+    ("conv1e-3-rms3e-3-e7-rc", f"new:1:eevery=7,{CONV},electrostatics.tol=1e-3,electrostatics.cutoff_rms=3e-3,{RC}"),
 ]
 ERROR_METHODS = [
     ("paper", []),
@@ -67,6 +69,7 @@ ERROR_METHODS = [
     ("conv1e-4", [CONV, "electrostatics.tol=1e-4"]),
     ("conv1e-2", [CONV, "electrostatics.tol=1e-2"]),
     ("conv3e-2", [CONV, "electrostatics.tol=3e-2"]),
+    ("conv1e-3-rms3e-3", [CONV, "electrostatics.tol=1e-3", "electrostatics.cutoff_rms=3e-3"]),
 ]
 EVERIES = (1, 2, 5, 10, 20, 40)
 

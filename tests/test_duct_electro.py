@@ -77,6 +77,9 @@ def test_paper_only_options_are_refused_with_method_converged(tmp_path):
         scenes.load(SCENE, sets=["electrostatics.method=converged", "electrostatics.mirror=false"])
     with pytest.raises(scenes.SceneError, match="electrostatics.tol"):
         scenes.load(SCENE, sets=["electrostatics.tol=0.5"])
+    with pytest.raises(scenes.SceneError, match="cutoff_rms = 0.0001 must be at least electrostatics.tol"):
+        scenes.load(SCENE, sets=["electrostatics.method=converged", "electrostatics.tol=1e-3",
+                                 "electrostatics.cutoff_rms=1e-4"])
 
 
 def test_refresh_reaches_the_fix(tmp_path):

@@ -181,6 +181,9 @@ SCHEMA = {
         "zff": k("float", 1.5, "plates, method paper: the far-field form beyond zff x the plate gap", POS),
         "tol": k("float", 1e-6, "plates, method converged: relative force tolerance (1e-13 .. 0.1)",
                  (lambda v: 1e-13 <= v <= 0.1, "a number in [1e-13, 0.1]")),
+        "cutoff_rms": k("float", 0.0, "plates, method converged: 0 (the cutoff from tol) or E: the cutoff measured on "
+                        "the charged particles for an RMS error E of their total force (tol <= E <= 0.5; "
+                        "docs/fix_electro_plates.md)", (lambda v: v == 0 or 0 < v <= 0.5, "0 or a number in (0, 0.5]")),
         "refresh": k("choice", "none", "charge: also update at a step where a particle's charge changed since "
                      "the last update (wall charging), not only every `every` steps; none: every `every` steps "
                      "(docs/duct-scene.md: its error and cost)", choices=("none", "charge")),
@@ -454,6 +457,9 @@ def _check_relations(s, raw):
     if s["electrostatics"]["cutoff_distance"] == "axial" and s["flow"]["axis"] == "none":
         raise SceneError("electrostatics.cutoff_distance = 'axial' needs flow.axis (x, y or z)")
     es = s["electrostatics"]
+    if es["cutoff_rms"] > 0 and es["cutoff_rms"] < es["tol"]:
+        raise SceneError(f"electrostatics.cutoff_rms = {es['cutoff_rms']!r} must be at least electrostatics.tol "
+                         f"= {es['tol']!r}")
     if es["method"] == "converged" and (not es["mirror"] or es["cutoff_distance"] != "inplane"):
         raise SceneError("electrostatics.mirror = false and cutoff_distance = 'axial' are options of "
                          "electrostatics.method = 'paper' (got method 'converged')")
