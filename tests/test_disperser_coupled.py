@@ -193,7 +193,8 @@ def test_the_pages_coupled_example_is_a_valid_scene(tmp_path):
     (["gas_model=coupled", "dt=3e-8"], "interval=1e-05: not a whole number of dt"),
     (["gas_model=coupled", "cfd_dt=3e-6"], "interval=1e-05: not a whole number of cfd_dt"),
     (["gas_model=coupled", "gas_write=1.5e-5"], "gas_write=1.5e-05: not a whole number of coupling"),
-    (["gas_model=replay"], "expected coupled, standin, none"),
+    (["gas_model=wind"], "expected coupled, replay, standin, none"),
+    (["gas_model=replay"], "gas_model=replay needs --set gas_store=DIR"),
     (["gas_model=coupled", "cfd_dt=-1e-6"], "cfd_dt=-1e-06: must be positive"),
 ])
 def test_bad_coupled_parameters_are_named(sets, msg):

@@ -29,7 +29,9 @@ def replayed(tmp_path_factory):
     if not os.path.exists(DRIVER) or not openfoam_ready():
         pytest.skip("liggghts-tribo or triboRhoGasFoam is not built")
     store = tmp_path_factory.mktemp("disperser-gas")
-    sets = [x for x in SETS if not x.startswith("gas_write=")] + ["gas_write=1e-5"]
+    # the store at every exchange (gas_write = the coupling interval of SETS: replay then exact)
+    iv = next(x.split("=", 1)[1] for x in SETS if x.startswith("interval="))
+    sets = [x for x in SETS if not x.startswith("gas_write=")] + [f"gas_write={iv}"]
     r = subprocess.run([sys.executable, str(SCENE), "gas-store", str(store), *(a for x in sets for a in ("--set", x))],
                        stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, timeout=1800)
     assert r.returncode == 0, r.stdout[-3000:]

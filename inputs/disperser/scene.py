@@ -134,7 +134,8 @@ def parse_sets(items):
             if S_whole(s.interval, getattr(s, k)) is None:
                 raise SystemExit(f"scene.py: --set interval={s.interval:g}: not a whole number of {k} "
                                  f"= {getattr(s, k):g} s")
-        for k in ("pulse_time", "gas_write"):
+        # (a replay writes no gas: its store's times are the gas-store run's, checked by the coupler)
+        for k in ("pulse_time", "gas_write") if s.gas_model == "coupled" else ("pulse_time",):
             if S_whole(getattr(s, k), s.interval) is None:
                 raise SystemExit(f"scene.py: --set {k}={getattr(s, k):g}: not a whole number of coupling "
                                  f"intervals (interval = {s.interval:g} s)")
