@@ -55,6 +55,7 @@ bench: bench-setup
 	@$(PY) bench/coupling_paths.py --quick --out $(CURDIR)/out/bench
 	@$(PY) bench/coupling_cost_model.py --out $(CURDIR)/out/bench
 	@$(PY) bench/coupling_overhead.py --csv $(CURDIR)/out/bench/coupling-overhead.csv
+	@$(PY) bench/replay_accuracy.py --out $(CURDIR)/out/bench
 
 clean:
 	rm -rf build out
