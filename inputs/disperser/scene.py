@@ -330,7 +330,7 @@ def run(outdir, s, p, log=print, gas_only=False):
     """Writes the run folder OUT (stl/, in.disperser, particles.in, gas.in, scene.json) and runs
     liggghts-tribo in it on s.ranks ranks.  Returns the wall time (s).  gas_only (gas_model
     coupled): only the pulse's gas, stored in OUT/case for replays (run-coupled.py --gas-only)."""
-    out = Path(outdir)
+    out = Path(outdir).resolve()     # run-coupled runs with cwd=OUT: a relative OUT would not be found
     out.mkdir(parents=True, exist_ok=True)
     t = DP.load_materials()
     n = n_particles(s, t)
