@@ -43,11 +43,12 @@ import disperser_gasmesh as GM      # noqa: E402
 # (4 us in 0.55 mm cells) roughly constant
 RING = ["geom.ring_width=0.75", "geom.ring_above=0.1", "geom.ring_below=0.1", "geom.jet_radius=1.0"]
 STL = ["geom.stl_size=1.2", "geom.stl_curvature=12"]
-MESHES = {
-    "M1": ["geom.cell=1.1", "geom.hole_level=1", "cfd_dt=4e-6"],     # 0.55 mm: 1.8 cells across the throat
-    "M2": ["geom.cell=1.1", "geom.hole_level=2", "cfd_dt=2e-6"],     # 0.275 mm: 3.6 cells
-    "M3": ["geom.cell=0.8", "geom.hole_level=2", "cfd_dt=2e-6"],     # 0.2 mm: 5 cells
-    "M4": ["geom.cell=0.8", "geom.hole_level=3", "cfd_dt=1e-6"],     # 0.1 mm: 10 cells
+MESHES = {   # named by the refined cell size (holes and nozzle), mm
+    "h0.55": ["geom.cell=1.1", "geom.hole_level=1", "cfd_dt=4e-6"],     # the CI's: 1.8 cells across the throat
+    "h0.4": ["geom.cell=0.8", "geom.hole_level=1", "cfd_dt=2.5e-6"],    # 2.5 cells
+    "h0.275": ["geom.cell=1.1", "geom.hole_level=2", "cfd_dt=2e-6"],    # 3.6 cells
+    "h0.2": ["geom.cell=0.8", "geom.hole_level=2", "cfd_dt=2e-6"],      # 5 cells
+    "h0.1": ["geom.cell=0.8", "geom.hole_level=3", "cfd_dt=1e-6"],      # 10 cells (not run: ~1 h of CPU)
 }
 
 
@@ -152,7 +153,7 @@ def analyse(out, window):
 def main(argv=None):
     ap = argparse.ArgumentParser(prog="mesh_convergence.py", description=__doc__.split("\n\n")[0])
     ap.add_argument("out")
-    ap.add_argument("--meshes", nargs="+", default=["M1", "M2", "M3"], choices=list(MESHES))
+    ap.add_argument("--meshes", nargs="+", default=["h0.55", "h0.4", "h0.275", "h0.2"], choices=list(MESHES))
     ap.add_argument("--time", type=float, default=2.4e-3)
     ap.add_argument("--window", type=float, nargs=2, default=[1.4e-3, 2.4e-3])
     ap.add_argument("--csv", default=str(HERE.parent.parent / "docs" / "disperser" / "gas-mesh-convergence.csv"))
@@ -183,11 +184,19 @@ def main(argv=None):
               "inlet_jet_area_mean_m_s": est["inlet_jet_steady_m_per_s"],
               "nozzle_jet_volume_mean_m_s": est["inlet_jet_steady_m_per_s"],
               "hole_jet_m_s": est["hole_jet_steady_m_per_s"], "mass_flow_g_s": est["mass_flow_g_per_s"]}
+    # the trend: f(h) = f0 + c h^2 through the two finest meshes (h the refined cell size)
+    fine = sorted(rows, key=lambda r: r["refined_size_mm"])[:2]
+    q = ["capsule_bar", "inlet_jet_area_mean_m_s", "nozzle_jet_volume_mean_m_s", "hole_jet_m_s", "hole_jet_max_m_s",
+         "mass_flow_g_s"]
+    extra = {"mesh": "h -> 0 (h^2 through the two finest)"}
+    if len(fine) == 2:
+        k = (fine[1]["refined_size_mm"] / fine[0]["refined_size_mm"]) ** 2
+        extra.update({n: fine[0][n] + (fine[0][n] - fine[1][n]) / (k - 1) for n in q})
     Path(a.csv).parent.mkdir(parents=True, exist_ok=True)
     with open(a.csv, "w", newline="") as f:
         wr = csv.DictWriter(f, fieldnames=keys, extrasaction="ignore")
         wr.writeheader()
-        for r in rows + [design]:
+        for r in rows + ([extra] if len(fine) == 2 else []) + [design]:
             wr.writerow({k: (f"{v:.4g}" if isinstance(v, float) else v) for k, v in r.items() if k in keys})
     print(f"window {a.window[0] * 1e3:g}-{a.window[1] * 1e3:g} ms; csv {a.csv}")
     print("| mesh | cells | refined (mm) | cells across throat | gas dt (us) | gas CPU (s) | capsule (bar) "
@@ -200,6 +209,10 @@ def main(argv=None):
               f"{r['nozzle_jet_volume_mean_m_s']:.0f} | {r['hole_jet_m_s']:.0f} / {r['hole_jet_max_m_s']:.0f} | "
               f"{r['mass_flow_g_s']:.3f} | {r['mass_balance_of_inflow']:.1e} | "
               f"{r['holes_volume_mm3']:.1f} mm^3 ({100 * r['holes_volume_of_analytic']:.0f} %) |")
+    if len(fine) == 2:
+        print(f"| {extra['mesh']} | | 0 | | | | {extra['capsule_bar']:.3f} | {extra['inlet_jet_area_mean_m_s']:.0f} | "
+              f"{extra['nozzle_jet_volume_mean_m_s']:.0f} | {extra['hole_jet_m_s']:.0f} / {extra['hole_jet_max_m_s']:.0f} | "
+              f"{extra['mass_flow_g_s']:.3f} | | |")
     print(f"| design_estimates() | | | | | | {est['capsule_pressure_bar']:.3f} | {est['inlet_jet_steady_m_per_s']:.0f} | "
           f"{est['inlet_jet_steady_m_per_s']:.0f} | {est['hole_jet_steady_m_per_s']:.0f} | "
           f"{est['mass_flow_g_per_s']:.3f} | | {G.analytic_volume(G.Params())['holes']:.1f} mm^3 |")
