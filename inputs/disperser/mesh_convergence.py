@@ -12,6 +12,8 @@ the run's own function objects and written fields:
   the jet cylinder r > 2 r_inlet, so the stagnation point under the jet is not in it);
 * the impinging jet: the inlet's area-averaged speed (function object `inletU`, every step), and
   the volume mean of |U| over the nozzle's cells (r < r_inlet, h_centre < z < z_inlet);
+* the holes that carry gas (a hole's mean downward speed above a fifth of the fastest hole's: on
+  the coarse meshes snappyHexMesh leaves the 8 holes off the x and y axes closed);
 * the hole jets: the volume mean of |U| over the cells of the holes' throat half
   (-t_base < z < -t_base/2, within d_hole_bottom/2 + (d_top - d_bottom)/4 of a hole axis);
 * the mass flow: the inlet's mass flux (function object `inletFlux`);
@@ -121,6 +123,13 @@ def analyse(out, window):
         hist.append(row)
         if window[0] - 1e-12 <= t <= window[1] + 1e-12:
             pc.append(row[1]); un.append(row[2]); uh.append(row[3]); uhmax.append(row[4])
+    # the holes that carry gas: each hole's volume mean downward speed at the last written time
+    Ul = read_internal(times[-1] / "U", 3)
+    per_hole = []
+    for hx, hy in p.hole_centres():
+        h = (z > -p.t_base) & (z < 0) & (np.hypot(x - hx, y - hy) < p.d_hole_top)
+        per_hole.append(float(-np.average(Ul[h, 2], weights=V[h])) if h.any() else 0.0)
+    flowing = int(sum(u > 0.2 * max(per_hole) for u in per_hole))
     fin, fout, fu, mass = fo(case, "inletFlux"), fo(case, "outletFlux"), fo(case, "inletU"), fo(case, "gasMass")
     w = (fin[:, 0] > window[0]) & (fin[:, 0] <= window[1] + 1e-12)
     m_in, m_out = -dt * fin[:, 1].sum(), dt * fout[:, 1].sum()
@@ -143,6 +152,7 @@ def analyse(out, window):
         "nozzle_jet_volume_mean_m_s": float(np.mean(un)), "hole_jet_m_s": float(np.mean(uh)),
         "hole_jet_max_m_s": float(np.mean(uhmax)),
         "mass_flow_g_s": float(-fin[w, 1].mean() * 1e3),
+        "holes_flowing": flowing, "hole_down_speed_m_s": per_hole,
         "holes_volume_mm3": holes_mm3, "holes_volume_of_analytic": holes_mm3 / G.analytic_volume(p)["holes"],
         "mass_balance_of_inflow": (m_in - m_out - (m1 - m0)) / m_in,
         "inlet_jet_peak_m_s": float(np.linalg.norm(fu[:, 1:4], axis=1).max()),
@@ -179,13 +189,15 @@ def main(argv=None):
         rows.append(res)
     keys = ["mesh", "sets", "cells", "refined_size_mm", "cells_across_throat", "gas_dt_us", "max_courant", "steps", "gas_cpu_s", "us_per_cell_step",
             "capsule_bar", "inlet_jet_area_mean_m_s", "nozzle_jet_volume_mean_m_s", "hole_jet_m_s",
-            "hole_jet_max_m_s", "mass_flow_g_s", "holes_volume_mm3", "holes_volume_of_analytic", "mass_balance_of_inflow", "inlet_jet_peak_m_s"]
+            "hole_jet_max_m_s", "mass_flow_g_s", "holes_flowing", "holes_volume_mm3", "holes_volume_of_analytic", "mass_balance_of_inflow", "inlet_jet_peak_m_s"]
     design = {"mesh": "design_estimates()", "capsule_bar": est["capsule_pressure_bar"],
               "inlet_jet_area_mean_m_s": est["inlet_jet_steady_m_per_s"],
               "nozzle_jet_volume_mean_m_s": est["inlet_jet_steady_m_per_s"],
               "hole_jet_m_s": est["hole_jet_steady_m_per_s"], "mass_flow_g_s": est["mass_flow_g_per_s"]}
     # the trend: f(h) = f0 + c h^2 through the two finest meshes (h the refined cell size)
-    fine = sorted(rows, key=lambda r: r["refined_size_mm"])[:2]
+    # (of the meshes whose 12 holes all carry gas: a closed hole is a different device, not an error of order h^2)
+    fine = sorted((r for r in rows if r["holes_flowing"] == len(r["hole_down_speed_m_s"])),
+                  key=lambda r: r["refined_size_mm"])[:2]
     q = ["capsule_bar", "inlet_jet_area_mean_m_s", "nozzle_jet_volume_mean_m_s", "hole_jet_m_s", "hole_jet_max_m_s",
          "mass_flow_g_s"]
     extra = {"mesh": "h -> 0 (h^2 through the two finest)"}
@@ -201,21 +213,21 @@ def main(argv=None):
     print(f"window {a.window[0] * 1e3:g}-{a.window[1] * 1e3:g} ms; csv {a.csv}")
     print("| mesh | cells | refined (mm) | cells across throat | gas dt (us) | gas CPU (s) | capsule (bar) "
           "| inlet jet (m/s) | nozzle jet (m/s) | hole jet mean / max (m/s) | mass flow (g/s) | mass balance "
-          "| holes' gas volume (of the closed form) |")
-    print("|---|---|---|---|---|---|---|---|---|---|---|---|---|")
+          "| holes' gas volume (of the closed form) | holes with flow |")
+    print("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|")
     for r in rows:
         print(f"| {r['mesh']} | {r['cells']} | {r['refined_size_mm']:.3g} | {r['cells_across_throat']:.1f} | "
               f"{r['gas_dt_us']:g} | {r['gas_cpu_s']:.0f} | {r['capsule_bar']:.3f} | {r['inlet_jet_area_mean_m_s']:.0f} | "
               f"{r['nozzle_jet_volume_mean_m_s']:.0f} | {r['hole_jet_m_s']:.0f} / {r['hole_jet_max_m_s']:.0f} | "
               f"{r['mass_flow_g_s']:.3f} | {r['mass_balance_of_inflow']:.1e} | "
-              f"{r['holes_volume_mm3']:.1f} mm^3 ({100 * r['holes_volume_of_analytic']:.0f} %) |")
+              f"{r['holes_volume_mm3']:.1f} mm^3 ({100 * r['holes_volume_of_analytic']:.0f} %) | {r['holes_flowing']} of {len(r['hole_down_speed_m_s'])} |")
     if len(fine) == 2:
         print(f"| {extra['mesh']} | | 0 | | | | {extra['capsule_bar']:.3f} | {extra['inlet_jet_area_mean_m_s']:.0f} | "
               f"{extra['nozzle_jet_volume_mean_m_s']:.0f} | {extra['hole_jet_m_s']:.0f} / {extra['hole_jet_max_m_s']:.0f} | "
-              f"{extra['mass_flow_g_s']:.3f} | | |")
+              f"{extra['mass_flow_g_s']:.3f} | | | |")
     print(f"| design_estimates() | | | | | | {est['capsule_pressure_bar']:.3f} | {est['inlet_jet_steady_m_per_s']:.0f} | "
           f"{est['inlet_jet_steady_m_per_s']:.0f} | {est['hole_jet_steady_m_per_s']:.0f} | "
-          f"{est['mass_flow_g_per_s']:.3f} | | {G.analytic_volume(G.Params())['holes']:.1f} mm^3 |")
+          f"{est['mass_flow_g_per_s']:.3f} | | {G.analytic_volume(G.Params())['holes']:.1f} mm^3 | 12 |")
     return 0
 
 
