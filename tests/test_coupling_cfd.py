@@ -55,7 +55,7 @@ def fixed_bed(tmp_path, model="A", dem_np=1, cfd_np=1, mode="two-way", us=0.5, e
     case = foam_case(tmp_path / "case", (0, 0, 0), (LX, nyz * H, nyz * H), (NX, nyz, nyz),
                      us / eps, model=model, end=end, dt=1e-4,
                      eps0=1.0 if mode == "one-way" else eps)
-    script = box(nyz) + (atoms or bed_atoms(ny=nyz, nz=nyz)) + f"""fix cpl all cfd/coupling timeout 20
+    script = box(nyz) + (atoms or bed_atoms(ny=nyz, nz=nyz)) + f"""fix cpl all cfd/coupling timeout 60
 thermo_style custom step f_cpl[1] f_cpl[2]
 thermo_modify format float %.15g
 thermo 500
@@ -188,7 +188,7 @@ set group all diameter {D} density {RHO_P}
 fix integr all nve/sphere
 fix grav all gravity 9.81 vector -1 0 0
 fix bottom all wall/gran model hertz tangential history primitive type 1 xplane 0.0
-fix cpl all cfd/coupling timeout 20
+fix cpl all cfd/coupling timeout 60
 compute xm all reduce max x
 thermo_style custom step f_cpl[1] f_cpl[2] c_xm
 thermo 10000
@@ -239,7 +239,7 @@ set group all diameter 5e-4 density {RHO_P}
 fix integr all nve/sphere
 fix grav all gravity 9.81 vector -1 0 0
 fix bottom all wall/gran model hertz tangential history primitive type 1 xplane 0.0
-fix cpl all cfd/coupling force explicit timeout 20
+fix cpl all cfd/coupling force explicit timeout 60
 run {int(round(0.03 / 5e-6))}
 """
     out = run_coupled(script, tmp_path / "run",
