@@ -184,7 +184,7 @@ def scene_main(argv):
             if not case.is_dir():
                 print(f"run-coupled: --keep-case: {case} does not exist", file=sys.stderr)
                 return 2
-            foamcase.set_end_time(case, s)
+            foamcase.resume_case(s, case)
         else:
             foamcase.write_case(s, case, cfd_env, run)
     coupler_args = ["--scene", str(s.path)] + [x for item in a.set for x in ("--set", item)] + \

@@ -176,3 +176,35 @@ run {nsteps}
         Es = E / (2 * (1 - nu ** 2))
         expect = 2.87 * (m ** 2 / (d / 2 * Es ** 2 * v0)) ** 0.2
         assert t_c == pytest.approx(expect, rel=0.03), (t_c, expect)
+
+
+def test_a_resume_applies_the_run_time_keys_and_refuses_physics_changes(tmp_path):
+    """run-coupled --keep-case (the duct's `run.sh ... resume 1`): the kept case takes the scene's
+    current cfd.timeout, end time and write interval (the start time the resume point set stays);
+    a changed physics key is refused before anything runs, the message naming the key and both values."""
+    import importlib.util
+    spec = importlib.util.spec_from_file_location("run_coupled", RUNNER)
+    rc = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(rc)
+    small = ["mesh.cells=[2,2,4]"]
+    case = tmp_path / "case"
+    foamcase.write_case(scenes.load(DUCT, small), case, rc.foam_cfd_env(), tmp_path)
+    cd = case / "system" / "controlDict"
+    cd.write_text(cd.read_text().replace("startTime 0;", "startTime 0.0003;"))   # as resume_point --prune
+    s = scenes.load(DUCT, small + ["cfd.timeout=123", "run.end_time=0.006", "cfd.write_interval=3e-4"])
+    foamcase.resume_case(s, case)
+    props = (case / "constant" / "couplingProperties").read_text()
+    assert "couplerTimeout 123.0;" in props and "couplerTimeout 30.0;" not in props
+    text = cd.read_text()
+    assert "startTime 0.0003;" in text and "endTime 0.006;" in text
+    assert f"writeInterval {round(3e-4 / s['cfd']['dt'])};" in text
+    for bad, key, was, now in (("gas.viscosity=2e-5", "gas.viscosity", "1.8e-05", "2e-05"),
+                               ("mesh.cells=[2,2,5]", "mesh.cells", "[2, 2, 4]", "[2, 2, 5]")):
+        sets = small + [bad] if key != "mesh.cells" else [bad]
+        r = subprocess.run([PY, str(RUNNER), str(DUCT), "--dir", str(tmp_path), "--keep-case", "--quiet"]
+                           + [x for item in sets for x in ("--set", item)],
+                           capture_output=True, text=True, timeout=60)
+        assert r.returncode != 0 and f"key '{key}' is {now} but" in r.stderr and f"written with {was}" in r.stderr, \
+            r.stderr
+        assert not (tmp_path / "coupler.log").exists()
+    assert "couplerTimeout 123.0;" in (case / "constant" / "couplingProperties").read_text()

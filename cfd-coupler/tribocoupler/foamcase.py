@@ -6,6 +6,7 @@ scene, so that each fact of the run is written once, in the scene file:
                                 the template's own constant/polyMesh, any mesh)
   system/controlDict            run.end_time, cfd.dt, cfd.write_interval, run.restart_interval (and
                                 the template's own function objects, system/functions, if it has them)
+  scene-values.json             every value of the scene, for a resume (resume_case) to compare
   system/decomposeParDict       cfd.ranks (> 1)
   constant/transportProperties  gas.density, gas.viscosity (nu = mu / rho)
   constant/couplingProperties   coupling.model, cfd.ddt_voidfraction, cfd.viscous_stress, cfd.timeout,
@@ -184,11 +185,57 @@ def write_case(s, dest, env, logdir, timeout=300, gas_only=False):
         run(["/usr/bin/python3", str(tool), str(dest), "--umean", repr(s["flow"]["u_mean"])], "inlet")
     if s["cfd"]["ranks"] > 1:
         run(["decomposePar", "-force"], "decomposePar")
+    write_snapshot(s, dest)
 
 
-def set_end_time(case, s):
-    """A kept case (a resumed run) runs to the scene's run.end_time (it may have grown)."""
+# The scene's values a case was written from (compared on a resume), in the case directory.
+SNAPSHOT = "scene-values.json"
+# The keys a resume applies although they differ from the ones the case was written with: when
+# and how long to run, what to write and how long to wait.  Every other key shapes the physics
+# or the case's layout (the mesh, the decomposition): a resume refuses a change of it.  dem.vars
+# are the DEM script's own (resume, restartfile, the dump interval) and are not compared.
+RESUME_APPLIES = ("scene.name", "scene.description", "run.end_time", "run.max_wall_time",
+                  "run.restart_interval", "cfd.write_interval", "cfd.timeout", "coupling.timeout",
+                  "coupling.progress", "dem.vars")
+
+
+def _values(s):
+    """The scene's values as JSON-like data (lists, not tuples), for the snapshot."""
+    import json
+    return json.loads(json.dumps({sec: dict(keys) for sec, keys in s.items()}))
+
+
+def write_snapshot(s, case):
+    import json
+    (Path(case) / SNAPSHOT).write_text(json.dumps(_values(s), indent=1, sort_keys=True) + "\n")
+
+
+def resume_case(s, case):
+    """A kept case (a resumed run) takes the scene's current run-time keys (RESUME_APPLIES: the
+    end time, the write and restart intervals, cfd.timeout): its controlDict (keeping the start
+    time the resume point set) and couplingProperties are written again.  A change of any other
+    key since the case was written is refused: SystemExit naming the key and both values."""
+    import json
     import re
-    cd = Path(case) / "system" / "controlDict"
-    text = re.sub(r"\bendTime\s+[^;]+;", f"endTime {_num(s['run']['end_time'])};", cd.read_text())
+    case = Path(case)
+    snap = case / SNAPSHOT
+    if snap.is_file():
+        was, now = json.loads(snap.read_text()), _values(s)
+        for sec in sorted(set(was) | set(now)):
+            for key in sorted(set(was.get(sec, {})) | set(now.get(sec, {}))):
+                a, b = was.get(sec, {}).get(key), now.get(sec, {}).get(key)
+                if a != b and f"{sec}.{key}" not in RESUME_APPLIES:
+                    raise SystemExit(
+                        f"run-coupled: --keep-case: key '{sec}.{key}' is {json.dumps(b)} but the run in "
+                        f"{case} was written with {json.dumps(a)}: a resume continues the same physics "
+                        f"(only {', '.join(RESUME_APPLIES)} may change); start a new run instead")
+    cd = case / "system" / "controlDict"
+    old = cd.read_text()
+    fresh = _rest(s, {})
+    start = re.search(r"\bstartTime\s+[^;]+;", old)
+    text = fresh["system/controlDict"]
+    if start:
+        text = re.sub(r"\bstartTime\s+[^;]+;", lambda _: start.group(0), text)
     cd.write_text(text)
+    (case / "constant" / "couplingProperties").write_text(fresh["constant/couplingProperties"])
+    write_snapshot(s, case)
