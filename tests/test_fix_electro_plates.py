@@ -426,6 +426,56 @@ def test_cutoff_rms_follows_late_charges(tmp_path):
     assert np.all(f[0] == 0.0)                            # uncharged: no force
 
 
+def calibrated_cutoffs(out):
+    """The cutoffs (m) of every 'cutoff rms' calibration printed, in order."""
+    return [float(l.split("cutoff ")[2].split(" m")[0]) for l in out.stdout.splitlines() if "calibrated at step" in l]
+
+
+def tail_rms(fp, x, rc):
+    """RMS over the particles of the force of their pairs at in-plane distance >= rc."""
+    s = np.hypot(x[:, None, 0] - x[None, :, 0], x[:, None, 2] - x[None, :, 2])
+    return np.sqrt(np.mean(np.sum((fp * (s >= rc)[:, :, None]).sum(axis=1) ** 2, axis=1)))
+
+
+@pytest.mark.parametrize("move", ["to the mid-plane", "compacts"])
+def test_cutoff_rms_follows_a_rearranging_cloud(tmp_path, move):
+    """`cutoff rms E` measured on a cloud that then rearranges at constant number and charge (moves
+    from next to the plates to the mid-plane, or compacts 3 times along the duct): the change of the
+    charged particles' height or in-plane spread measures the cutoff again, and the forces of the new
+    arrangement meet the target against the independent reference.  The check can fail: from the
+    plates to the mid-plane the first arrangement's cutoff (0.62 L) misses the target 64 times on
+    the second one (the new cutoff 1.78 L); the compacted cloud needs the cutoff of the spread one."""
+    target = 1e-3
+    rng = np.random.default_rng(7)
+    n, pts = 100, []
+    while len(pts) < n:               # in-plane 2.5 R apart: no overlap at any heights
+        p = rng.uniform([-L / 2 + R, 0.0], [L / 2 - R, 4 * L])
+        if all(np.sum((p - o) ** 2) >= (2.5 * R) ** 2 for o in pts):
+            pts.append(p)
+    pts = np.array(pts)
+    q = Q * rng.uniform(0.2, 1.0, n) * rng.choice([-1, 1], n, p=[0.2, 0.8])
+    y = rng.uniform(0.4 * L, 0.6 * L, n)
+    a = np.column_stack([pts[:, 0], y, pts[:, 1], q])
+    b = a.copy()
+    if move == "to the mid-plane":    # from next to the plates (large self forces) to the mid band
+        a[:, 1] = np.where(rng.choice([0, 1], n), L - R * rng.uniform(1.0, 1.5, n), R * rng.uniform(1.0, 1.5, n))
+    else:                             # from 3 times as far apart along the duct
+        a[:, 2] *= 3.0
+    lines = "".join(f"set atom {n} x {p[0]!r} y {p[1]!r} z {p[2]!r}\n" for n, p in enumerate(b, 1))
+    fix = f"fix el all electro/plates axis y lo 0 hi {L!r} method converged tol 1e-6 cutoff rms {target}"
+    out = run(scene([tuple(p) for p in a], fix, extra="run 0\n" + lines, zmax=16 * L), tmp_path)
+    assert out.returncode == 0, out.stdout[-3000:]
+    cuts = calibrated_cutoffs(out)
+    assert len(cuts) == 2, out.stdout[-3000:]
+    x, q = b[:, :3], b[:, 3]
+    ref, fp = full_reference(x, q)
+    mean = np.linalg.norm(ref, axis=1).mean()
+    err = np.linalg.norm(forces(out) - ref, axis=1)
+    assert np.sqrt(np.mean(err ** 2)) <= target * mean, (np.sqrt(np.mean(err ** 2)) / mean, cuts)
+    if move == "to the mid-plane":    # the compacted cloud happens to need the same cutoff (measured)
+        assert tail_rms(fp, x, cuts[0]) > target * mean, (tail_rms(fp, x, cuts[0]) / mean, cuts)
+
+
 @pytest.mark.parametrize("bad, expect", [
     ("method paper cutoff rms 1e-3", ["cutoff rms", "'0.001'", "method paper"]),
     ("method converged tol 1e-2 cutoff rms 1e-3", ["cutoff rms", "'0.001'", "tol", "'0.01'"]),

@@ -25,7 +25,7 @@ FixElectroPlates::FixElectroPlates(LAMMPS *lmp, int narg, char **arg)
       axis_(-1), p1_(0), p2_(2), lo_(0.0), hi_(0.0), method_(CONVERGED), tol_(1e-6),
       cut_mode_(CUT_AUTO), cut_value_(0.0), rc_(0.0), za_(-1), rc_search_(0.0), rc_key_(0),
       rc_auto_(0.0), bin_w_(0.0), nbins_(64), calibrating_(false), calibrated_(false), n_cal_(0.0),
-      q_cal_(0.0), step_cal_(-1) {
+      q_cal_(0.0), s_cal_(-1.0), h_cal_(-1.0), step_cal_(-1) {
   restart_global = 1;
   bool have_lo = false, have_hi = false, have_method = false, have_mirror = false;
   static const char *const xyz[] = {"x", "y", "z", 0};
@@ -155,7 +155,8 @@ void FixElectroPlates::init_style() {
       if (!calibrated_) rc_ = rc_auto_;
       how = fmt("method converged: tol %g, cutoff for an RMS force error %g of the mean force of "
                 "the charged particles, measured on them with the cutoff of tol (%g L) at the first "
-                "evaluation and whenever their number or total |q| changed by more than 10 %%",
+                "evaluation and whenever their number, total |q|, in-plane RMS spread or RMS distance "
+                "from the mid-plane changed by more than 10 %%",
                 tol_, cut_value_, rc_auto_ / L);
     } else {
       rc_ = el::cutoff_radius(tol_, L);
@@ -195,6 +196,9 @@ void FixElectroPlates::update_cutoff(const ChargedStats &st) {
     // charge changed by more than 10 % since (one decision on every rank: global sums)
     calibrating_ = st.any && (!calibrated_ || fabs(st.n - n_cal_) > 0.1 * n_cal_ ||
                               fabs(st.qsum - q_cal_) > 0.1 * q_cal_);
+    // or when they rearranged at constant number and charge (a cloud that compacts, spreads or
+    // moves towards or away from the plates)
+    if (st.any && arrangement_moved()) calibrating_ = true;
     if (calibrating_) {
       n_cal_ = st.n;
       q_cal_ = st.qsum;
@@ -212,6 +216,37 @@ void FixElectroPlates::update_cutoff(const ChargedStats &st) {
   if (key == rc_key_) return;
   rc_key_ = key;
   rc_ = el::cutoff_radius(pow(10.0, key / 32.0), L);
+}
+
+/* cutoff rms: the charged particles' in-plane RMS spread about their centroid s and their RMS
+ * distance h from the mid-plane (one global sum); true when either moved by more than 10 % (of
+ * at least 0.05 L) since the last calibration, whose values they become when it comes.  Cost: a
+ * loop over the local atoms and a reduction of 6 numbers per evaluation. */
+bool FixElectroPlates::arrangement_moved() {
+  const double *q = atom->q, mid = 0.5 * (lo_ + hi_), L = hi_ - lo_;
+  double **x = atom->x;
+  double loc[6] = {0.0, 0.0, 0.0, 0.0, 0.0, 0.0}, g[6];
+  for (int i = 0; i < atom->nlocal; ++i) {
+    if (q[i] == 0.0 || !(atom->mask[i] & groupbit)) continue;
+    const double a = x[i][p1_], b = x[i][p2_], h = x[i][axis_] - mid;
+    loc[0] += 1.0;
+    loc[1] += a;
+    loc[2] += b;
+    loc[3] += a * a;
+    loc[4] += b * b;
+    loc[5] += h * h;
+  }
+  MPI_Allreduce(loc, g, 6, MPI_DOUBLE, MPI_SUM, world);
+  if (!(g[0] > 0.0)) return false;
+  const double m1 = g[1] / g[0], m2 = g[2] / g[0];
+  const double s = sqrt(fmax(0.0, g[3] / g[0] - m1 * m1 + g[4] / g[0] - m2 * m2)), h = sqrt(g[5] / g[0]);
+  const bool moved = s_cal_ >= 0.0 && (fabs(s - s_cal_) > 0.1 * fmax(s_cal_, 0.05 * L) ||
+                                       fabs(h - h_cal_) > 0.1 * fmax(h_cal_, 0.05 * L));
+  if (s_cal_ < 0.0 || moved || !calibrated_ || calibrating_) {
+    s_cal_ = s;
+    h_cal_ = h;
+  }
+  return moved;
 }
 
 /* clamped height and its sin/cos of each source once per evaluation, not once per pair */
@@ -279,14 +314,15 @@ void FixElectroPlates::finish_evaluation() {
   }
 }
 
-/* Global restart record: [calibrated, cutoff, n and sum |q| at the calibration] (cutoff rms:
- * a restarted run keeps the measured cutoff as the uninterrupted run does). */
+/* Global restart record: [2 if calibrated (0 if not), cutoff, n, sum |q|, s and h at the
+ * calibration] (cutoff rms: a restarted run keeps the measured cutoff as the uninterrupted run
+ * does; a record of 4 with 1 first, written before s and h, leaves them to the next evaluation). */
 void FixElectroPlates::write_restart(FILE *fp) {
   if (comm->me != 0) return;
-  const double rec[4] = {calibrated_ ? 1.0 : 0.0, rc_, n_cal_, q_cal_};
+  const double rec[6] = {calibrated_ ? 2.0 : 0.0, rc_, n_cal_, q_cal_, s_cal_, h_cal_};
   int size = (int)sizeof(rec);
   fwrite(&size, sizeof(int), 1, fp);
-  fwrite(rec, sizeof(double), 4, fp);
+  fwrite(rec, sizeof(double), 6, fp);
 }
 
 void FixElectroPlates::restart(char *buf) {
@@ -296,6 +332,10 @@ void FixElectroPlates::restart(char *buf) {
   rc_ = rec[1];
   n_cal_ = rec[2];
   q_cal_ = rec[3];
+  if (rec[0] > 1.5) {
+    s_cal_ = rec[4];
+    h_cal_ = rec[5];
+  }
 }
 
 /* Forces on sources ki and kj from their pair; false beyond the cutoff. */

@@ -36,6 +36,7 @@ class FixElectroPlates : public FixElectroBase {
   bool pair(int ki, int kj, tribo::electro::PairForce &pf, double &r2) const;
   template <bool kPaper> void sum_pairs();
   void calibrate_bin(int k, double r2, const double *F);
+  bool arrangement_moved();
   enum Method { PAPER, CONVERGED };
   enum CutMode { CUT_AUTO, CUT_VALUE, CUT_GRAVITY, CUT_RMS };
   int axis_, p1_, p2_;           // normal axis and the two in-plane axes
@@ -59,6 +60,8 @@ class FixElectroPlates : public FixElectroBase {
   int nbins_;
   bool calibrating_, calibrated_;
   double n_cal_, q_cal_;         // charged particles and their sum |q| at the last calibration
+  double s_cal_, h_cal_;         // their in-plane RMS spread and RMS distance from the mid-plane
+                                 // there, m (arrangement_moved; < 0: not known yet)
   bigint step_cal_;
   std::vector<double> bins_;
 };
