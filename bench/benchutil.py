@@ -1,6 +1,6 @@
 """What the benches share: the paths (tests/ and cfd-coupler/ importable), the liggghts-tribo
 driver ($TRIBO_LIGGGHTS or build/bin/liggghts-tribo) and its command line, the CPU time of
-finished child processes, CSV files and matplotlib without a display."""
+finished child processes, CSV files, matplotlib without a display and a figure's labels and file."""
 import csv
 import os
 import resource
@@ -47,3 +47,17 @@ def pyplot():
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
     return plt
+
+
+def save_figure(fig, ax, path, xlabel, ylabel, title=None):
+    """The axes' labels (and title), a legend, the layout, and the figure as PNG at `path`
+    (120 dpi, like the docs' figures); prints and returns the path."""
+    ax.set_xlabel(xlabel)
+    ax.set_ylabel(ylabel)
+    if title:
+        ax.set_title(title, fontsize=9)
+    ax.legend(fontsize=8)
+    fig.tight_layout()
+    fig.savefig(path, dpi=120)
+    print(f"wrote {path}")
+    return path

@@ -93,13 +93,10 @@ def figure(rows, out):
             ax.annotate(str(r["samples"]), (ti, ei), textcoords="offset points", xytext=(4, 4), fontsize=7)
         ax.loglog([1e3 * grid["t_exchange"]], [float(err["divided"][f"h_over_d_{q}"])], mk,
                   color=line.get_color(), mfc="none", ms=9)
-    ax.set_xlabel(f"time per exchange, ms ({mesh[0]['n']} particles, 1 + 1 ranks)")
-    ax.set_ylabel("fraction of particle volume in wrong cells")
-    ax.set_title("sample points per particle (labels); open: grid path, divided", fontsize=9)
-    ax.legend(fontsize=8)
-    fig.tight_layout()
-    fig.savefig(out / "coupling-mesh-accuracy.png", dpi=120)
-    print(f"wrote {out / 'coupling-mesh-accuracy.png'}")
+    benchutil.save_figure(fig, ax, out / "coupling-mesh-accuracy.png",
+                          f"time per exchange, ms ({mesh[0]['n']} particles, 1 + 1 ranks)",
+                          "fraction of particle volume in wrong cells",
+                          "sample points per particle (labels); open: grid path, divided")
 
 
 if __name__ == "__main__":

@@ -19,7 +19,7 @@ from pathlib import Path
 
 import numpy as np
 
-from benchutil import pyplot, write_csv
+from benchutil import pyplot, save_figure, write_csv
 from test_coupling_replay import NOZZLE, _subsampled, _template, nozzle_scene, snapshots  # noqa: E402
 from coupling_util import PY, RUNNER  # noqa: E402
 
@@ -83,7 +83,7 @@ def main():
                              stored_times=round(a.end / (m * INTERVAL)) + 1, bytes_per_stored_time=size))
             print(f"store every {m:2d} exchanges ({m * INTERVAL * 1e6:5.0f} us): velocity error {err:.3e} "
                   f"of {vmax:.1f} m/s; gas CPU {c:.2f} s vs live {live_cpu:.2f} s ({c / live_cpu:.3f})", flush=True)
-    write_csv(out / "replay-accuracy.csv", rows)
+    print(f"wrote {write_csv(out / 'replay-accuracy.csv', rows)}")
     plot(out)
 
 
@@ -102,12 +102,8 @@ def plot(out):
     for r, x, y in zip(rows, ds, err):
         ax.annotate(f"gas CPU {r['cpu_ratio']:.2f} x live", (x, y), textcoords="offset points",
                     xytext=(4, -11), fontsize=7)
-    ax.set_xlabel("store interval (us); exchanges every 10 us (stored at each: error 0)")
-    ax.set_ylabel("max |v - v_live| / max |v_live|")
-    ax.legend(fontsize=8)
-    fig.tight_layout()
-    fig.savefig(out / "replay-accuracy.png", dpi=120)
-    print(f"wrote {out / 'replay-accuracy.csv'} and {out / 'replay-accuracy.png'}")
+    save_figure(fig, ax, out / "replay-accuracy.png", "store interval (us); exchanges every 10 us (stored at "
+                "each: error 0)", "max |v - v_live| / max |v_live|")
 
 
 if __name__ == "__main__":
