@@ -3,10 +3,11 @@ the tiny coupled disperser of test_disperser_coupled.py, its pulse's gas stored 
 `scene.py gas-store` (the gas alone, every coupling interval) and replayed one-way for the
 particles.  The checks of the coupled run that do not need a solved gas hold for the replay
 (charge conserved by particles + leavers + walls, inserted = inside + left, no particle outside
-the walls, |q| <= |q_eq|), and the replayed pulse's gas is the stored one: the gas-only run and
-the replay's particles see the same inlet jet."""
+the walls, |q| <= |q_eq|), and the replayed pulse's gas is the stored one: the gas velocity each
+particle gets at an exchange is the stored U interpolated at it by OpenFOAM's own probes."""
 import subprocess
 import sys
+from pathlib import Path
 
 import pytest
 
@@ -50,17 +51,86 @@ def test_replay_no_particle_outside_the_walls(replayed):
 
 
 def test_replay_is_one_way_from_the_store(replayed):
-    """The replay's scene file is one-way from the store, its gas solver replayed the stored
-    times (no gas solve, no gas fields written) and the particles were all located."""
+    """The replay's scene file is one-way from the store, and the particles were all located."""
     out, s, p = replayed
     toml = (out / "scene.toml").read_text()
     assert 'coupling = "one-way"' in toml and f'replay = "{s.gas_store}"' in toml
-    log = (out / "cfd.log").read_text()
-    assert "Replay: the stored gas of" in log and "PIMPLE: iteration" not in log and "Solving for" not in log
-    assert not list((out / "case").glob("*/U"))[1:]        # only 0/U
     import h5py
     with h5py.File(out / "checks.h5") as f:
         assert (f["n_lost"][()] == 0).all()
+
+
+def _snapshots(path):
+    """{step: rows of a text dump (id x y z ux uy uz)}."""
+    import numpy as np
+    snaps = {}
+    for blk in path.read_text().split("ITEM: TIMESTEP\n")[1:]:
+        lines = blk.splitlines()
+        n = int(lines[2])
+        snaps[int(lines[0])] = np.array([[float(v) for v in line.split()] for line in lines[8:8 + n]])
+    return snaps
+
+
+def _probe_store(store, times, points, where):
+    """OpenFOAM's own cellPoint interpolation of the stored U at `points` at the stored `times`
+    (postProcess -func probes on a copy of the store's mesh and those times): [time][point] -> U."""
+    import re
+    import shutil
+    import numpy as np
+    import disperser_gasmesh as GM
+    shutil.copytree(store / "constant", where / "constant")
+    shutil.copytree(store / "system", where / "system")
+    for name in times:
+        shutil.copytree(store / name, where / name)
+    locs = "\n".join(f"({x!r} {y!r} {z!r})" for x, y, z in points)
+    (where / "system" / "probes").write_text(
+        "FoamFile { version 2.0; format ascii; class dictionary; object probes; }\n"
+        f'type probes; libs ("libsampling.so"); fields (U); interpolationScheme cellPoint; probeLocations ({locs});\n')
+    r = subprocess.run(["postProcess", "-func", "probes", "-time", ",".join(times)], cwd=where, env=GM.foam_env(),
+                       stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, timeout=300)
+    assert r.returncode == 0, r.stdout[-2000:]
+    (f,) = (where / "postProcessing" / "probes").rglob("U")
+    rows = [line for line in f.read_text().splitlines() if not line.startswith("#")]
+    return [np.array([float(v) for v in re.sub(r"[()]", " ", row).split()[1:]]).reshape(-1, 3) for row in rows]
+
+
+def test_the_particles_see_the_stored_gas(replayed, tmp_path):
+    """One-way from a store written at every exchange, the gas velocity each particle gets at an
+    exchange (fix cfd/coupling's per-atom u, dumped at the exchange steps of a rerun of the
+    replay's pulse) is the stored U at that time interpolated at the particle by OpenFOAM's own
+    cellPoint interpolation (postProcess probes on the store), to round-off (measured: bitwise);
+    the stored U one stored interval earlier differs by far more (the check can fail: a replay
+    off by one interval, or a gas that felt the particles)."""
+    import shutil
+    import numpy as np
+    out, s, p = replayed
+    run = tmp_path / "rerun"
+    shutil.copytree(out, run, symlinks=True, ignore=shutil.ignore_patterns("*.sock*", "case"))
+    every = round(s.interval / s.dt)                      # DEM steps per exchange
+    src = (run / "in.disperser").read_text()
+    i = src.rindex("run ${pulse_steps}")
+    (run / "in.disperser").write_text(
+        src[:i] + f"dump g all custom {every} dump.gas id x y z f_cpl[2] f_cpl[3] f_cpl[4]\n"
+        + 'dump_modify g format "%d %.17g %.17g %.17g %.17g %.17g %.17g"\n' + src[i:])
+    r = subprocess.run([sys.executable, str(ROOT / "cfd-coupler" / "run-coupled.py"), str(run / "scene.toml"),
+                        "--dir", str(run), "--quiet"], cwd=run, stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
+                       text=True, timeout=600)
+    assert r.returncode == 0, r.stdout[-3000:]
+    snaps = _snapshots(run / "dump.gas")
+    store = Path(s.gas_store)
+    names = {round(float(d.name) / s.interval): d.name for d in store.iterdir()
+             if d.is_dir() and d.name.replace(".", "").replace("e-", "").isdigit()}
+    nex = round(s.pulse_time / s.interval)
+    for k in (nex // 5, nex // 2, nex):                    # the jet rising, at its peak, at the end
+        d = snaps[k * every]
+        u = d[:, 4:7]
+        prev, here = _probe_store(store, [names[k - 1], names[k]], d[:, 1:4], tmp_path / f"probe{k}")
+        inside = np.abs(here).max(axis=1) < 1e10            # OpenFOAM's probes outside the mesh: -VGREAT
+        assert inside.sum() >= 0.9 * len(d), (k, inside.sum())
+        scale = np.abs(here[inside]).max()
+        assert scale > 1.0, (k, scale)                       # a jet, m/s
+        assert np.abs(u[inside] - here[inside]).max() <= 1e-12 * scale, (k, np.abs(u[inside] - here[inside]).max())
+        assert np.abs(u[inside] - prev[inside]).max() > 1e-3 * scale, k
 
 
 def test_replay_without_a_store_is_an_error(tmp_path):
