@@ -34,7 +34,10 @@ With --instructions the same variants run with the DEM under valgrind (callgrind
 --bed-time 0.02 and one duct interval unless given), and it prints instruction counts, which
 do not depend on the machine's load: of the DEM's run (Verlet::run, inclusive) and its ratio to
 `frozen`, of the fix's exchanges (FixCfdCoupling::exchange, inclusive) and their share of the run,
-of the fix's per-step work (post_force without the exchanges: the drag of every step).
+of the fix's per-step work (post_force without the exchanges: the drag of every step). The gas
+solver and the coupler run without valgrind, their deadlines (cfd.timeout, coupling.timeout)
+VALGRIND_SLOWDOWN = 50 times the scenes' 30 s; a variant whose run fails all the same is skipped
+with a message (the others are printed).
 
   /usr/bin/python3 bench/coupling_overhead.py [--scenes bed,duct] [--bed-time S]
       [--duct-from DIR] [--duct-window S] [--eevery N] [--csv FILE] [--keep DIR] [--instructions]
@@ -86,6 +89,7 @@ sys.exit(os.waitstatus_to_exitcode(st))
 
 
 CALLGRIND = False   # --instructions: the DEM under valgrind --tool=callgrind
+VALGRIND_SLOWDOWN = 50   # the DEM under callgrind is about this much slower: the peers' deadlines
 
 
 def wrapped(run):
@@ -167,6 +171,10 @@ def cfd_cpu(run):
     return t[-1] - t[0] if len(t) > 1 else None
 
 
+class RunFailed(SystemExit):
+    """A coupled run exited non-zero (the message: the tails of its output and of the coupler's log)."""
+
+
 def coupled(path, sets, run, extra_args=(), nsteps_scene=None):
     """A coupled run of the scene; its DEM script prints the fix's wall time in exchanges
     (f_cpl[5]), its CPU time (f_cpl[7]) and that of the exchanges alone (f_cpl[8]) too.
@@ -188,7 +196,7 @@ def coupled(path, sets, run, extra_args=(), nsteps_scene=None):
         cmd += ["--set", kv]
     r = subprocess.run(cmd, env=env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, timeout=7200)
     if r.returncode:
-        raise SystemExit(r.stdout[-3000:] + (run / "coupler.log").read_text()[-2000:])
+        raise RunFailed(r.stdout[-3000:] + (run / "coupler.log").read_text()[-2000:])
     log = (run / "dem.log").read_text()
     th = last_thermo(log, ("cpl[1]", "cpl[5]", "cpl[7]", "cpl[8]"))
     return dict(loop=loop_time(log), cpu=cpu_time(run), wall=time.time() - t0, nex=th["cpl[1]"],
@@ -342,8 +350,10 @@ def main():
                 def prepare(run, rfile=rfile, gas=gas):
                     r = duct_copy(run, rfile, gas)
                     return [f'dem.vars.restartfile="{r}"']
-            if a.instructions:   # the DEM is ~50x slower under valgrind: the peers wait longer
-                base += ["coupling.timeout=1200", "cfd.timeout=1200"]
+            if a.instructions:   # the DEM is ~50x slower under valgrind: the peers wait longer (the
+                # gas solver runs without valgrind; the duct's kept case takes them too, --keep-case)
+                wait = VALGRIND_SLOWDOWN * 30.0
+                base += [f"coupling.timeout={wait!r}", f"cfd.timeout={wait!r}"]
             nsteps = nsteps_of(path, base)
             run = tmp / f"{name}-off"
             res["off"] = dem_alone(path, base + prepare(run), run)
@@ -360,10 +370,21 @@ def main():
                     extra += [frozen_gas, f"coupling.interval={T!r}", f"cfd.write_interval={T!r}"]
                     kw["nsteps_scene"] = nsteps
                 args = ["--keep-case"] if name == "duct" else []
-                res[var] = coupled(path, base + extra, run, args, **kw)
+                try:
+                    res[var] = coupled(path, base + extra, run, args, **kw)
+                except RunFailed as e:
+                    if not a.instructions:
+                        raise
+                    # under valgrind a variant that fails (e.g. a deadline) is skipped, not the bench
+                    print(f"{name} {var}: skipped: the run under valgrind failed (kept in {run} with "
+                          f"--keep):\n{str(e)[-1500:]}", flush=True)
+                    continue
                 res[var]["load"] = load()
                 if a.instructions:
                     res[var].update(instructions(run))
+            if a.instructions and "frozen" not in res:
+                print(f"{name}: skipped: no `frozen` run to compare with", flush=True)
+                continue
             rows += report_ir(name, note, res) if a.instructions else report(name, note, res, nint)
     if a.csv:
         benchutil.write_csv(a.csv, rows)
