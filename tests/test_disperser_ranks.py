@@ -47,7 +47,9 @@ def test_two_cfd_ranks_give_the_particles_of_one(one_and_two):
     largest (measured: positions equal to the dump's 10 digits, velocities 1.2e-7, charges 2.1e-8:
     the gas solve's sums in another order on two ranks), the same particles through the outlet;
     and the pulse moved the particles (the check can fail).  Later in the pulse the contacts grow
-    the round-off (measured at 0.35 ms: velocities 1.8e-4, charges 3e-5)."""
+    the round-off (measured at 0.35 ms: velocities 1.8e-4, charges 3e-5): on 1 + 1 ranks a shift of
+    one deposited bead by 1e-16 m (1e-12 of its x) grows at the same rate (velocities 1e-9 of the
+    largest at 0.2 ms, 1.7e-6 at 0.35 ms, 3e-3 at 0.5 ms), hence the shortened pulse."""
     one, two = one_and_two
     a, b = list(iter_snapshots(one / "dump.disperser")), list(iter_snapshots(two / "dump.disperser"))
     assert len(a) == len(b) > 2
