@@ -54,6 +54,7 @@ RUN = ["mdot", "1e-4", "alpha", "300", "images", "1", "restart", "1.5e-3", "ever
        "coupling.timeout", "900", "cfd.timeout", "900"]
 CONV = "electrostatics.method=converged"
 RC = "electrostatics.refresh=charge"
+INC = "electrostatics.refresh=incremental"
 CANDIDATES = [
     ("old-paper-e2", "old:1:eevery=2"),
     ("paper-e2", "new:1:eevery=2"),
@@ -62,6 +63,7 @@ CANDIDATES = [
     ("conv1e-2-e10-rc-np2", f"new:2:eevery=10,{CONV},electrostatics.tol=1e-2,{RC}"),
     ("conv1e-2-e7-rc", f"new:1:eevery=7,{CONV},electrostatics.tol=1e-2,{RC}"),
     ("conv1e-3-rms3e-3-e7-rc", f"new:1:eevery=7,{CONV},electrostatics.tol=1e-3,electrostatics.cutoff_rms=3e-3,{RC}"),
+    ("conv1e-3-rms3e-3-e7-inc", f"new:1:eevery=7,{CONV},electrostatics.tol=1e-3,electrostatics.cutoff_rms=3e-3,{INC}"),
 ]
 ERROR_METHODS = [
     ("paper", []),
@@ -168,12 +170,12 @@ def cost(a):
     return rows
 
 
-def dem_forces(work, src, step0, sets, steps, tag, driver, evaluations=False, nprocs=1):
+def dem_forces(work, src, step0, sets, steps, tag, driver, evaluations=False, nprocs=1, alpha=300):
     """in.duct DEM-only from restart.<step0>, the electrostatic force of every particle at every
     step of `steps` steps."""
     t0 = step0 * 5e-8
     s = scenes.load(ROOT / "inputs/duct/scene.toml",
-                    sets=[*sets, "flow.mass_rate=1e-4", "charging.alpha=300", f"run.end_time={t0!r}",
+                    sets=[*sets, "flow.mass_rate=1e-4", f"charging.alpha={alpha}", f"run.end_time={t0!r}",
                           "coupled=0", "every=100000000", "resume=1", f'restartfile="{src}/restart.{step0}"'])
     args = []
     for k, v in scenes.liggghts_vars(s):
@@ -206,7 +208,8 @@ def errors(a):
     rows = []
     with tempfile.TemporaryDirectory() as tmp:
         work = Path(tmp)
-        ref, t_ref = dem_forces(work, src, step0, [CONV, "electrostatics.tol=1e-9"], a.steps, "ref", NEW)
+        ref, t_ref = dem_forces(work, src, step0, [CONV, "electrostatics.tol=1e-9"], a.steps, "ref", NEW,
+                                alpha=a.alpha)
         print(f"reference (converged tol 1e-9): {len(ref)} snapshots of {len(ref[step0][0])} particles, "
               f"{t_ref * 1e3:.1f} ms CPU per evaluation", flush=True)
         methods = dict(ERROR_METHODS)
@@ -219,7 +222,8 @@ def errors(a):
             sets = methods[name]
             tag = f"{name}_e{every}_{refresh}"
             more = [f"electrostatics.every={every}", f"electrostatics.refresh={refresh}"]
-            snaps, t, nev = dem_forces(work, src, step0, sets + more, a.steps, tag, NEW, evaluations=True)
+            snaps, t, nev = dem_forces(work, src, step0, sets + more, a.steps, tag, NEW, evaluations=True,
+                                       alpha=a.alpha)
             errs = []
             for s in sorted(ref):
                 if s == step0:
@@ -231,7 +235,8 @@ def errors(a):
                 errs.append(rms_error(fh[ib, :3], fr[ia, :3]))
             rms = float(np.sqrt(np.mean(np.square(errs))))
             # the fix counts its setup's evaluation, its CPU time does not
-            steps_per_eval = a.steps / max(1, nev - 1) if refresh == "charge" else every
+            # (refresh incremental: steps per full evaluation; its CPU time includes the updates)
+            steps_per_eval = a.steps / max(1, nev - 1) if refresh in ("charge", "incremental") else every
             t = t * nev / max(1, nev - 1)
             rows.append(dict(method=name, every=every, refresh=refresh, rms_error=rms,
                              steps_per_evaluation=steps_per_eval, cpu_ms_per_evaluation=t * 1e3,
@@ -268,6 +273,7 @@ def main():
                     "paper, conv1e-3, conv1e-4, conv1e-2, conv3e-2 x every 1 2 5 10 20 40 x refresh none, charge)")
     ap.add_argument("--ranks-check", action="store_true", help="errors: also the forces of one evaluation on "
                     "2 DEM ranks against 1 (round-off)")
+    ap.add_argument("--alpha", type=float, default=300, help="errors: charging.alpha of the run at RUNDIR")
     ap.add_argument("--nice", type=int, default=10)
     a = ap.parse_args()
     (cost if a.what == "cost" else errors)(a)

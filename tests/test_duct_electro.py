@@ -85,13 +85,13 @@ def test_paper_only_options_are_refused_with_method_converged(tmp_path):
 
 
 def test_refresh_reaches_the_fix(tmp_path):
-    """electrostatics.refresh = charge (every 100): a charge set between two runs is in the force
-    at once (the printed Eq. 17 with the new charge); refresh none holds the old one."""
+    """electrostatics.refresh = charge or incremental (every 100): a charge set between two runs is
+    in the force at once (the printed Eq. 17 with the new charge); refresh none holds the old one."""
     from harness import ELECTRO_DUMP, electro_forces
     from test_duct_literal import duct_run
     q_new = -0.4 * Q
     got = {}
-    for refresh in ("none", "charge"):
+    for refresh in ("none", "charge", "incremental"):
         probe = ""
         for n, (x, y, z, c) in enumerate((P, S), 1):
             probe += (f"create_atoms 1 single {x!r} {y!r} {z!r}\n"
@@ -103,6 +103,7 @@ def test_refresh_reaches_the_fix(tmp_path):
         got[refresh] = electro_forces(r)
     S_new = S[:3] + (q_new,)
     assert rel(got["charge"], printed_force(P, S_new)) < 1e-6
+    assert rel(got["incremental"], printed_force(P, S_new)) < 1e-6
     assert rel(got["none"], printed_force(P, S)) < 1e-6
 
 

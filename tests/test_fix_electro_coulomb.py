@@ -311,9 +311,12 @@ thermo 20000"""
     ("electro/coulomb cutoff 1e-3 every 2.5", "keyword 'every' expects an integer, got '2.5'"),
     ("electro/plates axis y lo -1e-3 hi 1e-3 method converged every 0",
      "keyword 'every' expects 1..2147483647, got '0'"),
-    ("electro/coulomb cutoff 1e-3 refresh charges", "keyword 'refresh' expects none or charge, got 'charges'"),
+    ("electro/coulomb cutoff 1e-3 refresh charges",
+     "keyword 'refresh' expects none, charge or incremental, got 'charges'"),
     ("electro/plates axis y lo -1e-3 hi 1e-3 method converged refresh 1",
-     "keyword 'refresh' expects none or charge, got '1'"),
+     "keyword 'refresh' expects none, charge or incremental, got '1'"),
+    ("electro/coulomb cutoff 1e-3 refresh incremental",
+     "keyword 'refresh' value 'incremental' needs pair forces of the charges' positions only"),
 ])
 def test_bad_input_is_named_and_exits(tmp_path, fix, msg):
     """An error names the command, the keyword and the value in one message and exits non-zero."""

@@ -1,6 +1,7 @@
 """fix electro/plates (duct paper, section II.B) against an independent
 reference (plate_ref.py: Fourier-Bessel and image series, trigamma)."""
 import math
+import re
 
 import numpy as np
 import pytest
@@ -439,3 +440,97 @@ def test_cutoff_rms_bad_input(tmp_path, bad, expect):
     line = next(l for l in out.stdout.splitlines() if "ERROR" in l)
     for e in ["fix el electro/plates"] + expect:
         assert e in line, (e, line)
+
+
+def incremental_scene(fix, extra="", steps=10, procs=""):
+    """80 charged or neutral particles between the plates, x periodic (pairs across x = +-5 L), 
+    charges changed during the run by fix adapt (pre_force, before the fix sees them): a charged
+    particle every 2 steps, a neutral one charged at step 3, two neighbours at a plate at once at
+    step 4, one discharged at step 5, a neutral one beside the periodic boundary charged at step 6."""
+    rng = np.random.default_rng(14)
+    atoms = []
+    while len(atoms) < 80:
+        x, y, z = rng.uniform(-5 * L, 5 * L), rng.uniform(R, L - R), rng.uniform(0, 6 * L)
+        if all((x - a[0]) ** 2 + (y - a[1]) ** 2 + (z - a[2]) ** 2 > (2.2 * R) ** 2 for a in atoms):
+            atoms.append((x, y, z, 0.0 if len(atoms) < 10 else Q * rng.uniform(-1, 1)))
+    atoms[1] = (5 * L - 0.2 * R, 0.5 * L, 3 * L, 0.0)           # beside the periodic boundary
+    atoms[2] = (-5 * L + 0.3 * L, 0.4 * L, 3.1 * L, Q)          # its partner across it
+    atoms[11] = (0.1 * L, 1.05 * R, 2 * L, Q)                   # two neighbours at the lower plate
+    atoms[12] = (0.1 * L + 2.1 * R, 1.1 * R, 2 * L, -Q)
+    adapt = """group ga id 11
+group gb id 1
+group gc id 12 13
+group gd id 14
+group ge id 2
+variable qa equal {Q}*(0.5+0.1*floor(step/2))
+variable qb equal (step>=3)*0.7*{Q}
+variable qc equal {Q}*(1-1.3*(step>=4))
+variable qd equal {Q}*0.9*(step<5)
+variable qe equal (step>=6)*(-0.8)*{Q}
+fix ada ga adapt 1 atom charge v_qa reset no
+fix adb gb adapt 1 atom charge v_qb reset no
+fix adc gc adapt 1 atom charge v_qc reset no
+fix add gd adapt 1 atom charge v_qd reset no
+fix ade ge adapt 1 atom charge v_qe reset no
+""".format(Q=repr(Q))
+    s = scene(atoms, adapt + fix, steps=steps, extra=extra, bnd="p f f", zmax=7 * L)
+    return s.replace("create_box", procs + "\ncreate_box") if procs else s
+
+
+def incremental_counts(out):
+    """(evaluations, incremental updates, changed charges) the fix printed at the end of its run."""
+    m = re.search(r"in (\d+) evaluations.*? and (\d+) incremental updates for (\d+) changed charges", out.stdout)
+    return tuple(int(v) for v in m.groups())
+
+
+@pytest.mark.parametrize("nprocs", [1, 2])
+def test_refresh_incremental_is_a_full_evaluation(tmp_path, nprocs):
+    """refresh incremental (every 100, the particles at rest): at every step the held forces equal
+    a full evaluation with the changed charges (refresh charge) to round-off - a charge changed
+    twice, neutral ones charged, one discharged, two neighbours at a plate (image terms) at once, a
+    pair across the periodic boundary and, on 2 ranks, across the cut - with a single evaluation."""
+    from harness import electro_snapshots
+    fix = f"fix el all electro/plates axis y lo 0 hi {L!r} method converged tol 1e-3 every 100 refresh "
+    full = run(incremental_scene(fix + "charge"), tmp_path / "full")
+    inc = run(incremental_scene(fix + "incremental", procs="processors 2 1 1" if nprocs == 2 else ""),
+              tmp_path / "inc", nprocs=nprocs)
+    assert full.returncode == 0 and inc.returncode == 0, inc.stdout[-3000:]
+    a, b = electro_snapshots(tmp_path / "full/dump.el"), electro_snapshots(tmp_path / "inc/dump.el")
+    assert sorted(a) == sorted(b) == list(range(11))
+    for s in a:
+        fa, fb = a[s][1][:, 3:], b[s][1][:, 3:]
+        assert np.abs(fa - fb).max() <= 1e-12 * np.abs(fa).max(), (s, np.abs(fa - fb).max() / np.abs(fa).max())
+    # the changes are in the forces (not a test of zeros): the neutral particles 1 and 2 charged at
+    # steps 3 and 6 feel a force from then on
+    for s, n in ((3, 0), (6, 1)):
+        assert np.all(b[s - 1][1][n, 3:] == 0) and np.abs(b[s][1][n, 3:]).max() > 1e-12, (s, b[s][1][n])
+    # charge changes at steps 2, 3, 4 (3 charges), 5, 6 (2), 8, 10: 10 changed charges in 7 updates
+    assert incremental_counts(inc) == (1, 7, 10), inc.stdout[-1500:]
+
+
+def test_refresh_incremental_survives_a_restart(tmp_path):
+    """every 10, moving particles, charges changed between evaluations: a restart at step 15 (after
+    the change at step 14, the held terms at the positions of steps 10 and 14) continues as the run
+    that went through (the held positions are in the restart file)."""
+    fix = f"fix el all electro/plates axis y lo 0 hi {L!r} method converged tol 1e-3 every 10 refresh incremental"
+    extra = "velocity all set 0.5 0.2 0.3 sum yes\nfix integr all nve/sphere\n"
+    through = run(incremental_scene(fix, extra, steps=30), tmp_path / "through")
+    first = incremental_scene(fix, extra, steps=15) + "write_restart r.15\n"
+    head = first[:first.index("create_atoms")].split("region reg")[0].replace("boundary p f f\n", "")
+    head = head.replace("atom_style hybrid granular charge\n", "")
+    adapt = first[first.index("group ga"):first.index("fix el")]
+    run(first, tmp_path / "split")
+    cont = run(head + "read_restart r.15\nneighbor 1e-5 nsq\n" + materials([3e9, 69e9], [0.35, 0.35], e=1.0, mu=0.0)
+               + "pair_style gran model hertz tangential no_history\npair_coeff * *\ntimestep 1e-8\n"
+               + adapt + fix + "\nfix integr all nve/sphere\n" + ELECTRO_DUMP + "run 15\n", tmp_path / "split")
+    assert through.returncode == 0 and cont.returncode == 0, cont.stdout[-3000:]
+    from harness import electro_snapshots
+    a, b = electro_snapshots(tmp_path / "through/dump.el"), electro_snapshots(tmp_path / "split/dump.el")
+    assert sorted(b) == list(range(15, 31))
+    for s in b:
+        assert np.array_equal(a[s][0], b[s][0])
+        xa, xb, fa, fb = a[s][1][:, :3], b[s][1][:, :3], a[s][1][:, 3:], b[s][1][:, 3:]
+        assert np.abs(xa - xb).max() <= 1e-12 * np.abs(xa).max(), s
+        assert np.abs(fa - fb).max() <= 1e-12 * np.abs(fa).max(), (s, np.abs(fa - fb).max() / np.abs(fa).max())
+    # the run read from the restart file evaluated only at its scheduled steps (20, 30)
+    assert incremental_counts(cont)[0] == 2, cont.stdout[-1500:]

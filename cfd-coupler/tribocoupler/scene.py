@@ -192,8 +192,9 @@ SCHEMA = {
                         "the charged particles for an RMS error E of their total force (tol <= E <= 0.5; "
                         "docs/fix_electro_plates.md)", (lambda v: v == 0 or 0 < v <= 0.5, "0 or a number in (0, 0.5]")),
         "refresh": k("choice", "none", "charge: also update at a step where a particle's charge changed since "
-                     "the last update (wall charging), not only every `every` steps; none: every `every` steps "
-                     "(docs/duct-scene.md: its error and cost)", choices=("none", "charge")),
+                     "the last update (wall charging), not only every `every` steps; incremental: the same by updating "
+                     "only the changed charges' terms (method plates; docs/fix_electro_plates.md); none: every "
+                     "`every` steps (docs/duct-scene.md: its error and cost)", choices=("none", "charge", "incremental")),
     },
     "flow": {
         "u_mean": k("float", 0.0, "mean gas speed, m/s", NONNEG),

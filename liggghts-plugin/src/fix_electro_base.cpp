@@ -27,7 +27,11 @@ FixElectroBase::FixElectroBase(LAMMPS *lmp, int narg, char **arg)
       cmd_(std::string("fix ") + arg[0] + " " + arg[2]),
       every_(1),
       refresh_charge_(false),
+      incremental_(false),
       nrefresh_(0),
+      ninc_(0),
+      nchanged_(0),
+      rc_eval_(-1.0),
       fstore_(NULL),
       time_(0.0),
       cpu_(0.0),
@@ -78,10 +82,11 @@ bool FixElectroBase::parse_common(tribo::StyleArgs &a) {
   if (a.key("refresh")) {
     a.need(1);
     std::string w = a.peek();
-    if (w != "none" && w != "charge")
-      fail(error, cmd_, fmt("keyword 'refresh' expects none or charge, got '%s'", w.c_str()));
+    if (w != "none" && w != "charge" && w != "incremental")
+      fail(error, cmd_, fmt("keyword 'refresh' expects none, charge or incremental, got '%s'", w.c_str()));
     a.word();
-    refresh_charge_ = w == "charge";
+    refresh_charge_ = w != "none";
+    incremental_ = w == "incremental";
     return true;
   }
   if (a.key("skin")) {
@@ -98,6 +103,9 @@ bool FixElectroBase::parse_common(tribo::StyleArgs &a) {
 }
 
 void FixElectroBase::finish_parse() {
+  if (incremental_ && !incremental_supported())
+    fail(error, cmd_, "keyword 'refresh' value 'incremental' needs pair forces of the charges' positions only "
+                      "(fix electro/plates); use 'refresh charge'");
   grow_arrays(atom->nmax);
   atom->add_callback(0);
   atom->add_callback(1);
@@ -119,6 +127,7 @@ void FixElectroBase::setup(int) {
   rc_hi_ = 0.0;
   nbuilds_ = 0;
   nrefresh_ = 0;
+  ninc_ = nchanged_ = 0;
   rebuild_ = true;  // the atoms were exchanged and sorted; the box may have changed
   // held forces restored from a restart file stay valid until the next evaluation
   bigint due = update->ntimestep - update->ntimestep % every_;
@@ -128,7 +137,9 @@ void FixElectroBase::setup(int) {
   MPI_Allreduce(&mine, &all, 1, MPI_INT, MPI_MIN, world);
   if (!(all && update->ntimestep % every_ != 0)) {
     evaluate();
-  } else if (refresh_charge_ && charges_changed()) {  // charges set between two runs
+  } else if (incremental_) {  // charges set between two runs
+    update_changed();
+  } else if (refresh_charge_ && charges_changed()) {
     evaluate();
     ++nrefresh_;
   }
@@ -159,15 +170,147 @@ bool FixElectroBase::charges_changed() {
   return any != 0;
 }
 
+/* refresh incremental: the held forces are those of one evaluation with the current charges, each
+ * charged particle at the position of its held terms (column 5-7: that of the last evaluation,
+ * or of its last charge change).  At a step where charges changed, only their terms are updated:
+ * a changed particle c is moved to its current position, its force recomputed from its pairs
+ * with every other charged particle (at their held positions, summed over all ranks) and its own
+ * image term at the new position and charge; every other charged particle k within the cutoff
+ * loses the old pair term q_k q_c,old G(x_k, x_c,old) and gains q_k q_c G(x_k, x_c).  The
+ * changed charges (old and new charge and position, radius) are gathered on every rank, so a pair
+ * across ranks or a periodic boundary is found as the full evaluation finds it; the same
+ * forces as a full evaluation at those positions, to round-off.  More than 1/8 of the charged
+ * particles changed: a full evaluation instead (it costs about as much).  Returns whether
+ * anything changed. */
+bool FixElectroBase::update_changed() {
+  const int nlocal = atom->nlocal;
+  double *q = atom->q, **x = atom->x, *radius = atom->radius;
+  int *mask = atom->mask;
+  std::vector<int> mine;
+  long cnt[2] = {0, 0}, all[2] = {0, 0};  // changed, charged now
+  for (int i = 0; i < nlocal; ++i)
+    if (mask[i] & groupbit) {
+      if (q[i] != fstore_[i][4]) mine.push_back(i);
+      if (q[i] != 0.0) ++cnt[1];
+    }
+  cnt[0] = (long)mine.size();
+  if (comm->nprocs > 1)
+    MPI_Allreduce(cnt, all, 2, MPI_LONG, MPI_SUM, world);
+  else
+    all[0] = cnt[0], all[1] = cnt[1];
+  if (all[0] == 0) return false;
+  // a cutoff other than the held terms' (cutoff rms measured at the last evaluation, cutoff
+  // gravity): a full evaluation
+  if (rc_eval_ < 0.0) rc_eval_ = cutoff();  // held forces restored from a restart file
+  if (8 * all[0] > all[1] || cutoff() != rc_eval_) {
+    evaluate();
+    ++nrefresh_;
+    return true;
+  }
+  // each changed charge: old position and charge, new position and charge, radius
+  const int R = 9, np = comm->nprocs;
+  std::vector<double> rec(R * mine.size() + 1);
+  for (size_t n = 0; n < mine.size(); ++n) {
+    const int i = mine[n];
+    double *r = &rec[R * n];
+    for (int d = 0; d < 3; ++d) {
+      r[d] = fstore_[i][5 + d];
+      r[4 + d] = x[i][d];
+    }
+    r[3] = fstore_[i][4];
+    r[7] = q[i];
+    r[8] = radius[i];
+  }
+  std::vector<int> counts(np, 0), disp(np, 0);
+  int mycount = R * (int)mine.size();
+  if (np > 1) MPI_Allgather(&mycount, 1, MPI_INT, counts.data(), 1, MPI_INT, world);
+  else counts[0] = mycount;
+  int tot = 0;
+  for (int r = 0; r < np; ++r) {
+    disp[r] = tot;
+    tot += counts[r];
+  }
+  std::vector<double> chg(tot + 1);
+  if (np > 1)
+    MPI_Allgatherv(rec.data(), mycount, MPI_DOUBLE, chg.data(), counts.data(), disp.data(), MPI_DOUBLE, world);
+  else
+    std::copy(rec.begin(), rec.begin() + tot, chg.begin());
+  const int nc = tot / R, first = disp[comm->me] / R;
+  // the changed particles' new state; slot[i]: 1 + the changed charge that local atom i is
+  std::vector<int> slot(nlocal, 0);
+  for (size_t n = 0; n < mine.size(); ++n) {
+    const int i = mine[n];
+    slot[i] = first + (int)n + 1;
+    for (int d = 0; d < 3; ++d) fstore_[i][5 + d] = x[i][d];
+    fstore_[i][4] = q[i];
+  }
+  // periodic images of a changed charge within the cutoff (a held position may lie a box outside)
+  const double rc = cutoff(), rc2 = rc * rc;
+  const int ax = plate_axis();
+  const double *prd = domain->prd;
+  int nimg[3];
+  for (int d = 0; d < 3; ++d) nimg[d] = domain->periodicity[d] && rc > 0.0 ? (int)ceil(rc / prd[d]) + 1 : 0;
+  std::vector<double> P(3 * (size_t)nc + 1, 0.0);  // per changed charge: sum of q_k G(x_c, x_k)
+  double gk[3], gc[3];
+  for (int k = 0; k < nlocal && rc > 0.0; ++k) {
+    if (!(mask[k] & groupbit) || q[k] == 0.0) continue;
+    const double qk = q[k], rk = radius[k], *xk = &fstore_[k][5];
+    const bool kch = slot[k] != 0;
+    double dF[3] = {0.0, 0.0, 0.0};
+    for (int c = 0; c < nc; ++c) {
+      const double *r = &chg[R * (size_t)c];
+      for (int sx = -nimg[0]; sx <= nimg[0]; ++sx)
+        for (int sy = -nimg[1]; sy <= nimg[1]; ++sy)
+          for (int sz = -nimg[2]; sz <= nimg[2]; ++sz) {
+            const double sh[3] = {sx * prd[0], sy * prd[1], sz * prd[2]};
+            for (int pass = 0; pass < 2; ++pass) {  // 0: the new term, 1: the old one (unchanged k)
+              if (pass == 1 && (kch || r[3] == 0.0)) break;
+              if (pass == 0 && slot[k] == c + 1 && !(sx || sy || sz)) continue;  // itself
+              const double *xc = pass == 0 ? r + 4 : r;
+              double p[3], d2 = 0.0;
+              for (int d = 0; d < 3; ++d) {
+                p[d] = xc[d] + sh[d];
+                if (d == ax) continue;
+                const double g = xk[d] - p[d];
+                d2 += g * g;
+              }
+              if (!(d2 < rc2) || !pair_at(xk, rk, p, r[8], gk, gc)) continue;
+              if (pass == 0) {
+                for (int d = 0; d < 3; ++d) P[3 * c + d] += qk * gc[d];
+                if (!kch)
+                  for (int d = 0; d < 3; ++d) dF[d] += r[7] * gk[d];
+              } else {
+                for (int d = 0; d < 3; ++d) dF[d] -= r[3] * gk[d];
+              }
+            }
+          }
+    }
+    if (!kch)
+      for (int d = 0; d < 3; ++d) fstore_[k][d] += qk * dF[d];
+  }
+  if (np > 1) MPI_Allreduce(MPI_IN_PLACE, P.data(), 3 * nc, MPI_DOUBLE, MPI_SUM, world);
+  for (size_t n = 0; n < mine.size(); ++n) {
+    const int i = mine[n], c = first + (int)n;
+    for (int d = 0; d < 3; ++d) fstore_[i][d] = q[i] * P[3 * c + d];
+    self_at(&fstore_[i][5], radius[i], q[i], fstore_[i]);
+  }
+  ++ninc_;
+  nchanged_ += nc;
+  return true;
+}
+
 void FixElectroBase::post_force(int) {
   bool due = update->ntimestep % every_ == 0;
-  if (!due && refresh_charge_ && charges_changed()) {
+  if (!due && refresh_charge_ && !incremental_ && charges_changed()) {
     due = true;
     ++nrefresh_;
   }
-  if (due) {
+  if (due || incremental_) {
     double t0 = MPI_Wtime(), c0 = cpu_seconds();
-    evaluate();
+    if (due)
+      evaluate();
+    else
+      update_changed();  // the changed charges' terms, or a full evaluation if many changed
     time_ += MPI_Wtime() - t0;
     cpu_ += cpu_seconds() - c0;
   }
@@ -186,6 +329,7 @@ void FixElectroBase::post_run() {
                                       : fmt("cutoff %g .. %g m (it follows the charged particles)",
                                             rc_lo_, rc_hi_);
     std::string rf = refresh_charge_ ? fmt(" (%ld of them for changed charges)", nrefresh_) : "";
+    if (incremental_) rf += fmt(" and %ld incremental updates for %ld changed charges", ninc_, nchanged_);
     std::string m = fmt("%s: %.6g s in %ld evaluations%s (%.4g ms each, slowest rank; CPU time %.6g s), "
                         "%ld pair-list builds (skin %g m), %s\n",
                         cmd_.c_str(), tmax, nevals_, rf.c_str(), 1e3 * tmax / nevals_, cmax, nbuilds_,
@@ -504,6 +648,7 @@ void FixElectroBase::evaluate() {
     update_cutoff(st);
   }
   const double rc = cutoff();
+  rc_eval_ = rc;
   rc_lo_ = fmin(rc_lo_, rc);
   rc_hi_ = fmax(rc_hi_, rc);
   int stale = list_valid(charged, rc) ? 0 : 1, any = stale;
@@ -541,6 +686,7 @@ void FixElectroBase::evaluate() {
   for (int i = 0; i < nlocal; ++i) {
     fstore_[i][3] = now;
     fstore_[i][4] = q[i];
+    for (int d = 0; d < 3; ++d) fstore_[i][5 + d] = atom->x[i][d];
   }
   npairs_ = npairs_list_;
   last_eval_ = update->ntimestep;
@@ -555,41 +701,43 @@ double FixElectroBase::compute_vector(int n) {
 }
 
 void FixElectroBase::grow_arrays(int nmax) {
-  memory->grow(fstore_, nmax, 5, "electro:fstore");
+  memory->grow(fstore_, nmax, kHeld, "electro:fstore");
   array_atom = fstore_;
 }
 
 void FixElectroBase::copy_arrays(int i, int j, int) {
-  memcpy(fstore_[j], fstore_[i], 5 * sizeof(double));
+  memcpy(fstore_[j], fstore_[i], kHeld * sizeof(double));
 }
 
 void FixElectroBase::set_arrays(int i) {
   fstore_[i][0] = fstore_[i][1] = fstore_[i][2] = 0.0;
   fstore_[i][3] = -1.0;
   fstore_[i][4] = 0.0;  // a particle created charged is a changed charge (refresh charge)
+  for (int d = 0; d < 3; ++d) fstore_[i][5 + d] = atom->x[i][d];
 }
 
 int FixElectroBase::pack_exchange(int i, double *buf) {
-  memcpy(buf, fstore_[i], 5 * sizeof(double));
-  return 5;
+  memcpy(buf, fstore_[i], kHeld * sizeof(double));
+  return kHeld;
 }
 
 int FixElectroBase::unpack_exchange(int nlocal, double *buf) {
-  memcpy(fstore_[nlocal], buf, 5 * sizeof(double));
-  return 5;
+  memcpy(fstore_[nlocal], buf, kHeld * sizeof(double));
+  return kHeld;
 }
 
 int FixElectroBase::pack_restart(int i, double *buf) {
-  buf[0] = 6;
-  memcpy(buf + 1, fstore_[i], 5 * sizeof(double));
-  return 6;
+  buf[0] = 1 + kHeld;
+  memcpy(buf + 1, fstore_[i], kHeld * sizeof(double));
+  return 1 + kHeld;
 }
 
 int FixElectroBase::base_restart_len(int nlocal, int nth) const {
   double **extra = atom->extra;
   int m = 0;
   for (int k = 0; k < nth; ++k) m += static_cast<int>(extra[nlocal][m]);
-  return static_cast<int>(extra[nlocal][m]) - 1 - extra_restart() >= 5 ? 5 : 4;
+  const int n = static_cast<int>(extra[nlocal][m]) - 1 - extra_restart();
+  return n >= kHeld ? kHeld : (n >= 5 ? 5 : 4);
 }
 
 void FixElectroBase::unpack_restart(int nlocal, int nth) {
@@ -600,9 +748,14 @@ void FixElectroBase::unpack_restart(int nlocal, int nth) {
   memcpy(fstore_[nlocal], &extra[nlocal][m + 1], n * sizeof(double));
   // a file without the charges of the last evaluation: the charges as restored
   if (n == 4) fstore_[nlocal][4] = atom->q[nlocal];
+  if (n < kHeld) {
+    // without the positions of the held terms: refresh incremental cannot update them, a new evaluation
+    for (int d = 0; d < 3; ++d) fstore_[nlocal][5 + d] = atom->x[nlocal][d];
+    if (incremental_) fstore_[nlocal][3] = -1.0;
+  }
 }
 
 double FixElectroBase::memory_usage() {
-  return (double)atom->nmax * 5 * sizeof(double) + sizeof(int) * (double)(nbr_.size() + first_.size()) +
+  return (double)atom->nmax * kHeld * sizeof(double) + sizeof(int) * (double)(nbr_.size() + first_.size()) +
          sizeof(double) * (double)(src_.size() + sbuf_.size() + xbuild_.size());
 }

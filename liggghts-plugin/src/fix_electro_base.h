@@ -49,17 +49,17 @@ class FixElectroBase : public Fix {
   int unpack_exchange(int, double *);
   int pack_restart(int, double *);
   void unpack_restart(int, int);
-  int size_restart(int) { return 6; }
-  int maxsize_restart() { return 6; }
+  int size_restart(int) { return 1 + kHeld; }
+  int maxsize_restart() { return 1 + kHeld; }
   double memory_usage();
 
  protected:
-  /* The keywords every electro style shares (every N, refresh none|charge, skin D|auto): if
+  /* The keywords every electro style shares (every N, refresh none|charge|incremental, skin D|auto): if
    * the current token of a is one, consumes it with its values and returns true. */
   bool parse_common(tribo::StyleArgs &a);
   void finish_parse();
   /* Restart: the doubles of this base's block after the count in atom->extra of local atom
-   * nlocal (5; 4 in files written before `refresh`); styles that append their own values
+   * nlocal (8; 5 in files written before `refresh incremental`, 4 before `refresh`); styles that append their own values
    * (extra_restart() of them) read them after it. */
   int base_restart_len(int nlocal, int nth) const;
   virtual int extra_restart() const { return 0; }
@@ -110,14 +110,30 @@ class FixElectroBase : public Fix {
   /* Called at the end of each evaluation, the forces of the own sources complete in
    * fstore_ (collective: every rank calls it). */
   virtual void finish_evaluation() {}
+  /* refresh incremental: styles whose forces are sums of pair terms q_i q_j G(x_i, x_j) within
+   * cutoff() plus a self term q_i^2 S(x_i) return true and give them for arbitrary positions:
+   * pair_at the forces on i and on j for unit charges (false beyond the cutoff, as the full
+   * evaluation decides), self_at the self force of charge q at x added to f. */
+  virtual bool incremental_supported() const { return false; }
+  virtual bool pair_at(const double *xi, double ri, const double *xj, double rj, double *gi, double *gj) {
+    (void)xi; (void)ri; (void)xj; (void)rj; (void)gi; (void)gj;
+    return false;
+  }
+  virtual void self_at(const double *x, double r, double q, double *f) { (void)x; (void)r; (void)q; (void)f; }
   /* The next evaluation builds a new pair list (e.g. after the cutoff shrank). */
   void request_rebuild() { rebuild_ = true; }
 
   std::string cmd_;
   int every_;              // steps between evaluations
-  bool refresh_charge_;    // refresh charge: also evaluate when a charge changed since the last one
+  bool refresh_charge_;    // refresh charge|incremental: also update when a charge changed since the last one
+  bool incremental_;       // refresh incremental: only the changed charges' terms (update_changed)
   long nrefresh_;          // evaluations of this run due to changed charges
-  double **fstore_;        // held force of each atom, N (column 3: step of evaluation, 4: its charge then)
+  long ninc_, nchanged_;   // incremental updates of this run and the changed charges they handled
+  double rc_eval_;         // the cutoff of the last evaluation (< 0: none in this process)
+  // held force of each atom, N (columns 0-2), step of the last evaluation (3), the charge (4) and
+  // the position (5-7) its held terms were computed with
+  static const int kHeld = 8;
+  double **fstore_;
   double time_, cpu_;       // wall and CPU time of this run's evaluations (setup's excluded), s
   long nevals_, npairs_;
   double rc_lo_, rc_hi_;   // smallest and largest cutoff of this run's evaluations, m
@@ -132,6 +148,7 @@ class FixElectroBase : public Fix {
  private:
   void evaluate();
   bool charges_changed();
+  bool update_changed();
   double skin(double rc) const;
   bool list_valid(const std::vector<int> &charged, double rc);
   void sort_own(double reach);

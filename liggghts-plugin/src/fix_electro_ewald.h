@@ -30,8 +30,8 @@ class FixElectroEwald : public FixElectroBase {
   int unpack_exchange(int, double *);
   int pack_restart(int, double *);
   void unpack_restart(int, int);
-  int size_restart(int) { return 10; }
-  int maxsize_restart() { return 10; }
+  int size_restart(int) { return 1 + kHeld + 4; }
+  int maxsize_restart() { return 1 + kHeld + 4; }
   int extra_restart() const { return 4; }
   double memory_usage();
 

@@ -300,7 +300,12 @@ void FixElectroPlates::restart(char *buf) {
 
 /* Forces on sources ki and kj from their pair; false beyond the cutoff. */
 bool FixElectroPlates::pair(int ki, int kj, el::PairForce &pf, double &r2) const {
-  const double *xi = src(ki), *xj = src(kj);
+  return pair_sites(src(ki), src(kj), src(ki)[3], src(kj)[3], sites_[ki], sites_[kj], pf, r2);
+}
+
+/* The same for particles at xi and xj with charges qi, qj and sites si, sj. */
+bool FixElectroPlates::pair_sites(const double *xi, const double *xj, double qi, double qj, const el::PlateSite &si,
+                                  const el::PlateSite &sj, el::PairForce &pf, double &r2) const {
   const double d1 = xi[p1_] - xj[p1_], d2 = xi[p2_] - xj[p2_];
   double sw = -1.0;  // the switch distance of method paper (< 0: the in-plane one)
   r2 = d1 * d1 + d2 * d2;
@@ -310,10 +315,33 @@ bool FixElectroPlates::pair(int ki, int kj, el::PairForce &pf, double &r2) const
   } else if (r2 >= rc_ * rc_) {
     return false;
   }
-  const double qi = xi[3], qj = xj[3];
-  pf = method_ == PAPER ? el::pair_paper(ps_, paper_, qi, qj, d1, d2, sites_[ki], sites_[kj], sw)
-                        : el::pair_converged(ps_, cp_, qi, qj, d1, d2, sites_[ki], sites_[kj]);
+  pf = method_ == PAPER ? el::pair_paper(ps_, paper_, qi, qj, d1, d2, si, sj, sw)
+                        : el::pair_converged(ps_, cp_, qi, qj, d1, d2, si, sj);
   return true;
+}
+
+/* refresh incremental: the pair forces of unit charges at xi and xj (radii ri, rj), as the full
+ * evaluation gives them (sites from the positions, the same cutoff test). */
+bool FixElectroPlates::pair_at(const double *xi, double ri, const double *xj, double rj, double *gi, double *gj) {
+  el::PairForce pf;
+  double r2;
+  if (!pair_sites(xi, xj, 1.0, 1.0, el::make_site(ps_, xi[axis_] - lo_, ri), el::make_site(ps_, xj[axis_] - lo_, rj),
+                  pf, r2))
+    return false;
+  gi[p1_] = pf.Fi[0];
+  gi[axis_] = pf.Fi[1];
+  gi[p2_] = pf.Fi[2];
+  gj[p1_] = pf.Fj[0];
+  gj[axis_] = pf.Fj[1];
+  gj[p2_] = pf.Fj[2];
+  return true;
+}
+
+/* refresh incremental: the image force of charge q at x (radius r), as self_force gives it. */
+void FixElectroPlates::self_at(const double *x, double r, double q, double *f) {
+  const el::PlateSite st = el::make_site(ps_, x[axis_] - lo_, r);
+  el::SelfForce sf = method_ == PAPER ? el::self_paper(ps_, paper_, q, st) : el::self_converged(ps_, q, st);
+  f[axis_] += sf.Fy;
 }
 
 void FixElectroPlates::pair_force(int, int ki, int kj, double *f) {

@@ -28,12 +28,17 @@ class FixElectroPlates : public FixElectroBase {
   void pair_force_both(int ki, int kj, double *fi, double *fj);
   void compute_pairs();
   void self_force(int i, int k, double *f);
+  bool incremental_supported() const { return true; }
+  bool pair_at(const double *xi, double ri, const double *xj, double rj, double *gi, double *gj);
+  void self_at(const double *x, double r, double q, double *f);
   void finish_evaluation();
   void write_restart(FILE *);
   void restart(char *);
 
  private:
   bool pair(int ki, int kj, tribo::electro::PairForce &pf, double &r2) const;
+  bool pair_sites(const double *xi, const double *xj, double qi, double qj, const tribo::electro::PlateSite &si,
+                  const tribo::electro::PlateSite &sj, tribo::electro::PairForce &pf, double &r2) const;
   template <bool kPaper> void sum_pairs();
   void calibrate_bin(int k, double r2, const double *F);
   enum Method { PAPER, CONVERGED };
