@@ -21,8 +21,8 @@ fresh copy of the restart folder; one at a time, side by side in one invocation:
          RMS over particles (and steps); the reference is method converged tol 1e-9.
 
 A candidate is NAME=DRIVER:RANKS:SET,SET,... with DRIVER `new` (build/bin/liggghts-tribo of
-this tree or $TRIBO_LIGGGHTS) or `old` (the session-4 start build, /work/main/build, or
-$TRIBO_LIGGGHTS_OLD), SETs run.sh NAME VALUE pairs written NAME=VALUE.  The default candidates
+this tree or $TRIBO_LIGGGHTS), `old` (the session-4 start build, /work/main/build, or
+$TRIBO_LIGGGHTS_OLD) or the path of another liggghts-tribo (e.g. a build of main), SETs run.sh NAME VALUE pairs written NAME=VALUE.  The default candidates
 are the table of docs/duct-scene.md.  Use a quiet machine or compare CPU times: wall times on a
 shared machine scatter.
 """
@@ -85,15 +85,15 @@ def restart_point(src):
 
 def parse_candidate(text):
     driver, ranks, sets = (text.split(":", 2) + [""])[:3]
-    if driver not in ("old", "new") or not ranks.isdigit():
-        raise SystemExit(f"duct_cost: candidate '{text}': expected old|new:RANKS:NAME=VALUE,...")
+    if not (driver in ("old", "new") or os.access(driver, os.X_OK)) or not ranks.isdigit():
+        raise SystemExit(f"duct_cost: candidate '{text}': expected old|new|DRIVER-PATH:RANKS:NAME=VALUE,...")
     args = []
     for kv in filter(None, sets.split(",")):
         name, _, value = kv.partition("=")
         args += [name, value]
     if int(ranks) > 1:
         args += ["dem.ranks", ranks]
-    return {"old": OLD, "new": NEW}[driver], args
+    return {"old": OLD, "new": NEW}.get(driver, driver), args
 
 
 def dem_numbers(log):
