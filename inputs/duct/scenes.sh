@@ -15,9 +15,11 @@
 #     100 mg/s alpha 30 and 300, images off and on - 6 ms, restart points every 1.5 ms
 #     (resumable as `full`); not a recommended set-up: it reproduces the paper's numerics;
 #   full: the paper's 0.2 s with the recommended electrostatics (docs/duct-scene.md, measured: below 1 %
-#     RMS force error at 1/4.7 of the CPU time, 1/5.6 of the wall time of the paper's method every 2 steps): the
-#     converged method at tol 1e-3 with its cutoff for an RMS error of 3e-3, updated every 7 steps (3.5e-7 s) and at
-#     every step where a charge changed; see
+#     RMS force error at 1/6.2 of the CPU time of the paper's method every 2 steps): the
+#     converged method at tol 1e-3 with its cutoff for an RMS error of 3e-3, updated every 6 steps at alpha 300
+#     and every 4 at the other alphas (images: 0.82-0.84 % at alpha 300, 0.83 % at alpha 30), the changed
+#     charges' terms at every step where a charge changed (refresh incremental; without images, fix
+#     electro/coulomb: every 7 steps and a full update where a charge changed); see
 #     docs/duct-scene.md for its measured cost before starting it; restart points every 1.5 simulated ms:
 #     the same command again skips the finished runs and resumes the others from their latest restart point.
 set -euo pipefail
@@ -39,8 +41,8 @@ case "$mode" in
     # the contact switch runs at the paper's 1e-7 s: the same 0.2 ms between dumps
     if [ "$literal" = all ] || [[ ",$literal," == *,contact,* ]]; then dt=1e-7; every=2000; fi ;;
   reduced) tend=6e-3; eevery=20; tpool=3e-3; restart=0; tlong=1e-2 ;;  # electrostatics every 1e-6 s: 4.3 % RMS force error on the full duct (docs/duct-scene.md)
-  # full: restart points every 1.5 ms; the recommended electrostatics (docs/duct-scene.md: 0.74-0.77 % RMS force error on the full duct)
-  full)    tend=0.2;  eevery=7; tpool=0.01; restart=1.5e-3; esets=(electrostatics.method converged electrostatics.tol 1e-3 electrostatics.cutoff_rms 3e-3 electrostatics.refresh charge) ;;
+  # full: restart points every 1.5 ms; the recommended electrostatics (docs/duct-scene.md: 0.82-0.84 % RMS force error on the full duct; the refresh and the interval per run in launch)
+  full)    tend=0.2;  eevery=7; tpool=0.01; restart=1.5e-3; esets=(electrostatics.method converged electrostatics.tol 1e-3 electrostatics.cutoff_rms 3e-3) ;;
   tiny)    tend=4.5e-4; eevery=20; tpool=3e-4; restart=1.5e-4; lz=0.004 ;;  # the study script's own test
   images)  tend=1.6e-2; eevery=20; tpool=8e-3; restart=1.5e-3 ;;  # the images effect: 100 mg/s, alpha 300 only
   *) echo "scenes.sh: mode '$mode' is not 'reduced', 'images', 'full', 'tiny' or 'literal[:SWITCH,...]'" >&2; exit 2 ;;
@@ -83,7 +85,17 @@ fail() {
 launch() {
   IFS=: read -r mdot images alpha <<< "$1"
   local d="$out/m${mdot}_i${images}_a${alpha}"
-  local more=(${esets[@]+"${esets[@]}"})
+  local more=(${esets[@]+"${esets[@]}"}) ee=$eevery
+  if [ "$mode" = full ]; then
+    # images (fix electro/plates): the changed charges' terms only, every 6 steps at alpha 300 and 4
+    # at the others (<= 1 % RMS, docs/duct-scene.md); free space (fix electro/coulomb): every 7, refresh charge
+    if [ "$images" = 1 ]; then
+      more+=(electrostatics.refresh incremental); ee=4
+      if [ "$alpha" = 300 ]; then ee=6; fi
+    else
+      more+=(electrostatics.refresh charge)
+    fi
+  fi
   if [ -n "$literal" ]; then more+=(literal "$literal"); fi
   local resumable=0; if [ "$mode" != reduced ]; then resumable=1; fi
   [ $resumable = 1 ] || : > "$d.log"
@@ -95,7 +107,7 @@ launch() {
   local resumed=""
   if [ $resumable = 1 ] && compgen -G "$d/restart.*" > /dev/null; then more+=(resume 1); resumed=" (resumed)"; fi
   echo "duct: start $((next + 1))/$total: mass flow $mdot kg/s, images $images, alpha $alpha$resumed"
-  "$here/run.sh" "$d" lz $lz tend "$(run_tend "$1")" mdot $mdot images $images alpha $alpha eevery $eevery \
+  "$here/run.sh" "$d" lz $lz tend "$(run_tend "$1")" mdot $mdot images $images alpha $alpha eevery $ee \
       every $every dt $dt restart $restart "${more[@]}" >> "$d.log" 2>&1 &
   pid_spec[$!]=$1
 }
