@@ -483,14 +483,16 @@ def incremental_counts(out):
     return tuple(int(v) for v in m.groups())
 
 
-@pytest.mark.parametrize("nprocs", [1, 2])
-def test_refresh_incremental_is_a_full_evaluation(tmp_path, nprocs):
+@pytest.mark.parametrize("nprocs,cut", [(1, ""), (2, ""), (1, " cutoff rms 3e-3")])
+def test_refresh_incremental_is_a_full_evaluation(tmp_path, nprocs, cut):
     """refresh incremental (every 100, the particles at rest): at every step the held forces equal
     a full evaluation with the changed charges (refresh charge) to round-off - a charge changed
     twice, neutral ones charged, one discharged, two neighbours at a plate (image terms) at once, a
-    pair across the periodic boundary and, on 2 ranks, across the cut - with a single evaluation."""
+    pair across the periodic boundary and, on 2 ranks, across the cut - with a single evaluation.
+    cutoff rms: the held terms of the calibrating evaluation have the cutoff of tol, so the first
+    change is a full evaluation (with the measured cutoff), the later ones incremental."""
     from harness import electro_snapshots
-    fix = f"fix el all electro/plates axis y lo 0 hi {L!r} method converged tol 1e-3 every 100 refresh "
+    fix = f"fix el all electro/plates axis y lo 0 hi {L!r} method converged tol 1e-3{cut} every 100 refresh "
     full = run(incremental_scene(fix + "charge"), tmp_path / "full")
     inc = run(incremental_scene(fix + "incremental", procs="processors 2 1 1" if nprocs == 2 else ""),
               tmp_path / "inc", nprocs=nprocs)
@@ -505,7 +507,7 @@ def test_refresh_incremental_is_a_full_evaluation(tmp_path, nprocs):
     for s, n in ((3, 0), (6, 1)):
         assert np.all(b[s - 1][1][n, 3:] == 0) and np.abs(b[s][1][n, 3:]).max() > 1e-12, (s, b[s][1][n])
     # charge changes at steps 2, 3, 4 (3 charges), 5, 6 (2), 8, 10: 10 changed charges in 7 updates
-    assert incremental_counts(inc) == (1, 7, 10), inc.stdout[-1500:]
+    assert incremental_counts(inc) == ((2, 6, 9) if cut else (1, 7, 10)), inc.stdout[-1500:]
 
 
 def test_refresh_incremental_survives_a_restart(tmp_path):
