@@ -64,6 +64,7 @@ CANDIDATES = [
     ("conv1e-2-e7-rc", f"new:1:eevery=7,{CONV},electrostatics.tol=1e-2,{RC}"),
     ("conv1e-3-rms3e-3-e7-rc", f"new:1:eevery=7,{CONV},electrostatics.tol=1e-3,electrostatics.cutoff_rms=3e-3,{RC}"),
     ("conv1e-3-rms3e-3-e7-inc", f"new:1:eevery=7,{CONV},electrostatics.tol=1e-3,electrostatics.cutoff_rms=3e-3,{INC}"),
+    ("conv1e-3-rms3e-3-e6-inc", f"new:1:eevery=6,{CONV},electrostatics.tol=1e-3,electrostatics.cutoff_rms=3e-3,{INC}"),
 ]
 ERROR_METHODS = [
     ("paper", []),
