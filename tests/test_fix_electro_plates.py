@@ -439,3 +439,86 @@ def test_cutoff_rms_bad_input(tmp_path, bad, expect):
     line = next(l for l in out.stdout.splitlines() if "ERROR" in l)
     for e in ["fix el electro/plates"] + expect:
         assert e in line, (e, line)
+
+
+def periodic_reference(x, q, period, radius=R):
+    """Every pair and its images along a periodic z (period `period`, images up to 3 periods away:
+    beyond, K0 is below e^-(3 pi period / L)) plus the self term from plate_ref."""
+    n = len(q)
+    y = np.clip(x[:, 1], radius, L - radius)
+    f = np.zeros((n, 3))
+    for i in range(n):
+        for j in range(n):
+            for m in range(-3, 4):
+                if (i != j or m != 0) and q[i] != 0 and q[j] != 0:
+                    f[i] += plate_ref.pair_force(q[i], q[j], (x[i, 0] - x[j, 0], x[i, 2] - x[j, 2] + m * period),
+                                                 y[i], y[j], L)
+    f[:, 1] += [plate_ref.self_force(qi, yi, L) if qi else 0.0 for qi, yi in zip(q, y)]
+    return f
+
+
+@pytest.mark.parametrize("meshtol", [1e-3, 1e-4])
+def test_farfield_mesh_meets_its_target(tmp_path, dense_strip, meshtol):
+    """`farfield mesh`: the pairs within `near` (0.5 L) summed directly, the far parts of the
+    Fourier-Bessel modes on an in-plane grid (electro/plate_mesh.h): against the independent
+    reference with every pair the RMS force error is within meshtol of the mean force, while the
+    direct part alone misses it by far (the check can fail); the same forces on 2 ranks cut along
+    the duct and along the plates' normal."""
+    atoms, x, ref, fp = dense_strip
+    fix = (f"fix el all electro/plates axis y lo 0 hi {L!r} method converged tol {meshtol} farfield mesh")
+    script = scene(atoms, fix, zmax=13 * L)
+    out = run(script, tmp_path / "np1")
+    assert out.returncode == 0, out.stdout[-3000:]
+    assert "farfield mesh: pairs within 0.001 m = 0.5 L summed directly" in out.stdout
+    f = forces(out)
+    mean = np.linalg.norm(ref, axis=1).mean()
+    err = np.sqrt(np.mean(np.sum((f - ref) ** 2, axis=1))) / mean
+    assert err <= meshtol, err
+    s = np.hypot(x[:, None, 0] - x[None, :, 0], x[:, None, 2] - x[None, :, 2])
+    far = (fp * (s >= 0.5 * L)[:, :, None]).sum(axis=1)
+    assert np.sqrt(np.mean(np.sum(far ** 2, axis=1))) > 30 * meshtol * mean
+    for procs in ("1 1 2", "1 2 1"):
+        two = run(script.replace("create_box", f"processors {procs}\ncreate_box"), tmp_path / procs.replace(" ", ""),
+                  nprocs=2)
+        assert two.returncode == 0, two.stdout[-3000:]
+        assert np.abs(forces(two) - f).max() <= 1e-12 * np.abs(f).max()
+
+
+def test_farfield_mesh_periodic_duct(tmp_path):
+    """A duct periodic along z, 4 L long: the mesh's grid is the period (the kernel summed over its
+    images); the forces against every pair and its images (independent reference) within meshtol,
+    the same on 2 ranks cut along z."""
+    rng = np.random.default_rng(33)
+    period = 4 * L
+    atoms = strip(70, rng, period)
+    x, q = np.array([a[:3] for a in atoms]), np.array([a[3] for a in atoms])
+    ref = periodic_reference(x, q, period)
+    fix = f"fix el all electro/plates axis y lo 0 hi {L!r} method converged tol 1e-3 farfield mesh"
+    script = scene(atoms, fix, bnd="f f p", zmax=period).replace(f"{-5 * L!r} {period!r} units box",
+                                                                   f"0.0 {period!r} units box")
+    out = run(script, tmp_path / "np1")
+    assert out.returncode == 0, out.stdout[-3000:]
+    f = forces(out)
+    mean = np.linalg.norm(ref, axis=1).mean()
+    err = np.sqrt(np.mean(np.sum((f - ref) ** 2, axis=1))) / mean
+    assert err <= 1e-3, err
+    two = run(script.replace("create_box", "processors 1 1 2\ncreate_box"), tmp_path / "np2", nprocs=2)
+    assert two.returncode == 0, two.stdout[-3000:]
+    assert np.abs(forces(two) - f).max() <= 1e-12 * np.abs(f).max()
+
+
+@pytest.mark.parametrize("bad, expect", [
+    ("method paper farfield mesh", ["farfield", "'mesh'", "method paper"]),
+    ("method converged farfield mesh cutoff rms 1e-3", ["cutoff", "'rms'", "farfield mesh"]),
+    ("method converged near 1e-3", ["near", "'0.001'", "farfield mesh"]),
+    ("method converged farfield meshes", ["farfield", "'meshes'"]),
+    ("method converged farfield mesh meshtol 0", ["meshtol", "'0'"]),
+    ("method converged farfield mesh near -1", ["near", "'-1'"]),
+])
+def test_farfield_mesh_bad_input(tmp_path, bad, expect):
+    atoms = [(0.0, 0.4 * L, 0.0, Q), (0.5 * L, 0.6 * L, 0.0, -Q)]
+    out = run(scene(atoms, f"fix el all electro/plates axis y lo 0 hi {L!r} {bad}"), tmp_path)
+    assert out.returncode != 0 or "ERROR" in out.stdout
+    line = next(l for l in out.stdout.splitlines() if "ERROR" in l)
+    for e in ["fix el electro/plates"] + expect:
+        assert e in line, (e, line)

@@ -25,13 +25,16 @@ FixElectroPlates::FixElectroPlates(LAMMPS *lmp, int narg, char **arg)
       axis_(-1), p1_(0), p2_(2), lo_(0.0), hi_(0.0), method_(CONVERGED), tol_(1e-6),
       cut_mode_(CUT_AUTO), cut_value_(0.0), rc_(0.0), za_(-1), rc_search_(0.0), rc_key_(0),
       rc_auto_(0.0), bin_w_(0.0), nbins_(64), calibrating_(false), calibrated_(false), n_cal_(0.0),
-      q_cal_(0.0), step_cal_(-1) {
+      q_cal_(0.0), step_cal_(-1), mesh_(false), near_(0.0), mesh_eps_(-1.0) {
   restart_global = 1;
   bool have_lo = false, have_hi = false, have_method = false, have_mirror = false;
   static const char *const xyz[] = {"x", "y", "z", 0};
   static const char *const methods[] = {"paper", "converged", 0};
   static const char *const yesno[] = {"yes", "no", 0};
   static const char *const zaxes[] = {"inplane", "x", "y", "z", 0};
+  static const char *const farfields[] = {"none", "mesh", 0};
+  bool have_cutoff = false;
+  double near_given = -1.0;
   tribo::StyleArgs a(error, cmd_, narg, arg, 3);
   while (a.more()) {
     if (parse_common(a)) continue;
@@ -60,7 +63,15 @@ FixElectroPlates::FixElectroPlates(LAMMPS *lmp, int narg, char **arg)
     } else if (a.key("tol")) {
       tol_ = a.number();
       if (tol_ < 1e-13 || tol_ > 0.1) a.bad("a relative force error in [1e-13, 0.1]");
+    } else if (a.key("farfield")) {
+      mesh_ = a.choice(farfields, "'none' or 'mesh'") == 1;
+    } else if (a.key("near")) {
+      near_given = a.positive("a positive in-plane distance in m (the direct part of farfield mesh)");
+    } else if (a.key("meshtol")) {
+      mesh_eps_ = a.number();
+      if (!(mesh_eps_ >= 1e-6 && mesh_eps_ <= 0.1)) a.bad("a per-pair force error bound in [1e-6, 0.1]");
     } else if (a.key("cutoff")) {
+      have_cutoff = true;
       a.need(1);
       if (!strcmp(a.peek(), "auto")) {
         a.word();
@@ -109,6 +120,17 @@ FixElectroPlates::FixElectroPlates(LAMMPS *lmp, int narg, char **arg)
     fail(error, cmd_, fmt("keyword 'zaxis' (value '%c') must be parallel to the plates, not their "
                           "normal 'axis %c'",
                           "xyz"[za_], "xyz"[axis_]));
+  if (mesh_ && method_ == PAPER)
+    fail(error, cmd_, "keyword 'farfield' (value 'mesh') belongs to method converged, not method paper");
+  if (mesh_ && have_cutoff)
+    fail(error, cmd_, fmt("keyword 'cutoff' (value '%s') and 'farfield mesh' exclude each other: the mesh "
+                          "takes every pair beyond the direct part's radius (keyword 'near')",
+                          cut_mode_ == CUT_RMS ? "rms" : cut_mode_ == CUT_GRAVITY ? "gravity" :
+                          cut_mode_ == CUT_AUTO ? "auto" : fmt("%g", cut_value_).c_str()));
+  if (!mesh_ && (near_given > 0.0 || mesh_eps_ > 0.0))
+    fail(error, cmd_, fmt("keyword '%s' (value '%g') belongs to 'farfield mesh'",
+                          near_given > 0.0 ? "near" : "meshtol", near_given > 0.0 ? near_given : mesh_eps_));
+  near_ = near_given;
   p1_ = axis_ == 0 ? 1 : 0;
   p2_ = axis_ == 2 ? 1 : 2;
   finish_parse();
@@ -138,7 +160,9 @@ void FixElectroPlates::init_style() {
     }
   } else {
     cp_ = el::ConvergedParams(tol_);
-    if (cut_mode_ == CUT_VALUE) {
+    if (mesh_) {
+      how = mesh_setup(L);
+    } else if (cut_mode_ == CUT_VALUE) {
       rc_ = cut_value_;
       how = fmt("method converged: tol %g, cutoff %g m (given)", tol_, rc_);
     } else if (cut_mode_ == CUT_GRAVITY) {
@@ -344,7 +368,7 @@ void FixElectroPlates::pair_force_both(int ki, int kj, double *fi, double *fj) {
 
 /* The listed pairs, inlined (no virtual call and no indirection per pair): the force on own
  * source k summed over its partners in the list's order and added to its atom's after them. */
-template <bool kPaper>
+template <bool kPaper, bool kMesh>
 void FixElectroPlates::sum_pairs() {
   const int nown = nlocal_src();
   const double rc2 = rc_ * rc_;
@@ -359,8 +383,10 @@ void FixElectroPlates::sum_pairs() {
       const double *xj = src(j);
       const double d1 = xi1 - xj[p1_], d2 = xi2 - xj[p2_], r2 = d1 * d1 + d2 * d2;
       if (r2 >= rc2) continue;
-      const el::PairForce pf = kPaper ? el::pair_paper(ps_, paper_, qi, xj[3], d1, d2, si, sites_[j], -1.0)
-                                      : el::pair_converged(ps_, cp_, qi, xj[3], d1, d2, si, sites_[j]);
+      const el::PairForce pf =
+          kPaper  ? el::pair_paper(ps_, paper_, qi, xj[3], d1, d2, si, sites_[j], -1.0)
+          : kMesh ? el::pair_converged_near(ps_, cp_, *pm_, qi, xj[3], d1, d2, si, sites_[j])
+                  : el::pair_converged(ps_, cp_, qi, xj[3], d1, d2, si, sites_[j]);
       a0 += pf.Fi[0];
       a1 += pf.Fi[1];
       a2 += pf.Fi[2];
@@ -385,8 +411,62 @@ void FixElectroPlates::compute_pairs() {
     FixElectroBase::compute_pairs();  // zaxis x|y|z: the switch on the axial distance (pair())
   else if (method_ == PAPER)
     sum_pairs<true>();
-  else
+  else if (mesh_) {
+    sum_pairs<false, true>();
+    mesh_far_field();
+  } else
     sum_pairs<false>();
+}
+
+/* farfield mesh: the grid spans the box's extent along the two in-plane axes (periodic ones as
+ * their period, bounded ones padded: plate_mesh.h); it is the same on every rank (replicated). */
+std::string FixElectroPlates::mesh_setup(double L) {
+  if (!(near_ > 0.0)) near_ = 0.5 * L;
+  rc_ = near_;  // the pair list's cutoff: the direct part
+  el::PlateMeshConfig cfg;
+  const int ax[2] = {p1_, p2_};
+  for (int d = 0; d < 2; ++d) {
+    cfg.lo[d] = domain->boxlo[ax[d]] / L;
+    cfg.hi[d] = domain->boxhi[ax[d]] / L;
+    cfg.periodic[d] = domain->periodicity[ax[d]] != 0;
+  }
+  cfg.s_direct = near_ / L;
+  cfg.eps = mesh_eps_ > 0.0 ? mesh_eps_ : fmax(tol_, 1e-6);
+  pm_.reset(new el::PlateMesh());
+  std::string why;
+  if (!pm_->setup(cfg, &why))
+    fail(error, cmd_, fmt("farfield mesh with 'near' %g m = %g L and 'meshtol' %g: %s", near_, near_ / L, cfg.eps,
+                          why.c_str()));
+  return fmt("method converged: tol %g, farfield mesh: pairs within %g m = %g L summed directly, the far "
+             "parts of %d modes on a replicated grid of %d x %d (FFT %d x %d, spacing %g x %g L, "
+             "split tau %.4g L^2, meshtol %g)",
+             tol_, near_, near_ / L, pm_->modes(), pm_->grid_n(0), pm_->grid_n(1), pm_->fft_n(0), pm_->fft_n(1),
+             pm_->spacing(0), pm_->spacing(1), pm_->tau(), cfg.eps);
+}
+
+/* farfield mesh: every rank assigns its own charged particles, the grids are summed over the
+ * ranks, every rank solves them and interpolates the far field at its own particles. */
+void FixElectroPlates::mesh_far_field() {
+  const double iL = 1.0 / (hi_ - lo_);
+  const int n = nlocal_src();
+  pm_->clear();
+  for (int k = 0; k < n; ++k) {
+    const double *x = src(k);
+    pm_->assign(x[p1_] * iL, x[p2_] * iL, sites_[k].sa, sites_[k].ca, x[3]);
+  }
+  std::vector<double> &g = pm_->grids();
+  if (comm->nprocs > 1) MPI_Allreduce(MPI_IN_PLACE, g.data(), (int)g.size(), MPI_DOUBLE, MPI_SUM, world);
+  pm_->solve();
+  for (int k = 0; k < n; ++k) {
+    const double *x = src(k);
+    double gr[3];
+    pm_->gradient(x[p1_] * iL, x[p2_] * iL, sites_[k].sa, sites_[k].ca, x[3], gr);
+    const double c = -el::kCoulomb * x[3] * iL * iL;
+    double *f = fstore_[own_atom(k)];
+    f[p1_] += c * gr[0];
+    f[p2_] += c * gr[1];
+    f[axis_] += c * gr[2];
+  }
 }
 
 void FixElectroPlates::self_force(int, int k, double *f) {

@@ -4,10 +4,13 @@
 #ifndef TRIBO_FIX_ELECTRO_PLATES_H
 #define TRIBO_FIX_ELECTRO_PLATES_H
 
+#include <memory>
+#include <string>
 #include <vector>
 
 #include "fix_electro_base.h"
 #include "electro/plate_converged.h"
+#include "electro/plate_mesh.h"
 #include "electro/plate_paper.h"
 
 namespace LAMMPS_NS {
@@ -34,7 +37,9 @@ class FixElectroPlates : public FixElectroBase {
 
  private:
   bool pair(int ki, int kj, tribo::electro::PairForce &pf, double &r2) const;
-  template <bool kPaper> void sum_pairs();
+  template <bool kPaper, bool kMesh = false> void sum_pairs();
+  void mesh_far_field();
+  std::string mesh_setup(double L);         // farfield mesh: the far part of all own sources (plate_mesh.h)
   void calibrate_bin(int k, double r2, const double *F);
   enum Method { PAPER, CONVERGED };
   enum CutMode { CUT_AUTO, CUT_VALUE, CUT_GRAVITY, CUT_RMS };
@@ -61,6 +66,10 @@ class FixElectroPlates : public FixElectroBase {
   double n_cal_, q_cal_;         // charged particles and their sum |q| at the last calibration
   bigint step_cal_;
   std::vector<double> bins_;
+  // farfield mesh: the direct part within near_ (m), the modes' far parts on an in-plane grid
+  bool mesh_;
+  double near_, mesh_eps_;
+  std::unique_ptr<tribo::electro::PlateMesh> pm_;
 };
 
 }  // namespace LAMMPS_NS

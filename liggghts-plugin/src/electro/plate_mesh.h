@@ -32,7 +32,7 @@
 #include <string>
 #include <vector>
 
-#include "special_functions.h"
+#include "plate_converged.h"
 
 namespace tribo {
 namespace electro {
@@ -148,9 +148,9 @@ class PlateMesh {
     // grid: the spacing in units of the kernel's width sqrt(tau); the RMS pair-field error of
     // the cubic B-splines (their smoothing divided out) measured 4.7e-4 at h = 0.8 sqrt(tau),
     // 4.7e-5 at 0.4 sqrt(tau) (tests/unit/test_plate_mesh.cpp, ~h^3.3):
-    // h = 0.7 sqrt(tau) (eps/1e-3)^(1/3.3), at most sqrt(tau)
+    // h = 0.6 sqrt(tau) (eps/1e-3)^(1/3.3), at most sqrt(tau)
     double h = cfg.h;
-    if (!(h > 0.0)) h = cfg.h_factor * std::sqrt(tau_) * std::min(1.0, 0.7 * std::pow(eps / 1e-3, 1.0 / 3.3));
+    if (!(h > 0.0)) h = cfg.h_factor * std::sqrt(tau_) * std::min(1.0, 0.6 * std::pow(eps / 1e-3, 1.0 / 3.3));
     for (int d = 0; d < 2; ++d) {
       const double ext = cfg.hi[d] - cfg.lo[d];
       if (!(ext > 0.0)) return fail(why, "empty in-plane box");
@@ -432,6 +432,20 @@ class PlateMesh {
   double* work_ = nullptr;
   fftw_plan fwd_ = nullptr, bwd_ = nullptr;
 };
+
+// The direct part of a pair with farfield mesh (s < s_direct): the converged pair force minus what
+// the mesh counts for it (the modes' far parts at the true in-plane distance).
+inline PairForce pair_converged_near(const PlateSetup& ps, const ConvergedParams& cp, const PlateMesh& pm, double qi,
+                                     double qj, double dx, double dz, const PlateSite& si, const PlateSite& sj) {
+  const detail::PairGeom g = detail::pair_geom_sites(ps, dx, dz, si.a, sj.a, detail::pair_s_min(ps, si, sj));
+  KernelGrad kg = converged_kernel(g.s, si, sj, cp);
+  double k3[3];
+  pm.near_correction(std::sqrt(dx * dx + dz * dz) * ps.invL, si.sa, si.ca, sj.sa, sj.ca, k3);
+  kg.dk_ds -= k3[0];
+  kg.dk_da -= k3[1];
+  kg.dk_db -= k3[2];
+  return detail::assemble(ps, qi, qj, g, kg);
+}
 
 }  // namespace electro
 }  // namespace tribo
