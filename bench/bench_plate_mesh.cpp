@@ -179,8 +179,8 @@ int main(int argc, char** argv) {
   struct V {
     double tol, eps, sd, hf;
   };
-  for (const V& v : {V{1e-3, 1e-3, 0.5, 1.0}, V{1e-3, 1e-3, 0.6, 1.0}, V{1e-3, 1e-3, 0.8, 1.0}, V{1e-3, 3e-3, 0.6, 1.0},
-                     V{1e-3, 1e-3, 0.6, 1.5}, V{1e-6, 1e-6, 0.8, 0.5}, V{1e-6, 1e-6, 1.0, 0.5}, V{1e-6, 1e-6, 1.2, 0.5}}) {
+  for (const V& v : {V{1e-3, 1e-3, 0.5, 1.0}, V{1e-3, 3e-3, 0.5, 1.0}, V{1e-3, 1e-2, 0.5, 1.0}, V{1e-3, 3e-3, 0.4, 1.0},
+                     V{1e-3, 3e-3, 0.6, 1.0}, V{1e-4, 1e-4, 0.8, 1.0}}) {
     const ConvergedParams cp(v.tol);
     PlateMesh pm;
     PlateMeshConfig cfg;

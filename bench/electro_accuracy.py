@@ -15,6 +15,8 @@ particles.
   bench/electro_accuracy.py [--n 5000] [--out docs]   -> electro-accuracy.{csv,png}
   bench/electro_accuracy.py --only peer [--instructions]  -> the peer rows alone (no files),
       with --instructions also the instructions per step of both under valgrind
+  bench/electro_accuracy.py --only mesh  -> the farfield mesh rows beside the paper method's, merged
+      into the CSV (the other rows as the last full run measured them), the figure redrawn
 
 The driver is build/bin/liggghts-tribo, or $TRIBO_LIGGGHTS.
 """
@@ -119,6 +121,33 @@ def peer_instructions(work, base, x, q, rc, steps):
     return res["ours"], res["lammps"]
 
 
+# farfield mesh (electro/plate_mesh.h): the direct part within `near`, the modes' far parts on a grid
+MESH_CASES = [("converged", f"tol={t:g} farfield=mesh meshtol={e:g} near={n:g}L",
+               f"method converged tol {t:g} farfield mesh meshtol {e:g} near {n * L!r}")
+              for t, e, n in ((1e-3, 1e-3, 0.5), (1e-3, 3e-3, 0.5), (1e-3, 1e-2, 0.5), (1e-4, 1e-4, 0.8))]
+
+
+def merge_mesh_rows(path, rows, n):
+    """--only mesh: the mesh rows of this run replace those of the CSV (the other rows stay as
+    measured by the last full run), after the converged rows with a cutoff; ratios printed."""
+    import csv
+    with open(path) as fh:
+        old = list(csv.reader(fh))
+    head, body = old[0], [r for r in old[1:] if "farfield=mesh" not in r[1]]
+    mesh = [r for r in rows if "farfield=mesh" in r[1]]
+    at = max(k for k, r in enumerate(body) if r[0] == "converged" and "cutoff" in r[1]) + 1
+    new = body[:at] + [[str(v) for v in r] for r in mesh] + body[at:]
+    with open(path, "w", newline="") as fh:
+        csv.writer(fh).writerows([head] + new)
+    plot([(r[0], r[1]) + tuple(float(v) if v else float("nan") for v in r[2:]) for r in new if r[0] != "peer"],
+         path.parent, n)
+    pap = next(r for r in rows if r[1] == "N_im=2")
+    for r in rows:
+        if r is not pap:
+            print(f"{r[1]} / paper N_im 2 time per evaluation (CPU, this run): {r[5] / pap[5]:.3f} "
+                  f"(errors {r[3]:.2e} vs {pap[3]:.2e})")
+
+
 def peer(a, work, base, x, q):
     """Free-space Coulomb against LAMMPS coul/cut on the same charges: the row of the table."""
     rc = 3 * L
@@ -155,12 +184,40 @@ def peer(a, work, base, x, q):
     return ("peer", "coulomb vs LAMMPS", rc / L, diff, diff, c_ours * 1e3)   # CPU, as the other rows
 
 
+def plot(rows, out, n):
+    """electro-accuracy.png: RMS error against time per step of every row but the peer's."""
+    plt = benchutil.pyplot()
+    fig, ax = plt.subplots(figsize=(7, 5))
+    for method, marker in (("paper", "s"), ("converged", "o")):
+        sel = [r for r in rows if r[0] == method and not r[1].startswith("every") and "farfield" not in r[1]]
+        ax.loglog([r[5] for r in sel], [r[3] for r in sel], marker, label=f"{method} (N_im, z_c / tol, cutoff)")
+        for r in sel:
+            ax.annotate(r[1], (r[5], r[3]), fontsize=7, xytext=(3, 3), textcoords="offset points")
+    sel = [r for r in rows if "farfield=mesh" in r[1]]
+    ax.loglog([r[5] for r in sel], [r[3] for r in sel], "D", label="converged, farfield mesh (tol, meshtol, near)")
+    for r in sel:
+        ax.annotate(r[1].replace("farfield=mesh ", ""), (r[5], r[3]), fontsize=7, xytext=(3, 3),
+                    textcoords="offset points")
+    sel = [r for r in rows if r[1].startswith("every")]
+    ax.loglog([r[5] for r in sel], [r[3] for r in sel], "^", label="converged 1e-6, update interval")
+    for r in sel:
+        ax.annotate(r[1], (r[5], r[3]), fontsize=7, xytext=(3, -9), textcoords="offset points")
+    ax.set_xlabel("time per step (ms), %d charged particles" % n)
+    ax.set_ylabel("RMS force error / mean force")
+    ax.legend(fontsize=8)
+    ax.grid(True, which="both", alpha=0.3)
+    fig.tight_layout()
+    fig.savefig(out / "electro-accuracy.png", dpi=120)
+
+
 def main():
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawTextHelpFormatter)
     ap.add_argument("--n", type=int, default=5000)
     ap.add_argument("--out", default=str(ROOT / "docs"))
     ap.add_argument("--timing-steps", type=int, default=20)
-    ap.add_argument("--only", choices=["peer"], help="run only the peer comparison (writes no files)")
+    ap.add_argument("--only", choices=["peer", "mesh"],
+                    help="peer: only the peer comparison (writes no files); mesh: only the farfield mesh rows "
+                         "beside the paper method's (merged into the CSV)")
     ap.add_argument("--instructions", action="store_true",
                     help="also count the peer row's instructions per step under valgrind (a loaded machine)")
     a = ap.parse_args()
@@ -184,6 +241,9 @@ def main():
         # the cutoff measured for an RMS error of the total force (the forces after the calibration)
         cases += [("converged", f"tol={t:g} cutoff=rms {e:g}", f"method converged tol {t:g} cutoff rms {e:g}")
                   for t, e in ((1e-6, 1e-6), (1e-3, 2.5e-3))]
+        cases += MESH_CASES
+        if a.only == "mesh":   # the mesh rows beside the paper method's, merged into the CSV
+            cases = [c for c in cases if c[1] in ("N_im=2", "tol=0.001 cutoff=rms 0.0025")] + MESH_CASES
         for method, knob, args in cases:
             tag = re.sub(r"[^A-Za-z0-9]", "_", knob)
             run_fix(work, base, f"{plates} {args}" + ("\nrun 0" if "rms" in args else ""), 0, tag, 1)
@@ -193,6 +253,9 @@ def main():
             rows.append((method, knob, rc / L, rms, mx, t * 1e3))
             print(f"{method:9s} {knob:22s} cutoff {rc / L:5.2f} L  rms {rms:9.3e}  max {mx:9.3e}  "
                   f"{t * 1e3:8.3f} ms/evaluation", flush=True)
+        if a.only == "mesh":
+            merge_mesh_rows(out / "electro-accuracy.csv", rows, a.n)
+            return
         # update interval: along one moving trajectory (axial 10 m/s, transverse
         # 1 m/s), the force held since the last evaluation against the fresh one
         mov = head(x, q, vel=True)
@@ -224,23 +287,7 @@ def main():
     out.mkdir(parents=True, exist_ok=True)
     benchutil.write_csv(out / "electro-accuracy.csv", rows,
                         ["method", "knob", "cutoff_over_L", "rms_rel_error", "max_rel_error", "ms_per_step"])
-    plt = benchutil.pyplot()
-    fig, ax = plt.subplots(figsize=(7, 5))
-    for method, marker in (("paper", "s"), ("converged", "o")):
-        sel = [r for r in rows if r[0] == method and not r[1].startswith("every")]
-        ax.loglog([r[5] for r in sel], [r[3] for r in sel], marker, label=f"{method} (N_im, z_c / tol, cutoff)")
-        for r in sel:
-            ax.annotate(r[1], (r[5], r[3]), fontsize=7, xytext=(3, 3), textcoords="offset points")
-    sel = [r for r in rows if r[1].startswith("every")]
-    ax.loglog([r[5] for r in sel], [r[3] for r in sel], "^", label="converged 1e-6, update interval")
-    for r in sel:
-        ax.annotate(r[1], (r[5], r[3]), fontsize=7, xytext=(3, -9), textcoords="offset points")
-    ax.set_xlabel("time per step (ms), %d charged particles" % a.n)
-    ax.set_ylabel("RMS force error / mean force")
-    ax.legend(fontsize=8)
-    ax.grid(True, which="both", alpha=0.3)
-    fig.tight_layout()
-    fig.savefig(out / "electro-accuracy.png", dpi=120)
+    plot(rows, out, a.n)
     conv = next(r for r in rows if r[1] == "tol=1e-06")
     pap = next(r for r in rows if r[1] == "N_im=2")
     print(f"converged tol 1e-6 / paper N_im 2 time per step: {conv[5] / pap[5]:.3f} "

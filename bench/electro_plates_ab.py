@@ -34,7 +34,10 @@ cases = {"paper N_im=2": "method paper nim 2",
          "converged 1e-3": "method converged tol 1e-3",
          "converged 1e-6 rms 1e-6": "method converged tol 1e-6 cutoff rms 1e-6",
          "converged 1e-3 rms 2.5e-3": "method converged tol 1e-3 cutoff rms 2.5e-3",
-         "converged 2.5e-3 rms 2.5e-3": "method converged tol 2.5e-3 cutoff rms 2.5e-3"}
+         "converged 2.5e-3 rms 2.5e-3": "method converged tol 2.5e-3 cutoff rms 2.5e-3",
+         "converged 1e-3 farfield mesh": "method converged tol 1e-3 farfield mesh",
+         "converged 1e-3 farfield mesh meshtol 3e-3": "method converged tol 1e-3 farfield mesh meshtol 3e-3",
+         "converged 1e-3 farfield mesh meshtol 1e-2": "method converged tol 1e-3 farfield mesh meshtol 1e-2"}
 best, cpu, unknown = {}, {}, set()
 if INSTR:
     steps, ir = 4, {}

@@ -151,6 +151,7 @@ class PlateMesh {
     // h = 0.6 sqrt(tau) (eps/1e-3)^(1/3.3), at most sqrt(tau)
     double h = cfg.h;
     if (!(h > 0.0)) h = cfg.h_factor * std::sqrt(tau_) * std::min(1.0, 0.6 * std::pow(eps / 1e-3, 1.0 / 3.3));
+    const double range = cutoff_radius(0.01 * eps, 1.0);
     for (int d = 0; d < 2; ++d) {
       const double ext = cfg.hi[d] - cfg.lo[d];
       if (!(ext > 0.0)) return fail(why, "empty in-plane box");
@@ -163,10 +164,12 @@ class PlateMesh {
         h_[d] = h;
         n_[d] = static_cast<int>(std::ceil(ext / h)) + 5;  // stencil room: positions in [lo, hi]
         o_[d] = cfg.lo[d] - 2.0 * h;
-        // the kernel is exact up to the largest offset on the grid, then tapered smoothly to 0
-        // over kTaper points (a cut would leak through the B-spline division everywhere);
-        // the FFT is long enough that no tapered offset wraps onto the grid
-        N_[d] = detail::fft_size(2 * n_[d] + kTaper);
+        // the kernel is exact up to the largest offset on the grid or its range R (every mode's
+        // pair force beyond R below eps/100), then tapered smoothly to 0 over kTaper points (a
+        // cut would leak through the B-spline division everywhere); the FFT is long enough that
+        // no offset of the kernel wraps onto the grid (n + K + kTaper points)
+        K_[d] = std::min(n_[d] - 1, static_cast<int>(std::ceil(range / h)));
+        N_[d] = detail::fft_size(n_[d] + K_[d] + kTaper + 1);
       }
     }
     if (static_cast<double>(N_[0]) * N_[1] * M_ > 2e8) return fail(why, "grid too large (box / spacing)");
@@ -398,13 +401,13 @@ class PlateMesh {
         const int K = static_cast<int>(std::ceil(40.0 / (m * kPi * P))) + 1;
         for (int p = -K; p <= K && no[d] < 64; ++p) off[d][no[d]++] = k * h_[d] + p * P;
       } else {
-        if (std::abs(k) < n_[d] + kTaper) off[d][no[d]++] = k * h_[d];
+        if (std::abs(k) <= K_[d] + kTaper) off[d][no[d]++] = k * h_[d];
       }
     }
-    double taper = 1.0;  // smooth step 1 -> 0 beyond the grid's largest offset (erfc, width 3 h)
+    double taper = 1.0;  // smooth step 1 -> 0 beyond the kernel's range (erfc, width 2 h)
     for (int d = 0; d < 2; ++d)
       if (!cfg_.periodic[d] && no[d] > 0) {
-        const double lam = kTaper * h_[d] / 10.0, x0 = (n_[d] - 1) * h_[d] + 5.0 * lam;
+        const double lam = kTaper * h_[d] / 10.0, x0 = K_[d] * h_[d] + 5.0 * lam;
         taper *= 0.5 * std::erfc((std::fabs(off[d][0]) - x0) / lam);
       }
     double sum = 0.0;
@@ -418,12 +421,12 @@ class PlateMesh {
     return taper * sum;
   }
 
-  static constexpr int kTaper = 30;  // points of the kernel's taper along a bounded axis
+  static constexpr int kTaper = 20;  // points of the kernel's taper along a bounded axis
   PlateMeshConfig cfg_;
   bool ready_ = false;
   int M_ = 0;
   double tau_ = 0.0;
-  int n_[2] = {0, 0}, N_[2] = {0, 0};
+  int n_[2] = {0, 0}, N_[2] = {0, 0}, K_[2] = {0, 0};
   double h_[2] = {0.0, 0.0}, o_[2] = {0.0, 0.0};
   double s_tab_ = 0.0, tab_h_ = 0.0;
   int tab_n_ = 0;
