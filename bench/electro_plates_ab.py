@@ -64,9 +64,9 @@ with tempfile.TemporaryDirectory() as tmp:
                     unknown.add((dn, cn))     # a keyword this build does not have
                     continue
                 m = re.search(r"electro/\w+: \S+ s in (\d+) evaluations.*?CPU time (\S+) s", out)
-                c = float(m.group(2)) / int(m.group(1))
+                c = float(m.group(2)) / int(m.group(1)) if m else float("nan")   # old builds: no CPU time
                 best[(dn, cn)] = min(best.get((dn, cn), 1e9), t)
-                cpu[(dn, cn)] = min(cpu.get((dn, cn), 1e9), c)
+                cpu[(dn, cn)] = c if (dn, cn) not in cpu else min(cpu[(dn, cn)], c)
                 print(rep, dn, cn, f"{t * 1e3:.1f} ms (CPU {c * 1e3:.1f} ms)", flush=True)
 for dn in drivers:
     p, pc = best[(dn, "paper N_im=2")], cpu[(dn, "paper N_im=2")]

@@ -321,7 +321,7 @@ def test_cuts_along_two_axes_same_forces(tmp_path, method):
         assert np.abs(fa - fb).max() <= 1e-12 * np.abs(fa).max(), (cut, np.abs(fa - fb).max() / np.abs(fa).max())
 
 
-@pytest.mark.parametrize("cut", ["", " cutoff rms 1e-3"])
+@pytest.mark.parametrize("cut", ["", " cutoff rms 1e-3", " tol 1e-3 farfield mesh"])
 def test_restart_between_evaluations(tmp_path, cut):
     """every 10: a restart at step 15 continues with the held forces; `cutoff rms` with the
     cutoff measured at step 0 (not measured again after the restart)."""
