@@ -324,7 +324,8 @@ def test_cuts_along_two_axes_same_forces(tmp_path, method):
 @pytest.mark.parametrize("cut", ["", " cutoff rms 1e-3", " tol 1e-3 farfield mesh"])
 def test_restart_between_evaluations(tmp_path, cut):
     """every 10: a restart at step 15 continues with the held forces; `cutoff rms` with the
-    cutoff measured at step 0 (not measured again after the restart)."""
+    cutoff measured at step 0 (not measured again after the restart); `farfield mesh` with its grid
+    built again from the settings."""
     rng = np.random.default_rng(2)
     atoms = [(rng.uniform(-L, L), rng.uniform(2 * R, L - 2 * R), rng.uniform(0, 10 * L), Q * rng.uniform(-1, 1))
              for _ in range(40)]
@@ -348,7 +349,7 @@ timestep 1e-8
 {ELECTRO_DUMP}run 15
 """, tmp_path / "split")
     assert full.returncode == 0 and cont.returncode == 0, cont.stdout[-3000:]
-    if cut:
+    if "rms" in cut:
         assert calibrated_cutoff(full)[1] == 1 and calibrated_cutoff(cont)[1] == 0
     a, b = full.dump("dump.el"), cont.dump("dump.el")
     for c in ("x", "y", "z", "f_el[1]", "f_el[2]"):
