@@ -434,6 +434,11 @@ def test_cutoff_rms_follows_late_charges(tmp_path):
     ("method converged cutoff rms 1e-3x", ["cutoff rms", "'1e-3x'"]),
 ])
 def test_cutoff_rms_bad_input(tmp_path, bad, expect):
+    check_bad_input(tmp_path, bad, expect)
+
+
+def check_bad_input(tmp_path, bad, expect):
+    """The fix with the arguments `bad` stops with an error line naming the command and `expect`."""
     atoms = [(0.0, 0.4 * L, 0.0, Q), (0.5 * L, 0.6 * L, 0.0, -Q)]
     out = run(scene(atoms, f"fix el all electro/plates axis y lo 0 hi {L!r} {bad}"), tmp_path)
     assert out.returncode != 0 or "ERROR" in out.stdout
@@ -517,9 +522,4 @@ def test_farfield_mesh_periodic_duct(tmp_path):
     ("method converged farfield mesh near -1", ["near", "'-1'"]),
 ])
 def test_farfield_mesh_bad_input(tmp_path, bad, expect):
-    atoms = [(0.0, 0.4 * L, 0.0, Q), (0.5 * L, 0.6 * L, 0.0, -Q)]
-    out = run(scene(atoms, f"fix el all electro/plates axis y lo 0 hi {L!r} {bad}"), tmp_path)
-    assert out.returncode != 0 or "ERROR" in out.stdout
-    line = next(l for l in out.stdout.splitlines() if "ERROR" in l)
-    for e in ["fix el electro/plates"] + expect:
-        assert e in line, (e, line)
+    check_bad_input(tmp_path, bad, expect)

@@ -449,6 +449,9 @@ std::string FixElectroPlates::mesh_setup(double L) {
 void FixElectroPlates::mesh_far_field() {
   const double iL = 1.0 / (hi_ - lo_);
   const int n = nlocal_src();
+  int any = n > 0 ? 1 : 0;  // nothing charged anywhere: no grid work
+  if (comm->nprocs > 1) MPI_Allreduce(MPI_IN_PLACE, &any, 1, MPI_INT, MPI_MAX, world);
+  if (!any) return;
   pm_->clear();
   for (int k = 0; k < n; ++k) {
     const double *x = src(k);

@@ -9,7 +9,6 @@
 // Build and run (from the repository root):
 //   g++ -O2 -std=c++17 -Wall -I liggghts-plugin/src tests/unit/test_plate_mesh.cpp -lfftw3 -o /tmp/test_plate_mesh
 //   /tmp/test_plate_mesh            # last line "N passed, N failed"
-//   /tmp/test_plate_mesh --bench    # cost of the variants on a duct-like configuration
 #include "electro/plate_converged.h"
 #include "electro/plate_mesh.h"
 #include "electro/plate_paper.h"
@@ -78,11 +77,26 @@ static void add_pair(const KernelGrad& g, double du, double dw, double s_true, d
   }
   G[2] += qj * g.dk_da;
 }
-// in-plane offset of i from j, minimum image along a periodic w of period P (P <= 0: bounded)
-static void offset(const Charges& c, int i, int j, double P, double shift, double& du, double& dw) {
+// in-plane offset of i from j (image p) and the pair's distance clamped at the sum of the radii
+static double pair_s(const Charges& c, int i, int j, double shift, double& du, double& dw, double& s) {
   du = c.u[i] - c.u[j];
   dw = c.w[i] - c.w[j] + shift;
-  (void)P;
+  s = std::sqrt(du * du + dw * dw);
+  const double smin = c.site[i].h + c.site[j].h, dy = c.site[i].a - c.site[j].a;
+  return s * s + dy * dy < smin * smin ? std::sqrt(smin * smin - dy * dy) : s;
+}
+// f(i, j, du, dw, s, s_clamped) for every ordered pair and its images p = -K..K along w
+template <class Fn>
+static void each_pair(const Charges& c, int K, double P, Fn&& f) {
+  const int n = c.q.size();
+  for (int i = 0; i < n; ++i)
+    for (int j = 0; j < n; ++j)
+      for (int p = -K; p <= K; ++p) {
+        if (i == j && p == 0) continue;
+        double du, dw, s;
+        const double se = pair_s(c, i, j, p * P, du, dw, s);
+        f(i, j, du, dw, s, se);
+      }
 }
 // every pair (and images along a periodic w) with the converged kernel at tol 1e-10
 static std::vector<double> reference(const Charges& c, double P) {
@@ -90,29 +104,17 @@ static std::vector<double> reference(const Charges& c, double P) {
   const int n = c.q.size();
   std::vector<double> G(3 * n, 0.0);
   const int K = P > 0.0 ? static_cast<int>(std::ceil(12.0 / P)) : 0;
-  for (int i = 0; i < n; ++i)
-    for (int j = 0; j < n; ++j)
-      for (int p = -K; p <= K; ++p) {
-        if (i == j && p == 0) continue;
-        double du, dw;
-        offset(c, i, j, P, p * P, du, dw);
-        const double s = std::sqrt(du * du + dw * dw);
-        double smin = c.site[i].h + c.site[j].h, dy = c.site[i].a - c.site[j].a;
-        double se = s;
-        if (se * se + dy * dy < smin * smin) se = std::sqrt(smin * smin - dy * dy);
-        add_pair(converged_kernel(se, c.site[i], c.site[j], cp), du, dw, s, c.q[j], &G[3 * i]);
-      }
+  each_pair(c, K, P, [&](int i, int j, double du, double dw, double s, double se) {
+    add_pair(converged_kernel(se, c.site[i], c.site[j], cp), du, dw, s, c.q[j], &G[3 * i]);
+  });
   return G;
 }
 // mesh + direct part (converged kernel at tol minus what the mesh counts) within s_d
-static std::vector<double> mesh_sum(const Charges& c, const PlateMesh& pm_in, PlateMesh& pm, double tol, double P,
-                                    double* t_mesh = nullptr, double* t_direct = nullptr) {
-  (void)pm_in;
+static std::vector<double> mesh_sum(const Charges& c, PlateMesh& pm, double tol, double P) {
   const ConvergedParams cp(tol);
   const int n = c.q.size();
   std::vector<double> G(3 * n, 0.0);
   const double sd = pm.s_direct();
-  auto t0 = std::clock();
   pm.clear();
   for (int j = 0; j < n; ++j) pm.assign(c.u[j], c.w[j], c.site[j].sa, c.site[j].ca, c.q[j]);
   pm.solve();
@@ -123,30 +125,15 @@ static std::vector<double> mesh_sum(const Charges& c, const PlateMesh& pm_in, Pl
     G[3 * i + 1] += g[1];
     G[3 * i + 2] += g[2];
   }
-  auto t1 = std::clock();
-  const int K = P > 0.0 ? 1 : 0;
-  for (int i = 0; i < n; ++i)
-    for (int j = 0; j < n; ++j)
-      for (int p = -K; p <= K; ++p) {
-        if (i == j && p == 0) continue;
-        double du, dw;
-        offset(c, i, j, P, p * P, du, dw);
-        const double s2 = du * du + dw * dw;
-        if (s2 >= sd * sd) continue;
-        const double s = std::sqrt(s2);
-        double smin = c.site[i].h + c.site[j].h, dy = c.site[i].a - c.site[j].a;
-        double se = s;
-        if (se * se + dy * dy < smin * smin) se = std::sqrt(smin * smin - dy * dy);
-        KernelGrad g = converged_kernel(se, c.site[i], c.site[j], cp);
-        double k3[3];
-        pm.near_correction(s, c.site[i].sa, c.site[i].ca, c.site[j].sa, c.site[j].ca, k3);
-        g.dk_ds -= k3[0];
-        g.dk_da -= k3[1];
-        add_pair(g, du, dw, s, c.q[j], &G[3 * i]);
-      }
-  auto t2 = std::clock();
-  if (t_mesh) *t_mesh = double(t1 - t0) / CLOCKS_PER_SEC;
-  if (t_direct) *t_direct = double(t2 - t1) / CLOCKS_PER_SEC;
+  each_pair(c, P > 0.0 ? 1 : 0, P, [&](int i, int j, double du, double dw, double s, double se) {
+    if (s >= sd) return;
+    KernelGrad g = converged_kernel(se, c.site[i], c.site[j], cp);
+    double k3[3];
+    pm.near_correction(s, c.site[i].sa, c.site[i].ca, c.site[j].sa, c.site[j].ca, k3);
+    g.dk_ds -= k3[0];
+    g.dk_da -= k3[1];
+    add_pair(g, du, dw, s, c.q[j], &G[3 * i]);
+  });
   return G;
 }
 static void errors(const std::vector<double>& G, const std::vector<double>& R, double& rms, double& mx) {
@@ -211,7 +198,7 @@ static void test_against_every_pair(bool periodic, double eps, double sd) {
   cfg.eps = eps;
   check(pm.setup(cfg), "setup");
   const std::vector<double> R = reference(c, periodic ? len : 0.0);
-  const std::vector<double> G = mesh_sum(c, pm, pm, 0.1 * eps, periodic ? len : 0.0);
+  const std::vector<double> G = mesh_sum(c, pm, 0.1 * eps, periodic ? len : 0.0);
   double rms, mx;
   errors(G, R, rms, mx);
   char what[256];
@@ -224,10 +211,7 @@ static void test_against_every_pair(bool periodic, double eps, double sd) {
   check(mx < 10 * eps, what, mx, 10 * eps);
 }
 
-int main(int argc, char** argv) {
-  if (argc > 1 && std::strcmp(argv[1], "--bench") == 0) {
-    return 0;
-  }
+int main() {
   test_split_kernel();
   for (bool per : {false, true}) {
     test_against_every_pair(per, 1e-3, 0.6);

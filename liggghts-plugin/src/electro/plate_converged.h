@@ -667,10 +667,11 @@ inline KernelGrad converged_kernel(double s, double a, double b, double tol, dou
 
 // Bound of |grad k| (dimensionless) for every a, b at in-plane distance s >= 0.3:
 // 4 pi sqrt(S1^2 + S0^2), S_nu = sum_m m K_nu(m pi s). |F_ij| <= |q_i q_j|/(4 pi eps0 L^2) * bound.
-inline double pair_gradient_bound(double s) {
+// m0 > 1: the same of the modes m >= m0 only (what a truncation after m0 - 1 modes leaves out).
+inline double pair_gradient_bound(double s, int m0 = 1) {
   if (!(s > 0.0)) return std::numeric_limits<double>::infinity();
   double S0 = 0.0, S1 = 0.0;
-  for (int m = 1; m < 10000; ++m) {
+  for (int m = m0; m < m0 + 10000; ++m) {
     double k0, k1;
     bessel_k01(kPi * s * m, k0, k1);
     S0 += m * k0;

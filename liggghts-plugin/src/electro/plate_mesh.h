@@ -116,17 +116,7 @@ class PlateMesh {
   }
   // Bound of the gradient of the modes m > M at s (all heights): 4 pi sqrt(S1^2 + S0^2),
   // S_nu = sum_{m>M} m K_nu(m pi s).
-  static double mode_tail_bound(double s, int M) {
-    double S0 = 0.0, S1 = 0.0;
-    for (int m = M + 1; m < M + 2000; ++m) {
-      double k0, k1;
-      bessel_k01(kPi * s * m, k0, k1);
-      S0 += m * k0;
-      S1 += m * k1;
-      if (m * k1 <= 1e-17 * S1) break;
-    }
-    return 4.0 * kPi * std::sqrt(S0 * S0 + S1 * S1);
-  }
+  static double mode_tail_bound(double s, int M) { return pair_gradient_bound(s, M + 1); }
 
   // Build the parameters, tables and FFT plans; false (and why) if the settings cannot work.
   bool setup(const PlateMeshConfig& cfg, std::string* why = nullptr) {
