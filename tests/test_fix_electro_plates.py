@@ -469,7 +469,7 @@ def test_farfield_mesh_meets_its_target(tmp_path, dense_strip, meshtol):
     Fourier-Bessel modes on an in-plane grid (electro/plate_mesh.h): against the independent
     reference with every pair the RMS force error is within meshtol of the mean force, while the
     direct part alone misses it by far (the check can fail); the same forces on 2 ranks cut along
-    the duct and along the plates' normal."""
+    the duct, along the plates' normal and across the duct."""
     atoms, x, ref, fp = dense_strip
     fix = (f"fix el all electro/plates axis y lo 0 hi {L!r} method converged tol {meshtol} farfield mesh")
     script = scene(atoms, fix, zmax=13 * L)
@@ -483,7 +483,7 @@ def test_farfield_mesh_meets_its_target(tmp_path, dense_strip, meshtol):
     s = np.hypot(x[:, None, 0] - x[None, :, 0], x[:, None, 2] - x[None, :, 2])
     far = (fp * (s >= 0.5 * L)[:, :, None]).sum(axis=1)
     assert np.sqrt(np.mean(np.sum(far ** 2, axis=1))) > 30 * meshtol * mean
-    for procs in ("1 1 2", "1 2 1"):
+    for procs in ("1 1 2", "1 2 1", "2 1 1"):
         two = run(script.replace("create_box", f"processors {procs}\ncreate_box"), tmp_path / procs.replace(" ", ""),
                   nprocs=2)
         assert two.returncode == 0, two.stdout[-3000:]
