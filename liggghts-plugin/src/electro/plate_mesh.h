@@ -162,7 +162,8 @@ class PlateMesh {
         N_[d] = detail::fft_size(n_[d] + K_[d] + kTaper + 1);
       }
     }
-    if (static_cast<double>(N_[0]) * N_[1] * M_ > 2e8) return fail(why, "grid too large (box / spacing)");
+    if (static_cast<double>(N_[0]) * N_[1] * M_ > 5e7)  // 400 MB of grids
+      return fail(why, "grid too large (more than 5e7 points over the modes: a smaller box, a larger near or meshtol)");
     // radial tables of F_m on [0, s_t): beyond, F_m = K0 to below 1e-16 relative
     tab_h_ = std::sqrt(tau_) / 32.0;
     s_tab_ = std::max(2.0 * std::sqrt(tau_) * std::sqrt(40.0), sd + 4.0 * tab_h_);  // N_m(s)/K0 < e^-40 beyond
