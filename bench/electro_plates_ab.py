@@ -34,7 +34,10 @@ cases = {"paper N_im=2": "method paper nim 2",
          "converged 1e-3": "method converged tol 1e-3",
          "converged 1e-6 rms 1e-6": "method converged tol 1e-6 cutoff rms 1e-6",
          "converged 1e-3 rms 2.5e-3": "method converged tol 1e-3 cutoff rms 2.5e-3",
-         "converged 2.5e-3 rms 2.5e-3": "method converged tol 2.5e-3 cutoff rms 2.5e-3"}
+         "converged 2.5e-3 rms 2.5e-3": "method converged tol 2.5e-3 cutoff rms 2.5e-3",
+         "converged 1e-3 farfield mesh": "method converged tol 1e-3 farfield mesh",
+         "converged 1e-3 farfield mesh meshtol 3e-3": "method converged tol 1e-3 farfield mesh meshtol 3e-3",
+         "converged 1e-3 farfield mesh meshtol 1e-2": "method converged tol 1e-3 farfield mesh meshtol 1e-2"}
 best, cpu, unknown = {}, {}, set()
 if INSTR:
     steps, ir = 4, {}
@@ -61,9 +64,9 @@ with tempfile.TemporaryDirectory() as tmp:
                     unknown.add((dn, cn))     # a keyword this build does not have
                     continue
                 m = re.search(r"electro/\w+: \S+ s in (\d+) evaluations.*?CPU time (\S+) s", out)
-                c = float(m.group(2)) / int(m.group(1))
+                c = float(m.group(2)) / int(m.group(1)) if m else float("nan")   # old builds: no CPU time
                 best[(dn, cn)] = min(best.get((dn, cn), 1e9), t)
-                cpu[(dn, cn)] = min(cpu.get((dn, cn), 1e9), c)
+                cpu[(dn, cn)] = c if (dn, cn) not in cpu else min(cpu[(dn, cn)], c)
                 print(rep, dn, cn, f"{t * 1e3:.1f} ms (CPU {c * 1e3:.1f} ms)", flush=True)
 for dn in drivers:
     p, pc = best[(dn, "paper N_im=2")], cpu[(dn, "paper N_im=2")]

@@ -4,10 +4,13 @@
 #ifndef TRIBO_FIX_ELECTRO_PLATES_H
 #define TRIBO_FIX_ELECTRO_PLATES_H
 
+#include <memory>
+#include <string>
 #include <vector>
 
 #include "fix_electro_base.h"
 #include "electro/plate_converged.h"
+#include "electro/plate_mesh.h"
 #include "electro/plate_paper.h"
 
 namespace LAMMPS_NS {
@@ -39,7 +42,9 @@ class FixElectroPlates : public FixElectroBase {
   bool pair(int ki, int kj, tribo::electro::PairForce &pf, double &r2) const;
   bool pair_sites(const double *xi, const double *xj, double qi, double qj, const tribo::electro::PlateSite &si,
                   const tribo::electro::PlateSite &sj, tribo::electro::PairForce &pf, double &r2) const;
-  template <bool kPaper> void sum_pairs();
+  template <bool kPaper, bool kMesh = false> void sum_pairs();
+  void mesh_far_field();
+  std::string mesh_setup(double L);         // farfield mesh: the far part of all own sources (plate_mesh.h)
   void calibrate_bin(int k, double r2, const double *F);
   bool arrangement_moved();
   enum Method { PAPER, CONVERGED };
@@ -69,6 +74,10 @@ class FixElectroPlates : public FixElectroBase {
                                  // there, m (arrangement_moved; < 0: not known yet)
   bigint step_cal_;
   std::vector<double> bins_;
+  // farfield mesh: the direct part within near_ (m), the modes' far parts on an in-plane grid
+  bool mesh_;
+  double near_, mesh_eps_;
+  std::unique_ptr<tribo::electro::PlateMesh> pm_;
 };
 
 }  // namespace LAMMPS_NS
