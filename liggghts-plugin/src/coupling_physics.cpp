@@ -15,11 +15,6 @@ void Grid::set(const double *g) {
   ncell = n[0] * n[1] * n[2];
 }
 
-long Grid::flat(long i, long j, long k) const {
-  if (i < 0 || j < 0 || k < 0 || i >= n[0] || j >= n[1] || k >= n[2]) return -1;
-  return (k * n[1] + j) * n[0] + i;
-}
-
 namespace {
 // fraction of a sphere's volume beyond a plane at distance t r from its centre, 0 <= t <= 1
 double cap_fraction(double t) { return (1.0 - t) * (1.0 - t) * (2.0 + t) / 4.0; }
@@ -33,16 +28,20 @@ void deposit(const Grid &g, const double x[3], double r, VoidModel model, Stenci
     i0[a] = (long)std::floor(f[a]);
   }
   if (model == CENTRE) {
-    s.m = 1;
-    s.cell[0] = g.flat(i0[0], i0[1], i0[2]);
-    s.w[0] = s.cell[0] >= 0 ? 1.0 : 0.0;
-    s.located = s.cell[0] >= 0;
+    const long c = g.flat(i0[0], i0[1], i0[2]);
+    s.located = c >= 0;
+    s.m = s.located ? 1 : 0;
+    s.cell[0] = c;
+    s.w[0] = 1.0;
     return;
   }
   // per axis: the factor of the own cell (bit 0) and of the neighbour across the nearer face
-  // (bit 1), and their grid index along the axis (-1 outside); corner b = bits (x, y, z)
+  // (bit 1), and their grid index along the axis (-1 outside); corner b = bits (x, y, z).  Only
+  // the corners with a weight are kept: along an axis the neighbour has one if it is in the grid
+  // and the sphere crosses the face (q > 0); the own cell's factor is at least 1/2.
   double fa[3][2];
   long ia[3][2];
+  int nb[3];
   for (int a = 0; a < 3; ++a) {
     frac[a] = f[a] - (double)i0[a];
     double dlo = frac[a] * g.h[a], dhi = (1.0 - frac[a]) * g.h[a];
@@ -55,19 +54,23 @@ void deposit(const Grid &g, const double x[3], double r, VoidModel model, Stenci
       long i = i0[a] + side[a] * bit;
       ia[a][bit] = i >= 0 && i < g.n[a] ? i : -1;
     }
+    nb[a] = q[a] > 0.0 && ia[a][1] >= 0 ? 2 : 1;
   }
-  s.m = 8;
+  s.m = 0;
+  // located: the own cell (corner 0, weight >= 1/8) is in the grid
+  s.located = ia[0][0] >= 0 && ia[1][0] >= 0 && ia[2][0] >= 0;
+  if (!s.located) return;
   double wsum = 0.0;
-  for (int b = 0; b < 8; ++b) {
-    const int bx = b & 1, by = (b >> 1) & 1, bz = (b >> 2) & 1;
-    const long i = ia[0][bx], j = ia[1][by], k = ia[2][bz];
-    s.cell[b] = i < 0 || j < 0 || k < 0 ? -1 : (k * g.n[1] + j) * g.n[0] + i;   // Grid::flat
-    const double w = fa[0][bx] * fa[1][by] * fa[2][bz];
-    s.w[b] = s.cell[b] >= 0 ? w : 0.0;
-    wsum += s.w[b];
-  }
-  s.located = s.cell[0] >= 0 && wsum > 0.0;
-  for (int b = 0; b < 8; ++b) s.w[b] = s.located ? s.w[b] / wsum : 0.0;
+  for (int bz = 0; bz < nb[2]; ++bz)
+    for (int by = 0; by < nb[1]; ++by)
+      for (int bx = 0; bx < nb[0]; ++bx) {
+        const double w = fa[0][bx] * fa[1][by] * fa[2][bz];
+        if (w == 0.0) continue;   // underflow
+        s.cell[s.m] = (ia[2][bz] * g.n[1] + ia[1][by]) * g.n[0] + ia[0][bx];   // Grid::flat
+        s.w[s.m++] = w;
+        wsum += w;
+      }
+  for (int b = 0; b < s.m; ++b) s.w[b] /= wsum;
 }
 
 namespace {
@@ -86,9 +89,9 @@ double drag_ka(DragLaw law, double eps, double d, double rho, double mu, double 
   double vp = pi / 6.0 * d * d * d;
   switch (law) {
     case GIDASPOW: {
+      if (eps < 0.8) return vp * (150.0 * (1.0 - eps) * mu / (eps * d * d) + 1.75 * rho * w / d);
       double re = eps * rho * w * d / mu;
       double cdw = re < 1000.0 ? 24.0 * mu / (eps * rho * d) * (1.0 + 0.15 * std::pow(re, 0.687)) : 0.44 * w;
-      if (eps < 0.8) return vp * (150.0 * (1.0 - eps) * mu / (eps * d * d) + 1.75 * rho * w / d);
       return vp * (0.75 * cdw * eps * rho / d * std::pow(eps, -2.65));
     }
     case SYAMLAL: {

@@ -16,17 +16,22 @@ struct Grid {
   long n[3];
   long ncell;
   void set(const double *g9);  // x0 y0 z0 x1 y1 z1 nx ny nz
-  long flat(long i, long j, long k) const;  // -1 outside
+  long flat(long i, long j, long k) const {  // -1 outside
+    if (i < 0 || j < 0 || k < 0 || i >= n[0] || j >= n[1] || k >= n[2]) return -1;
+    return (k * n[1] + j) * n[0] + i;
+  }
 };
 
 enum VoidModel { CENTRE = 0, DIVIDED = 1 };
 enum DragLaw { GIDASPOW = 0, SYAMLAL = 1, BVK = 2, DIFELICE = 3, BVK_POLY = 4 };
 
-/* The cells of one particle and their weights (normalised over the cells inside the grid). */
+/* The cells of one particle with a weight > 0 and their weights (normalised over the cells
+ * inside the grid), in corner order (bits x, y, z of the divided model's 8 corners: own cell 0,
+ * the neighbour across the nearer face 1); none if the particle is not located. */
 struct Stencil {
-  int m;            // 1 (centre) or 8 (divided)
-  long cell[8];     // flat grid index, -1 outside
-  double w[8];      // weights, 0 outside; sum 1 if located
+  int m;            // cells with a weight: 0 (not located) to 1 (centre) or 8 (divided)
+  long cell[8];     // flat grid index
+  double w[8];      // weights > 0, sum 1 if located
   bool located;     // the centre is inside the grid
 };
 

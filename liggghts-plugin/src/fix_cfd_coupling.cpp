@@ -259,37 +259,43 @@ void FixCfdCoupling::setup(int vflag) {
 /* The wire rows (x, v, d, rho) of this rank's particles of the group, positions wrapped into a
  * periodic box; a non-finite value is an error naming the atom. */
 void FixCfdCoupling::particle_rows(std::vector<int> &idx, std::vector<double> &buf) {
-  int nlocal = atom->nlocal;
-  int *mask = atom->mask;
+  const int nlocal = atom->nlocal, *mask = atom->mask;
   double **x = atom->x, **v = atom->v;
-  double *radius = atom->radius, *rmass = atom->rmass;
-  idx.clear();
-  buf.clear();
-  idx.reserve(nlocal);
-  buf.reserve(pw::ncol * (size_t)nlocal);
+  const double *radius = atom->radius, *rmass = atom->rmass;
+  idx.resize(nlocal);
+  buf.resize(pw::ncol * (size_t)nlocal);
+  // between re-neighbourings an atom may be outside a periodic box: wrap
+  int per[3], nper = 0;
+  for (int dim = 0; dim < 3; ++dim)
+    if (domain->periodicity[dim]) per[nper++] = dim;
+  const double *boxlo = domain->boxlo, *prd = domain->prd;
+  size_t n = 0;
+  bool finite = true;
   for (int i = 0; i < nlocal; ++i) {
     if (!(mask[i] & groupbit)) continue;
-    idx.push_back(i);
-    double d = 2.0 * radius[i];
-    double rho = rmass[i] / (tribo::phys::pi / 6.0 * d * d * d);
+    idx[n] = i;
+    double *row = &buf[pw::ncol * n++];
+    const double d = 2.0 * radius[i];
     double xc[3] = {x[i][0], x[i][1], x[i][2]};
-    // between re-neighbourings an atom may be outside a periodic box: wrap
-    for (int dim = 0; dim < 3; ++dim) {
-      if (!domain->periodicity[dim]) continue;
-      double lo = domain->boxlo[dim], len = domain->prd[dim];
+    for (int k = 0; k < nper; ++k) {
+      const int dim = per[k];
+      const double lo = boxlo[dim], len = prd[dim];
       xc[dim] -= len * std::floor((xc[dim] - lo) / len);
       if (xc[dim] >= lo + len) xc[dim] -= len;
     }
-    double row[pw::ncol];
     row[pw::x] = xc[0], row[pw::y] = xc[1], row[pw::z] = xc[2];
     row[pw::vx] = v[i][0], row[pw::vy] = v[i][1], row[pw::vz] = v[i][2];
-    row[pw::d] = d, row[pw::rho] = rho;
-    for (int c = 0; c < pw::ncol; ++c)
-      if (!std::isfinite(row[c]))
-        die(fmt("atom " TAGINT_FORMAT " has a non-finite position or velocity at step "
-                BIGINT_FORMAT " (unstable DEM or drag?)", atom->tag[i], update->ntimestep));
-    buf.insert(buf.end(), row, row + pw::ncol);
+    row[pw::d] = d, row[pw::rho] = rmass[i] / (tribo::phys::pi / 6.0 * d * d * d);
+    for (int c = 0; c < pw::ncol; ++c) finite &= std::isfinite(row[c]);
   }
+  idx.resize(n);
+  buf.resize(pw::ncol * n);
+  if (finite) return;
+  for (size_t p = 0; p < n; ++p)
+    for (int c = 0; c < pw::ncol; ++c)
+      if (!std::isfinite(buf[pw::ncol * p + c]))
+        die(fmt("atom " TAGINT_FORMAT " has a non-finite position or velocity at step "
+                BIGINT_FORMAT " (unstable DEM or drag?)", atom->tag[idx[p]], update->ntimestep));
 }
 
 void FixCfdCoupling::exchange() {
@@ -495,64 +501,73 @@ int FixCfdCoupling::unpack_exchange(int nlocal, double *buf) {
 double FixCfdCoupling::memory_usage() { return (double)atom->nmax * NCOL * sizeof(double); }
 
 /* Step 4 of both direct exchanges: the drag of this rank's particles (tribocoupler/physics.py,
- * one particle at a time) from the values of their stencil cells (val[c][k]: the cellvalues row
- * of row k of CFD rank c's list), into the per-atom rows and their coefficients of every step,
- * and the particle sources of those cells (src[c]: the sources rows of CFD rank c). */
+ * one particle at a time) from the values of their stencil cells (gval[g]: the cellvalues row
+ * of touched cell g), into the per-atom rows and their coefficients of every step, and the
+ * particle sources of those cells (src[c]: the sources rows of CFD rank c). */
 void FixCfdCoupling::drag_sources(const std::vector<int> &idx, const std::vector<double> &buf, const Touch &t,
-                                  const std::vector<std::vector<const double *>> &val,
-                                  std::vector<std::vector<double>> &src, double pp[3], double &pabs) {
+                                  const std::vector<const double *> &gval, std::vector<std::vector<double>> &src,
+                                  double pp[3], double &pabs) {
   namespace cw = tribowire::cellvalues;
   namespace sw = tribowire::sources;
   const double pi = tribo::phys::pi;
   double **v = atom->v;
+  // the members as locals: the stores into the rows below may alias them for the compiler
+  const double rho = rho_g_, mu = mu_g_, dmean = dmean_, g[3] = {gravity_[0], gravity_[1], gravity_[2]};
+  const bool model_a = model_a_;
+  const tribocpl::DragLaw law = law_;
   src.resize(ncfd_);
   for (int c = 0; c < ncfd_; ++c) {
     src[c].assign(t.cells[c].size() * sw::ncol, 0.0);
     for (size_t k = 0; k < t.cells[c].size(); ++k) src[c][sw::ncol * k + sw::cell] = (double)local_[t.cells[c][k]];
   }
+  // per touched cell: its sources row
+  std::vector<double *> &gsrc = gsrc_;
+  gsrc.resize(t.grank.size());
+  for (size_t q = 0; q < t.grank.size(); ++q) gsrc[q] = &src[t.grank[q]][sw::ncol * (size_t)t.grow[q]];
+  const int *eg = t.eg.data();
+  const double *ew = t.ew.data();
   for (size_t p = 0; p < idx.size(); ++p) {
     const double *row = &buf[pw::ncol * p];
-    const tribocpl::Stencil &st = t.st[p];
-    const Slot *slot = &t.slot[8 * p];
+    const int e0 = t.first[p], e1 = t.first[p + 1];
+    const bool located = t.located[p];
     double *out = data_[idx[p]];
     double d = row[pw::d], vp = pi / 6.0 * d * d * d;
     double epsp = 0.0, u[3] = {0, 0, 0}, gp[3] = {0, 0, 0};
-    for (int b = 0; b < st.m; ++b) {
-      if (slot[b].c < 0) continue;
-      const double *c = val[slot[b].c][slot[b].k];
-      double w = st.w[b];
+    for (int e = e0; e < e1; ++e) {
+      const double *c = gval[eg[e]];
+      double w = ew[e];
       epsp += w * c[cw::eps];
       for (int a = 0; a < 3; ++a) {
         u[a] += w * c[cw::Ux + a];
-        gp[a] += w * c[cw::gx + a] * rho_g_;
+        gp[a] += w * c[cw::gx + a] * rho;
       }
     }
-    if (!st.located) epsp = 1.0;
+    if (!located) epsp = 1.0;
     double du[3], w = 0.0;
     for (int a = 0; a < 3; ++a) {
       du[a] = u[a] - row[pw::vx + a];
       w += du[a] * du[a];
     }
     w = std::sqrt(w);
-    double ka = st.located ? tribocpl::drag_ka(law_, epsp, d, rho_g_, mu_g_, w, dmean_) : 0.0;
-    double K = model_a_ ? ka : ka / epsp;
-    double loc = st.located ? 1.0 : 0.0;
+    double ka = located ? tribocpl::drag_ka(law, epsp, d, rho, mu, w, dmean) : 0.0;
+    double K = model_a ? ka : ka / epsp;
+    double loc = located ? 1.0 : 0.0;
+    const double *vi = v[idx[p]];
     out[C_K] = K;
     for (int a = 0; a < 3; ++a) {
-      double buoy = -rho_g_ * vp * gravity_[a] * loc;
+      double buoy = -rho * vp * g[a] * loc;
       out[C_U + a] = u[a];
-      out[C_F + a] = (model_a_ ? -vp * gp[a] * loc : 0.0) + buoy;
-      out[C_V + a] = v[idx[p]][a];
+      out[C_F + a] = (model_a ? -vp * gp[a] * loc : 0.0) + buoy;
+      out[C_V + a] = vi[a];
       double fd = K * du[a];
       pp[a] += fd;
       pabs += std::fabs(fd);
     }
     out[C_VALID] = 1.0;
-    for (int b = 0; b < st.m; ++b) {
-      if (slot[b].c < 0) continue;
-      const double *c = val[slot[b].c][slot[b].k];
-      double *o = &src[slot[b].c][sw::ncol * slot[b].k];
-      double kw = st.w[b] * K;
+    for (int e = e0; e < e1; ++e) {
+      const double *c = gval[eg[e]];
+      double *o = gsrc[eg[e]];
+      double kw = ew[e] * K;
       o[sw::ksum] += kw;
       for (int a = 0; a < 3; ++a) {
         o[sw::kvx + a] += kw * row[pw::vx + a];
@@ -569,43 +584,55 @@ void FixCfdCoupling::touch_cells(const std::vector<double> &buf, Touch &t) {
   namespace dw = tribowire::deposit;
   const double pi = tribo::phys::pi;
   size_t n = buf.size() / pw::ncol;
-  t.st.assign(n, tribocpl::Stencil());
-  t.slot.assign(8 * n, Slot{-1, 0});
-  t.dep.assign(ncfd_, std::vector<double>());
-  t.cells.assign(ncfd_, std::vector<long>());
+  t.first.resize(n + 1);
+  t.located.resize(n);
+  t.eg.clear();
+  t.ew.clear();
+  t.grank.clear();
+  t.grow.clear();
+  t.gcell.clear();
+  t.dep.resize(ncfd_);
+  t.cells.resize(ncfd_);
+  for (int c = 0; c < ncfd_; ++c) {
+    t.dep[c].clear();
+    t.cells[c].clear();
+  }
   t.vp_sum = t.vp_lost = 0.0;
   t.nlost = 0;
+  tribocpl::Stencil st;
   for (size_t p = 0; p < n; ++p) {
     const double *row = &buf[pw::ncol * p];
     double d = row[pw::d];
     double vp = pi / 6.0 * d * d * d;
     t.vp_sum += vp;
-    tribocpl::deposit(grid_, row + pw::x, 0.5 * d, vfmodel_, t.st[p]);
-    if (!t.st[p].located) {
+    tribocpl::deposit(grid_, row + pw::x, 0.5 * d, vfmodel_, st);
+    t.first[p] = (int)t.eg.size();
+    t.located[p] = st.located;
+    if (!st.located) {
       ++t.nlost;
       t.vp_lost += vp;
     }
-    for (int b = 0; b < t.st[p].m; ++b) {
-      Slot &s = t.slot[8 * p + b];
-      double w = t.st[p].w[b];
-      s.c = -1;
-      if (w == 0.0) continue;
-      long cell = t.st[p].cell[b];
-      int c = owner_[cell];
-      int k = row_[cell];
-      if (k < 0) {
-        k = row_[cell] = (int)t.cells[c].size();
+    for (int b = 0; b < st.m; ++b) {
+      const double w = st.w[b];
+      const long cell = st.cell[b];
+      int q = row_[cell];
+      if (q < 0) {
+        const int c = owner_[cell];
+        q = row_[cell] = (int)t.grank.size();
+        t.grank.push_back(c);
+        t.grow.push_back((int)t.cells[c].size());
+        t.gcell.push_back(cell);
         t.cells[c].push_back(cell);
         t.dep[c].push_back((double)local_[cell]);
         t.dep[c].push_back(0.0);
       }
-      t.dep[c][dw::ncol * k + dw::solid] += w * vp;
-      s.c = c;
-      s.k = k;
+      t.dep[t.grank[q]][dw::ncol * t.grow[q] + dw::solid] += w * vp;
+      t.eg.push_back(q);
+      t.ew.push_back(w);
     }
   }
-  for (int c = 0; c < ncfd_; ++c)
-    for (long cell : t.cells[c]) row_[cell] = -1;
+  t.first[n] = (int)t.eg.size();
+  for (long cell : t.gcell) row_[cell] = -1;
 }
 
 /* Every CFD rank learns how many DEM ranks send to it this exchange (rank c hears it from DEM
@@ -673,13 +700,13 @@ void FixCfdCoupling::exchange_direct() {
   namespace cw = tribowire::cellvalues;
   namespace sw = tribowire::sources;
   double t0 = tc::now_s();
-  std::vector<int> idx;
-  std::vector<double> buf;
+  std::vector<int> &idx = idx_;
+  std::vector<double> &buf = buf_;
   particle_rows(idx, buf);
   size_t n = idx.size();
   std::string err;
   // 1. stencils, and the cells touched per CFD rank
-  Touch t;
+  Touch &t = touch_;
   touch_cells(buf, t);
   // 2. the senders, the deposits
   std::vector<int> touch(ncfd_);
@@ -701,13 +728,12 @@ void FixCfdCoupling::exchange_direct() {
   std::vector<std::string> vals(ncfd_);
   recv_values(nexchange_, want, vals);
   // 4. drag on the particles and the sources of their cells
-  std::vector<std::vector<const double *>> val(ncfd_);
-  for (int c = 0; c < ncfd_; ++c)
-    for (size_t k = 0; k < want[c]; ++k)
-      val[c].push_back(reinterpret_cast<const double *>(vals[c].data()) + cw::ncol * k);
-  std::vector<std::vector<double>> src;
+  gval_.resize(t.grank.size());
+  for (size_t q = 0; q < t.grank.size(); ++q)
+    gval_[q] = reinterpret_cast<const double *>(vals[t.grank[q]].data()) + cw::ncol * (size_t)t.grow[q];
+  std::vector<std::vector<double>> &src = src_;
   double pp[3] = {0, 0, 0}, pabs = 0.0;
-  drag_sources(idx, buf, t, val, src, pp, pabs);
+  drag_sources(idx, buf, t, gval_, src, pp, pabs);
   for (int c = 0; c < ncfd_; ++c) {
     if (!touch[c]) continue;
     std::string h = std::string("{\"type\":\"") + tribowire::msg::sources + "\",\"exchange\":" + ex +
@@ -728,12 +754,12 @@ void FixCfdCoupling::exchange_overlap() {
   namespace cw = tribowire::cellvalues;
   namespace sw = tribowire::sources;
   double t0 = tc::now_s();
-  std::vector<int> idx;
-  std::vector<double> buf;
+  std::vector<int> &idx = idx_;
+  std::vector<double> &buf = buf_;
   particle_rows(idx, buf);
   size_t n = idx.size();
   std::string err;
-  Touch t;
+  Touch &t = touch_;
   touch_cells(buf, t);
   // the request: the touched cells and their neighbours (a particle moves less than a cell per
   // interval), per owner; every owner of a requested cell gets an "overlap" message
@@ -814,16 +840,15 @@ void FixCfdCoupling::exchange_overlap() {
   }
   nfetched_ += nmiss;
   // the drag and the sources
-  std::vector<std::vector<const double *>> val(ncfd_);
-  for (int c = 0; c < ncfd_; ++c)
-    for (long cell : t.cells[c]) val[c].push_back(val_[cell]);
+  gval_.resize(t.gcell.size());
+  for (size_t q = 0; q < t.gcell.size(); ++q) gval_[q] = val_[t.gcell[q]];
   for (int c = 0; c < ncfd_; ++c) {
     for (long q : asked_[c]) val_[q] = nullptr;
     for (long q : miss[c]) val_[q] = nullptr;
   }
-  std::vector<std::vector<double>> src;
+  std::vector<std::vector<double>> &src = src_;
   double pp[3] = {0, 0, 0}, pabs = 0.0;
-  drag_sources(idx, buf, t, val, src, pp, pabs);
+  drag_sources(idx, buf, t, gval_, src, pp, pabs);
   // deposit, sources and the request of exchange n, answered for exchange n + 1
   for (int c = 0; c < ncfd_; ++c) {
     if (!touch[c]) continue;

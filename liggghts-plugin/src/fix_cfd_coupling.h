@@ -50,10 +50,16 @@ class FixCfdCoupling : public Fix {
   void exchange_direct();
   void exchange_overlap();
   void step_coefficients(const std::vector<int> &idx);
-  struct Slot { int c; int k; };  // a stencil cell: its CFD rank and its row in that rank's list
+  // the cells this rank's particles touch in one exchange (touch_cells), reused from exchange
+  // to exchange: per particle its stencil entries (first[p] .. first[p + 1] - 1: the touched
+  // cell and the weight of each, packed), per touched cell its CFD rank and its row there
   struct Touch {
-    std::vector<tribocpl::Stencil> st;
-    std::vector<Slot> slot;                              // 8 per particle
+    std::vector<int> first;                              // per particle, + 1
+    std::vector<int> eg;                                 // per entry: its touched cell
+    std::vector<double> ew;                              // per entry: its weight
+    std::vector<char> located;                           // per particle
+    std::vector<int> grank, grow;                        // per touched cell: CFD rank, row there
+    std::vector<long> gcell;                             // per touched cell: its grid cell
     std::vector<std::vector<double>> dep;                // deposit rows per CFD rank
     std::vector<std::vector<long>> cells;                // per CFD rank: the grid cell of each row
     double vp_sum, vp_lost;
@@ -61,13 +67,21 @@ class FixCfdCoupling : public Fix {
   };
   void touch_cells(const std::vector<double> &buf, Touch &t);
   void drag_sources(const std::vector<int> &idx, const std::vector<double> &buf, const Touch &t,
-                    const std::vector<std::vector<const double *>> &val, std::vector<std::vector<double>> &src,
+                    const std::vector<const double *> &gval, std::vector<std::vector<double>> &src,
                     double pp[3], double &pabs);
   template <bool IMPLICIT> void step_drag(double im[3], double fl[3]);
   void send_senders(const std::vector<int> &touch);
   void recv_values(long ex, const std::vector<size_t> &want, std::vector<std::string> &vals);
   void send_checks(const Touch &t, size_t n, const double pp[3], double pabs, double t0, const std::string &extra);
   void particle_rows(std::vector<int> &idx, std::vector<double> &buf);
+  // scratch of the direct exchanges, kept to reuse its memory: the particles' rows, their
+  // stencils, the values of their touched cells, the sources per CFD rank
+  std::vector<int> idx_;
+  std::vector<double> buf_;
+  Touch touch_;
+  std::vector<const double *> gval_;
+  std::vector<double *> gsrc_;
+  std::vector<std::vector<double>> src_;
   [[noreturn]] void die(const std::string &msg);
 
   std::string cmd_, endpoint_, token_;
