@@ -16,6 +16,7 @@
 #include <dlfcn.h>
 #include <sys/time.h>
 
+#include <cerrno>
 #include <cstdint>
 #include <cstdio>
 #include <cstdlib>
@@ -312,16 +313,22 @@ class Client {
         items.push_back({dealers_[k], 0, zabi::POLLIN, 0});
         which.push_back((int)k);
       }
-    while (true) {
-      double left = deadline - now_s();
-      if (left <= 0) {
-        err = "no message from the other side of the coupling for " + json_num(timeout) +
-              " s (a peer stalled or died)";
-        return false;
+    // first a look without waiting at the peers' sockets (a message that is there already is
+    // taken without a poll, whose system calls cost more than the message), then the poll
+    for (bool first = true;; first = false) {
+      if (first) {
+        for (size_t i = 0; i < items.size(); ++i) items[i].revents = which[i] >= -1 ? zabi::POLLIN : 0;
+      } else {
+        double left = deadline - now_s();
+        if (left <= 0) {
+          err = "no message from the other side of the coupling for " + json_num(timeout) +
+                " s (a peer stalled or died)";
+          return false;
+        }
+        long ms = static_cast<long>(left * 1000) + 1;
+        if (ms > 200) ms = 200;
+        if (api_.poll(items.data(), (int)items.size(), ms) < 0) return zerr("zmq_poll", err);
       }
-      long ms = static_cast<long>(left * 1000) + 1;
-      if (ms > 200) ms = 200;
-      if (api_.poll(items.data(), (int)items.size(), ms) < 0) return zerr("zmq_poll", err);
       for (size_t i = 0; i < items.size(); ++i) {
         if (!(items[i].revents & zabi::POLLIN)) continue;
         std::vector<std::string> msg;
@@ -339,7 +346,9 @@ class Client {
           continue;
         }
         void *s = which[i] == -2 ? sock_ : which[i] == -1 ? router_ : dealers_[which[i]];
-        if (!recv_multipart(s, msg, err)) return false;
+        bool none = false;
+        if (!recv_multipart(s, msg, err, first ? &none : nullptr)) return false;
+        if (none) continue;
         if (which[i] == -2) {   // the coupler speaks only to stop the run here
           std::string type = msg.empty() ? "" : json_string(msg[0], "type");
           err = "coupler: " + (type == "abort" || type == "error" ? json_string(msg[0], "message")
@@ -355,8 +364,9 @@ class Client {
           if (msg.empty()) continue;
           from = json_num(which[i]);
         }
-        header = msg[h];
-        frames.assign(msg.begin() + h + 1, msg.end());
+        header.swap(msg[h]);
+        frames.resize(msg.size() - h - 1);
+        for (size_t f = 0; f < frames.size(); ++f) frames[f].swap(msg[h + 1 + f]);
         return true;
       }
     }
@@ -391,13 +401,19 @@ class Client {
     }
     return true;
   }
-    bool recv_multipart(void *s, std::vector<std::string> &out, std::string &err) {
+  /* One multipart message of socket s; none != null: do not wait, *none = true if there is no
+   * message (EAGAIN). */
+  bool recv_multipart(void *s, std::vector<std::string> &out, std::string &err, bool *none = nullptr) {
     out.clear();
     while (true) {
       zabi::msg_t m;
       api_.msg_init(&m);
-      if (api_.msg_recv(&m, s, 0) < 0) {
+      if (api_.msg_recv(&m, s, none && out.empty() ? zabi::DONTWAIT : 0) < 0) {
         api_.msg_close(&m);
+        if (none && out.empty() && api_.errno_() == EAGAIN) {
+          *none = true;
+          return true;
+        }
         return zerr("zmq_msg_recv", err);
       }
       out.push_back(std::string(static_cast<const char *>(api_.msg_data(&m)), api_.msg_size(&m)));

@@ -636,12 +636,18 @@ void FixCfdCoupling::touch_cells(const std::vector<double> &buf, Touch &t) {
 }
 
 /* Every CFD rank learns how many DEM ranks send to it this exchange (rank c hears it from DEM
- * rank c % P). */
-void FixCfdCoupling::send_senders(const std::vector<int> &touch) {
+ * rank c % P): in the header of the first message this rank sends it anyway (carry[c], the
+ * key "senders"; wire.toml), else in a "senders" message of its own. */
+void FixCfdCoupling::send_senders(const std::vector<int> &touch, std::vector<std::string> &carry) {
   std::vector<int> senders(ncfd_);
   MPI_Allreduce(const_cast<int *>(touch.data()), senders.data(), ncfd_, MPI_INT, MPI_SUM, world);
+  carry.assign(ncfd_, std::string());
   std::string err;
   for (int c = comm->me; c < ncfd_; c += comm->nprocs) {
+    if (touch[c]) {
+      carry[c] = ",\"senders\":" + tc::json_num(senders[c]);
+      continue;
+    }
     std::string h = std::string("{\"type\":\"") + tribowire::msg::senders + "\",\"exchange\":" +
                     tc::json_num(nexchange_) + ",\"n\":" + tc::json_num(senders[c]) + "}";
     if (!client_->send_peer(c, h, std::vector<tc::Frame>(), err)) die(err);
@@ -665,31 +671,36 @@ void FixCfdCoupling::recv_values(long ex, const std::vector<size_t> &want, std::
         (long)e != ex || !tc::json_number(rh, "m", m) || c < 0 || c >= ncfd_ || !want[c] ||
         (size_t)m != want[c] || in.size() != 1 || in[0].size() != want[c] * cw::ncol * sizeof(double))
       die(fmt("exchange %ld: unexpected answer of CFD rank %d: ", nexchange_, c) + rh.substr(0, 200));
-    vals[c] = in[0];
+    vals[c].swap(in[0]);
     ++got;
   }
 }
 
-/* The checks of this rank to the coupler (it answers nothing; it stops the run if need be),
- * then the exchange is done. */
-void FixCfdCoupling::send_checks(const Touch &t, size_t n, const double pp[3], double pabs, double t0,
-                                 const std::string &extra) {
+/* The checks of this rank to the coupler (it answers nothing; it stops the run if need be):
+ * the header, built before the exchange's last messages to the CFD ranks so that all go out
+ * together (each burst of sends wakes the messaging thread once), */
+std::string FixCfdCoupling::checks_header(const Touch &t, size_t n, const double pp[3], double pabs, double t0,
+                                          const std::string &extra) {
   for (int c = 0; c < 3; ++c)
     if (!std::isfinite(impulse_[c])) die("the drag impulse of this rank is not finite");
-  time_ += tc::now_s() - t0;
+  return std::string("{\"type\":\"") + tribowire::msg::checks + "\",\"exchange\":" +
+         tc::json_num(nexchange_) + ",\"role\":\"dem\",\"rank\":" + tc::json_num(comm->me) +
+         ",\"n\":" + tc::json_num(n) + ",\"n_lost\":" + tc::json_num(t.nlost) +
+         ",\"v_particles\":" + tc::json_num(t.vp_sum) + ",\"v_lost\":" + tc::json_num(t.vp_lost) +
+         ",\"p_particles\":[" + tc::json_num(pp[0]) + "," + tc::json_num(pp[1]) + "," +
+         tc::json_num(pp[2]) + "],\"p_abs\":" + tc::json_num(pabs) + ",\"impulse\":[" +
+         tc::json_num(impulse_[0]) + "," + tc::json_num(impulse_[1]) + "," + tc::json_num(impulse_[2]) +
+         "],\"t_compute\":" + tc::json_num(tc::now_s() - t0) + extra + "}";
+}
+
+/* and its sending, then the exchange is done (its wall time with the sends). */
+void FixCfdCoupling::send_checks(const std::string &h, double t0) {
   std::string err;
-  std::string h = std::string("{\"type\":\"") + tribowire::msg::checks + "\",\"exchange\":" +
-                  tc::json_num(nexchange_) + ",\"role\":\"dem\",\"rank\":" + tc::json_num(comm->me) +
-                  ",\"n\":" + tc::json_num(n) + ",\"n_lost\":" + tc::json_num(t.nlost) +
-                  ",\"v_particles\":" + tc::json_num(t.vp_sum) + ",\"v_lost\":" + tc::json_num(t.vp_lost) +
-                  ",\"p_particles\":[" + tc::json_num(pp[0]) + "," + tc::json_num(pp[1]) + "," +
-                  tc::json_num(pp[2]) + "],\"p_abs\":" + tc::json_num(pabs) + ",\"impulse\":[" +
-                  tc::json_num(impulse_[0]) + "," + tc::json_num(impulse_[1]) + "," + tc::json_num(impulse_[2]) +
-                  "],\"t_compute\":" + tc::json_num(tc::now_s() - t0) + extra + "}";
   if (!client_->send(h, std::vector<tc::Frame>(), err)) die(err);
   impulse_[0] = impulse_[1] = impulse_[2] = 0.0;
   ++nexchange_;
   last_step_ = update->ntimestep;
+  time_ += tc::now_s() - t0;
 }
 
 /* The direct data path: this rank locates its particles, sends the solid volume of the cells
@@ -715,12 +726,14 @@ void FixCfdCoupling::exchange_direct() {
     touch[c] = t.dep[c].empty() ? 0 : 1;
     want[c] = t.cells[c].size();
   }
-  send_senders(touch);
+  std::vector<std::string> carry;
+  send_senders(touch, carry);
   std::string ex = tc::json_num(nexchange_);
   for (int c = 0; c < ncfd_; ++c) {
     if (!touch[c]) continue;
     std::string h = std::string("{\"type\":\"") + tribowire::msg::deposit + "\",\"exchange\":" + ex +
-                    ",\"rank\":" + tc::json_num(comm->me) + ",\"m\":" + tc::json_num(t.cells[c].size()) + "}";
+                    ",\"rank\":" + tc::json_num(comm->me) + ",\"m\":" + tc::json_num(t.cells[c].size()) +
+                    carry[c] + "}";
     std::vector<tc::Frame> fr(1, tc::Frame{t.dep[c].data(), t.dep[c].size() * sizeof(double)});
     if (!client_->send_peer(c, h, fr, err)) die(err);
   }
@@ -734,6 +747,7 @@ void FixCfdCoupling::exchange_direct() {
   std::vector<std::vector<double>> &src = src_;
   double pp[3] = {0, 0, 0}, pabs = 0.0;
   drag_sources(idx, buf, t, gval_, src, pp, pabs);
+  const std::string checks = checks_header(t, n, pp, pabs, t0, "");
   for (int c = 0; c < ncfd_; ++c) {
     if (!touch[c]) continue;
     std::string h = std::string("{\"type\":\"") + tribowire::msg::sources + "\",\"exchange\":" + ex +
@@ -742,7 +756,7 @@ void FixCfdCoupling::exchange_direct() {
     if (!client_->send_peer(c, h, fr, err)) die(err);
   }
   // 5. the checks
-  send_checks(t, n, pp, pabs, t0, "");
+  send_checks(checks, t0);
 }
 
 /* The overlapped direct path (coupling.overlap): the drag of exchange n from the cell values
@@ -783,7 +797,8 @@ void FixCfdCoupling::exchange_overlap() {
   }
   std::vector<int> touch(ncfd_);
   for (int c = 0; c < ncfd_; ++c) touch[c] = req[c].empty() ? 0 : 1;
-  send_senders(touch);
+  std::vector<std::string> carry;   // the senders' count, with the prologue or the overlap message
+  send_senders(touch, carry);
   std::string ex = tc::json_num(nexchange_), me = tc::json_num(comm->me);
   std::vector<std::vector<double>> rloc(ncfd_);
   for (int c = 0; c < ncfd_; ++c)
@@ -793,7 +808,8 @@ void FixCfdCoupling::exchange_overlap() {
       if (!touch[c]) continue;
       std::string h = std::string("{\"type\":\"") + tribowire::msg::prologue + "\",\"exchange\":" + ex +
                       ",\"rank\":" + me + ",\"m\":" + tc::json_num(t.cells[c].size()) +
-                      ",\"r\":" + tc::json_num(req[c].size()) + "}";
+                      ",\"r\":" + tc::json_num(req[c].size()) + carry[c] + "}";
+      carry[c].clear();
       std::vector<tc::Frame> fr;
       fr.push_back(tc::Frame{t.dep[c].data(), t.dep[c].size() * sizeof(double)});
       fr.push_back(tc::Frame{rloc[c].data(), rloc[c].size() * sizeof(double)});
@@ -849,20 +865,21 @@ void FixCfdCoupling::exchange_overlap() {
   std::vector<std::vector<double>> &src = src_;
   double pp[3] = {0, 0, 0}, pabs = 0.0;
   drag_sources(idx, buf, t, gval_, src, pp, pabs);
+  const std::string checks = checks_header(t, n, pp, pabs, t0, ",\"fetched\":" + tc::json_num(nmiss));
   // deposit, sources and the request of exchange n, answered for exchange n + 1
   for (int c = 0; c < ncfd_; ++c) {
     if (!touch[c]) continue;
     std::string h = std::string("{\"type\":\"") + tribowire::msg::overlap + "\",\"exchange\":" + ex +
                     ",\"rank\":" + me + ",\"m\":" + tc::json_num(t.cells[c].size()) +
-                    ",\"r\":" + tc::json_num(req[c].size()) + "}";
+                    ",\"r\":" + tc::json_num(req[c].size()) + carry[c] + "}";
     std::vector<tc::Frame> fr;
     fr.push_back(tc::Frame{t.dep[c].data(), t.dep[c].size() * sizeof(double)});
     fr.push_back(tc::Frame{src[c].data(), src[c].size() * sizeof(double)});
     fr.push_back(tc::Frame{rloc[c].data(), rloc[c].size() * sizeof(double)});
     if (!client_->send_peer(c, h, fr, err)) die(err);
   }
-  asked_ = req;
-  send_checks(t, n, pp, pabs, t0, ",\"fetched\":" + tc::json_num(nmiss));
+  send_checks(checks, t0);
+  asked_.swap(req);
 }
 
 /* The direct data path on any mesh (locate "mesh", docs/coupling-mesh.md): this rank sends each
@@ -942,7 +959,7 @@ void FixCfdCoupling::exchange_mesh() {
         (long)e != nexchange_ || !tc::json_number(rh, "m", m) || c < 0 || c >= ncfd_ ||
         (size_t)m != who[c].size() || in.size() != 1 || in[0].size() != who[c].size() * mv::ncol * sizeof(double))
       die(fmt("exchange %ld: unexpected answer of CFD rank %d: ", nexchange_, c) + rh.substr(0, 200));
-    vals[c] = in[0];
+    vals[c].swap(in[0]);
     ++got;
   }
   std::vector<const double *> at(n, (const double *)NULL);   // the claimer's row

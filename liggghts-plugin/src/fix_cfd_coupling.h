@@ -70,9 +70,11 @@ class FixCfdCoupling : public Fix {
                     const std::vector<const double *> &gval, std::vector<std::vector<double>> &src,
                     double pp[3], double &pabs);
   template <bool IMPLICIT> void step_drag(double im[3], double fl[3]);
-  void send_senders(const std::vector<int> &touch);
+  void send_senders(const std::vector<int> &touch, std::vector<std::string> &carry);
   void recv_values(long ex, const std::vector<size_t> &want, std::vector<std::string> &vals);
-  void send_checks(const Touch &t, size_t n, const double pp[3], double pabs, double t0, const std::string &extra);
+  std::string checks_header(const Touch &t, size_t n, const double pp[3], double pabs, double t0,
+                            const std::string &extra);
+  void send_checks(const std::string &h, double t0);
   void particle_rows(std::vector<int> &idx, std::vector<double> &buf);
   // scratch of the direct exchanges, kept to reuse its memory: the particles' rows, their
   // stencils, the values of their touched cells, the sources per CFD rank

@@ -95,6 +95,17 @@ class triboGasCoupler
         }
     }
 
+    //- The count of a "senders" message carried in the header of a deposit, prologue or
+    //  overlap message (key "senders", wire.toml) into expected; false: a second count
+    static bool carriedSenders(const std::string& rh, label& expected)
+    {
+        double s = -1;
+        if (!tribocoupler::json_number(rh, "senders", s)) return true;
+        if (expected >= 0) return false;
+        expected = label(s + 0.5);
+        return true;
+    }
+
     //- The frames of a "fields" message have the sizes of wire.toml for n cells
     static bool framesMatch(const std::vector<std::string>& in, label n)
     {
@@ -611,7 +622,7 @@ public:
             }
             else if (type == tribowire::msg::prologue && prologue)
             {
-                if (in.size() != 2) wrong(rh);
+                if (in.size() != 2 || !carriedSenders(rh, expected)) wrong(rh);
                 const label m = rows(rh, in[0], "m", dw::ncol);
                 const std::vector<label> c = cellsOf(rh, in[0], m, dw::ncol, dw::cell);
                 const double* d = reinterpret_cast<const double*>(in[0].data());
@@ -631,7 +642,8 @@ public:
             }
             else if (type == tribowire::msg::overlap)
             {
-                if (in.size() != 3 || (prologue && label(who0.size()) != expected)) wrong(rh);
+                if (in.size() != 3 || !carriedSenders(rh, expected)) wrong(rh);
+                if (prologue && label(who0.size()) != expected) wrong(rh);
                 const label m = rows(rh, in[0], "m", dw::ncol);
                 const std::vector<label> c = cellsOf(rh, in[0], m, dw::ncol, dw::cell);
                 const double* d = reinterpret_cast<const double*>(in[0].data());
@@ -723,6 +735,7 @@ public:
             (
                 type != tribowire::msg::deposit || !tribocoupler::json_number(rh, "m", m)
              || in.size() != 1 || in[0].size() != size_t(m)*dw::ncol*sizeof(double)
+             || !carriedSenders(rh, expected)
             )
             {
                 wrong(rh);
