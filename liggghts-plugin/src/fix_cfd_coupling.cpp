@@ -259,37 +259,43 @@ void FixCfdCoupling::setup(int vflag) {
 /* The wire rows (x, v, d, rho) of this rank's particles of the group, positions wrapped into a
  * periodic box; a non-finite value is an error naming the atom. */
 void FixCfdCoupling::particle_rows(std::vector<int> &idx, std::vector<double> &buf) {
-  int nlocal = atom->nlocal;
-  int *mask = atom->mask;
+  const int nlocal = atom->nlocal, *mask = atom->mask;
   double **x = atom->x, **v = atom->v;
-  double *radius = atom->radius, *rmass = atom->rmass;
-  idx.clear();
-  buf.clear();
-  idx.reserve(nlocal);
-  buf.reserve(pw::ncol * (size_t)nlocal);
+  const double *radius = atom->radius, *rmass = atom->rmass;
+  idx.resize(nlocal);
+  buf.resize(pw::ncol * (size_t)nlocal);
+  // between re-neighbourings an atom may be outside a periodic box: wrap
+  int per[3], nper = 0;
+  for (int dim = 0; dim < 3; ++dim)
+    if (domain->periodicity[dim]) per[nper++] = dim;
+  const double *boxlo = domain->boxlo, *prd = domain->prd;
+  size_t n = 0;
+  bool finite = true;
   for (int i = 0; i < nlocal; ++i) {
     if (!(mask[i] & groupbit)) continue;
-    idx.push_back(i);
-    double d = 2.0 * radius[i];
-    double rho = rmass[i] / (tribo::phys::pi / 6.0 * d * d * d);
+    idx[n] = i;
+    double *row = &buf[pw::ncol * n++];
+    const double d = 2.0 * radius[i];
     double xc[3] = {x[i][0], x[i][1], x[i][2]};
-    // between re-neighbourings an atom may be outside a periodic box: wrap
-    for (int dim = 0; dim < 3; ++dim) {
-      if (!domain->periodicity[dim]) continue;
-      double lo = domain->boxlo[dim], len = domain->prd[dim];
+    for (int k = 0; k < nper; ++k) {
+      const int dim = per[k];
+      const double lo = boxlo[dim], len = prd[dim];
       xc[dim] -= len * std::floor((xc[dim] - lo) / len);
       if (xc[dim] >= lo + len) xc[dim] -= len;
     }
-    double row[pw::ncol];
     row[pw::x] = xc[0], row[pw::y] = xc[1], row[pw::z] = xc[2];
     row[pw::vx] = v[i][0], row[pw::vy] = v[i][1], row[pw::vz] = v[i][2];
-    row[pw::d] = d, row[pw::rho] = rho;
-    for (int c = 0; c < pw::ncol; ++c)
-      if (!std::isfinite(row[c]))
-        die(fmt("atom " TAGINT_FORMAT " has a non-finite position or velocity at step "
-                BIGINT_FORMAT " (unstable DEM or drag?)", atom->tag[i], update->ntimestep));
-    buf.insert(buf.end(), row, row + pw::ncol);
+    row[pw::d] = d, row[pw::rho] = rmass[i] / (tribo::phys::pi / 6.0 * d * d * d);
+    for (int c = 0; c < pw::ncol; ++c) finite &= std::isfinite(row[c]);
   }
+  idx.resize(n);
+  buf.resize(pw::ncol * n);
+  if (finite) return;
+  for (size_t p = 0; p < n; ++p)
+    for (int c = 0; c < pw::ncol; ++c)
+      if (!std::isfinite(buf[pw::ncol * p + c]))
+        die(fmt("atom " TAGINT_FORMAT " has a non-finite position or velocity at step "
+                BIGINT_FORMAT " (unstable DEM or drag?)", atom->tag[idx[p]], update->ntimestep));
 }
 
 void FixCfdCoupling::exchange() {
@@ -495,64 +501,73 @@ int FixCfdCoupling::unpack_exchange(int nlocal, double *buf) {
 double FixCfdCoupling::memory_usage() { return (double)atom->nmax * NCOL * sizeof(double); }
 
 /* Step 4 of both direct exchanges: the drag of this rank's particles (tribocoupler/physics.py,
- * one particle at a time) from the values of their stencil cells (val[c][k]: the cellvalues row
- * of row k of CFD rank c's list), into the per-atom rows and their coefficients of every step,
- * and the particle sources of those cells (src[c]: the sources rows of CFD rank c). */
+ * one particle at a time) from the values of their stencil cells (gval[g]: the cellvalues row
+ * of touched cell g), into the per-atom rows and their coefficients of every step, and the
+ * particle sources of those cells (src[c]: the sources rows of CFD rank c). */
 void FixCfdCoupling::drag_sources(const std::vector<int> &idx, const std::vector<double> &buf, const Touch &t,
-                                  const std::vector<std::vector<const double *>> &val,
-                                  std::vector<std::vector<double>> &src, double pp[3], double &pabs) {
+                                  const std::vector<const double *> &gval, std::vector<std::vector<double>> &src,
+                                  double pp[3], double &pabs) {
   namespace cw = tribowire::cellvalues;
   namespace sw = tribowire::sources;
   const double pi = tribo::phys::pi;
   double **v = atom->v;
+  // the members as locals: the stores into the rows below may alias them for the compiler
+  const double rho = rho_g_, mu = mu_g_, dmean = dmean_, g[3] = {gravity_[0], gravity_[1], gravity_[2]};
+  const bool model_a = model_a_;
+  const tribocpl::DragLaw law = law_;
   src.resize(ncfd_);
   for (int c = 0; c < ncfd_; ++c) {
     src[c].assign(t.cells[c].size() * sw::ncol, 0.0);
     for (size_t k = 0; k < t.cells[c].size(); ++k) src[c][sw::ncol * k + sw::cell] = (double)local_[t.cells[c][k]];
   }
+  // per touched cell: its sources row
+  std::vector<double *> &gsrc = gsrc_;
+  gsrc.resize(t.grank.size());
+  for (size_t q = 0; q < t.grank.size(); ++q) gsrc[q] = &src[t.grank[q]][sw::ncol * (size_t)t.grow[q]];
+  const int *eg = t.eg.data();
+  const double *ew = t.ew.data();
   for (size_t p = 0; p < idx.size(); ++p) {
     const double *row = &buf[pw::ncol * p];
-    const tribocpl::Stencil &st = t.st[p];
-    const Slot *slot = &t.slot[8 * p];
+    const int e0 = t.first[p], e1 = t.first[p + 1];
+    const bool located = t.located[p];
     double *out = data_[idx[p]];
     double d = row[pw::d], vp = pi / 6.0 * d * d * d;
     double epsp = 0.0, u[3] = {0, 0, 0}, gp[3] = {0, 0, 0};
-    for (int b = 0; b < st.m; ++b) {
-      if (slot[b].c < 0) continue;
-      const double *c = val[slot[b].c][slot[b].k];
-      double w = st.w[b];
+    for (int e = e0; e < e1; ++e) {
+      const double *c = gval[eg[e]];
+      double w = ew[e];
       epsp += w * c[cw::eps];
       for (int a = 0; a < 3; ++a) {
         u[a] += w * c[cw::Ux + a];
-        gp[a] += w * c[cw::gx + a] * rho_g_;
+        gp[a] += w * c[cw::gx + a] * rho;
       }
     }
-    if (!st.located) epsp = 1.0;
+    if (!located) epsp = 1.0;
     double du[3], w = 0.0;
     for (int a = 0; a < 3; ++a) {
       du[a] = u[a] - row[pw::vx + a];
       w += du[a] * du[a];
     }
     w = std::sqrt(w);
-    double ka = st.located ? tribocpl::drag_ka(law_, epsp, d, rho_g_, mu_g_, w, dmean_) : 0.0;
-    double K = model_a_ ? ka : ka / epsp;
-    double loc = st.located ? 1.0 : 0.0;
+    double ka = located ? tribocpl::drag_ka(law, epsp, d, rho, mu, w, dmean) : 0.0;
+    double K = model_a ? ka : ka / epsp;
+    double loc = located ? 1.0 : 0.0;
+    const double *vi = v[idx[p]];
     out[C_K] = K;
     for (int a = 0; a < 3; ++a) {
-      double buoy = -rho_g_ * vp * gravity_[a] * loc;
+      double buoy = -rho * vp * g[a] * loc;
       out[C_U + a] = u[a];
-      out[C_F + a] = (model_a_ ? -vp * gp[a] * loc : 0.0) + buoy;
-      out[C_V + a] = v[idx[p]][a];
+      out[C_F + a] = (model_a ? -vp * gp[a] * loc : 0.0) + buoy;
+      out[C_V + a] = vi[a];
       double fd = K * du[a];
       pp[a] += fd;
       pabs += std::fabs(fd);
     }
     out[C_VALID] = 1.0;
-    for (int b = 0; b < st.m; ++b) {
-      if (slot[b].c < 0) continue;
-      const double *c = val[slot[b].c][slot[b].k];
-      double *o = &src[slot[b].c][sw::ncol * slot[b].k];
-      double kw = st.w[b] * K;
+    for (int e = e0; e < e1; ++e) {
+      const double *c = gval[eg[e]];
+      double *o = gsrc[eg[e]];
+      double kw = ew[e] * K;
       o[sw::ksum] += kw;
       for (int a = 0; a < 3; ++a) {
         o[sw::kvx + a] += kw * row[pw::vx + a];
@@ -569,52 +584,70 @@ void FixCfdCoupling::touch_cells(const std::vector<double> &buf, Touch &t) {
   namespace dw = tribowire::deposit;
   const double pi = tribo::phys::pi;
   size_t n = buf.size() / pw::ncol;
-  t.st.assign(n, tribocpl::Stencil());
-  t.slot.assign(8 * n, Slot{-1, 0});
-  t.dep.assign(ncfd_, std::vector<double>());
-  t.cells.assign(ncfd_, std::vector<long>());
+  t.first.resize(n + 1);
+  t.located.resize(n);
+  t.eg.clear();
+  t.ew.clear();
+  t.grank.clear();
+  t.grow.clear();
+  t.gcell.clear();
+  t.dep.resize(ncfd_);
+  t.cells.resize(ncfd_);
+  for (int c = 0; c < ncfd_; ++c) {
+    t.dep[c].clear();
+    t.cells[c].clear();
+  }
   t.vp_sum = t.vp_lost = 0.0;
   t.nlost = 0;
+  tribocpl::Stencil st;
   for (size_t p = 0; p < n; ++p) {
     const double *row = &buf[pw::ncol * p];
     double d = row[pw::d];
     double vp = pi / 6.0 * d * d * d;
     t.vp_sum += vp;
-    tribocpl::deposit(grid_, row + pw::x, 0.5 * d, vfmodel_, t.st[p]);
-    if (!t.st[p].located) {
+    tribocpl::deposit(grid_, row + pw::x, 0.5 * d, vfmodel_, st);
+    t.first[p] = (int)t.eg.size();
+    t.located[p] = st.located;
+    if (!st.located) {
       ++t.nlost;
       t.vp_lost += vp;
     }
-    for (int b = 0; b < t.st[p].m; ++b) {
-      Slot &s = t.slot[8 * p + b];
-      double w = t.st[p].w[b];
-      s.c = -1;
-      if (w == 0.0) continue;
-      long cell = t.st[p].cell[b];
-      int c = owner_[cell];
-      int k = row_[cell];
-      if (k < 0) {
-        k = row_[cell] = (int)t.cells[c].size();
+    for (int b = 0; b < st.m; ++b) {
+      const double w = st.w[b];
+      const long cell = st.cell[b];
+      int q = row_[cell];
+      if (q < 0) {
+        const int c = owner_[cell];
+        q = row_[cell] = (int)t.grank.size();
+        t.grank.push_back(c);
+        t.grow.push_back((int)t.cells[c].size());
+        t.gcell.push_back(cell);
         t.cells[c].push_back(cell);
         t.dep[c].push_back((double)local_[cell]);
         t.dep[c].push_back(0.0);
       }
-      t.dep[c][dw::ncol * k + dw::solid] += w * vp;
-      s.c = c;
-      s.k = k;
+      t.dep[t.grank[q]][dw::ncol * t.grow[q] + dw::solid] += w * vp;
+      t.eg.push_back(q);
+      t.ew.push_back(w);
     }
   }
-  for (int c = 0; c < ncfd_; ++c)
-    for (long cell : t.cells[c]) row_[cell] = -1;
+  t.first[n] = (int)t.eg.size();
+  for (long cell : t.gcell) row_[cell] = -1;
 }
 
 /* Every CFD rank learns how many DEM ranks send to it this exchange (rank c hears it from DEM
- * rank c % P). */
-void FixCfdCoupling::send_senders(const std::vector<int> &touch) {
+ * rank c % P): in the header of the first message this rank sends it anyway (carry[c], the
+ * key "senders"; wire.toml), else in a "senders" message of its own. */
+void FixCfdCoupling::send_senders(const std::vector<int> &touch, std::vector<std::string> &carry) {
   std::vector<int> senders(ncfd_);
   MPI_Allreduce(const_cast<int *>(touch.data()), senders.data(), ncfd_, MPI_INT, MPI_SUM, world);
+  carry.assign(ncfd_, std::string());
   std::string err;
   for (int c = comm->me; c < ncfd_; c += comm->nprocs) {
+    if (touch[c]) {
+      carry[c] = ",\"senders\":" + tc::json_num(senders[c]);
+      continue;
+    }
     std::string h = std::string("{\"type\":\"") + tribowire::msg::senders + "\",\"exchange\":" +
                     tc::json_num(nexchange_) + ",\"n\":" + tc::json_num(senders[c]) + "}";
     if (!client_->send_peer(c, h, std::vector<tc::Frame>(), err)) die(err);
@@ -638,31 +671,36 @@ void FixCfdCoupling::recv_values(long ex, const std::vector<size_t> &want, std::
         (long)e != ex || !tc::json_number(rh, "m", m) || c < 0 || c >= ncfd_ || !want[c] ||
         (size_t)m != want[c] || in.size() != 1 || in[0].size() != want[c] * cw::ncol * sizeof(double))
       die(fmt("exchange %ld: unexpected answer of CFD rank %d: ", nexchange_, c) + rh.substr(0, 200));
-    vals[c] = in[0];
+    vals[c].swap(in[0]);
     ++got;
   }
 }
 
-/* The checks of this rank to the coupler (it answers nothing; it stops the run if need be),
- * then the exchange is done. */
-void FixCfdCoupling::send_checks(const Touch &t, size_t n, const double pp[3], double pabs, double t0,
-                                 const std::string &extra) {
+/* The checks of this rank to the coupler (it answers nothing; it stops the run if need be):
+ * the header, built before the exchange's last messages to the CFD ranks so that all go out
+ * together (each burst of sends wakes the messaging thread once), */
+std::string FixCfdCoupling::checks_header(const Touch &t, size_t n, const double pp[3], double pabs, double t0,
+                                          const std::string &extra) {
   for (int c = 0; c < 3; ++c)
     if (!std::isfinite(impulse_[c])) die("the drag impulse of this rank is not finite");
-  time_ += tc::now_s() - t0;
+  return std::string("{\"type\":\"") + tribowire::msg::checks + "\",\"exchange\":" +
+         tc::json_num(nexchange_) + ",\"role\":\"dem\",\"rank\":" + tc::json_num(comm->me) +
+         ",\"n\":" + tc::json_num(n) + ",\"n_lost\":" + tc::json_num(t.nlost) +
+         ",\"v_particles\":" + tc::json_num(t.vp_sum) + ",\"v_lost\":" + tc::json_num(t.vp_lost) +
+         ",\"p_particles\":[" + tc::json_num(pp[0]) + "," + tc::json_num(pp[1]) + "," +
+         tc::json_num(pp[2]) + "],\"p_abs\":" + tc::json_num(pabs) + ",\"impulse\":[" +
+         tc::json_num(impulse_[0]) + "," + tc::json_num(impulse_[1]) + "," + tc::json_num(impulse_[2]) +
+         "],\"t_compute\":" + tc::json_num(tc::now_s() - t0) + extra + "}";
+}
+
+/* and its sending, then the exchange is done (its wall time with the sends). */
+void FixCfdCoupling::send_checks(const std::string &h, double t0) {
   std::string err;
-  std::string h = std::string("{\"type\":\"") + tribowire::msg::checks + "\",\"exchange\":" +
-                  tc::json_num(nexchange_) + ",\"role\":\"dem\",\"rank\":" + tc::json_num(comm->me) +
-                  ",\"n\":" + tc::json_num(n) + ",\"n_lost\":" + tc::json_num(t.nlost) +
-                  ",\"v_particles\":" + tc::json_num(t.vp_sum) + ",\"v_lost\":" + tc::json_num(t.vp_lost) +
-                  ",\"p_particles\":[" + tc::json_num(pp[0]) + "," + tc::json_num(pp[1]) + "," +
-                  tc::json_num(pp[2]) + "],\"p_abs\":" + tc::json_num(pabs) + ",\"impulse\":[" +
-                  tc::json_num(impulse_[0]) + "," + tc::json_num(impulse_[1]) + "," + tc::json_num(impulse_[2]) +
-                  "],\"t_compute\":" + tc::json_num(tc::now_s() - t0) + extra + "}";
   if (!client_->send(h, std::vector<tc::Frame>(), err)) die(err);
   impulse_[0] = impulse_[1] = impulse_[2] = 0.0;
   ++nexchange_;
   last_step_ = update->ntimestep;
+  time_ += tc::now_s() - t0;
 }
 
 /* The direct data path: this rank locates its particles, sends the solid volume of the cells
@@ -673,13 +711,13 @@ void FixCfdCoupling::exchange_direct() {
   namespace cw = tribowire::cellvalues;
   namespace sw = tribowire::sources;
   double t0 = tc::now_s();
-  std::vector<int> idx;
-  std::vector<double> buf;
+  std::vector<int> &idx = idx_;
+  std::vector<double> &buf = buf_;
   particle_rows(idx, buf);
   size_t n = idx.size();
   std::string err;
   // 1. stencils, and the cells touched per CFD rank
-  Touch t;
+  Touch &t = touch_;
   touch_cells(buf, t);
   // 2. the senders, the deposits
   std::vector<int> touch(ncfd_);
@@ -688,12 +726,14 @@ void FixCfdCoupling::exchange_direct() {
     touch[c] = t.dep[c].empty() ? 0 : 1;
     want[c] = t.cells[c].size();
   }
-  send_senders(touch);
+  std::vector<std::string> carry;
+  send_senders(touch, carry);
   std::string ex = tc::json_num(nexchange_);
   for (int c = 0; c < ncfd_; ++c) {
     if (!touch[c]) continue;
     std::string h = std::string("{\"type\":\"") + tribowire::msg::deposit + "\",\"exchange\":" + ex +
-                    ",\"rank\":" + tc::json_num(comm->me) + ",\"m\":" + tc::json_num(t.cells[c].size()) + "}";
+                    ",\"rank\":" + tc::json_num(comm->me) + ",\"m\":" + tc::json_num(t.cells[c].size()) +
+                    carry[c] + "}";
     std::vector<tc::Frame> fr(1, tc::Frame{t.dep[c].data(), t.dep[c].size() * sizeof(double)});
     if (!client_->send_peer(c, h, fr, err)) die(err);
   }
@@ -701,13 +741,13 @@ void FixCfdCoupling::exchange_direct() {
   std::vector<std::string> vals(ncfd_);
   recv_values(nexchange_, want, vals);
   // 4. drag on the particles and the sources of their cells
-  std::vector<std::vector<const double *>> val(ncfd_);
-  for (int c = 0; c < ncfd_; ++c)
-    for (size_t k = 0; k < want[c]; ++k)
-      val[c].push_back(reinterpret_cast<const double *>(vals[c].data()) + cw::ncol * k);
-  std::vector<std::vector<double>> src;
+  gval_.resize(t.grank.size());
+  for (size_t q = 0; q < t.grank.size(); ++q)
+    gval_[q] = reinterpret_cast<const double *>(vals[t.grank[q]].data()) + cw::ncol * (size_t)t.grow[q];
+  std::vector<std::vector<double>> &src = src_;
   double pp[3] = {0, 0, 0}, pabs = 0.0;
-  drag_sources(idx, buf, t, val, src, pp, pabs);
+  drag_sources(idx, buf, t, gval_, src, pp, pabs);
+  const std::string checks = checks_header(t, n, pp, pabs, t0, "");
   for (int c = 0; c < ncfd_; ++c) {
     if (!touch[c]) continue;
     std::string h = std::string("{\"type\":\"") + tribowire::msg::sources + "\",\"exchange\":" + ex +
@@ -716,7 +756,7 @@ void FixCfdCoupling::exchange_direct() {
     if (!client_->send_peer(c, h, fr, err)) die(err);
   }
   // 5. the checks
-  send_checks(t, n, pp, pabs, t0, "");
+  send_checks(checks, t0);
 }
 
 /* The overlapped direct path (coupling.overlap): the drag of exchange n from the cell values
@@ -728,12 +768,12 @@ void FixCfdCoupling::exchange_overlap() {
   namespace cw = tribowire::cellvalues;
   namespace sw = tribowire::sources;
   double t0 = tc::now_s();
-  std::vector<int> idx;
-  std::vector<double> buf;
+  std::vector<int> &idx = idx_;
+  std::vector<double> &buf = buf_;
   particle_rows(idx, buf);
   size_t n = idx.size();
   std::string err;
-  Touch t;
+  Touch &t = touch_;
   touch_cells(buf, t);
   // the request: the touched cells and their neighbours (a particle moves less than a cell per
   // interval), per owner; every owner of a requested cell gets an "overlap" message
@@ -757,7 +797,8 @@ void FixCfdCoupling::exchange_overlap() {
   }
   std::vector<int> touch(ncfd_);
   for (int c = 0; c < ncfd_; ++c) touch[c] = req[c].empty() ? 0 : 1;
-  send_senders(touch);
+  std::vector<std::string> carry;   // the senders' count, with the prologue or the overlap message
+  send_senders(touch, carry);
   std::string ex = tc::json_num(nexchange_), me = tc::json_num(comm->me);
   std::vector<std::vector<double>> rloc(ncfd_);
   for (int c = 0; c < ncfd_; ++c)
@@ -767,7 +808,8 @@ void FixCfdCoupling::exchange_overlap() {
       if (!touch[c]) continue;
       std::string h = std::string("{\"type\":\"") + tribowire::msg::prologue + "\",\"exchange\":" + ex +
                       ",\"rank\":" + me + ",\"m\":" + tc::json_num(t.cells[c].size()) +
-                      ",\"r\":" + tc::json_num(req[c].size()) + "}";
+                      ",\"r\":" + tc::json_num(req[c].size()) + carry[c] + "}";
+      carry[c].clear();
       std::vector<tc::Frame> fr;
       fr.push_back(tc::Frame{t.dep[c].data(), t.dep[c].size() * sizeof(double)});
       fr.push_back(tc::Frame{rloc[c].data(), rloc[c].size() * sizeof(double)});
@@ -814,30 +856,30 @@ void FixCfdCoupling::exchange_overlap() {
   }
   nfetched_ += nmiss;
   // the drag and the sources
-  std::vector<std::vector<const double *>> val(ncfd_);
-  for (int c = 0; c < ncfd_; ++c)
-    for (long cell : t.cells[c]) val[c].push_back(val_[cell]);
+  gval_.resize(t.gcell.size());
+  for (size_t q = 0; q < t.gcell.size(); ++q) gval_[q] = val_[t.gcell[q]];
   for (int c = 0; c < ncfd_; ++c) {
     for (long q : asked_[c]) val_[q] = nullptr;
     for (long q : miss[c]) val_[q] = nullptr;
   }
-  std::vector<std::vector<double>> src;
+  std::vector<std::vector<double>> &src = src_;
   double pp[3] = {0, 0, 0}, pabs = 0.0;
-  drag_sources(idx, buf, t, val, src, pp, pabs);
+  drag_sources(idx, buf, t, gval_, src, pp, pabs);
+  const std::string checks = checks_header(t, n, pp, pabs, t0, ",\"fetched\":" + tc::json_num(nmiss));
   // deposit, sources and the request of exchange n, answered for exchange n + 1
   for (int c = 0; c < ncfd_; ++c) {
     if (!touch[c]) continue;
     std::string h = std::string("{\"type\":\"") + tribowire::msg::overlap + "\",\"exchange\":" + ex +
                     ",\"rank\":" + me + ",\"m\":" + tc::json_num(t.cells[c].size()) +
-                    ",\"r\":" + tc::json_num(req[c].size()) + "}";
+                    ",\"r\":" + tc::json_num(req[c].size()) + carry[c] + "}";
     std::vector<tc::Frame> fr;
     fr.push_back(tc::Frame{t.dep[c].data(), t.dep[c].size() * sizeof(double)});
     fr.push_back(tc::Frame{src[c].data(), src[c].size() * sizeof(double)});
     fr.push_back(tc::Frame{rloc[c].data(), rloc[c].size() * sizeof(double)});
     if (!client_->send_peer(c, h, fr, err)) die(err);
   }
-  asked_ = req;
-  send_checks(t, n, pp, pabs, t0, ",\"fetched\":" + tc::json_num(nmiss));
+  send_checks(checks, t0);
+  asked_.swap(req);
 }
 
 /* The direct data path on any mesh (locate "mesh", docs/coupling-mesh.md): this rank sends each
@@ -917,7 +959,7 @@ void FixCfdCoupling::exchange_mesh() {
         (long)e != nexchange_ || !tc::json_number(rh, "m", m) || c < 0 || c >= ncfd_ ||
         (size_t)m != who[c].size() || in.size() != 1 || in[0].size() != who[c].size() * mv::ncol * sizeof(double))
       die(fmt("exchange %ld: unexpected answer of CFD rank %d: ", nexchange_, c) + rh.substr(0, 200));
-    vals[c] = in[0];
+    vals[c].swap(in[0]);
     ++got;
   }
   std::vector<const double *> at(n, (const double *)NULL);   // the claimer's row
