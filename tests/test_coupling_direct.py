@@ -55,6 +55,8 @@ def test_direct_equals_daemon_on_any_ranks(tmp_path, model, vf):
         p = p_field(case, cn)
         assert np.abs(p - p0).max() <= 1e-10 * np.abs(p0).max(), ((dn, cn), np.abs(p - p0).max())
         c = out.checks()
+        # one row per exchange in order, as the daemon path's (the DEM ranks send several at once)
+        assert np.array_equal(c["interval"], c0["interval"]) and np.array_equal(c["n"], c0["n"])
         assert np.abs(c["p_particles"] - c0["p_particles"]).max() <= 1e-10 * np.abs(c0["p_particles"]).max()
         assert np.all(c["p_residual"] < 1e-12) and np.all(c["n_located"] == 640)
         vp = 640 * math.pi * D ** 3 / 6

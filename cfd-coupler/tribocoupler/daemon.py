@@ -13,6 +13,7 @@ rank ever sees all particles.  The message layout is cfd-coupler/wire/wire.toml
 --scene) or from the command line.
 """
 import argparse
+import json
 import os
 import signal
 import sys
@@ -329,20 +330,44 @@ class Coupler:
             if t == "abort":
                 raise Abort(f"{p.name()} aborted: {hdr.get('message', '')}")
             want = "checks" if self.a.data_path == "direct" else "particles" if p.role == "dem" else "gas"
-            ex = hdr.get("exchange")
-            if direct and t == want and isinstance(ex, int) and ex > k and p.pending is not None:
-                # the DEM ranks of the overlapped path run up to one interval ahead of the CFD's
-                p.early[ex] = hdr
-                continue
-            if t != want or ex != k:
-                self.refuse(ident, f"{p.name()}: expected '{want}' of exchange {k}, got '{t}' "
-                            f"of exchange {hdr.get('exchange')}",
-                            f"protocol error: expected '{want}' of exchange {k}")
-                continue
-            try:
-                p.pending = self.parse(p, hdr, frames)
-            except ValueError as e:
-                self.refuse(ident, f"{p.name()}: bad '{t}' message ({e})", f"protocol error: {e}")
+            rows = [(hdr, frames)]
+            if direct and t == want and frames:
+                # the checks of several exchanges of a DEM rank in one message: the later rows
+                # one frame each (docs/wire-format.md)
+                try:
+                    rows += [(self.checks_row(f, p), []) for f in frames]
+                except ValueError as e:
+                    self.refuse(ident, f"{p.name()}: bad '{t}' message ({e})", f"protocol error: {e}")
+                    continue
+            for hdr, frames in rows:
+                t, ex = hdr.get("type"), hdr.get("exchange")
+                if direct and t == want and isinstance(ex, int) and ex > k and p.pending is not None:
+                    # the DEM ranks of the overlapped path run up to one interval ahead of the
+                    # CFD's, and send the checks of several exchanges at once
+                    p.early[ex] = hdr
+                    continue
+                if t != want or ex != k:
+                    self.refuse(ident, f"{p.name()}: expected '{want}' of exchange {k}, got '{t}' "
+                                f"of exchange {hdr.get('exchange')}",
+                                f"protocol error: expected '{want}' of exchange {k}")
+                    break
+                try:
+                    p.pending = self.parse(p, hdr, frames)
+                except ValueError as e:
+                    self.refuse(ident, f"{p.name()}: bad '{t}' message ({e})", f"protocol error: {e}")
+                    break
+
+    @staticmethod
+    def checks_row(frame, p):
+        """One later row of a checks message: the JSON header of that exchange's checks."""
+        try:
+            h = json.loads(bytes(frame).decode("utf-8"))
+        except (UnicodeDecodeError, ValueError) as e:
+            raise ValueError(f"a checks row is not JSON ({e})")
+        if not isinstance(h, dict) or h.get("type") != "checks" or h.get("rank") != p.rank \
+                or h.get("role") != p.role:
+            raise ValueError("a checks row of another type, role or rank")
+        return h
 
     def parse(self, p, hdr, frames):
         if self.a.data_path == "direct":

@@ -125,6 +125,7 @@ FixCfdCoupling::FixCfdCoupling(LAMMPS *lmp, int narg, char **arg)
 FixCfdCoupling::~FixCfdCoupling() {
   if (client_ && connected_) {
     std::string err;
+    send_checks_rows(err);
     std::string h = std::string("{\"type\":\"") + tribowire::msg::bye + "\",\"exchanges\":" +
                     tc::json_num(nexchange_) + "}";
     client_->send(h, std::vector<tc::Frame>(), err);
@@ -693,15 +694,44 @@ std::string FixCfdCoupling::checks_header(const Touch &t, size_t n, const double
          "],\"t_compute\":" + tc::json_num(tc::now_s() - t0) + extra + "}";
 }
 
-/* and its sending, then the exchange is done (its wall time with the sends). */
+/* and its sending, then the exchange is done (its wall time with the sends).  The rows of
+ * several exchanges go in one message (the first row the header, the later ones one frame each,
+ * docs/wire-format.md): a send per exchange woke the messaging thread once more per interval.
+ * A row waits at most checks_wait_s of wall time (and checks_rows exchanges; none after an
+ * interval longer than that), and all go out at the end of a run and before the bye: the
+ * coupler's check log gets the same rows in the same order, its deadlines (seconds) hold, and a
+ * crash loses at most the rows of the last checks_wait_s. */
 void FixCfdCoupling::send_checks(const std::string &h, double t0) {
-  std::string err;
-  if (!client_->send(h, std::vector<tc::Frame>(), err)) die(err);
+  static const double checks_wait_s = 0.2;
+  static const size_t checks_rows = 64;
+  double now = tc::now_s();
+  if (checks_.empty()) checks_t0_ = now;
+  checks_.push_back(h);
+  if (now - checks_t0_ >= checks_wait_s || checks_.size() >= checks_rows || now - exchange_t_ >= checks_wait_s)
+    flush_checks();
+  exchange_t_ = now;
   impulse_[0] = impulse_[1] = impulse_[2] = 0.0;
   ++nexchange_;
   last_step_ = update->ntimestep;
   time_ += tc::now_s() - t0;
 }
+
+/* The waiting checks rows to the coupler, in one message. */
+bool FixCfdCoupling::send_checks_rows(std::string &err) {
+  if (checks_.empty()) return true;
+  std::vector<tc::Frame> fr;
+  for (size_t i = 1; i < checks_.size(); ++i) fr.push_back(tc::Frame{checks_[i].data(), checks_[i].size()});
+  bool ok = client_->send(checks_[0], fr, err);
+  checks_.clear();
+  return ok;
+}
+
+void FixCfdCoupling::flush_checks() {
+  std::string err;
+  if (client_ && connected_ && !send_checks_rows(err)) die(err);
+}
+
+void FixCfdCoupling::post_run() { flush_checks(); }
 
 /* The direct data path: this rank locates its particles, sends the solid volume of the cells
  * they touch to the CFD ranks that own them, gets eps, U and grad(p) of those cells back,

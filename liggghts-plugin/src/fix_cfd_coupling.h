@@ -30,6 +30,7 @@ class FixCfdCoupling : public Fix {
   int setmask();
   void init();
   void setup(int);
+  void post_run();
   void initial_integrate(int);
   void post_force(int);
   double compute_vector(int);
@@ -75,6 +76,8 @@ class FixCfdCoupling : public Fix {
   std::string checks_header(const Touch &t, size_t n, const double pp[3], double pabs, double t0,
                             const std::string &extra);
   void send_checks(const std::string &h, double t0);
+  bool send_checks_rows(std::string &err);
+  void flush_checks();
   void particle_rows(std::vector<int> &idx, std::vector<double> &buf);
   // scratch of the direct exchanges, kept to reuse its memory: the particles' rows, their
   // stencils, the values of their touched cells, the sources per CFD rank
@@ -95,6 +98,8 @@ class FixCfdCoupling : public Fix {
   double dt_;            // DEM time step of the handshake
   long nexchange_;       // exchanges done
   long last_step_;       // time step of the last exchange
+  std::vector<std::string> checks_;  // checks rows not yet sent to the coupler (send_checks)
+  double checks_t0_ = 0.0, exchange_t_ = 0.0;  // wall time of the first waiting row, of the last exchange
   double **data_;        // per atom: K, u[3], fexp[3], v_exchange[3], valid
   double impulse_[3];    // drag impulse given to this rank's particles since the last exchange
   double half_pending_[3];  // the second half (next initial_integrate) of the last step's drag impulse
