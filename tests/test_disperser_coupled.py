@@ -153,6 +153,24 @@ def test_charge_particles_outlet_walls(tiny):
     assert np.all(c["p_residual"] < 1e-12)
 
 
+def test_the_ci_mesh_carries_gas_through_four_of_the_twelve_holes(tiny):
+    """The holes' check of the scene (disperser_gasmesh.hole_cells / hole_flow, in scene.json):
+    this coarse mesh has cells in only the 4 holes on the x and y axes, and after the pulse only
+    those carry gas (each about 3 mean holes' mass flux, the 8 others none); the all-holes mesh's
+    check is tests/test_disperser_gasmesh.py."""
+    out, s, p = tiny
+    meta = json.loads((out / "scene.json").read_text())
+    off_axis = [1, 2, 4, 5, 7, 8, 10, 11]
+    assert [h["hole"] for h in meta["gas_mesh"]["holes"] if not h["open"]] == off_axis
+    flow = meta["hole_flow"]
+    assert flow["time_s"] == pytest.approx(s.pulse_time)
+    assert flow["holes_carrying_gas"] == 4
+    assert [h["hole"] for h in flow["holes"] if not h["carries_gas"]] == off_axis
+    for h in flow["holes"]:
+        assert abs(h["of_mean"]) < 0.05 if h["hole"] in off_axis else 2.5 < h["of_mean"] < 3.5
+    assert sum(h["mass_flux_kg_s"] for h in flow["holes"]) > 1e-4     # kg/s: down into the duct (0.7 g/s)
+
+
 def test_no_particle_outside_the_walls(tiny):
     out, s, p = tiny
     snaps = list(iter_snapshots(out / "dump.deposition")) + list(iter_snapshots(out / "dump.disperser"))

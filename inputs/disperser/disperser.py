@@ -3,7 +3,7 @@
 disperser_gasmesh; see docs/disperser-scene.md).
 
     disperser.py stl DIR        [--set NAME=VALUE ...] [--params FILE.toml]
-    disperser.py gas-mesh DIR   [--stl STLDIR] [--set ...]   (STL set, snappyHexMesh case, checkMesh)
+    disperser.py gas-mesh DIR   [--stl STLDIR] [--set ...] [--allow-missing-holes]   (STL set, snappyHexMesh case, checkMesh, cells in every hole)
     disperser.py info           [--set ...]                  (volumes and design estimates, JSON)
     disperser.py table          [--set ...]                  (the dimensions table, Markdown)
     disperser.py figure PNG     [--stl STLDIR] [--set ...]   (a cut and a view of the STL set)
@@ -28,6 +28,8 @@ def main(argv=None):
     ap.add_argument("--stl", help="folder of an existing STL set (default: make it)")
     ap.add_argument("--case", help="an OpenFOAM case made by gas-mesh (mesh-figure)")
     ap.add_argument("--timeout", type=float, default=1800, help="deadline per OpenFOAM tool (s)")
+    ap.add_argument("--allow-missing-holes", action="store_true",
+                    help="gas-mesh: a mesh without cells in some of the holes is a warning, not an error (exit 3)")
     a = ap.parse_args(argv)
     try:
         p = geo.params(geo.parse_sets(a.set), a.params)
@@ -60,6 +62,10 @@ def main(argv=None):
             print(e, file=sys.stderr)
             return 1
         print(json.dumps(r, indent=1))
+        msg = gm.holes_message(r["holes"], "open", "have cells in the gas mesh")
+        if msg:
+            print(msg, file=sys.stderr)
+            return 0 if a.allow_missing_holes else 3
         return 0
     if a.command == "figure":
         import disperser_figure

@@ -250,6 +250,104 @@ def read_scalar_field(path):
     return vals
 
 
+def read_field(path, ncomp=1):
+    """The internalField of an ascii vol field (scalar: ncomp 1, vector: 3) as an (N, ncomp) array
+    (a uniform field: one row)."""
+    txt = Path(path).read_text()
+    m = re.search(r"internalField\s+nonuniform\s+List<\w+>\s*(\d+)\s*\(", txt)
+    u = re.search(r"internalField\s+uniform\s+\(?([^;]*?)\)?;", txt)
+    if not m and u:         # e.g. voidfraction 1 of a gas-only run
+        return np.array(u.group(1).split(), dtype=float).reshape(1, ncomp)
+    if not m:
+        raise MeshError(f"disperser: no internalField in {path}")
+    n = int(m.group(1))
+    body = txt[m.end():]
+    end = body.index("\n)")
+    vals = np.array(body[:end].replace("(", " ").replace(")", " ").split(), dtype=float)
+    if vals.size != n * ncomp:
+        raise MeshError(f"disperser: {path}: {vals.size} numbers, expected {n} x {ncomp}")
+    return vals.reshape(n, ncomp)
+
+
+# --- the twelve holes: cells in each, gas through each ---------------------------------------------
+# A hole has cells when the cells whose centres lie in its tapered volume (the frustum of
+# d_hole_top at z = 0 to d_hole_bottom at z = -t_base) hold at least HOLE_MIN_FILL of the frustum's
+# volume; it carries gas when its mass flux is at least HOLE_MIN_FLOW of the mean hole's.  On the
+# CI's coarse mesh snappyHexMesh closes the 8 holes off the x and y axes (their fill is 0); an open
+# hole of the meshes measured fills 0.8-1.0 of its frustum.
+HOLE_MIN_FILL = 0.5
+HOLE_MIN_FLOW = 0.2
+
+
+def hole_of_cells(C, p):
+    """The hole (0 .. n_holes-1) each cell centre C (N x 3, m) lies in, -1 outside every hole."""
+    x, y, z = (C[:, i] * 1e3 for i in range(3))
+    out = np.full(len(C), -1)
+    near = np.flatnonzero((z > -p.t_base) & (z < 0) & (np.abs(np.hypot(x, y) - p.r_holes)
+                                                       < max(p.d_hole_top, p.d_hole_bottom) / 2))
+    hc = p.hole_centres()
+    k = np.rint(np.arctan2(y[near], x[near]) / (2 * np.pi / p.n_holes)).astype(int) % p.n_holes
+    r = np.hypot(x[near] - hc[k, 0], y[near] - hc[k, 1])
+    zeta = (z[near] + p.t_base) / p.t_base            # 0 at the duct side, 1 at the floor
+    inside = r < 0.5 * (p.d_hole_bottom + (p.d_hole_top - p.d_hole_bottom) * zeta)
+    out[near[inside]] = k[inside]
+    return out
+
+
+def hole_angle(p, k):
+    return 360.0 * k / p.n_holes
+
+
+def hole_cells(C, V, p):
+    """Per hole: the cells whose centres lie in it, their volume (mm^3) and its fraction of the
+    frustum's volume ('fill'), and whether the hole has cells (fill >= HOLE_MIN_FILL)."""
+    h = hole_of_cells(C, p)
+    frustum = geo.analytic_volume(p)["holes"] / p.n_holes
+    out = []
+    for k in range(p.n_holes):
+        vol = float(V[h == k].sum() * 1e9)
+        out.append({"hole": k, "angle_deg": hole_angle(p, k), "cells": int((h == k).sum()),
+                    "volume_mm3": vol, "fill": vol / frustum, "open": vol / frustum >= HOLE_MIN_FILL})
+    return out
+
+
+def hole_flow(C, V, U, rho, p):
+    """Per hole: its mass flux down into the duct (kg/s), the mean over the hole's length of the
+    flux through its cross-sections (sum of -rho U_z V over its cells / t_base), its fraction of
+    the mean hole's, and whether it carries gas (>= HOLE_MIN_FLOW)."""
+    h = hole_of_cells(C, p)
+    rho = np.broadcast_to(rho, (len(C),))
+    q = np.array([float(np.sum(-rho[h == k] * U[h == k, 2] * V[h == k])) / (p.t_base * 1e-3)
+                  for k in range(p.n_holes)])
+    mean = q.mean()
+    return [{"hole": k, "angle_deg": hole_angle(p, k), "mass_flux_kg_s": float(q[k]),
+             "of_mean": float(q[k] / mean) if mean > 0 else 0.0,
+             "carries_gas": bool(mean > 0 and q[k] >= HOLE_MIN_FLOW * mean)} for k in range(p.n_holes)]
+
+
+def holes_message(holes, key, what):
+    """None if every hole passes `key`, else a warning naming the holes that do not, with numbers."""
+    bad = [h for h in holes if not h[key]]
+    if not bad:
+        return None
+    num = "fill" if key == "open" else "of_mean"
+    return (f"disperser: WARNING: {len(holes) - len(bad)} of the {len(holes)} holes {what}; missing: "
+            + ", ".join(f"hole {h['hole']} at {h['angle_deg']:g} deg ({num} {h[num]:.2f})" for h in bad)
+            + f"; the other holes' {num} {min(h[num] for h in holes if h[key]):.2f}-"
+              f"{max(h[num] for h in holes if h[key]):.2f}" * (len(bad) < len(holes)))
+
+
+def case_cells(case, env=None):
+    """Cell centres (m) and volumes (m^3) of a meshed case (constant/C, constant/V; written by
+    postProcess writeCellCentres / writeCellVolumes if missing)."""
+    case = Path(case)
+    d = case / "constant"
+    if not (d / "C").exists() or not (d / "V").exists():
+        _run(case, env or foam_env(), ["postProcess", "-constant", "-funcs", "(writeCellVolumes writeCellCentres)"],
+             "writeCells", 600)
+    return read_field(d / "C", 3), read_field(d / "V", 1)[:, 0]
+
+
 def parse_checkmesh(log):
     """(cells, failed checks, total volume m^3, ok) from checkMesh's output."""
     cells = int(re.search(r"^\s*cells:\s+(\d+)", log, re.M).group(1))
@@ -270,9 +368,7 @@ def mesh(case, p, timeout=900):
     _run(case, env, ["snappyHexMesh", "-overwrite"], "snappyHexMesh", timeout)
     log = _run(case, env, ["checkMesh", "-constant"], "checkMesh", timeout)
     cells, failed, vtot, ok = parse_checkmesh(log)
-    _run(case, env, ["postProcess", "-constant", "-func", "writeCellVolumes"], "writeCellVolumes", timeout)
-    vdir = next(d for d in [case / "constant", case / "0"] if (d / "V").exists())
-    vol = read_scalar_field(vdir / "V")
+    C, vol = case_cells(case, env)
     h = np.cbrt(vol) * 1e3      # mm
     lev = _cell_levels(case)
     boundary = read_boundary(case)
@@ -287,6 +383,8 @@ def mesh(case, p, timeout=900):
         "size_p01_ring_mm": float(np.quantile(h[lev >= p.hole_level], 0.01)) if lev is not None and p.hole_level else float("nan"),
         "size_median_ring_mm": float(np.median(h[lev >= p.hole_level])) if lev is not None and p.hole_level else float("nan"),
     }
+    out["holes"] = hole_cells(C, vol, p)
+    out["holes_open"] = sum(h["open"] for h in out["holes"])
     if not ok:
         raise MeshError(f"disperser: checkMesh reports {failed} failed checks (log {case}/log.checkMesh)")
     return out

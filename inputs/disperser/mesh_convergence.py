@@ -12,8 +12,9 @@ the run's own function objects and written fields:
   the jet cylinder r > 2 r_inlet, so the stagnation point under the jet is not in it);
 * the impinging jet: the inlet's area-averaged speed (function object `inletU`, every step), and
   the volume mean of |U| over the nozzle's cells (r < r_inlet, h_centre < z < z_inlet);
-* the holes that carry gas (a hole's mean downward speed above a fifth of the fastest hole's: on
-  the coarse meshes snappyHexMesh leaves the 8 holes off the x and y axes closed);
+* the holes that carry gas (disperser_gasmesh.hole_flow: a hole's mass flux at least a fifth of
+  the mean hole's; on the coarse meshes snappyHexMesh leaves the 8 holes off the x and y axes
+  closed);
 * the hole jets: the volume mean of |U| over the cells of the holes' throat half
   (-t_base < z < -t_base/2, within d_hole_bottom/2 + (d_top - d_bottom)/4 of a hole axis);
 * the mass flow: the inlet's mass flux (function object `inletFlux`);
@@ -59,24 +60,6 @@ def sets_of(name, t_end):
             + STL + RING + MESHES[name])
 
 
-def read_internal(path, ncomp):
-    """The internalField of an ascii vol field (scalar: ncomp 1, vector: 3) as an (N, ncomp) array."""
-    txt = Path(path).read_text()
-    m = re.search(r"internalField\s+nonuniform\s+List<\w+>\s*(\d+)\s*\(", txt)
-    u = re.search(r"internalField\s+uniform\s+\(?([^;]*?)\)?;", txt)
-    if not m and u:         # e.g. voidfraction 1 of a gas-only run
-        return np.array(u.group(1).split(), dtype=float).reshape(1, ncomp)
-    if not m:
-        raise SystemExit(f"mesh_convergence: no nonuniform internalField in {path}")
-    n = int(m.group(1))
-    body = txt[m.end():]
-    end = body.index("\n)")
-    vals = np.array(body[:end].replace("(", " ").replace(")", " ").split(), dtype=float)
-    if vals.size != n * ncomp:
-        raise SystemExit(f"mesh_convergence: {path}: {vals.size} numbers, expected {n} x {ncomp}")
-    return vals.reshape(n, ncomp)
-
-
 def fo(case, name):
     f = sorted((case / "postProcessing" / name / "0").glob("*.dat"))[0]
     rows = [ln.replace("(", " ").replace(")", " ").split() for ln in f.read_text().splitlines()
@@ -105,8 +88,8 @@ def analyse(out, window):
     if not (case / "0" / "C").exists():
         subprocess.run(["postProcess", "-func", "writeCellCentres", "-time", "0"], cwd=case, env=GM.foam_env(),
                        stdout=subprocess.DEVNULL, stderr=subprocess.STDOUT, check=True, timeout=600)
-    C = read_internal(case / "0" / "C", 3)
-    V = read_internal(case / "constant" / "V", 1)[:, 0]
+    C = GM.read_field(case / "0" / "C", 3)
+    V = GM.read_field(case / "constant" / "V", 1)[:, 0]
     cap, noz, thr = regions(C, p)
     x, y, z = (C[:, i] * 1e3 for i in range(3))
     dh = np.min([np.hypot(x - hx, y - hy) for hx, hy in p.hole_centres()], axis=0)
@@ -116,27 +99,24 @@ def analyse(out, window):
     pc, un, uh, uhmax, hist = [], [], [], [], []
     for d in times:
         t = float(d.name)
-        pf = read_internal(d / "p", 1)[:, 0]
-        U = np.linalg.norm(read_internal(d / "U", 3), axis=1)
+        pf = GM.read_field(d / "p", 1)[:, 0]
+        U = np.linalg.norm(GM.read_field(d / "U", 3), axis=1)
         row = (t, np.average(pf[cap], weights=V[cap]) / 1e5, np.average(U[noz], weights=V[noz]),
                np.average(U[thr], weights=V[thr]), U[thr].max())
         hist.append(row)
         if window[0] - 1e-12 <= t <= window[1] + 1e-12:
             pc.append(row[1]); un.append(row[2]); uh.append(row[3]); uhmax.append(row[4])
-    # the holes that carry gas: each hole's volume mean downward speed at the last written time
-    Ul = read_internal(times[-1] / "U", 3)
-    per_hole = []
-    for hx, hy in p.hole_centres():
-        h = (z > -p.t_base) & (z < 0) & (np.hypot(x - hx, y - hy) < p.d_hole_top)
-        per_hole.append(float(-np.average(Ul[h, 2], weights=V[h])) if h.any() else 0.0)
-    flowing = int(sum(u > 0.2 * max(per_hole) for u in per_hole))
+    # the holes that carry gas at the last written time (disperser_gasmesh.hole_flow: a hole's mass
+    # flux at least HOLE_MIN_FLOW of the mean hole's)
+    flow = GM.hole_flow(C, V, GM.read_field(times[-1] / "U", 3), GM.read_field(times[-1] / "rho")[:, 0], p)
+    flowing = sum(h["carries_gas"] for h in flow)
     fin, fout, fu, mass = fo(case, "inletFlux"), fo(case, "outletFlux"), fo(case, "inletU"), fo(case, "gasMass")
     w = (fin[:, 0] > window[0]) & (fin[:, 0] <= window[1] + 1e-12)
     m_in, m_out = -dt * fin[:, 1].sum(), dt * fout[:, 1].sum()
     m0 = V.sum() * G.P_OUTLET / (G.R_AIR * G.T0)
     t_end = times[-1]
-    rho = read_internal(t_end / "rho", 1)[:, 0]
-    eps = read_internal(t_end / "voidfraction", 1)[:, 0]
+    rho = GM.read_field(t_end / "rho", 1)[:, 0]
+    eps = GM.read_field(t_end / "voidfraction", 1)[:, 0]
     m1 = float(np.sum(eps * rho * V))
     gm = json.loads((out / "gasmesh" / "mesh.json").read_text())
     txt = (out / "cfd.log").read_text(errors="replace")      # the solver's log (run-coupled --gas-only)
@@ -152,7 +132,7 @@ def analyse(out, window):
         "nozzle_jet_volume_mean_m_s": float(np.mean(un)), "hole_jet_m_s": float(np.mean(uh)),
         "hole_jet_max_m_s": float(np.mean(uhmax)),
         "mass_flow_g_s": float(-fin[w, 1].mean() * 1e3),
-        "holes_flowing": flowing, "hole_down_speed_m_s": per_hole,
+        "holes_flowing": flowing, "hole_of_mean_flux": [h["of_mean"] for h in flow],
         "holes_volume_mm3": holes_mm3, "holes_volume_of_analytic": holes_mm3 / G.analytic_volume(p)["holes"],
         "mass_balance_of_inflow": (m_in - m_out - (m1 - m0)) / m_in,
         "inlet_jet_peak_m_s": float(np.linalg.norm(fu[:, 1:4], axis=1).max()),
@@ -196,7 +176,7 @@ def main(argv=None):
               "hole_jet_m_s": est["hole_jet_steady_m_per_s"], "mass_flow_g_s": est["mass_flow_g_per_s"]}
     # the trend: f(h) = f0 + c h^2 through the two finest meshes (h the refined cell size)
     # (of the meshes whose 12 holes all carry gas: a closed hole is a different device, not an error of order h^2)
-    fine = sorted((r for r in rows if r["holes_flowing"] == len(r["hole_down_speed_m_s"])),
+    fine = sorted((r for r in rows if r["holes_flowing"] == len(r["hole_of_mean_flux"])),
                   key=lambda r: r["refined_size_mm"])[:2]
     q = ["capsule_bar", "inlet_jet_area_mean_m_s", "nozzle_jet_volume_mean_m_s", "hole_jet_m_s", "hole_jet_max_m_s",
          "mass_flow_g_s"]
@@ -220,7 +200,7 @@ def main(argv=None):
               f"{r['gas_dt_us']:g} | {r['gas_cpu_s']:.0f} | {r['capsule_bar']:.3f} | {r['inlet_jet_area_mean_m_s']:.0f} | "
               f"{r['nozzle_jet_volume_mean_m_s']:.0f} | {r['hole_jet_m_s']:.0f} / {r['hole_jet_max_m_s']:.0f} | "
               f"{r['mass_flow_g_s']:.3f} | {r['mass_balance_of_inflow']:.1e} | "
-              f"{r['holes_volume_mm3']:.1f} mm^3 ({100 * r['holes_volume_of_analytic']:.0f} %) | {r['holes_flowing']} of {len(r['hole_down_speed_m_s'])} |")
+              f"{r['holes_volume_mm3']:.1f} mm^3 ({100 * r['holes_volume_of_analytic']:.0f} %) | {r['holes_flowing']} of {len(r['hole_of_mean_flux'])} |")
     if len(fine) == 2:
         print(f"| {extra['mesh']} | | 0 | | | | {extra['capsule_bar']:.3f} | {extra['inlet_jet_area_mean_m_s']:.0f} | "
               f"{extra['nozzle_jet_volume_mean_m_s']:.0f} | {extra['hole_jet_m_s']:.0f} / {extra['hole_jet_max_m_s']:.0f} | "

@@ -23,6 +23,7 @@ particles without gas.
 import argparse
 import json
 import math
+import re
 import os
 import shutil
 import subprocess
@@ -319,8 +320,37 @@ def gas_mesh(out, s, p, log=print):
         r["geometry"] = asdict(p)
         done.write_text(json.dumps(r, indent=1))
         log(f"disperser: gas mesh of {r['cells']} cells (mean {r['mean_size_mm']:.3f} mm)")
+    r = json.loads(done.read_text())
+    if "holes" not in r:      # a mesh made before the holes' check: check it now (cell centres, volumes)
+        C, V = GM.case_cells(out / "gasmesh")
+        r["holes"] = GM.hole_cells(C, V, p)
+        r["holes_open"] = sum(h["open"] for h in r["holes"])
+        done.write_text(json.dumps(r, indent=1))
+    msg = GM.holes_message(r["holes"], "open", "have cells in the gas mesh")
+    if msg:
+        log(msg)
     GC.write_template(out / "gascase", out / "gasmesh", s.pulse_time, MU_AIR)
-    return json.loads(done.read_text())
+    return r
+
+
+def hole_flow(out, p, log=print):
+    """The gas through each hole at the last written time of the run's case OUT/case (a serial
+    case; None for a decomposed one): disperser_gasmesh.hole_flow, a warning naming the holes
+    that carry no gas."""
+    import disperser_gasmesh as GM
+    case = Path(out) / "case"
+    times = sorted((float(d.name), d) for d in case.iterdir()
+                   if re.fullmatch(r"[0-9.eE+-]+", d.name) and (d / "U").exists() and (d / "rho").exists())
+    if not times:
+        log(f"disperser: the gas through the holes is not checked: no serial time of {case} holds U and rho")
+        return None
+    t, d = times[-1]
+    C, V = GM.case_cells(Path(out) / "gasmesh")
+    flow = GM.hole_flow(C, V, GM.read_field(d / "U", 3), GM.read_field(d / "rho")[:, 0], p)
+    msg = GM.holes_message(flow, "carries_gas", f"carry gas at {t:g} s")
+    log(msg or f"disperser: all {len(flow)} holes carry gas at {t:g} s (of the mean hole's mass flux: "
+               f"{min(h['of_mean'] for h in flow):.2f}-{max(h['of_mean'] for h in flow):.2f})")
+    return {"time_s": t, "holes": flow, "holes_carrying_gas": sum(h["carries_gas"] for h in flow)}
 
 
 def n_particles(s, t):
@@ -373,6 +403,8 @@ def run(outdir, s, p, log=print, gas_only=False):
         if r.returncode != 0:
             raise SystemExit(f"scene.py: the gas-only run failed (exit {r.returncode}) in {out}:\n{r.stdout[-3000:]}")
         log(f"disperser: the stored gas is {out / 'case'} ({time.time() - t0:.0f} s)")
+        meta["hole_flow"] = hole_flow(out, p, log)
+        (out / "scene.json").write_text(json.dumps(meta, indent=1))
         return time.time() - t0
     cmd = [DRIVER, "-in", "in.disperser", "-log", "log.disperser", "-echo", "none"]
     for k, v in var.items():
@@ -402,6 +434,8 @@ def run(outdir, s, p, log=print, gas_only=False):
         (out / "run-coupled.txt").write_text(r.stdout)
         meta["pulse_wall_time_s"] = time.time() - t1
         meta["pulse_returncode"] = r.returncode
+        if r.returncode == 0 and s.gas_model == "coupled":
+            meta["hole_flow"] = hole_flow(out, p, log)
         wall = time.time() - t0
         meta["wall_time_s"] = wall
         (out / "scene.json").write_text(json.dumps(meta, indent=1))
