@@ -94,6 +94,27 @@ def test_charge_particles_outlet_walls(tiny):
     assert np.all(np.abs(run.q_final) <= abs(run.q_eq) * (1 + 1e-9))
 
 
+def test_the_run_read_up_to_a_time_conserves_charge_and_particles(tiny):
+    """Run(folder, t_end) (scene.py figures --until): the events, the snapshot and the exits up
+    to t_end agree with each other as the whole run's do: at a snapshot time after the first
+    particle left, inserted = inside + left and particles + leavers + walls conserve charge."""
+    out, s, p = tiny
+    full = F.Run(out)
+    exit_t = sorted(float(ln.split()[1]) for f in out.glob("exits.txt*") for ln in f.read_text().splitlines()
+                    if ln.split() and not ln.startswith("#"))
+    t_mid = next(st * s.dt for st in full.steps if exit_t[0] < st * s.dt < full.steps[-1] * s.dt)
+    run = F.Run(out, t_end=t_mid)
+    row = run.summary()
+    assert row["time_end"] == pytest.approx(t_mid)
+    assert 0 < row["left_outlet"] <= full.summary()["left_outlet"]
+    assert row["n_pw_events"] < full.summary()["n_pw_events"]
+    inside = set(np.asarray(run.snaps[-1]["id"]).tolist())
+    left = set(run.exits.tolist())
+    assert not inside & left and inside | left == set(range(1, run.n + 1))
+    scale = abs(run.n * run.q_eq)
+    assert row["q_inside"] + row["q_left"] + row["q_walls_received"] == pytest.approx(0, abs=1e-12 * scale)
+
+
 def test_no_particle_outside_the_walls(tiny):
     out, s, p = tiny
     snaps = list(iter_snapshots(out / "dump.deposition")) + list(iter_snapshots(out / "dump.disperser"))[::3]

@@ -515,10 +515,14 @@ def main(argv=None):
     f = sub.add_parser("figures")
     f.add_argument("runs", nargs="+")
     f.add_argument("-o", "--output", required=True)
+    f.add_argument("--until", type=float, help="s of the pulse: the runs up to this time only (compare runs of "
+                                                 "different lengths)")
     a = ap.parse_args(argv)
     if a.cmd == "figures":
         from tribopost import disperser_figures
-        disperser_figures.all_figures([Path(x) for x in a.runs], Path(a.output), log=print)
+        if a.until is not None and not (math.isfinite(a.until) and a.until > 0):
+            raise SystemExit(f"scene.py figures: --until {a.until!r} must be a positive time (s)")
+        disperser_figures.all_figures([Path(x) for x in a.runs], Path(a.output), log=print, t_end=a.until)
         return 0
     if a.cmd == "study":
         study(a.out, a.set, a.jobs, a.cases)

@@ -77,9 +77,11 @@ def pp_off_effect(q_on, q_off):
 
 
 class Run:
-    """A scene.py run folder, read."""
+    """A scene.py run folder, read; `t_end` (s of the pulse): only what happened up to then (the
+    events, the snapshots and the particles that left), to compare runs of different lengths at
+    one time."""
 
-    def __init__(self, folder):
+    def __init__(self, folder, t_end=None):
         self.dir = Path(folder)
         meta = json.loads((self.dir / "scene.json").read_text())
         self.meta = meta
@@ -90,8 +92,14 @@ class Run:
         self.dt = float(self.scene["dt"])
         self.name = self.dir.name          # the run folder's name (unique among the runs given)
         self.log = read_event_log(self.dir / "events.h5")
+        self.t_end = t_end
+        if t_end is not None:
+            keep = self.log["time"] <= t_end + 0.5 * self.dt
+            self.log.data = {k: v[keep] for k, v in self.log.data.items()}
         self.steps, self.counts, self.snaps = [], [], []
         for snap in iter_snapshots(self.dir / "dump.disperser"):
+            if t_end is not None and snap.step * self.dt > t_end + 0.5 * self.dt:
+                break
             self.steps.append(int(snap.step))
             self.counts.append(snap.natoms)
             self.snaps.append(snap)
@@ -108,7 +116,8 @@ class Run:
         for f in sorted(glob.glob(str(self.dir / "exits.txt*"))):
             for line in Path(f).read_text().splitlines():
                 tok = line.split()
-                if tok and not tok[0].startswith("#"):
+                if tok and not tok[0].startswith("#") and (
+                        self.t_end is None or float(tok[1]) <= self.t_end + 0.5 * self.dt):
                     ids.append(int(float(tok[0])))
         return np.array(sorted(ids), dtype=np.int64)
 
@@ -201,13 +210,14 @@ def picture(run, path, snapshot=None, vtk_dir=None):
     return path
 
 
-def all_figures(folders, out, log=print):
-    """Every figure and table of the module docstring for the runs in `folders`."""
+def all_figures(folders, out, log=print, t_end=None):
+    """Every figure and table of the module docstring for the runs in `folders` (up to `t_end`
+    s of the pulse if given: Run's t_end)."""
     from . import plots
     plt = _plt()
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
-    runs = [Run(f) for f in folders]
+    runs = [Run(f, t_end) for f in folders]
     rows = []
     f7, a7 = plt.subplots(figsize=(5.5, 4))
     f8, a8 = plt.subplots(figsize=(5.5, 4))
