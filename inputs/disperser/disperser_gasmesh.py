@@ -3,7 +3,8 @@
 write_case() writes the case (blockMeshDict of a background box of `cell`-sized cubes,
 surfaceFeatureExtractDict, snappyHexMeshDict with the patches inlet, outlet, walls and the ring of
 the holes refined to `hole_level`); mesh() runs blockMesh, surfaceFeatureExtract, snappyHexMesh,
-checkMesh and writeCellVolumes (Debian's binaries) with a deadline each and returns the numbers.
+checkMesh and writeCellVolumes + writeCellCentres (Debian's binaries) with a deadline each and
+returns the numbers, with the check of the holes (hole_cells; after a gas run: hole_flow).
 """
 import math
 import re
@@ -239,15 +240,11 @@ def read_boundary(case):
 
 
 def read_scalar_field(path):
-    """Values of an ascii volScalarField's internalField (uniform or nonuniform List)."""
-    txt = Path(path).read_text()
-    m = re.search(r"internalField\s+nonuniform\s+List<scalar>\s*(\d+)\s*\(([^)]*)\)", txt)
-    if not m:
+    """Values of an ascii volScalarField's internalField (a nonuniform List; a uniform field is an
+    error here, read_field returns its one value)."""
+    if re.search(r"internalField\s+uniform", Path(path).read_text()):
         raise MeshError(f"disperser: no nonuniform internalField in {path}")
-    vals = np.array(m.group(2).split(), dtype=float)
-    if len(vals) != int(m.group(1)):
-        raise MeshError(f"disperser: {path}: {len(vals)} values, header says {m.group(1)}")
-    return vals
+    return read_field(path)[:, 0]
 
 
 def read_field(path, ncomp=1):
