@@ -23,19 +23,11 @@
 #include <sstream>
 #include <string>
 #include <vector>
+#include "unit_check.h"
 
 using namespace tribo::electro;
 using ld = long double;
 
-static int g_pass = 0, g_fail = 0;
-static void check(bool ok, const char* what, double value = 0.0, double limit = 0.0) {
-  if (ok) {
-    ++g_pass;
-  } else {
-    ++g_fail;
-    std::printf("FAIL: %s (value %.3e, limit %.3e)\n", what, value, limit);
-  }
-}
 static double relerr(double a, double b) { return std::fabs(a - b) / std::fmax(std::fabs(b), 1e-300); }
 
 // ------------------------------------------------------------------ brute-force references
@@ -636,6 +628,5 @@ int main(int argc, char** argv) {
   test_paper_method();
   test_symmetry_and_safety();
   test_cutoff();
-  std::printf("%d passed, %d failed\n", g_pass, g_fail);
-  return g_fail == 0 ? 0 : 1;
+  return check_summary();
 }

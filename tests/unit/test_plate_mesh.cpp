@@ -20,18 +20,10 @@
 #include <ctime>
 #include <random>
 #include <vector>
+#include "unit_check.h"
 
 using namespace tribo::electro;
 
-static int g_pass = 0, g_fail = 0;
-static void check(bool ok, const char* what, double value = 0.0, double limit = 0.0) {
-  if (ok) {
-    ++g_pass;
-  } else {
-    ++g_fail;
-  }
-  std::printf("%s: %s (value %.3e, limit %.3e)\n", ok ? "ok" : "FAIL", what, value, limit);
-}
 
 // N_m(s) = 1/2 int_0^tau exp(-kappa^2 t - s^2/(4t)) dt/t, t = tau e^-v (independent of the code's
 // quadrature of the other half), long double trapezoid with a fine step
@@ -212,11 +204,11 @@ static void test_against_every_pair(bool periodic, double eps, double sd) {
 }
 
 int main() {
+  g_verbose = true;
   test_split_kernel();
   for (bool per : {false, true}) {
     test_against_every_pair(per, 1e-3, 0.6);
     test_against_every_pair(per, 1e-4, 0.8);
   }
-  std::printf("%d passed, %d failed\n", g_pass, g_fail);
-  return g_fail ? 1 : 0;
+  return check_summary();
 }
