@@ -151,19 +151,19 @@ def merge_mesh_rows(path, rows, n):
 def peer(a, work, base, x, q):
     """Free-space Coulomb against LAMMPS coul/cut on the same charges: the row of the table."""
     rc = 3 * L
-    o_t, t_ours = electro_run.run_fix(work, base, f"fix el all electro/coulomb cutoff {rc}", a.timing_steps,
+    o_t, t_ours = electro_run.run_fix(work, base, f"fix el all electro/coulomb cutoff {rc}", a.peer_steps,
                                       "coul_t")
     m = re.search(r"electro/\w+: \S+ s in (\d+) evaluations.*?CPU time (\S+) s", o_t)
     c_ours = float(m.group(2)) / int(m.group(1))
     out, _ = electro_run.run_fix(work, base, f"fix el all electro/coulomb cutoff {rc}", 0, "coul", 1)
     ours = electro_run.read_forces(work / "f_coul.txt")[0]
-    (work / "in.lmp").write_text(lammps_script(x, q, rc, a.timing_steps, True))
+    (work / "in.lmp").write_text(lammps_script(x, q, rc, a.peer_steps, True))
     lo = subprocess.run(benchutil.driver_cmd("in.lmp", "lmp"), cwd=work,
                         stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, timeout=3600).stdout
     pair_t = [float(v) for v in re.findall(r"^Pair\s*\|\s*\S+\s*\|\s*(\S+)", lo, re.M)]
     loop = float(re.findall(r"Loop time of (\S+)", lo)[-1])
-    t_lmp = (pair_t[-1] if pair_t else loop) / a.timing_steps
-    t_lmp_all = loop / a.timing_steps
+    t_lmp = (pair_t[-1] if pair_t else loop) / a.peer_steps
+    t_lmp_all = loop / a.peer_steps
     cpu_pct = float(re.findall(r"^([0-9.]+)% CPU use", lo, re.M)[-1])
     c_lmp = t_lmp * cpu_pct / 100.0   # the loop's CPU share (the pair is nearly all of the loop)
     theirs = electro_run.read_forces(work / "f_lmp.txt")[0]
@@ -215,6 +215,8 @@ def main():
     ap.add_argument("--n", type=int, default=5000)
     ap.add_argument("--out", default=str(ROOT / "docs"))
     ap.add_argument("--timing-steps", type=int, default=20)
+    ap.add_argument("--peer-steps", type=int, default=200,
+                    help="steps of the peer row's timing (20 steps scattered 0.4-1.1 in the ratio on a quiet machine)")
     ap.add_argument("--only", choices=["peer", "mesh"],
                     help="peer: only the peer comparison (writes no files); mesh: only the farfield mesh rows "
                          "beside the paper method's (merged into the CSV)")
