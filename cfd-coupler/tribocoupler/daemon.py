@@ -13,7 +13,6 @@ rank ever sees all particles.  The message layout is cfd-coupler/wire/wire.toml
 --scene) or from the command line.
 """
 import argparse
-import json
 import os
 import signal
 import sys
@@ -27,7 +26,7 @@ from .checklog import CheckLog
 from .hitgas import HitGas
 from .grid import SAMPLE_SETS, VOIDFRACTION_MODELS
 from .physics import Physics
-from .transport import Abort, Transport, log
+from .transport import Abort, Transport, decode_header, log
 
 PROTOCOL = wire.PROTOCOL
 EXIT_ABORT = 2
@@ -361,11 +360,10 @@ class Coupler:
     def checks_row(frame, p):
         """One later row of a checks message: the JSON header of that exchange's checks."""
         try:
-            h = json.loads(bytes(frame).decode("utf-8"))
-        except (UnicodeDecodeError, ValueError) as e:
+            h = decode_header(frame)
+        except ValueError as e:
             raise ValueError(f"a checks row is not JSON ({e})")
-        if not isinstance(h, dict) or h.get("type") != "checks" or h.get("rank") != p.rank \
-                or h.get("role") != p.role:
+        if h.get("type") != "checks" or h.get("rank") != p.rank or h.get("role") != p.role:
             raise ValueError("a checks row of another type, role or rank")
         return h
 

@@ -14,6 +14,14 @@ class Abort(Exception):
     """Ends the run: every peer is told, the check log is closed."""
 
 
+def decode_header(raw):
+    """A message's JSON header (bytes): a dict with a string 'type', else ValueError."""
+    hdr = json.loads(bytes(raw).decode("utf-8"))  # UnicodeDecodeError is a ValueError
+    if not isinstance(hdr, dict) or not isinstance(hdr.get("type"), str):
+        raise ValueError("not a JSON object with a 'type'")
+    return hdr
+
+
 def log(msg):
     print(f"coupler: {msg}", flush=True)
 
@@ -88,9 +96,7 @@ class Transport:
             self.refuse(ident, "empty message")
             return None
         try:
-            hdr = json.loads(frames[1].bytes.decode("utf-8"))
-            if not isinstance(hdr, dict) or not isinstance(hdr.get("type"), str):
-                raise ValueError("not a JSON object with a 'type'")
+            hdr = decode_header(frames[1].bytes)
         except (ValueError, UnicodeDecodeError) as e:
             name = known(ident)
             # a connected peer is told (it then stops with the message)
