@@ -12,6 +12,7 @@ scene, so that each fact of the run is written once, in the scene file:
   constant/couplingProperties   coupling.model, cfd.ddt_voidfraction, cfd.viscous_stress, cfd.timeout,
                                 cfd.mean_flux_direction, cfd.mean_flux (meanFlux), cfd.replay
 """
+import json
 import math
 import shutil
 import subprocess
@@ -201,12 +202,10 @@ RESUME_APPLIES = ("scene.name", "scene.description", "run.end_time", "run.max_wa
 
 def _values(s):
     """The scene's values as JSON-like data (lists, not tuples), for the snapshot."""
-    import json
     return json.loads(json.dumps({sec: dict(keys) for sec, keys in s.items()}))
 
 
 def write_snapshot(s, case):
-    import json
     (Path(case) / SNAPSHOT).write_text(json.dumps(_values(s), indent=1, sort_keys=True) + "\n")
 
 
@@ -215,7 +214,6 @@ def resume_case(s, case):
     end time, the write and restart intervals, cfd.timeout): its controlDict (keeping the start
     time the resume point set) and couplingProperties are written again.  A change of any other
     key since the case was written is refused: SystemExit naming the key and both values."""
-    import json
     import re
     case = Path(case)
     snap = case / SNAPSHOT
