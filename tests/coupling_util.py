@@ -5,11 +5,15 @@ import os
 import re
 import shutil
 import subprocess
+import sys
 from pathlib import Path
 
 import numpy as np
 
 from harness import ROOT, Run, box_head
+
+sys.path.insert(0, str(ROOT / "cfd-coupler"))
+from tribocoupler import foamfield  # noqa: E402
 
 PY = "/usr/bin/python3"
 RUNNER = ROOT / "cfd-coupler" / "run-coupled.py"
@@ -234,12 +238,8 @@ boundaryField {{ inlet {{ {inlet_eps} }} outlet {{ type zeroGradient; }} walls {
 
 
 def foam_field(case, time, name):
-    """Internal field values of an ASCII field file (list of floats or tuples)."""
-    import sys
-    sys.path.insert(0, str(ROOT / "cfd-coupler" / "tests"))
-    import foamfield
-    kind, vals = foamfield.read_internal_field(str(Path(case) / time / name))
-    return vals
+    """Internal field values of an ASCII field file (a list of tuples, one a cell; a uniform field one)."""
+    return foamfield.values(Path(case) / time / name)
 
 
 def last_time(case):

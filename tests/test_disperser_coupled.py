@@ -18,9 +18,10 @@ from test_disperser_scene import assert_inside_walls, run_tiny
 
 sys.path.insert(0, str(ROOT / "inputs" / "disperser"))
 sys.path.insert(0, str(ROOT / "postproc"))
+sys.path.insert(0, str(ROOT / "cfd-coupler"))
 
 import disperser_geometry as G  # noqa: E402
-import disperser_gasmesh as GM  # noqa: E402
+from tribocoupler import foamfield as FF  # noqa: E402
 import scene as S  # noqa: E402
 from tribopost import disperser_figures as F  # noqa: E402
 from tribopost.dump import iter_snapshots  # noqa: E402
@@ -77,10 +78,10 @@ def test_gas_mass_balance_closes(tiny):
     assert np.allclose(np.diff(fin[:, 0]), s.cfd_dt, rtol=1e-6)
     m_in = -s.cfd_dt * fin[:, 1].sum()
     m_out = s.cfd_dt * fout[:, 1].sum()
-    V = GM.read_scalar_field(case / "constant" / "V")
+    V = FF.array(case / "constant" / "V", 1)[:, 0]
     t_end = f"{s.pulse_time:g}"
-    rho = GM.read_scalar_field(case / t_end / "rho")
-    eps = GM.read_scalar_field(case / t_end / "voidfraction")
+    rho = FF.array(case / t_end / "rho", 1, len(V))[:, 0]
+    eps = FF.array(case / t_end / "voidfraction", 1, len(V))[:, 0]
     m0 = V.sum() * G.P_OUTLET / (G.R_AIR * G.T0)        # air at rest, 1 bar, 25 C, no particle volume yet
     m1 = float(np.sum(eps * rho * V))
     print(f"mass in {m_in:.6e} kg, out {m_out:.6e} kg, in - out {m_in - m_out:.6e}, "

@@ -1,7 +1,6 @@
 """The duct paper's inlet profile (Table I) as an OpenFOAM inlet: closed forms
 of laminar duct flow, and a real triboGasFoam run carrying exactly the mean
 velocity times the section."""
-import re
 import shutil
 import subprocess
 import sys
@@ -14,6 +13,9 @@ from harness import ROOT
 
 sys.path.insert(0, str(ROOT / "cfd-coupler" / "tools"))
 import duct_inlet  # noqa: E402
+
+sys.path.insert(0, str(ROOT / "cfd-coupler"))
+from tribocoupler import foamfield  # noqa: E402
 
 
 def test_square_duct_closed_forms():
@@ -45,9 +47,7 @@ def test_openfoam_case_carries_the_mean_flow(tmp_path):
     assert out.returncode == 0, out.stderr
     assert "area-weighted mean 10 m/s" in out.stdout
     subprocess.run(["bash", "-c", f"{env} && triboGasFoam > log.run 2>&1"], check=True, timeout=300)
-    phi = (case / "5e-05" / "phi").read_text()
-    blk = re.search(r"outlet\s*\{(.*?)\}", phi, re.S).group(1)
-    vals = np.array([float(v) for v in re.search(r"List<scalar>\s*\d+\s*\((.*?)\)", blk, re.S).group(1).split()])
+    vals = np.array(foamfield.boundary(case / "5e-05" / "phi")["outlet"].value.rows)[:, 0]
     assert abs(vals.sum() - 10.0 * 2e-3 * 2e-3) < 1e-9 * 10.0 * 4e-6   # continuity: U_mean A
     with pytest.raises(SystemExit):
         duct_inlet.main([str(case), "--umean", "-1"])

@@ -56,7 +56,8 @@ import os
 import sys
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-import foamfield as ff  # noqa: E402
+sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+from tribocoupler import foamfield as ff  # noqa: E402
 import gasdynamics as gd  # noqa: E402
 
 

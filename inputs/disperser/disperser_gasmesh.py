@@ -10,6 +10,7 @@ import math
 import re
 import shutil
 import subprocess
+import sys
 from pathlib import Path
 
 import numpy as np
@@ -18,6 +19,9 @@ import disperser_geometry as geo
 
 HERE = Path(__file__).resolve().parent
 ROOT = HERE.parent.parent
+sys.path.insert(0, str(ROOT / "cfd-coupler"))
+from tribocoupler import foamfield as FF  # noqa: E402
+
 ENV_SH = ROOT / "cfd-coupler" / "openfoam-env.sh"
 
 HEADER = """FoamFile
@@ -239,33 +243,6 @@ def read_boundary(case):
     return out
 
 
-def read_scalar_field(path):
-    """Values of an ascii volScalarField's internalField (a nonuniform List; a uniform field is an
-    error here, read_field returns its one value)."""
-    if re.search(r"internalField\s+uniform", Path(path).read_text()):
-        raise MeshError(f"disperser: no nonuniform internalField in {path}")
-    return read_field(path)[:, 0]
-
-
-def read_field(path, ncomp=1):
-    """The internalField of an ascii vol field (scalar: ncomp 1, vector: 3) as an (N, ncomp) array
-    (a uniform field: one row)."""
-    txt = Path(path).read_text()
-    m = re.search(r"internalField\s+nonuniform\s+List<\w+>\s*(\d+)\s*\(", txt)
-    u = re.search(r"internalField\s+uniform\s+\(?([^;]*?)\)?;", txt)
-    if not m and u:         # e.g. voidfraction 1 of a gas-only run
-        return np.array(u.group(1).split(), dtype=float).reshape(1, ncomp)
-    if not m:
-        raise MeshError(f"disperser: no internalField in {path}")
-    n = int(m.group(1))
-    body = txt[m.end():]
-    end = body.index("\n)")
-    vals = np.array(body[:end].replace("(", " ").replace(")", " ").split(), dtype=float)
-    if vals.size != n * ncomp:
-        raise MeshError(f"disperser: {path}: {vals.size} numbers, expected {n} x {ncomp}")
-    return vals.reshape(n, ncomp)
-
-
 # --- the twelve holes: cells in each, gas through each ---------------------------------------------
 # A hole has cells when the cells whose centres lie in its tapered volume (the frustum of
 # d_hole_top at z = 0 to d_hole_bottom at z = -t_base) hold at least HOLE_MIN_FILL of the frustum's
@@ -342,7 +319,7 @@ def case_cells(case, env=None):
     if not (d / "C").exists() or not (d / "V").exists():
         _run(case, env or foam_env(), ["postProcess", "-constant", "-funcs", "(writeCellVolumes writeCellCentres)"],
              "writeCells", 600)
-    return read_field(d / "C", 3), read_field(d / "V", 1)[:, 0]
+    return FF.array(d / "C", 3), FF.array(d / "V", 1)[:, 0]
 
 
 def parse_checkmesh(log):

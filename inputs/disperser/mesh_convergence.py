@@ -37,8 +37,10 @@ import numpy as np
 
 HERE = Path(__file__).resolve().parent
 sys.path.insert(0, str(HERE))
+sys.path.insert(0, str(HERE.parent.parent / "cfd-coupler"))
 import disperser_geometry as G      # noqa: E402
 import disperser_gasmesh as GM      # noqa: E402
+from tribocoupler import foamfield as FF  # noqa: E402
 
 # the CI's coarse mesh (tests/test_disperser_coupled.py) and two refinements of it: background cells
 # (geom.cell) and the level of the holes' ring and the nozzle cylinder (geom.hole_level), the
@@ -88,8 +90,8 @@ def analyse(out, window):
     if not (case / "0" / "C").exists():
         subprocess.run(["postProcess", "-func", "writeCellCentres", "-time", "0"], cwd=case, env=GM.foam_env(),
                        stdout=subprocess.DEVNULL, stderr=subprocess.STDOUT, check=True, timeout=600)
-    C = GM.read_field(case / "0" / "C", 3)
-    V = GM.read_field(case / "constant" / "V", 1)[:, 0]
+    C = FF.array(case / "0" / "C", 3)
+    V = FF.array(case / "constant" / "V", 1)[:, 0]
     cap, noz, thr = regions(C, p)
     x, y, z = (C[:, i] * 1e3 for i in range(3))
     dh = np.min([np.hypot(x - hx, y - hy) for hx, hy in p.hole_centres()], axis=0)
@@ -99,8 +101,8 @@ def analyse(out, window):
     pc, un, uh, uhmax, hist = [], [], [], [], []
     for d in times:
         t = float(d.name)
-        pf = GM.read_field(d / "p", 1)[:, 0]
-        U = np.linalg.norm(GM.read_field(d / "U", 3), axis=1)
+        pf = FF.array(d / "p", 1, len(C))[:, 0]
+        U = np.linalg.norm(FF.array(d / "U", 3, len(C)), axis=1)
         row = (t, np.average(pf[cap], weights=V[cap]) / 1e5, np.average(U[noz], weights=V[noz]),
                np.average(U[thr], weights=V[thr]), U[thr].max())
         hist.append(row)
@@ -108,15 +110,15 @@ def analyse(out, window):
             pc.append(row[1]); un.append(row[2]); uh.append(row[3]); uhmax.append(row[4])
     # the holes that carry gas at the last written time (disperser_gasmesh.hole_flow: a hole's mass
     # flux at least HOLE_MIN_FLOW of the mean hole's)
-    flow = GM.hole_flow(C, V, GM.read_field(times[-1] / "U", 3), GM.read_field(times[-1] / "rho")[:, 0], p)
+    flow = GM.hole_flow(C, V, FF.array(times[-1] / "U", 3, len(C)), FF.array(times[-1] / "rho", 1, len(C))[:, 0], p)
     flowing = sum(h["carries_gas"] for h in flow)
     fin, fout, fu, mass = fo(case, "inletFlux"), fo(case, "outletFlux"), fo(case, "inletU"), fo(case, "gasMass")
     w = (fin[:, 0] > window[0]) & (fin[:, 0] <= window[1] + 1e-12)
     m_in, m_out = -dt * fin[:, 1].sum(), dt * fout[:, 1].sum()
     m0 = V.sum() * G.P_OUTLET / (G.R_AIR * G.T0)
     t_end = times[-1]
-    rho = GM.read_field(t_end / "rho", 1)[:, 0]
-    eps = GM.read_field(t_end / "voidfraction", 1)[:, 0]
+    rho = FF.array(t_end / "rho", 1, len(V))[:, 0]
+    eps = FF.array(t_end / "voidfraction", 1, len(V))[:, 0]
     m1 = float(np.sum(eps * rho * V))
     gm = json.loads((out / "gasmesh" / "mesh.json").read_text())
     txt = (out / "cfd.log").read_text(errors="replace")      # the solver's log (run-coupled --gas-only)

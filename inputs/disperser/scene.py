@@ -44,6 +44,7 @@ from tribopost import disperser as DP  # noqa: E402
 DRIVER = os.environ.get("TRIBO_LIGGGHTS", str(ROOT / "build" / "bin" / "liggghts-tribo"))
 RUN_COUPLED = ROOT / "cfd-coupler" / "run-coupled.py"
 sys.path.insert(0, str(ROOT / "cfd-coupler"))
+from tribocoupler import foamfield as FF  # noqa: E402
 from tribocoupler.scene import whole as S_whole  # noqa: E402
 
 # air at 25 C and 1 bar (section 4.1): mu of the paper, rho = p/(R T)
@@ -346,7 +347,7 @@ def hole_flow(out, p, log=print):
         return None
     t, d = times[-1]
     C, V = GM.case_cells(Path(out) / "gasmesh")
-    flow = GM.hole_flow(C, V, GM.read_field(d / "U", 3), GM.read_field(d / "rho")[:, 0], p)
+    flow = GM.hole_flow(C, V, FF.array(d / "U", 3, len(C)), FF.array(d / "rho", 1, len(C))[:, 0], p)
     msg = GM.holes_message(flow, "carries_gas", f"carry gas at {t:g} s")
     log(msg or f"disperser: all {len(flow)} holes carry gas at {t:g} s (of the mean hole's mass flux: "
                f"{min(h['of_mean'] for h in flow):.2f}-{max(h['of_mean'] for h in flow):.2f})")

@@ -1,0 +1,272 @@
+"""The project's one reader of ASCII OpenFOAM field files (volScalarField, volVectorField,
+surfaceScalarField, ... as OpenFOAM v1912 writes them and as hand-written 0/ files have them).
+
+    read(path)              the internalField: a Field (uniform: one row; nonuniform: one row a cell/face)
+    values(path, n=None)    its rows as a list of tuples (a uniform field repeated n times if n is given)
+    array(path, ncomp, n)   its rows as an (N, ncomp) numpy array (ncomp checked if given; with n a
+                            uniform field is n equal rows and a nonuniform one must have n)
+    boundary(path)          {patch: Patch(type, value)} of the boundaryField (value a Field or None)
+    max_diff(a, b)          max |a - b| over all components and max |a| of two files' internalFields
+
+Values are written `uniform V`, `nonuniform List<T> N (V V ...)`, the compact `nonuniform List<T> N{V}`
+(N equal values), V a number or a parenthesised tuple of numbers.  Anything else (a binary file, a
+macro `$x`, a malformed number, a count that does not match the list) is a FieldError that names the
+file and the offending token.
+"""
+import re
+from pathlib import Path
+
+_NUMBER = re.compile(r"[-+]?(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d+)?\Z")
+_TOKEN = re.compile(r'"[^"]*"|[(){};]|[^\s(){};"]+')
+_COMMENTS = re.compile(r"/\*.*?\*/|//[^\n]*", re.S)
+
+
+class FieldError(ValueError):
+    pass
+
+
+class Field:
+    """A field's values: `uniform` (one row) or not; `rows` a list of tuples of `ncomp` floats."""
+
+    def __init__(self, uniform, rows):
+        self.uniform = uniform
+        self.rows = rows
+        self.ncomp = len(rows[0]) if rows else 0
+
+    def __repr__(self):
+        return f"Field(uniform={self.uniform}, {len(self.rows)} rows x {self.ncomp})"
+
+
+class Patch:
+    def __init__(self, type_, value):
+        self.type = type_
+        self.value = value
+
+    def __repr__(self):
+        return f"Patch({self.type!r}, {self.value!r})"
+
+
+class _Tokens:
+    def __init__(self, path, text):
+        self.path = path
+        self.toks = _TOKEN.findall(_COMMENTS.sub(" ", text))
+        self.i = 0
+
+    def error(self, what):
+        tok = self.toks[self.i] if self.i < len(self.toks) else "end of file"
+        return FieldError(f"{self.path}: {what}, found '{tok}' (token {self.i})")
+
+    def next(self):
+        if self.i >= len(self.toks):
+            raise self.error("unexpected end of file")
+        self.i += 1
+        return self.toks[self.i - 1]
+
+    def peek(self):
+        return self.toks[self.i] if self.i < len(self.toks) else None
+
+    def expect(self, tok):
+        if self.peek() != tok:
+            raise self.error(f"expected '{tok}'")
+        self.i += 1
+
+    def number(self):
+        t = self.peek()
+        if t is None or not _NUMBER.match(t):
+            raise self.error("expected a number")
+        self.i += 1
+        return float(t)
+
+    def value(self):
+        """A number or a parenthesised tuple of numbers, as a tuple."""
+        if self.peek() != "(":
+            return (self.number(),)
+        self.i += 1
+        out = []
+        while self.peek() != ")":
+            out.append(self.number())
+        self.i += 1
+        if not out:
+            raise self.error("empty tuple")
+        return tuple(out)
+
+    def skip_block(self):
+        """Past the balanced { } or ( ) block that starts here."""
+        open_ = self.next()
+        close = {"{": "}", "(": ")"}[open_]
+        depth = 1
+        while depth:
+            t = self.next()
+            if t == open_:
+                depth += 1
+            elif t == close:
+                depth -= 1
+
+    def field(self):
+        """`uniform V` | `nonuniform List<T> N ( V ... )` | `nonuniform List<T> N{V}` and the ';'."""
+        kind = self.next()
+        if kind == "uniform":
+            f = Field(True, [self.value()])
+        elif kind == "nonuniform":
+            lt = self.next()
+            if not re.fullmatch(r"List<\w+>", lt):
+                raise FieldError(f"{self.path}: expected List<type> after nonuniform, found '{lt}'")
+            nt = self.next()
+            if not nt.isdigit():
+                self.i -= 1
+                raise self.error("expected the list's size")
+            n = int(nt)
+            if self.peek() == "{":          # N{V}: N equal values
+                self.i += 1
+                v = self.value()
+                self.expect("}")
+                rows = [v] * n
+            else:
+                self.expect("(")
+                rows = self._rows(n)
+            if len({len(r) for r in rows}) > 1:
+                raise FieldError(f"{self.path}: rows of different lengths in a List")
+            f = Field(False, rows)
+        else:
+            self.i -= 1
+            raise self.error("expected 'uniform' or 'nonuniform'")
+        self.expect(";")
+        return f
+
+    def _rows(self, n):
+        """The n values of a list and its ')': one slice of the tokens checked at once (a field of
+        a million cells is read in seconds), else value by value for the error's token."""
+        toks, i = self.toks, self.i
+        w = 1
+        if n and toks[i] == "(":
+            try:
+                w = toks.index(")", i) - i - 1
+            except ValueError:
+                raise self.error("unclosed tuple") from None
+        step = w + 2 if n and toks[i] == "(" else 1
+        block = toks[i:i + n * step]
+        nums = block if step == 1 else [x for k in range(1, w + 1) for x in block[k::step]]
+        if (w > 0 and len(block) == n * step and toks[i + n * step:i + n * step + 1] == [")"]
+                and (step == 1 or (all(x == "(" for x in block[0::step])
+                                   and all(x == ")" for x in block[step - 1::step])))
+                and all(map(_NUMBER.match, nums))):
+            if step == 1:
+                rows = [(float(x),) for x in block]
+            else:
+                cols = [map(float, block[k::step]) for k in range(1, w + 1)]
+                rows = list(zip(*cols))
+            self.i = i + n * step + 1
+            return rows
+        rows = []
+        while self.peek() != ")":
+            rows.append(self.value())
+            if len({len(rows[0]), len(rows[-1])}) > 1:
+                raise FieldError(f"{self.path}: rows of different lengths in a List (row {len(rows) - 1})")
+        self.i += 1
+        if len(rows) != n:
+            raise FieldError(f"{self.path}: List of size {n} has {len(rows)} values")
+        return rows
+
+    def find_top(self, key):
+        """Move past the top-level keyword `key` (not inside a { } block); False if absent."""
+        self.i = 0
+        depth = 0
+        while self.i < len(self.toks):
+            t = self.toks[self.i]
+            self.i += 1
+            if t == "{":
+                depth += 1
+            elif t == "}":
+                depth -= 1
+            elif depth == 0 and t == key:
+                return True
+        return False
+
+
+def _tokens(path):
+    text = Path(path).read_text()
+    if re.search(r"\bformat\s+binary\s*;", _COMMENTS.sub(" ", text)):
+        raise FieldError(f"{path}: format binary: only ascii field files are read")
+    return _Tokens(path, text)
+
+
+def read(path):
+    """The internalField of the field file `path`."""
+    t = _tokens(path)
+    if not t.find_top("internalField"):
+        raise FieldError(f"{path}: no internalField")
+    return t.field()
+
+
+def values(path, n=None):
+    """The internalField's rows (tuples); a uniform field repeated `n` times if `n` is given."""
+    f = read(path)
+    return f.rows * n if f.uniform and n else f.rows
+
+
+def array(path, ncomp=None, n=None):
+    """The internalField as an (N, ncomp) float array: a uniform field one row, or `n` rows if `n` is
+    given (then a nonuniform field must have `n` rows)."""
+    import numpy as np
+    f = read(path)
+    if ncomp is not None and f.ncomp != ncomp:
+        raise FieldError(f"{path}: internalField has {f.ncomp} components, expected {ncomp}")
+    a = np.array(f.rows, dtype=float).reshape(len(f.rows), f.ncomp)
+    if n is None:
+        return a
+    if f.uniform:
+        return np.repeat(a, n, axis=0)
+    if len(a) != n:
+        raise FieldError(f"{path}: internalField has {len(a)} values, expected {n}")
+    return a
+
+
+def boundary(path):
+    """{patch name: Patch(type, value)} of the boundaryField; value is None for a patch without one."""
+    t = _tokens(path)
+    if not t.find_top("boundaryField"):
+        raise FieldError(f"{path}: no boundaryField")
+    t.expect("{")
+    out = {}
+    while t.peek() != "}":
+        name = t.next()
+        if name.startswith("#"):           # #includeEtc "caseDicts/setConstraintTypes"
+            t.next()
+            continue
+        if name in ("{", "}", "(", ")", ";"):
+            t.i -= 1
+            raise t.error("expected a patch name")
+        t.expect("{")
+        type_, value = None, None
+        while t.peek() != "}":
+            key = t.next()
+            if key == "type":
+                type_ = t.next()
+                t.expect(";")
+            elif key == "value":
+                value = t.field()
+            elif t.peek() in ("{", "("):    # a sub-dictionary or list of another keyword
+                t.skip_block()
+                if t.peek() == ";":
+                    t.i += 1
+            else:                           # key v1 v2 ... ;
+                while t.next() != ";":
+                    pass
+        t.i += 1
+        out[name.strip('"')] = Patch(type_, value)
+    return out
+
+
+def max_diff(path_a, path_b):
+    """max |a - b| over every component of the two internalFields (a uniform one broadcast to the
+    other's size) and max |a|."""
+    a, b = read(path_a).rows, read(path_b).rows
+    if len(a) == 1 and len(b) > 1:
+        a = a * len(b)
+    if len(b) == 1 and len(a) > 1:
+        b = b * len(a)
+    if len(a) != len(b):
+        raise FieldError(f"{path_a} and {path_b}: sizes {len(a)} and {len(b)} differ")
+    dmax = max(abs(x - y) for va, vb in zip(a, b) for x, y in zip(va, vb))
+    amax = max(abs(x) for va in a for x in va)
+    return dmax, amax

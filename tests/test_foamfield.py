@@ -1,0 +1,210 @@
+"""The one reader of ASCII OpenFOAM field files (cfd-coupler/tribocoupler/foamfield.py) on hand-written
+files in the layouts OpenFOAM v1912 writes (uniform, nonuniform List<scalar> / List<vector> in long and
+one-line form, the compact N{V} form, an empty list) and on broken ones, whose errors name the file and
+the token; and on a field written by OpenFOAM itself (postProcess writeCellCentres of a blockMesh)."""
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+from harness import ROOT
+
+sys.path.insert(0, str(ROOT / "cfd-coupler"))
+from tribocoupler import foamfield as ff  # noqa: E402
+
+HEAD = """/*--------------------------------*- C++ -*----------------------------------*\\
+  =========                 |
+  \\\\      /  F ield         | OpenFOAM: The Open Source CFD Toolbox
+\\*---------------------------------------------------------------------------*/
+FoamFile
+{
+    version     2.0;
+    format      ascii;
+    class       %s;
+    location    "0.5";
+    object      %s;
+}
+// * * * * * * * * * * * * * * * * * * * * * * * * * * * * * * * * * * * * * //
+
+dimensions      [0 1 -1 0 0 0 0];
+"""
+
+SCALAR = HEAD % ("volScalarField", "p") + """
+internalField   nonuniform List<scalar>
+12
+(
+1e+05
+100000.5
+-3.25e-07
+0
+7
+8
+9
+10
+11
+12
+13
+.5
+)
+;
+
+boundaryField
+{
+    inlet
+    {
+        type            fixedValue;
+        value           uniform 2;
+    }
+    outlet   // a comment
+    {
+        type            zeroGradient;
+    }
+    walls
+    {
+        type            calculated;
+        value           nonuniform List<scalar> 3(4 5 6);
+    }
+    "(front|back)"
+    {
+        type            empty;
+    }
+    coded
+    {
+        type            uniformFixedValue;
+        uniformValue    table ( (0 1) (1 2) );
+        value           nonuniform List<scalar> 4{-1.5};
+    }
+    #includeEtc "caseDicts/setConstraintTypes"
+}
+"""
+
+VECTOR = HEAD % ("volVectorField", "U") + """
+internalField   nonuniform List<vector>
+11
+(
+(1 2 3)
+(-4e-3 5.5 6)
+(0 0 0)
+(0 0 1)
+(0 0 2)
+(0 0 3)
+(0 0 4)
+(0 0 5)
+(0 0 6)
+(0 0 7)
+(0 0 8)
+)
+;
+
+boundaryField
+{
+    inlet { type fixedValue; value nonuniform List<vector> 2((1 0 0) (2 0 0)); }
+    outlet { type fixedValue; value nonuniform List<vector> 0(); }
+    walls { type noSlip; }
+}
+"""
+
+
+def write(tmp_path, name, text):
+    p = tmp_path / name
+    p.write_text(text)
+    return p
+
+
+def test_nonuniform_scalar_and_its_boundary(tmp_path):
+    p = write(tmp_path, "p", SCALAR)
+    f = ff.read(p)
+    assert not f.uniform and f.ncomp == 1 and len(f.rows) == 12
+    assert f.rows[:4] == [(1e5,), (100000.5,), (-3.25e-7,), (0.0,)] and f.rows[-1] == (0.5,)
+    a = ff.array(p, 1)
+    assert a.shape == (12, 1) and a[4, 0] == 7.0
+    b = ff.boundary(p)
+    assert list(b) == ["inlet", "outlet", "walls", "(front|back)", "coded"]
+    assert b["inlet"].type == "fixedValue" and b["inlet"].value.uniform and b["inlet"].value.rows == [(2.0,)]
+    assert b["outlet"].type == "zeroGradient" and b["outlet"].value is None
+    assert b["walls"].value.rows == [(4.0,), (5.0,), (6.0,)]
+    assert b["(front|back)"].type == "empty"
+    assert b["coded"].value.rows == [(-1.5,)] * 4 and not b["coded"].value.uniform   # N{V}
+
+
+def test_nonuniform_vector_one_line_lists_and_empty(tmp_path):
+    p = write(tmp_path, "U", VECTOR)
+    f = ff.read(p)
+    assert f.ncomp == 3 and len(f.rows) == 11
+    assert f.rows[0] == (1.0, 2.0, 3.0) and f.rows[1] == (-4e-3, 5.5, 6.0) and f.rows[10] == (0.0, 0.0, 8.0)
+    assert ff.array(p).shape == (11, 3)
+    with pytest.raises(ff.FieldError, match="3 components, expected 1"):
+        ff.array(p, 1)
+    b = ff.boundary(p)
+    assert b["inlet"].value.rows == [(1.0, 0.0, 0.0), (2.0, 0.0, 0.0)]
+    assert b["outlet"].value.rows == [] and b["walls"].value is None
+
+
+def test_uniform_and_compact_internal_fields(tmp_path):
+    s = write(tmp_path, "T", HEAD % ("volScalarField", "T") + "internalField uniform 300.5;\n"
+              "boundaryField { walls { type zeroGradient; } }\n")
+    assert ff.read(s).uniform and ff.values(s) == [(300.5,)] and ff.values(s, 3) == [(300.5,)] * 3
+    v = write(tmp_path, "U0", HEAD % ("volVectorField", "U") + "internalField uniform (0 -1 2.5e1);\n")
+    assert ff.values(v) == [(0.0, -1.0, 25.0)]
+    c = write(tmp_path, "Uc", HEAD % ("volVectorField", "U") + "internalField nonuniform List<vector> 3{(1 2 3)};\n")
+    assert ff.values(c) == [(1.0, 2.0, 3.0)] * 3
+    d, m = ff.max_diff(s, write(tmp_path, "T2", "internalField nonuniform List<scalar> 2(300 301);"))
+    assert d == 0.5 and m == 300.5
+
+
+@pytest.mark.parametrize("body, token", [
+    ("internalField nonuniform List<scalar> 3(1 2 x);", "x"),
+    ("internalField nonuniform List<scalar> 3(1 2 1_0);", "1_0"),
+    ("internalField nonuniform List<scalar> 3(1 2 nan);", "nan"),
+    ("internalField uniform $p0;", "$p0"),
+    ("internalField nonuniform List<scalar> 4(1 2 3);", "size 4 has 3"),
+    ("internalField nonuniform List<vector> 2((1 2 3) (4 5));", "different lengths"),
+    ("internalField nonuniform List<scalar> 2(1 2)", "expected ';'"),
+    ("internalField nonuniform 2(1 2);", "List<type>"),
+    ("internalField something 1;", "something"),
+    ("dimensions [0 0 0 0 0 0 0];", "no internalField"),
+    ("FoamFile { format binary; }\ninternalField uniform 0;", "format binary"),
+])
+def test_errors_name_the_file_and_the_token(tmp_path, body, token):
+    p = write(tmp_path, "bad", body + "\n")
+    with pytest.raises(ff.FieldError) as e:
+        ff.read(p)
+    assert str(p) in str(e.value) and token in str(e.value), str(e.value)
+
+
+def test_boundary_errors(tmp_path):
+    p = write(tmp_path, "b", "internalField uniform 0;\nboundaryField { inlet { type fixedValue; value uniform; } }\n")
+    with pytest.raises(ff.FieldError, match="expected a number, found ';'"):
+        ff.boundary(p)
+    with pytest.raises(ff.FieldError, match="no boundaryField"):
+        ff.boundary(write(tmp_path, "c", "internalField uniform 0;\n"))
+
+
+def test_a_field_openfoam_wrote(tmp_path):
+    """writeCellCentres of a 3 x 2 x 1 blockMesh of the unit box: the centres are known."""
+    case = tmp_path / "box"
+    (case / "system").mkdir(parents=True)
+    (case / "constant").mkdir()
+    (case / "system" / "controlDict").write_text(
+        "FoamFile { version 2.0; format ascii; class dictionary; object controlDict; }\n"
+        "application none; startFrom startTime; startTime 0; stopAt endTime; endTime 1; deltaT 1;\n"
+        "writeControl timeStep; writeInterval 1; writeFormat ascii; writePrecision 12;\n")
+    for name, body in (("fvSchemes", "ddtSchemes {} gradSchemes {} divSchemes {} laplacianSchemes {} "
+                                      "interpolationSchemes { default linear; } snGradSchemes {}"),
+                       ("fvSolution", "")):
+        (case / "system" / name).write_text(
+            f"FoamFile {{ version 2.0; format ascii; class dictionary; object {name}; }}\n{body}\n")
+    (case / "system" / "blockMeshDict").write_text(
+        "FoamFile { version 2.0; format ascii; class dictionary; object blockMeshDict; }\n"
+        "vertices ((0 0 0) (3 0 0) (3 2 0) (0 2 0) (0 0 1) (3 0 1) (3 2 1) (0 2 1));\n"
+        "blocks (hex (0 1 2 3 4 5 6 7) (3 2 1) simpleGrading (1 1 1));\n"
+        "boundary ( walls { type wall; faces ((0 4 7 3) (1 2 6 5) (0 1 5 4) (3 7 6 2) (0 3 2 1) (4 5 6 7)); } );\n")
+    r = subprocess.run(["bash", "-c", f". {ROOT}/cfd-coupler/openfoam-env.sh && cd {case} && blockMesh && "
+                       "postProcess -constant -func writeCellCentres"], capture_output=True, text=True, timeout=120)
+    assert r.returncode == 0, r.stdout[-2000:] + r.stderr[-2000:]
+    C = ff.array(case / "constant" / "C", 3)
+    want = np.array([(i + 0.5, j + 0.5, 0.5) for j in range(2) for i in range(3)])
+    assert np.abs(C - want).max() < 1e-12
+    walls = ff.boundary(case / "constant" / "C")["walls"]
+    assert walls.type == "calculated" and len(walls.value.rows) == 2 * (3 * 2 + 3 * 1 + 2 * 1)
