@@ -189,6 +189,8 @@ def scene_main(argv):
             foamcase.write_case(s, case, cfd_env, run)
     coupler_args = ["--scene", str(s.path)] + [x for item in a.set for x in ("--set", item)] + \
         ["--log", "checks.h5"]
+    if ncfd and a.keep_case:    # a resumed run: its progress and ETA count from the resume point
+        coupler_args += ["--start-time", repr(case_times(case)[0])]
     return supervise(run, s.resolve(s["dem"]["input"]), s["dem"]["ranks"], scenes.liggghts_vars(s),
                      case if ncfd else None, ncfd, cfd_env, coupler_args, s["coupling"]["transport"],
                      s["run"]["max_wall_time"], a.quiet)
@@ -270,16 +272,15 @@ def main(argv=None):
         raise SystemExit(f"run-coupled: mode {mode} needs --cfd-case")
 
     if ncfd and "--intervals" not in coupler_args and "--interval" in coupler_args:
-        # the number of exchanges from the CFD case, for the ETA
-        import re
-        cd = (Path(a.cfd_case) / "system" / "controlDict").read_text()
-        m0 = re.search(r"\bstartTime\s+([0-9.eE+-]+)\s*;", cd)
-        m1 = re.search(r"\bendTime\s+([0-9.eE+-]+)\s*;", cd)
+        # the number of exchanges from the CFD case, for the ETA (counted from t = 0, as a resumed
+        # run's progress is: --start-time)
+        start, end = case_times(Path(a.cfd_case))
         try:
             T = float(coupler_args[coupler_args.index("--interval") + 1])
-            if m1:
-                n = (float(m1.group(1)) - (float(m0.group(1)) if m0 else 0.0)) / T
-                coupler_args += ["--intervals", str(int(round(n)))]
+            if end is not None:
+                coupler_args += ["--intervals", str(int(round(end / T)))]
+                if start and "--start-time" not in coupler_args:
+                    coupler_args += ["--start-time", repr(start)]
         except ValueError:
             pass
 
@@ -290,6 +291,15 @@ def main(argv=None):
     return supervise(run, Path(a.dem_input).resolve(), a.dem_np, a.dem_var,
                      Path(a.cfd_case).resolve() if ncfd else None, ncfd, cfd_env, coupler_args,
                      a.transport, a.max_time, a.quiet)
+
+
+def case_times(case):
+    """(startTime, endTime or None) of a CFD case's system/controlDict (startTime 0 if absent)."""
+    import re
+    cd = (Path(case) / "system" / "controlDict").read_text()
+    m0 = re.search(r"\bstartTime\s+([0-9.eE+-]+)\s*;", cd)
+    m1 = re.search(r"\bendTime\s+([0-9.eE+-]+)\s*;", cd)
+    return float(m0.group(1)) if m0 else 0.0, float(m1.group(1)) if m1 else None
 
 
 def supervise(run, dem_input, dem_np, dem_vars, cfd_case, ncfd, cfd_env, coupler_args, transport,

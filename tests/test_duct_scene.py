@@ -105,6 +105,15 @@ def test_resume_continues_the_coupled_run(tmp_path):
     assert steps == list(range(0, 12001, 500))
     with h5py.File(tmp_path / "stopped" / "duct.h5") as f:
         assert len(f["snapshots"]) == len(steps)
+    # the resumed run's progress and check log count from its restart point (t = 3e-4 s, exchange
+    # 20 of 40 of 1.5e-5 s), not from 0: first and last progress lines, the ETA at the end
+    clog = (tmp_path / "stopped" / "coupler.log").read_text()
+    lines = re.findall(r"exchange (\d+)/(\d+) t = (\S+) s", clog)
+    assert lines[0] == ("20", "40", "0.0003") and lines[-1] == ("40", "40", "0.0006"), lines
+    assert re.findall(r"exchange 40/40 t = .*", clog)[-1].endswith("ETA 0.0 s"), clog[-2000:]
+    with h5py.File(tmp_path / "stopped" / "checks.h5") as f:
+        t = f["time"][:]
+    assert t[0] == pytest.approx(3e-4, rel=1e-12) and t[-1] == pytest.approx(6e-4, rel=1e-12)
     # nothing to resume: a clear message, no run
     p = subprocess.run([str(ROOT / "inputs/duct/run.sh"), str(tmp_path / "none"), "resume", "1"],
                        capture_output=True, text=True, timeout=120)

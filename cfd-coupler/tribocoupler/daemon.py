@@ -74,6 +74,9 @@ class Coupler:
         self.t0 = time.time()
         self.last_progress = 0.0
         self.ncfd_cells = 0
+        # a resumed run (--start-time) reports its exchanges and times counted from t = 0: exchange
+        # k of this process is exchange k0 + k of the run (the messages' own count starts at 0)
+        self.k0 = int(round(a.start_time / a.interval))
 
     # -------------------------------------------------------------- transport
     def send(self, peer, header, arrays=()):
@@ -306,7 +309,7 @@ class Coupler:
             if time.time() > deadline:
                 late = [p.name() for p in live if p.pending is None]
                 raise Abort(f"no data from {', '.join(late)} for {a.timeout:g} s at exchange {k} "
-                            f"(t = {k * a.interval:g} s): peer stalled or died")
+                            f"(t = {(self.k0 + k) * a.interval:g} s): peer stalled or died")
             self.watch_parent()
             m = self.poll_once(100)
             if m is None:
@@ -421,7 +424,7 @@ class Coupler:
             self.send(p, {"type": "fields", "exchange": k},
                       wire.fields_arrays("fields", {"voidfraction": eps[c], "Ksl": Ksl[c],
                                                     "Us": Us[c], "Fexp": Fexp[c]}))
-        self.checklog.write(k, k * self.a.interval, chk, impulse, tcomp)
+        self.checklog.write(k, (self.k0 + k) * self.a.interval, chk, impulse, tcomp)
         self.last_chk = chk
 
     def exchange_hit(self, k):
@@ -446,7 +449,7 @@ class Coupler:
             frames = [out[i0:i0 + n]] + ([tq[i0:i0 + n]] if gas.spin else [])
             self.send(p, {"type": "forces", "exchange": k, "n": n}, frames)
             i0 += n
-        self.checklog.write(k, k * self.a.interval, chk, impulse, tcomp)
+        self.checklog.write(k, (self.k0 + k) * self.a.interval, chk, impulse, tcomp)
         self.last_chk = chk
 
     def checks_direct(self, k):
@@ -474,22 +477,23 @@ class Coupler:
                 raise Abort(msg)
             log("WARNING: " + msg)
         tcomp = max([float(r.get("t_compute", 0.0)) for r in dem + cfd] or [0.0])
-        self.checklog.write(k, k * self.a.interval, chk, total(dem, "impulse", (3,)), tcomp)
+        self.checklog.write(k, (self.k0 + k) * self.a.interval, chk, total(dem, "impulse", (3,)), tcomp)
         self.last_chk = chk
 
     def progress(self, k, tc, twait):
         a = self.a
         now = time.time()
-        if now - self.last_progress < a.progress and not (a.intervals and k == a.intervals):
+        kr = self.k0 + k        # the exchange of the run (a resumed run: counted from t = 0)
+        if now - self.last_progress < a.progress and not (a.intervals and kr == a.intervals):
             return
         self.last_progress = now
         el = now - self.t0
         eta = ""
-        if a.intervals and k > 0:
-            eta = f", ETA {el / k * max(a.intervals - k, 0):.1f} s"
+        if a.intervals and k > 0:   # the rate of this process's k exchanges, the run's remaining ones
+            eta = f", ETA {el / k * max(a.intervals - kr, 0):.1f} s"
         c = self.last_chk
         tot = f"/{a.intervals}" if a.intervals else ""
-        log(f"exchange {k}{tot} t = {k * a.interval:.6g} s, {c['n']} particles "
+        log(f"exchange {kr}{tot} t = {kr * a.interval:.6g} s, {c['n']} particles "
             f"({c['n_lost']} lost), compute {tc * 1e3:.2f} ms, momentum residual "
             f"{c['p_residual']:.1e}, wall {el:.1f} s{eta}")
 
@@ -526,6 +530,9 @@ def parse_args(argv=None):
     ap.add_argument("--cfd-ranks", type=int, default=None)
     ap.add_argument("--interval", type=float, default=None, help="coupling interval, s")
     ap.add_argument("--intervals", type=int, default=0, help="expected number (for the ETA)")
+    ap.add_argument("--start-time", type=float, default=0.0,
+                    help="simulated time the run starts at, s (a resumed run: its restart point; a whole "
+                         "number of intervals): the progress, ETA and check log count from it")
     ap.add_argument("--grid", type=float, nargs=9, default=None,
                     metavar=("X0", "Y0", "Z0", "X1", "Y1", "Z1", "NX", "NY", "NZ"))
     ap.add_argument("--drag", default="gidaspow", choices=draglaws.LAWS)
@@ -629,6 +636,9 @@ def parse_args(argv=None):
         ap.error("--overlap needs --data-path direct")
     if not (a.interval > 0 and a.rho_g > 0 and a.mu_g > 0 and 0 < a.eps_min < 1):
         ap.error("--interval, --rho-g, --mu-g must be > 0 and 0 < --eps-min < 1")
+    if not (a.start_time == 0 or (a.start_time > 0 and is_multiple(a.start_time, a.interval))):
+        ap.error(f"--start-time {a.start_time:g} s is not a whole number of coupling intervals "
+                 f"{a.interval:g} s")
     return a
 
 
