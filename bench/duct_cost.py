@@ -41,7 +41,7 @@ import numpy as np
 
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT / "cfd-coupler"))
-from tribocoupler import scene as scenes  # noqa: E402
+from tribocoupler import rundir, scene as scenes  # noqa: E402
 
 sys.path.insert(0, str(ROOT / "tests"))
 from harness import ELECTRO_DUMP, electro_snapshots  # noqa: E402  (the force dump and its reader)
@@ -127,8 +127,7 @@ def cost(a):
         d = out / name
         if d.exists():
             shutil.rmtree(d)
-        shutil.copytree(src, d, ignore=shutil.ignore_patterns("coupler.sock*", "*.before-*", "duct.h5",
-                                                            "finished"), symlinks=True)
+        rundir.copy(src, d, ignore=shutil.ignore_patterns("*.before-*", "duct.h5", "finished"))
         # resume keeps the case as written (--keep-case): its solver deadline too
         cp = d / "case/constant/couplingProperties"
         cp.write_text(re.sub(r"couplerTimeout\s+[^;]+;", "couplerTimeout 900;", cp.read_text()))

@@ -394,6 +394,10 @@ def supervise(run, dem_input, dem_np, dem_vars, cfd_case, ncfd, cfd_env, coupler
         for p in parts:
             p.thread.join(2)
             p.log.close()
+        # the transport's socket files (coupler.sock, coupler.sock.cfdN: ZeroMQ leaves them) would
+        # break a copy of the run directory (shutil.copytree)
+        from tribocoupler import rundir
+        rundir.remove_sockets(run, endpoint if transport == "ipc" else None)
     return code
 
 

@@ -17,7 +17,9 @@ from test_disperser_coupled import SETS, openfoam_ready
 from test_disperser_scene import run_tiny
 
 sys.path.insert(0, str(ROOT / "postproc"))
+sys.path.insert(0, str(ROOT / "cfd-coupler"))
 
+from tribocoupler import rundir  # noqa: E402
 from tribopost.dump import iter_snapshots  # noqa: E402
 
 COLUMNS = ("x", "y", "z", "vx", "vy", "vz", "q")
@@ -30,8 +32,7 @@ def one_and_two(tmp_path_factory):
     sets = [x for x in SETS if not x.startswith(("pulse_time=", "gas_write="))] + ["pulse_time=2e-4", "gas_write=2e-4"]
     one, s, p = run_tiny(tmp_path_factory, sets, "disperser-1-1")
     two = tmp_path_factory.mktemp("disperser-1-2") / "run"
-    shutil.copytree(one, two, symlinks=True,
-                    ignore=shutil.ignore_patterns("*.sock*", "case", "dump.disperser", "checks.h5"))
+    rundir.copy(one, two, ignore=shutil.ignore_patterns("case", "dump.disperser", "checks.h5"))
     r = subprocess.run([sys.executable, str(ROOT / "cfd-coupler" / "run-coupled.py"), str(two / "scene.toml"),
                         "--dir", str(two), "--quiet", "--set", "cfd.ranks=2"], cwd=two,
                        stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, timeout=1500,

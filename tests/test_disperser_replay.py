@@ -18,8 +18,10 @@ from test_disperser_coupled import test_no_particle_outside_the_walls as walls_c
 from test_disperser_scene import run_tiny
 
 sys.path.insert(0, str(ROOT / "inputs" / "disperser"))
+sys.path.insert(0, str(ROOT / "cfd-coupler"))
 
 import scene as S  # noqa: E402
+from tribocoupler import rundir  # noqa: E402
 
 SCENE = ROOT / "inputs" / "disperser" / "scene.py"
 
@@ -105,7 +107,7 @@ def test_the_particles_see_the_stored_gas(replayed, tmp_path):
     import numpy as np
     out, s, p = replayed
     run = tmp_path / "rerun"
-    shutil.copytree(out, run, symlinks=True, ignore=shutil.ignore_patterns("*.sock*", "case"))
+    rundir.copy(out, run, ignore=shutil.ignore_patterns("case"))
     every = round(s.interval / s.dt)                      # DEM steps per exchange
     src = (run / "in.disperser").read_text()
     i = src.rindex("run ${pulse_steps}")
