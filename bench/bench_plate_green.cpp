@@ -346,6 +346,14 @@ int main(int argc, char** argv) {
   const double bands[] = {0.0, 0.5, 1.0, 1.5, 2.0, 3.0, 5.0};
   for (int b = 0; b + 1 < 7; ++b) std::printf("  [%.1f,%.1f)", bands[b], bands[b + 1]);
   std::printf("   r<=3L  r<=r_c\n");
+  auto by_band = [&](const auto& f) {   // ns/pair of f in each band of r/L
+    for (int b = 0; b + 1 < 7; ++b) {
+      std::vector<Pair> v;
+      for (const Pair& p : pairs)
+        if (p.r >= bands[b] * L && p.r < bands[b + 1] * L) v.push_back(p);
+      std::printf("  %9.1f", time_ns_per_pair(v, f));
+    }
+  };
   for (double sw : {0.65, 0.75, 0.9, 1.0, 1.1, 1.25, 1.5}) {
     const ConvergedParams cp(1e-6, sw);
     std::printf("%-12.2f", sw);
@@ -353,12 +361,7 @@ int main(int argc, char** argv) {
       const PairForce pf = pair_converged(ps, cp, P[p.i].q, P[p.j].q, p.dx, p.dz, site[p.i], site[p.j]);
       return pf.Fi[0] + pf.Fi[1] + pf.Fj[1];
     };
-    for (int b = 0; b + 1 < 7; ++b) {
-      std::vector<Pair> v;
-      for (const Pair& p : pairs)
-        if (p.r >= bands[b] * L && p.r < bands[b + 1] * L) v.push_back(p);
-      std::printf("  %9.1f", time_ns_per_pair(v, f));
-    }
+    by_band(f);
     std::printf("  %6.1f  %6.1f\n", time_ns_per_pair(common, f), time_ns_per_pair(sub(cutoff_radius(1e-6, L)), f));
   }
   {
@@ -368,12 +371,7 @@ int main(int argc, char** argv) {
       const PairForce pf = pair_paper(ps, pp, P[p.i].q, P[p.j].q, p.dx, p.dz, P[p.i].y, P[p.j].y);
       return pf.Fi[0] + pf.Fi[1] + pf.Fj[1];
     };
-    for (int b = 0; b + 1 < 7; ++b) {
-      std::vector<Pair> v;
-      for (const Pair& p : pairs)
-        if (p.r >= bands[b] * L && p.r < bands[b + 1] * L) v.push_back(p);
-      std::printf("  %9.1f", time_ns_per_pair(v, f));
-    }
+    by_band(f);
     std::printf("  %6.1f\n", time_ns_per_pair(common, f));
   }
   std::printf("\nself term (per particle): closed form %.1f ns, paper N_im=2 %.1f ns\n",

@@ -35,6 +35,17 @@ struct Pr {
   double du, dw, s;
 };
 double cpu() { return double(std::clock()) / CLOCKS_PER_SEC; }
+// the best CPU time of `reps` calls of f (robust against other load on the machine)
+template <class Fn>
+double best_cpu(int reps, Fn&& f) {
+  double best = 1e300;
+  for (int r = 0; r < reps; ++r) {
+    const double t0 = cpu();
+    f();
+    best = std::min(best, cpu() - t0);
+  }
+  return best;
+}
 
 std::vector<Pr> pairs_within(const std::vector<P>& p, double rc) {
   std::vector<int> ord(p.size());
@@ -68,6 +79,15 @@ void add(std::vector<double>& F, const std::vector<P>& p, const Pr& pr, double k
   F[3 * pr.j + 1] -= qq * ks * ew;
   F[3 * pr.j + 2] += qq * kb;
 }
+// F (the self terms) plus the pairs of pl, kernel(pair) giving each one's KernelGrad
+template <class K>
+std::vector<double> pair_sum(const std::vector<P>& p, const std::vector<Pr>& pl, std::vector<double> F, K&& kernel) {
+  for (const Pr& pr : pl) {
+    const KernelGrad g = kernel(pr);
+    add(F, p, pr, g.dk_ds, g.dk_da, g.dk_db);
+  }
+  return F;
+}
 void errors(const std::vector<double>& F, const std::vector<double>& R, double& rms, double& mx) {
   const size_t n = R.size() / 3;
   double mean = 0.0, s2 = 0.0;
@@ -86,7 +106,8 @@ void errors(const std::vector<double>& F, const std::vector<double>& R, double& 
 
 int main(int argc, char** argv) {
   std::vector<P> p;
-  double Wd = 1.0, Len = 40.0;
+  const double Wd = 1.0, Len = 40.0;
+  const PlateSetup ps(Lg);
   if (argc > 1) {
     std::ifstream in(argv[1]);
     double x, y, z, q;
@@ -95,7 +116,6 @@ int main(int argc, char** argv) {
       a.u = (x + 1e-3) / Lg;
       a.w = z / Lg;
       a.q = q / 3.05e-13;
-      PlateSetup ps(Lg);
       a.site = make_site(ps, y, Rad);
       p.push_back(a);
     }
@@ -107,28 +127,23 @@ int main(int argc, char** argv) {
       a.u = Rad / Lg + (1 - 2 * Rad / Lg) * U(rng);
       a.w = Len * U(rng);
       a.q = (U(rng) < 0.8 ? 1 : -1) * (0.2 + 0.8 * U(rng));
-      PlateSetup ps(Lg);
       a.site = make_site(ps, Lg * (Rad / Lg + (1 - 2 * Rad / Lg) * U(rng)), Rad);
       p.push_back(a);
     }
   }
   const size_t n = p.size();
   std::vector<double> self(3 * n, 0.0), selfp(3 * n, 0.0);
-  PlateSetup ps1(1.0);
   for (size_t i = 0; i < n; ++i) {
     self[3 * i + 2] = p[i].q * p[i].q * self_kernel_exact(p[i].site.a).dk_da;
-    PaperParams pp;
     selfp[3 * i + 2] = p[i].q * p[i].q * paper_kernel(0.0, p[i].site, p[i].site, true, 2, 1.5, 3.0).dk_da;
   }
   // reference
-  std::vector<double> R = self;
-  {
-    const ConvergedParams cp(1e-10);
-    for (const Pr& pr : pairs_within(p, 6.0)) {
-      const KernelGrad g = converged_kernel(clamp_s(p[pr.i], p[pr.j], pr.s), p[pr.i].site, p[pr.j].site, cp);
-      add(R, p, pr, g.dk_ds, g.dk_da, g.dk_db);
-    }
-  }
+  auto converged = [&](const ConvergedParams& cp) {
+    return [&p, cp](const Pr& pr) {
+      return converged_kernel(clamp_s(p[pr.i], p[pr.j], pr.s), p[pr.i].site, p[pr.j].site, cp);
+    };
+  };
+  const std::vector<double> R = pair_sum(p, pairs_within(p, 6.0), self, converged(ConvergedParams(1e-10)));
   const int reps = 5;
   double t_paper = 0.0;
   auto report = [&](const char* name, double t, const std::vector<double>& F, size_t npairs) {
@@ -142,35 +157,20 @@ int main(int argc, char** argv) {
   {
     const std::vector<Pr> pl = pairs_within(p, 3.0);
     std::vector<double> F;
-    double best = 1e9;
-    for (int r = 0; r < reps; ++r) {
-      const double t0 = cpu();
-      F = selfp;
-      for (const Pr& pr : pl) {
-        const KernelGrad g =
-            paper_kernel(clamp_s(p[pr.i], p[pr.j], pr.s), p[pr.i].site, p[pr.j].site, false, 2, 1.5, 3.0);
-        add(F, p, pr, g.dk_ds, g.dk_da, g.dk_db);
-      }
-      best = std::min(best, cpu() - t0);
-    }
+    const double best = best_cpu(reps, [&] {
+      F = pair_sum(p, pl, selfp, [&](const Pr& pr) {
+        return paper_kernel(clamp_s(p[pr.i], p[pr.j], pr.s), p[pr.i].site, p[pr.j].site, false, 2, 1.5, 3.0);
+      });
+    });
     t_paper = best;
     report("paper N_im=2 z_c=3L", best, F, pl.size());
   }
   // converged, direct sum
   for (auto [tol, rc] : {std::pair<double, double>{1e-3, 1.78}, {1e-6, 4.10}}) {
-    const ConvergedParams cp(tol);
     const std::vector<Pr> pl = pairs_within(p, rc);
+    const auto kernel = converged(ConvergedParams(tol));
     std::vector<double> F;
-    double best = 1e9;
-    for (int r = 0; r < reps; ++r) {
-      const double t0 = cpu();
-      F = self;
-      for (const Pr& pr : pl) {
-        const KernelGrad g = converged_kernel(clamp_s(p[pr.i], p[pr.j], pr.s), p[pr.i].site, p[pr.j].site, cp);
-        add(F, p, pr, g.dk_ds, g.dk_da, g.dk_db);
-      }
-      best = std::min(best, cpu() - t0);
-    }
+    const double best = best_cpu(reps, [&] { F = pair_sum(p, pl, self, kernel); });
     char nm[96];
     std::snprintf(nm, sizeof nm, "converged tol %g cutoff %g L", tol, rc);
     report(nm, best, F, pl.size());
@@ -196,8 +196,8 @@ int main(int argc, char** argv) {
     const double t_setup = cpu() - ts;
     const std::vector<Pr> pl = pairs_within(p, v.sd);
     std::vector<double> F;
-    double best = 1e9, bm = 1e9;
-    for (int r = 0; r < reps; ++r) {
+    double bm = 1e9;
+    const double best = best_cpu(reps, [&] {
       const double t0 = cpu();
       F = self;
       pm.clear();
@@ -218,9 +218,8 @@ int main(int argc, char** argv) {
         pm.near_correction(pr.s, a.site.sa, a.site.ca, b.site.sa, b.site.ca, k3);
         add(F, p, pr, g.dk_ds - k3[0], g.dk_da - k3[1], g.dk_db - k3[2]);
       }
-      best = std::min(best, cpu() - t0);
       bm = std::min(bm, t1 - t0);
-    }
+    });
     char nm[160];
     std::snprintf(nm, sizeof nm, "mesh tol %g eps %g s_d %g h x%g (M %d, %dx%d)", v.tol, v.eps, v.sd, v.hf, pm.modes(),
                   pm.fft_n(0), pm.fft_n(1));
