@@ -315,7 +315,7 @@ thermo 20000"""
      "keyword 'refresh' expects none, charge or incremental, got 'charges'"),
     ("electro/plates axis y lo -1e-3 hi 1e-3 method converged refresh 1",
      "keyword 'refresh' expects none, charge or incremental, got '1'"),
-    ("electro/coulomb cutoff 1e-3 refresh incremental",
+    ("electro/coulomb cutoff radii 2 refresh incremental",
      "keyword 'refresh' value 'incremental' needs pair forces of the charges' positions only"),
 ])
 def test_bad_input_is_named_and_exits(tmp_path, fix, msg):
@@ -543,3 +543,31 @@ def test_uncharged_particles_stay_out_of_the_pair_list(tmp_path):
                   tmp_path / str(pairs))
         assert out.returncode == 0, out.stdout[-3000:]
         assert [r["el[2]"] for r in out.thermo()] == [pairs] * 3
+
+
+# refresh incremental: the plates' checks (tests/test_fix_electro_plates.py) on the same 80
+# particles, x periodic, with the images of two grounded plane walls at y = 0 and y = L (the
+# self term) and a cutoff of L (a pair across the periodic boundary, many pairs per particle)
+def coulomb_incremental_fix(every):
+    from test_fix_electro_plates import L
+    return (f"fix w1 all wall/gran model hertz tangential history primitive type 2 yplane 0.0\n"
+            f"fix w2 all wall/gran model hertz tangential history primitive type 2 yplane {L!r}\n"
+            f"fix el all electro/coulomb cutoff {L!r} image w1 image w2 every {every} refresh ")
+
+
+@pytest.mark.parametrize("nprocs", [1, 2])
+def test_refresh_incremental_is_a_full_evaluation(tmp_path, nprocs):
+    """refresh incremental (every 100, the particles at rest): at every step the held forces equal
+    refresh charge's full evaluations to 1e-12 (a charge changed twice, neutral ones charged, one
+    discharged, two neighbours at a wall at once, a pair across the periodic boundary and, on 2
+    ranks, across the cut) with a single full evaluation: 7 incremental updates for 10 charges."""
+    from test_fix_electro_plates import check_incremental_equals_full, incremental_counts
+    inc = check_incremental_equals_full(tmp_path, coulomb_incremental_fix(100), nprocs)
+    assert incremental_counts(inc) == (1, 7, 10), inc.stdout[-1500:]
+
+
+def test_refresh_incremental_survives_a_restart(tmp_path):
+    """every 10, moving particles, charges changed between evaluations: a restart at step 15
+    continues as the run that went through (to 1e-12)."""
+    from test_fix_electro_plates import check_incremental_restart
+    check_incremental_restart(tmp_path, coulomb_incremental_fix(10) + "incremental")

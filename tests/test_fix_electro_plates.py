@@ -547,8 +547,17 @@ def test_refresh_incremental_is_a_full_evaluation(tmp_path, nprocs, cut):
     pair across the periodic boundary and, on 2 ranks, across the cut - with a single evaluation.
     cutoff rms: the held terms of the calibrating evaluation have the cutoff of tol, so the first
     change is a full evaluation (with the measured cutoff), the later ones incremental."""
-    from harness import electro_snapshots
     fix = f"fix el all electro/plates axis y lo 0 hi {L!r} method converged tol 1e-3{cut} every 100 refresh "
+    inc = check_incremental_equals_full(tmp_path, fix, nprocs)
+    # charge changes at steps 2, 3, 4 (3 charges), 5, 6 (2), 8, 10: 10 changed charges in 7 updates
+    assert incremental_counts(inc) == ((2, 6, 9) if cut else (1, 7, 10)), inc.stdout[-1500:]
+
+
+def check_incremental_equals_full(tmp_path, fix, nprocs):
+    """The runs of incremental_scene with `fix` + "charge" and `fix` + "incremental" (on nprocs
+    ranks): the same forces at every step to 1e-12 of the largest, and the charges' changes show
+    in them. Returns the incremental run."""
+    from harness import electro_snapshots
     full = run(incremental_scene(fix + "charge"), tmp_path / "full")
     inc = run(incremental_scene(fix + "incremental", procs="processors 2 1 1" if nprocs == 2 else ""),
               tmp_path / "inc", nprocs=nprocs)
@@ -562,21 +571,26 @@ def test_refresh_incremental_is_a_full_evaluation(tmp_path, nprocs, cut):
     # steps 3 and 6 feel a force from then on
     for s, n in ((3, 0), (6, 1)):
         assert np.all(b[s - 1][1][n, 3:] == 0) and np.abs(b[s][1][n, 3:]).max() > 1e-12, (s, b[s][1][n])
-    # charge changes at steps 2, 3, 4 (3 charges), 5, 6 (2), 8, 10: 10 changed charges in 7 updates
-    assert incremental_counts(inc) == ((2, 6, 9) if cut else (1, 7, 10)), inc.stdout[-1500:]
+    return inc
 
 
 def test_refresh_incremental_survives_a_restart(tmp_path):
     """every 10, moving particles, charges changed between evaluations: a restart at step 15 (after
     the change at step 14, the held terms at the positions of steps 10 and 14) continues as the run
     that went through (the held positions are in the restart file)."""
-    fix = f"fix el all electro/plates axis y lo 0 hi {L!r} method converged tol 1e-3 every 10 refresh incremental"
+    check_incremental_restart(tmp_path, f"fix el all electro/plates axis y lo 0 hi {L!r} method converged tol 1e-3 "
+                                        "every 10 refresh incremental")
+
+
+def check_incremental_restart(tmp_path, fix):
+    """incremental_scene with `fix` (every 10, refresh incremental), moving particles: 30 steps in
+    one run equal 15 + 15 through a restart file to 1e-12 (positions and forces of every step)."""
     extra = "velocity all set 0.5 0.2 0.3 sum yes\nfix integr all nve/sphere\n"
     through = run(incremental_scene(fix, extra, steps=30), tmp_path / "through")
     first = incremental_scene(fix, extra, steps=15) + "write_restart r.15\n"
     head = first[:first.index("create_atoms")].split("region reg")[0].replace("boundary p f f\n", "")
     head = head.replace("atom_style hybrid granular charge\n", "")
-    adapt = first[first.index("group ga"):first.index("fix el")]
+    adapt = first[first.index("group ga"):first.index("\n" + fix.split("\n")[0]) + 1]
     run(first, tmp_path / "split")
     cont = run(head + "read_restart r.15\nneighbor 1e-5 nsq\n" + materials([3e9, 69e9], [0.35, 0.35], e=1.0, mu=0.0)
                + "pair_style gran model hertz tangential no_history\npair_coeff * *\ntimestep 1e-8\n"

@@ -105,7 +105,7 @@ bool FixElectroBase::parse_common(tribo::StyleArgs &a) {
 void FixElectroBase::finish_parse() {
   if (incremental_ && !incremental_supported())
     fail(error, cmd_, "keyword 'refresh' value 'incremental' needs pair forces of the charges' positions only "
-                      "(fix electro/plates); use 'refresh charge'");
+                      "(fix electro/plates; fix electro/coulomb with a fixed cutoff RC); use 'refresh charge'");
   grow_arrays(atom->nmax);
   atom->add_callback(0);
   atom->add_callback(1);

@@ -134,6 +134,18 @@ bool FixElectroCoulomb::pair(int ki, int kj, double F[3]) const {
   return true;
 }
 
+/* refresh incremental: the pair() force of unit charges at xi and xj (radii ri, rj). */
+bool FixElectroCoulomb::pair_at(const double *xi, double ri, const double *xj, double rj, double *gi, double *gj) {
+  const double dx = xi[0] - xj[0], dy = xi[1] - xj[1], dz = xi[2] - xj[2];
+  const double rsq = dx * dx + dy * dy + dz * dz;
+  const double rsum = ri + rj;
+  const double rc = rc_radii_ > 0.0 ? rc_radii_ * rsum : rc_;
+  if (rsq >= rc * rc || rsq == 0.0) return false;
+  el::coulomb_pair(1.0, 1.0, dx, dy, dz, rsum, gi);
+  for (int k = 0; k < 3; ++k) gj[k] = -gi[k];
+  return true;
+}
+
 void FixElectroCoulomb::pair_force(int, int ki, int kj, double *f) {
   double F[3];
   if (!pair(ki, kj, F)) return;
@@ -266,9 +278,11 @@ void FixElectroCoulomb::compute_pairs() {
  * cutoff radii F, 2 d < F (r + r).  Each plane wall has its image; the image
  * meshes together have one, in the nearest point of their triangles (the
  * nearest wall), with d the distance to it and the force along the line to it. */
-void FixElectroCoulomb::self_force(int i, int, double *f) {
-  double *xi = atom->x[i];
-  const double q = atom->q[i], r = atom->radius[i];
+void FixElectroCoulomb::self_force(int i, int, double *f) { self_at(atom->x[i], atom->radius[i], atom->q[i], f); }
+
+/* The image force of self_force for charge q of radius r at x (refresh incremental too). */
+void FixElectroCoulomb::self_at(const double *x, double r, double q, double *f) {
+  double xi[3] = {x[0], x[1], x[2]};
   // the particle and its image: the pair rule, 2 d < RC or 2 d < F (r + r)
   const double reach = 0.5 * (rc_radii_ > 0.0 ? 2.0 * rc_radii_ * r : rc_);
   for (size_t k = 0; k < images_.size(); ++k) {

@@ -29,6 +29,10 @@ class FixElectroCoulomb : public FixElectroBase {
   template <bool RADII> void sum_pairs();
   bool pair(int ki, int kj, double F[3]) const;
   void self_force(int i, int k, double *f);
+  // refresh incremental (a fixed cutoff: with cutoff radii the reach follows the charged radii)
+  bool incremental_supported() const { return rc_radii_ <= 0.0; }
+  bool pair_at(const double *xi, double ri, const double *xj, double rj, double *gi, double *gj);
+  void self_at(const double *x, double r, double q, double *f);
 
  private:
   double rc_user_;     // m (0: from radii)
