@@ -73,6 +73,9 @@ ERROR_METHODS = [
     ("conv1e-2", [CONV, "electrostatics.tol=1e-2"]),
     ("conv3e-2", [CONV, "electrostatics.tol=3e-2"]),
     ("conv1e-3-rms3e-3", [CONV, "electrostatics.tol=1e-3", "electrostatics.cutoff_rms=3e-3"]),
+    # free space (images 0, fix electro/coulomb, the scene's cutoff): its error is that of the held
+    # forces only; measure it against --reference coulomb (the same fix every step)
+    ("coulomb", ['effects.electrostatics="coulomb"']),
 ]
 EVERIES = (1, 2, 5, 10, 20, 40)
 
@@ -188,7 +191,7 @@ def dem_forces(work, src, step0, sets, steps, tag, driver, evaluations=False, np
                        stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, errors="replace")
     if p.returncode != 0 or "ERROR" in p.stdout:
         raise SystemExit(f"duct_cost: the DEM run {tag} failed:\n{p.stdout[-3000:]}")
-    m = re.findall(r"electro/plates: (\S+) s in (\d+) evaluations.*?CPU time (\S+) s", p.stdout)[-1]
+    m = re.findall(r"electro/(?:plates|coulomb): (\S+) s in (\d+) evaluations.*?CPU time (\S+) s", p.stdout)[-1]
     # {step: (ids, x y z fx fy fz)}: the forces in columns 3-5
     f = {k: (ids, v[:, 3:]) for k, (ids, v) in electro_snapshots(work / f"f_{tag}.txt").items()}
     # the evaluations of the `steps` steps (the fix's count; its setup's evaluation is not counted)
@@ -208,11 +211,12 @@ def errors(a):
     rows = []
     with tempfile.TemporaryDirectory() as tmp:
         work = Path(tmp)
-        ref, t_ref = dem_forces(work, src, step0, [CONV, "electrostatics.tol=1e-9"], a.steps, "ref", NEW,
-                                alpha=a.alpha)
-        print(f"reference (converged tol 1e-9): {len(ref)} snapshots of {len(ref[step0][0])} particles, "
-              f"{t_ref * 1e3:.1f} ms CPU per evaluation", flush=True)
         methods = dict(ERROR_METHODS)
+        rsets = [CONV, "electrostatics.tol=1e-9"] if a.reference == "converged" else methods[a.reference]
+        ref, t_ref = dem_forces(work, src, step0, rsets, a.steps, "ref", NEW, alpha=a.alpha)
+        print(f"reference ({'converged tol 1e-9' if a.reference == 'converged' else a.reference + ' every 1'}): "
+              f"{len(ref)} snapshots of {len(ref[step0][0])} particles, "
+              f"{t_ref * 1e3:.1f} ms CPU per evaluation", flush=True)
         if a.select:
             chosen = [(m, int(e), r) for m, e, r in (c.split(":") for c in a.select.split(","))]
         else:
@@ -273,6 +277,9 @@ def main():
                     "paper, conv1e-3, conv1e-4, conv1e-2, conv3e-2 x every 1 2 5 10 20 40 x refresh none, charge)")
     ap.add_argument("--ranks-check", action="store_true", help="errors: also the forces of one evaluation on "
                     "2 DEM ranks against 1 (round-off)")
+    ap.add_argument("--reference", default="converged", choices=["converged"] + [m for m, _ in ERROR_METHODS],
+                    help="errors: the reference forces: method converged tol 1e-9 (default) or METHOD every step "
+                    "(coulomb: the free-space runs' error of holding the forces)")
     ap.add_argument("--alpha", type=float, default=300, help="errors: charging.alpha of the run at RUNDIR")
     ap.add_argument("--nice", type=int, default=10)
     a = ap.parse_args()
