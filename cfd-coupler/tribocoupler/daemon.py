@@ -13,6 +13,7 @@ rank ever sees all particles.  The message layout is cfd-coupler/wire/wire.toml
 --scene) or from the command line.
 """
 import argparse
+import math
 import os
 import signal
 import sys
@@ -75,7 +76,8 @@ class Coupler:
         self.last_progress = 0.0
         self.ncfd_cells = 0
         # a resumed run (--start-time) reports its exchanges and times counted from t = 0: exchange
-        # k of this process is exchange k0 + k of the run (the messages' own count starts at 0)
+        # k of this process is at t = start_time + k interval, exchange k0 + k of the run (the
+        # messages' own count starts at 0)
         self.k0 = int(round(a.start_time / a.interval))
 
     # -------------------------------------------------------------- transport
@@ -309,7 +311,7 @@ class Coupler:
             if time.time() > deadline:
                 late = [p.name() for p in live if p.pending is None]
                 raise Abort(f"no data from {', '.join(late)} for {a.timeout:g} s at exchange {k} "
-                            f"(t = {(self.k0 + k) * a.interval:g} s): peer stalled or died")
+                            f"(t = {a.start_time + k * a.interval:g} s): peer stalled or died")
             self.watch_parent()
             m = self.poll_once(100)
             if m is None:
@@ -424,7 +426,7 @@ class Coupler:
             self.send(p, {"type": "fields", "exchange": k},
                       wire.fields_arrays("fields", {"voidfraction": eps[c], "Ksl": Ksl[c],
                                                     "Us": Us[c], "Fexp": Fexp[c]}))
-        self.checklog.write(k, (self.k0 + k) * self.a.interval, chk, impulse, tcomp)
+        self.checklog.write(k, self.a.start_time + k * self.a.interval, chk, impulse, tcomp)
         self.last_chk = chk
 
     def exchange_hit(self, k):
@@ -449,7 +451,7 @@ class Coupler:
             frames = [out[i0:i0 + n]] + ([tq[i0:i0 + n]] if gas.spin else [])
             self.send(p, {"type": "forces", "exchange": k, "n": n}, frames)
             i0 += n
-        self.checklog.write(k, (self.k0 + k) * self.a.interval, chk, impulse, tcomp)
+        self.checklog.write(k, self.a.start_time + k * self.a.interval, chk, impulse, tcomp)
         self.last_chk = chk
 
     def checks_direct(self, k):
@@ -477,7 +479,7 @@ class Coupler:
                 raise Abort(msg)
             log("WARNING: " + msg)
         tcomp = max([float(r.get("t_compute", 0.0)) for r in dem + cfd] or [0.0])
-        self.checklog.write(k, (self.k0 + k) * self.a.interval, chk, total(dem, "impulse", (3,)), tcomp)
+        self.checklog.write(k, self.a.start_time + k * self.a.interval, chk, total(dem, "impulse", (3,)), tcomp)
         self.last_chk = chk
 
     def progress(self, k, tc, twait):
@@ -493,7 +495,7 @@ class Coupler:
             eta = f", ETA {el / k * max(a.intervals - kr, 0):.1f} s"
         c = self.last_chk
         tot = f"/{a.intervals}" if a.intervals else ""
-        log(f"exchange {kr}{tot} t = {kr * a.interval:.6g} s, {c['n']} particles "
+        log(f"exchange {kr}{tot} t = {a.start_time + k * a.interval:.6g} s, {c['n']} particles "
             f"({c['n_lost']} lost), compute {tc * 1e3:.2f} ms, momentum residual "
             f"{c['p_residual']:.1e}, wall {el:.1f} s{eta}")
 
@@ -531,8 +533,8 @@ def parse_args(argv=None):
     ap.add_argument("--interval", type=float, default=None, help="coupling interval, s")
     ap.add_argument("--intervals", type=int, default=0, help="expected number (for the ETA)")
     ap.add_argument("--start-time", type=float, default=0.0,
-                    help="simulated time the run starts at, s (a resumed run: its restart point; a whole "
-                         "number of intervals): the progress, ETA and check log count from it")
+                    help="simulated time the run starts at, s (a resumed run: its restart point): the "
+                         "progress, ETA and check log count from it")
     ap.add_argument("--grid", type=float, nargs=9, default=None,
                     metavar=("X0", "Y0", "Z0", "X1", "Y1", "Z1", "NX", "NY", "NZ"))
     ap.add_argument("--drag", default="gidaspow", choices=draglaws.LAWS)
@@ -636,9 +638,8 @@ def parse_args(argv=None):
         ap.error("--overlap needs --data-path direct")
     if not (a.interval > 0 and a.rho_g > 0 and a.mu_g > 0 and 0 < a.eps_min < 1):
         ap.error("--interval, --rho-g, --mu-g must be > 0 and 0 < --eps-min < 1")
-    if not (a.start_time == 0 or (a.start_time > 0 and is_multiple(a.start_time, a.interval))):
-        ap.error(f"--start-time {a.start_time:g} s is not a whole number of coupling intervals "
-                 f"{a.interval:g} s")
+    if not (a.start_time >= 0 and math.isfinite(a.start_time)):
+        ap.error(f"--start-time must be a time >= 0 in s, got {a.start_time:g}")
     return a
 
 
