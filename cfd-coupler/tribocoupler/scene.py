@@ -193,7 +193,7 @@ SCHEMA = {
                         "docs/fix_electro_plates.md)", (lambda v: v == 0 or 0 < v <= 0.5, "0 or a number in (0, 0.5]")),
         "refresh": k("choice", "none", "charge: also update at a step where a particle's charge changed since "
                      "the last update (wall charging), not only every `every` steps; incremental: the same by updating "
-                     "only the changed charges' terms (method plates; docs/fix_electro_plates.md); none: every "
+                     "only the changed charges' terms (plates, and coulomb; docs/fix_electro_plates.md); none: every "
                      "`every` steps (docs/duct-scene.md: its error and cost)", choices=("none", "charge", "incremental")),
     },
     "flow": {
