@@ -69,7 +69,6 @@ def main():
         ref = snapshots(tmp / "live" / "run" / "dump.p")
         live_cpu = cpu(tmp / "live" / "run")
         store = tmp / "gas" / "run" / "case"
-        cells = len(re.findall(r"^\(", (store / "0.0001" / "p").read_text(), re.M)) or None
         size = sum(f.stat().st_size for f in (store / "0.0001").rglob("*") if f.is_file())
         rows = []
         for m in (1, 2, 5, 10, 25):
