@@ -1,0 +1,312 @@
+#!/usr/bin/env python3
+"""Where the particles of a disperser run are over the pulse and why they stay (docs/disperser-scene.md,
+"Why the particles leave late").
+
+    inputs/disperser/residence.py RUN [--store CASE] [--times 1e-3 2e-3 ...] [--json OUT.json]
+
+RUN is a `scene.py run` folder (its `scene.json`, `dump.disperser`, `exits.txt*`); `--store` the gas
+case of a replay (`GAS/case`, default the run's `scene.json` gas store) with the cell centres of
+the run's `gasmesh/constant/C`.  For each asked time it prints the particles in each region of the
+device (`region()`: well, lip, capsule, holes, duct, funnel, outlet pipe, gone), their median
+speed, the gas speed at them (the nearest cell centre of the nearest stored time), the slip,
+the particle Reynolds number and the relaxation time of the scene's drag (Syamlal-O'Brien,
+eps = 1: `relaxation_time()`), and per particle the times of its first entry into the holes,
+the duct and its exit (medians over the particles that got there).  `closed_form()` is the
+closed-form residence estimate of a geometry (the gas's transit of each region from the mass
+flow of `design_estimates()`, the particles' with their terminal speed added in the duct).
+"""
+import argparse
+import glob
+import json
+import math
+import sys
+from pathlib import Path
+
+import numpy as np
+
+HERE = Path(__file__).resolve().parent
+ROOT = HERE.parent.parent
+sys.path.insert(0, str(HERE))
+sys.path.insert(0, str(ROOT / "postproc"))
+sys.path.insert(0, str(ROOT / "cfd-coupler"))
+import disperser_geometry as G  # noqa: E402
+from tribocoupler import drag as D  # noqa: E402
+
+G_ACC = 9.81
+CROSS_DEPTHS_MM = (0.5, 2.0, 5.0, 10.0)
+REGIONS = ("well", "lip", "capsule", "holes", "duct", "funnel", "outlet", "gone")
+
+
+def relaxation_time(d, rho_p, rho_g, mu, w):
+    """Momentum relaxation time m / K (s) of a sphere in the scene's drag (Syamlal-O'Brien at
+    eps = 1: C_D = (0.63 + 4.8 Re^-1/2)^2, Re = rho_g d w / mu) at slip w (m/s).  w -> 0:
+    rho_p d^2 / (18 mu) x 24 / 4.8^2 (the law's Stokes limit is 23.04 / Re, not 24 / Re)."""
+    w = np.maximum(np.asarray(w, float), 1e-12)
+    m = rho_p * math.pi / 6 * d ** 3
+    return m / D.syamlal(1.0, d, rho_g, mu, w)
+
+
+def terminal_speed(d, rho_p, rho_g, mu, g=G_ACC):
+    """Settling speed (m/s) in still gas: m g (1 - rho_g / rho_p) = K(w) w, by bisection."""
+    m = rho_p * math.pi / 6 * d ** 3
+    f = m * g * (1 - rho_g / rho_p)
+    lo, hi = 0.0, 100.0
+    for _ in range(200):
+        w = 0.5 * (lo + hi)
+        if D.syamlal(1.0, d, rho_g, mu, w) * w < f:
+            lo = w
+        else:
+            hi = w
+    return 0.5 * (lo + hi)
+
+
+def region(p, x, y, z):
+    """Region of each position (m) in the device of Params p (names of REGIONS, 'gone' not
+    assigned here): well r < r_well, lip r < r_well + 2 r_lip, capsule (z >= 0), holes
+    (-t_base <= z < 0), duct, funnel, outlet pipe."""
+    r = np.hypot(x, y) * 1e3
+    z = np.asarray(z) * 1e3
+    z1 = -p.t_base
+    z2 = z1 - p.l_duct
+    z3 = z2 - p.l_funnel
+    out = np.empty(r.shape, dtype=object)
+    out[:] = "outlet"
+    out[z >= z3] = "funnel"
+    out[z >= z2] = "duct"
+    out[z >= z1] = "holes"
+    cap = z >= 0
+    out[cap] = "capsule"
+    out[cap & (r < p.r_well + 2 * p.r_lip)] = "lip"
+    out[cap & (r < p.r_well)] = "well"
+    return out
+
+
+def closed_form(p, d, rho_p, mu, mdot=None, t_gas=G.T0):
+    """Closed-form residence of a geometry (ms): the gas's transit of the duct, funnel and outlet
+    pipe at the mass flow `mdot` (kg/s; default design_estimates()'s) at 1 bar, and a particle's
+    (gas speed + terminal speed, the flow being downward) through each; the capsule's flush time
+    (capsule volume / volume flow at the capsule pressure)."""
+    est = G.design_estimates(p)
+    mdot = est["mass_flow_g_per_s"] * 1e-3 if mdot is None else mdot
+    rho_d = G.P_OUTLET / (G.R_AIR * t_gas)
+    q = mdot / rho_d
+    vt = terminal_speed(d, rho_p, rho_d, mu)
+    a_duct = math.pi * (p.r_duct * 1e-3) ** 2
+    a_out = math.pi * (p.r_outlet * 1e-3) ** 2
+    u_duct, u_out = q / a_duct, q / a_out
+    # the funnel: a cone from r_duct to r_outlet over l_funnel, u = q / (pi r(z)^2)
+    zs = np.linspace(0.0, p.l_funnel * 1e-3, 2001)
+    rs = (p.r_duct + (p.r_outlet - p.r_duct) * zs / (p.l_funnel * 1e-3)) * 1e-3
+    ug = q / (math.pi * rs ** 2)
+    trap = lambda f: float(np.sum(0.5 * (f[1:] + f[:-1]) * np.diff(zs)))   # noqa: E731
+    gas = {"duct": p.l_duct * 1e-3 / u_duct, "funnel": trap(1 / ug),
+           "outlet": p.l_outlet * 1e-3 / u_out}
+    part = {"duct": p.l_duct * 1e-3 / (u_duct + vt), "funnel": trap(1 / (ug + vt)),
+            "outlet": p.l_outlet * 1e-3 / (u_out + vt)}
+    rho_c = est["capsule_pressure_bar"] * 1e5 / (G.R_AIR * t_gas)
+    flush = G.analytic_volume(p)["capsule"] * 1e-9 * rho_c / mdot
+    return {"mass_flow_g_per_s": mdot * 1e3, "duct_gas_speed_m_per_s": u_duct,
+            "outlet_gas_speed_m_per_s": u_out, "terminal_speed_m_per_s": vt,
+            "capsule_flush_ms": flush * 1e3,
+            "gas_ms": {k: v * 1e3 for k, v in gas.items()} | {"below_base": sum(gas.values()) * 1e3},
+            "particle_ms": {k: v * 1e3 for k, v in part.items()} | {"below_base": sum(part.values()) * 1e3}}
+
+
+def gas_profile(p, centres, volumes, U):
+    """Volume means of the gas (m/s) in rings of the duct and the capsule: the duct's u_z at the
+    axis (r < r_holes - 3 d_hole_top), under the holes (|r - r_holes| < d_hole_top), between and
+    outside; the fraction of the duct's volume whose gas goes up; the capsule's radial speed.
+    centres (N, 3) m, volumes (N,), U (N, 3)."""
+    x, y, z = (centres * 1e3).T
+    r = np.hypot(x, y)
+    reg = region(p, centres[:, 0], centres[:, 1], centres[:, 2])
+    vm = lambda f, m: float(np.sum(f[m] * volumes[m]) / np.sum(volumes[m])) if m.any() else float("nan")  # noqa: E731
+    duct = reg == "duct"
+    a, b = p.r_holes - 3 * p.d_hole_top, p.d_hole_top
+    rings = {"axis": r < a, "between": (r >= a) & (r < p.r_holes - b),
+             "under_holes": abs(r - p.r_holes) <= b, "outside": r > p.r_holes + b}
+    er = np.column_stack([x / np.maximum(r, 1e-9), y / np.maximum(r, 1e-9)])
+    ur = np.sum(U[:, :2] * er, axis=1)
+    cap = np.isin(reg, ("lip", "capsule"))
+    return {"duct_u_z": {k: vm(U[:, 2], duct & m) for k, m in rings.items()},
+            "duct_upward_volume_fraction": vm((U[:, 2] > 0).astype(float), duct),
+            "funnel_upward_volume_fraction": vm((U[:, 2] > 0).astype(float), reg == "funnel"),
+            "capsule_u_r": {f"{lo:g}-{hi:g} mm": vm(ur, cap & (r >= lo) & (r < hi))
+                            for lo, hi in ((p.r_well + 2 * p.r_lip, 0.5 * (p.r_well + p.r_holes)),
+                                           (0.5 * (p.r_well + p.r_holes), p.r_holes - b),
+                                           (p.r_holes + b, p.r_capsule))}}
+
+
+# --- the run --------------------------------------------------------------------------------------
+def _snapshots(path):
+    from tribopost.dump import iter_snapshots
+    for s in iter_snapshots(path):
+        yield s
+
+
+def _store_times(case):
+    ts = []
+    for d in Path(case).iterdir():
+        try:
+            t = float(d.name)
+        except ValueError:
+            continue
+        if (d / "U").exists():
+            ts.append((t, d))
+    return sorted(ts)
+
+
+def analyse(run, store=None, times=(1e-3, 2e-3, 4e-3, 8e-3, 12e-3), log=print):
+    import disperser_gasmesh as GM
+    from scipy.spatial import cKDTree
+    run = Path(run)
+    meta = json.loads((run / "scene.json").read_text())
+    p = G.params({k: v for k, v in meta["geometry"].items()})
+    sc = meta["scene"]
+    d, dt = float(sc["diameter"]), float(sc["dt"])
+    rho_p = float(meta["vars"]["rho_p"])
+    mu = 1.827e-5
+    n = int(meta["n_particles"])
+    store = Path(store or sc["gas_store"])
+    cc = GM.read_field(run / "gasmesh" / "constant" / "C", 3)
+    tree = cKDTree(cc)
+    stimes = _store_times(store)
+    st = np.array([t for t, _ in stimes])
+    exits = {}
+    for f in glob.glob(str(run / "exits.txt*")):
+        for line in Path(f).read_text().splitlines():
+            tok = line.split()
+            if tok and not tok[0].startswith("#"):
+                exits[int(float(tok[0]))] = float(tok[1])
+    first = {"holes": {}, "duct": {}}
+    rows = []
+    want = sorted(times)
+    last_ids = set()
+    depths = CROSS_DEPTHS_MM
+    crossed = {L: {} for L in depths}
+    for s in _snapshots(run / "dump.disperser"):
+        t = s.step * dt
+        a = s.data
+        ids = a["id"].astype(int)
+        reg = region(p, a["x"], a["y"], a["z"])
+        for name in first:
+            below = {"holes": ("holes", "duct", "funnel", "outlet"), "duct": ("duct", "funnel", "outlet")}[name]
+            for i in ids[np.isin(reg, below)]:
+                first[name].setdefault(int(i), t)
+        for L in depths:
+            for i in ids[a["z"] * 1e3 < -p.t_base - L]:
+                crossed[L].setdefault(int(i), t)
+        if not want or t < want[0] - 0.5 * dt:
+            continue
+        want.pop(0)
+        k = int(np.argmin(abs(st - t)))
+        U = GM.read_field(stimes[k][1] / "U", 3)
+        rho = GM.read_field(stimes[k][1] / "rho")
+        x = np.column_stack([a["x"], a["y"], a["z"]])
+        _, c = tree.query(x)
+        v = np.column_stack([a["vx"], a["vy"], a["vz"]])
+        u = U[c]
+        rg = rho[c, 0] if rho.shape[0] > 1 else np.full(len(c), rho[0, 0])
+        w = np.linalg.norm(u - v, axis=1)
+        tau = relaxation_time(d, rho_p, rg, mu, w)
+        rr = np.hypot(a["x"], a["y"])
+        er = np.column_stack([a["x"] / np.maximum(rr, 1e-12), a["y"] / np.maximum(rr, 1e-12)])
+        row = {"time_ms": t * 1e3, "store_time_ms": stimes[k][0] * 1e3, "regions": {}}
+        for name in REGIONS[:-1]:
+            m = reg == name
+            if not m.any():
+                row["regions"][name] = {"n": 0}
+                continue
+            med = lambda f: float(np.median(f[m]))   # noqa: E731
+            row["regions"][name] = {
+                "n": int(m.sum()),
+                "speed": med(np.linalg.norm(v, axis=1)), "gas_speed": med(np.linalg.norm(u, axis=1)),
+                "v_radial": med(np.sum(v[:, :2] * er, axis=1)), "u_radial": med(np.sum(u[:, :2] * er, axis=1)),
+                "v_z": med(v[:, 2]), "u_z": med(u[:, 2]), "slip": med(w),
+                "re_p": med(rg * d * w / mu), "tau_ms": med(tau) * 1e3,
+                "r_mm": med(rr * 1e3), "z_mm": med(a["z"] * 1e3)}
+        row["regions"]["gone"] = {"n": n - len(ids)}
+        rows.append(row)
+        last_ids = set(int(i) for i in ids)
+        log(_fmt(row))
+    tr = {"hole_entry_ms": sorted(first["holes"].values()), "duct_entry_ms": sorted(first["duct"].values()),
+          "exit_ms": sorted(exits.values())}
+    hole_to_duct = [first["duct"][i] - first["holes"][i] for i in first["duct"] if i in first["holes"]]
+    duct_to_exit = [exits[i] - first["duct"][i] for i in exits if i in first["duct"]]
+    t_last = rows[-1]["time_ms"] * 1e-3 if rows else float("nan")
+    still = [t_last - first["duct"][i] for i in last_ids & set(first["duct"])] if rows else []
+    he = np.array(tr["hole_entry_ms"])
+    t0 = 0.5 * t_last
+    rate = float(np.sum((he > t0) & (he <= t_last))) / (t_last - t0) if rows else float("nan")
+    n_cap = sum(rows[-1]["regions"][k]["n"] for k in ("well", "lip", "capsule")) if rows else 0
+    summ = {"particles": n, "reached_holes": len(first["holes"]), "reached_duct": len(first["duct"]),
+            "last_time_ms": t_last * 1e3,
+            "hole_entries_per_ms_second_half": rate * 1e-3,
+            "capsule_at_last": n_cap,
+            "capsule_emptying_ms": (n_cap / rate * 1e3 if rate > 0 else float("inf")),
+            "below_base_at_last": len(last_ids & set(first["duct"])),
+            "median_age_below_base_ms": _med(still) * 1e3,
+            "age_below_base_quartiles_ms": ([float(q) * 1e3 for q in np.percentile(still, [0, 25, 50, 75, 100])]
+                                            if still else []),
+            "entered_duct_before_half": int(sum(t <= t0 for t in first["duct"].values())),
+            "of_them_left": int(sum(first["duct"][i] <= t0 for i in exits if i in first["duct"])),
+            "left": len(exits),
+            "median_hole_entry_ms": _med(tr["hole_entry_ms"]) * 1e3,
+            "first_hole_entry_ms": (min(tr["hole_entry_ms"]) * 1e3 if tr["hole_entry_ms"] else None),
+            "median_holes_to_duct_ms": _med(hole_to_duct) * 1e3,
+            "median_duct_to_exit_ms": _med(duct_to_exit) * 1e3,
+            "duct_to_exit_ms": sorted(x * 1e3 for x in duct_to_exit),
+            "closed_form": closed_form(p, d, rho_p, mu)}
+    # a plane L mm below the base: the particles that crossed it by each asked time (the leavers
+    # counted at their exit if no dump saw them below it) - the count an outlet there would see in
+    # this gas, an upper bound of what a duct of length L gives (its own gas not solved)
+    for L in depths:
+        for i, te in exits.items():
+            crossed[L].setdefault(i, te)
+    summ["crossed_plane_below_base"] = {
+        f"{L:g} mm": {f"{t * 1e3:g} ms": int(sum(v <= t + 0.5 * dt for v in crossed[L].values()))
+                      for t in sorted(times)} for L in depths}
+    log(json.dumps({k: v for k, v in summ.items() if k != "closed_form"}))
+    vol = GM.read_field(run / "gasmesh" / "constant" / "V")[:, 0]
+    gas = {}
+    for row in rows:
+        k = int(np.argmin(abs(st - row["time_ms"] * 1e-3)))
+        gas[f"{stimes[k][0] * 1e3:g} ms"] = gas_profile(p, cc, vol, GM.read_field(stimes[k][1] / "U", 3))
+    log(json.dumps(gas))
+    return {"rows": rows, "transit": summ, "gas": gas}
+
+
+def _med(x):
+    return float(np.median(x)) if len(x) else float("nan")
+
+
+def _fmt(row):
+    s = [f"t = {row['time_ms']:.2f} ms (gas {row['store_time_ms']:.2f} ms)"]
+    for name, r in row["regions"].items():
+        if r["n"] == 0 or name == "gone":
+            s.append(f"  {name:8s} {r['n']:4d}")
+            continue
+        s.append(f"  {name:8s} {r['n']:4d}  r {r['r_mm']:5.2f} z {r['z_mm']:6.2f} mm  |v| {r['speed']:6.2f} "
+                 f"|u| {r['gas_speed']:6.2f}  v_r {r['v_radial']:6.2f} u_r {r['u_radial']:6.2f}  "
+                 f"v_z {r['v_z']:6.2f} u_z {r['u_z']:6.2f}  slip {r['slip']:6.2f} m/s  Re {r['re_p']:5.2f}  "
+                 f"tau {r['tau_ms']:.2f} ms")
+    return "\n".join(s)
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("run")
+    ap.add_argument("--store")
+    ap.add_argument("--times", nargs="+", type=float, default=[1e-3, 2e-3, 4e-3, 8e-3, 12e-3])
+    ap.add_argument("--json")
+    a = ap.parse_args(argv)
+    if any(not t > 0 for t in a.times):
+        ap.error(f"--times: every time must be > 0, got {a.times}")
+    res = analyse(a.run, a.store, a.times)
+    if a.json:
+        Path(a.json).write_text(json.dumps(res, indent=1))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,109 @@
+"""The disperser's residence analysis (inputs/disperser/residence.py, docs/disperser-scene.md "Why
+the particles leave late"): the relaxation time and terminal speed of the scene's drag against
+the Syamlal-O'Brien law's closed limits and its force balance, the closed-form transit against the
+cone volume, and the bookkeeping of a run (regions, first entries, plane crossings, exits, the gas
+at the particles) on a hand-made run whose answers are known."""
+import json
+import math
+import sys
+
+import numpy as np
+import pytest
+
+from harness import ROOT
+
+sys.path.insert(0, str(ROOT / "inputs" / "disperser"))
+import disperser_geometry as G  # noqa: E402
+import residence as R  # noqa: E402
+
+D, RHO_P, MU, RHO_G = 109e-6, 2500.0, 1.827e-5, 1.17
+
+
+def test_relaxation_time_limits():
+    # Stokes limit of the law: C_D -> 4.8^2 / Re, so tau -> rho_p d^2 / (18 mu) * 24 / 23.04
+    w = 1e-9
+    stokes = RHO_P * D ** 2 / (18 * MU) * 24 / 4.8 ** 2
+    assert float(R.relaxation_time(D, RHO_P, RHO_G, MU, w)) == pytest.approx(stokes, rel=1e-3)
+    # Newton limit: C_D -> 0.63^2, tau = 4 rho_p d / (3 rho_g C_D w)
+    w = 1e9
+    newton = 4 * RHO_P * D / (3 * RHO_G * 0.63 ** 2 * w)
+    assert float(R.relaxation_time(D, RHO_P, RHO_G, MU, w)) == pytest.approx(newton, rel=5e-3)
+    # 109 um glass at the capsule's slip (20 m/s, Re ~ 140): an order below the Stokes 90 ms
+    tau = float(R.relaxation_time(D, RHO_P, RHO_G, MU, 20.0))
+    assert 5e-3 < tau < 20e-3
+
+
+def test_terminal_speed_balances_weight_and_drag():
+    vt = R.terminal_speed(D, RHO_P, RHO_G, MU)
+    re = RHO_G * D * vt / MU
+    cd_balance = 4 * 9.81 * D * (RHO_P - RHO_G) / (3 * RHO_G * vt ** 2)
+    cd_law = (0.63 + 4.8 / math.sqrt(re)) ** 2
+    assert cd_balance == pytest.approx(cd_law, rel=1e-6)
+    assert vt < RHO_P * D ** 2 * 9.81 / (18 * MU)        # below Stokes' 0.89 m/s (Re ~ 4)
+
+
+def test_closed_form_transit_is_volume_over_flow():
+    p = G.Params()
+    cf = R.closed_form(p, D, RHO_P, MU)
+    q = cf["mass_flow_g_per_s"] * 1e-3 / (G.P_OUTLET / (G.R_AIR * G.T0))
+    r1, r2, L = p.r_duct * 1e-3, p.r_outlet * 1e-3, p.l_funnel * 1e-3
+    funnel = math.pi * L * (r1 * r1 + r1 * r2 + r2 * r2) / 3 / q      # the cone's volume / flow
+    assert cf["gas_ms"]["funnel"] == pytest.approx(funnel * 1e3, rel=1e-5)
+    assert cf["gas_ms"]["duct"] == pytest.approx(math.pi * r1 ** 2 * p.l_duct * 1e-3 / q * 1e3, rel=1e-12)
+    assert cf["particle_ms"]["duct"] < cf["gas_ms"]["duct"]          # falling adds the terminal speed
+
+
+def _foam(path, cls, values):
+    vals = np.atleast_2d(values)
+    body = "\n".join("(" + " ".join(repr(float(v)) for v in row) + ")" if vals.shape[1] == 3
+                     else repr(float(row[0])) for row in vals)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    path.write_text(f"FoamFile\n{{\n    class {cls};\n}}\ninternalField   nonuniform List<x> \n"
+                    f"{len(vals)}\n(\n{body}\n)\n;\n")
+
+
+def test_run_bookkeeping(tmp_path):
+    p = G.Params()
+    run = tmp_path / "run"
+    run.mkdir()
+    dt = 1e-6
+    (run / "scene.json").write_text(json.dumps({
+        "geometry": {}, "n_particles": 3, "vars": {"rho_p": RHO_P},
+        "scene": {"diameter": D, "dt": dt, "gas_store": str(tmp_path / "case")}}))
+    # particle 1 stays on the well, 2 goes capsule -> hole (1 ms) -> duct (2 ms) -> exit (2.5 ms),
+    # 3 sits in the capsule at r = 6 mm; the gas: 10 m/s in +x everywhere
+    pos = {0: {1: (1e-3, 0, 1e-4), 2: (8e-3, 0, 1e-3), 3: (0, 6e-3, 1e-3)},
+           1: {1: (1e-3, 0, 1e-4), 2: (10e-3, 0, -1e-3), 3: (0, 6e-3, 1e-3)},
+           2: {1: (1e-3, 0, 1e-4), 2: (10e-3, 0, -8e-3), 3: (0, 6e-3, 1e-3)},
+           3: {1: (1e-3, 0, 1e-4), 3: (0, 6e-3, 1e-3)}}
+    lines = []
+    for k, snap in pos.items():
+        lines += ["ITEM: TIMESTEP", str(int(round(k * 1e-3 / dt))), "ITEM: NUMBER OF ATOMS", str(len(snap)),
+                  "ITEM: BOX BOUNDS ff ff ff", "-0.02 0.02", "-0.02 0.02", "-0.03 0.01",
+                  "ITEM: ATOMS id type x y z vx vy vz radius q"]
+        lines += [f"{i} 1 {x!r} {y!r} {z!r} 0 0 0 {D / 2!r} 0" for i, (x, y, z) in snap.items()]
+    (run / "dump.disperser").write_text("\n".join(lines) + "\n")
+    (run / "exits.txt").write_text("# ID time ...\n2 0.0025 0.000109 0 0 -0.025 0 0 -5\n")
+    cells = np.array([[x, y, z] for x in (-0.01, 0, 0.01) for y in (-0.01, 0, 0.01) for z in (-0.02, -0.005, 0.001)])
+    _foam(run / "gasmesh" / "constant" / "C", "volVectorField", cells)
+    _foam(run / "gasmesh" / "constant" / "V", "volScalarField", np.full((len(cells), 1), 1e-9))
+    for t in ("0", "0.001", "0.002", "0.003"):
+        _foam(tmp_path / "case" / t / "U", "volVectorField", np.tile([10.0, 0, 0], (len(cells), 1)))
+        _foam(tmp_path / "case" / t / "rho", "volScalarField", np.full((len(cells), 1), RHO_G))
+    res = R.analyse(run, times=(1e-3, 3e-3), log=lambda *a: None)
+    r1, r3 = res["rows"]
+    assert {k: v["n"] for k, v in r1["regions"].items() if v["n"]} == {"well": 1, "holes": 1, "capsule": 1}
+    assert r3["regions"]["gone"]["n"] == 1 and r3["regions"]["capsule"]["n"] == 1
+    cap = r3["regions"]["capsule"]
+    assert cap["slip"] == pytest.approx(10.0) and cap["gas_speed"] == pytest.approx(10.0)
+    assert cap["tau_ms"] == pytest.approx(float(R.relaxation_time(D, RHO_P, RHO_G, MU, 10.0)) * 1e3)
+    tr = res["transit"]
+    assert tr["reached_holes"] == 1 and tr["reached_duct"] == 1 and tr["left"] == 1
+    assert tr["median_hole_entry_ms"] == pytest.approx(1.0)
+    assert tr["median_holes_to_duct_ms"] == pytest.approx(1.0)
+    assert tr["median_duct_to_exit_ms"] == pytest.approx(0.5)
+    g = res["gas"]["3 ms"]
+    assert g["duct_upward_volume_fraction"] == 0.0 and g["duct_u_z"]["axis"] == pytest.approx(0.0)
+    c = tr["crossed_plane_below_base"]
+    assert c["0.5 mm"] == {"1 ms": 0, "3 ms": 1}       # z = -1 mm is 1 mm above the base's -2 mm
+    assert c["5 mm"]["3 ms"] == 1 and c["10 mm"]["3 ms"] == 1     # seen at -8 mm (6 mm below); 10 mm: its exit
