@@ -71,9 +71,10 @@ def test_run_bookkeeping(tmp_path):
         "geometry": {}, "n_particles": 3, "vars": {"rho_p": RHO_P},
         "scene": {"diameter": D, "dt": dt, "gas_store": str(tmp_path / "case")}}))
     # particle 1 stays on the well, 2 goes capsule -> hole (1 ms) -> duct (2 ms) -> exit (2.5 ms),
-    # 3 sits in the capsule at r = 6 mm; the gas: 10 m/s in +x everywhere
-    pos = {0: {1: (1e-3, 0, 1e-4), 2: (8e-3, 0, 1e-3), 3: (0, 6e-3, 1e-3)},
-           1: {1: (1e-3, 0, 1e-4), 2: (10e-3, 0, -1e-3), 3: (0, 6e-3, 1e-3)},
+    # 3 sits in the capsule at r = 6 mm but at 1 ms; the gas: 10 m/s in +x everywhere
+    # 2 starts over the mouth of hole 0 (captured), 3 passes over the mouth of hole 3 at 1 ms (not)
+    pos = {0: {1: (1e-3, 0, 1e-4), 2: (10e-3, 3e-4, 1e-3), 3: (0, 6e-3, 1e-3)},
+           1: {1: (1e-3, 0, 1e-4), 2: (10e-3, 0, -1e-3), 3: (2e-4, 10e-3, 1e-3)},
            2: {1: (1e-3, 0, 1e-4), 2: (10e-3, 0, -8e-3), 3: (0, 6e-3, 1e-3)},
            3: {1: (1e-3, 0, 1e-4), 3: (0, 6e-3, 1e-3)}}
     lines = []
@@ -98,6 +99,7 @@ def test_run_bookkeeping(tmp_path):
     assert cap["slip"] == pytest.approx(10.0) and cap["gas_speed"] == pytest.approx(10.0)
     assert cap["tau_ms"] == pytest.approx(float(R.relaxation_time(D, RHO_P, RHO_G, MU, 10.0)) * 1e3)
     tr = res["transit"]
+    assert tr["mouth_passes"] == 2 and tr["mouth_passes_captured"] == 1
     assert tr["reached_holes"] == 1 and tr["reached_duct"] == 1 and tr["left"] == 1
     assert tr["median_hole_entry_ms"] == pytest.approx(1.0)
     assert tr["median_holes_to_duct_ms"] == pytest.approx(1.0)

@@ -179,6 +179,8 @@ def analyse(run, store=None, times=(1e-3, 2e-3, 4e-3, 8e-3, 12e-3), log=print):
             if tok and not tok[0].startswith("#"):
                 exits[int(float(tok[0]))] = float(tok[1])
     first = {"holes": {}, "duct": {}}
+    over_prev, visits, captured = set(), 0, 0      # passes over a hole mouth (capsule side)
+    hc = p.hole_centres() * 1e-3
     rows = []
     want = sorted(times)
     last_ids = set()
@@ -189,6 +191,15 @@ def analyse(run, store=None, times=(1e-3, 2e-3, 4e-3, 8e-3, 12e-3), log=print):
         a = s.data
         ids = a["id"].astype(int)
         reg = region(p, a["x"], a["y"], a["z"])
+        # over a mouth: in the capsule within d_hole_top / 2 of a hole axis; a pass is a run of
+        # dumps over a mouth, captured when the next dump finds the particle in the holes (or below)
+        dh = np.min(np.hypot(a["x"][:, None] - hc[:, 0], a["y"][:, None] - hc[:, 1]), axis=1)
+        over = set(int(i) for i in ids[(a["z"] >= 0) & (dh < 0.5e-3 * p.d_hole_top)])
+        went_down = set(int(i) for i in ids[a["z"] < 0]) | {i for i, te in exits.items() if te <= t}
+        ended = over_prev - over
+        visits += len(ended)
+        captured += len(ended & went_down)
+        over_prev = over
         for name in first:
             below = {"holes": ("holes", "duct", "funnel", "outlet"), "duct": ("duct", "funnel", "outlet")}[name]
             for i in ids[np.isin(reg, below)]:
@@ -241,6 +252,7 @@ def analyse(run, store=None, times=(1e-3, 2e-3, 4e-3, 8e-3, 12e-3), log=print):
     n_cap = sum(rows[-1]["regions"][k]["n"] for k in ("well", "lip", "capsule")) if rows else 0
     summ = {"particles": n, "reached_holes": len(first["holes"]), "reached_duct": len(first["duct"]),
             "last_time_ms": t_last * 1e3,
+            "mouth_passes": visits, "mouth_passes_captured": captured,
             "hole_entries_per_ms_second_half": rate * 1e-3,
             "capsule_at_last": n_cap,
             "capsule_emptying_ms": (n_cap / rate * 1e3 if rate > 0 else float("inf")),
