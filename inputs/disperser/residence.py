@@ -145,15 +145,9 @@ def _snapshots(path):
 
 
 def _store_times(case):
-    ts = []
-    for d in Path(case).iterdir():
-        try:
-            t = float(d.name)
-        except ValueError:
-            continue
-        if (d / "U").exists():
-            ts.append((t, d))
-    return sorted(ts)
+    """[(t, directory)] of the stored times holding U, ascending."""
+    from tribocoupler.foamcase import stored_times
+    return [(t, Path(case) / name) for t, name in stored_times(case) if (Path(case) / name / "U").exists()]
 
 
 def analyse(run, store=None, times=(1e-3, 2e-3, 4e-3, 8e-3, 12e-3), log=print):
