@@ -109,3 +109,4 @@ def test_run_bookkeeping(tmp_path):
     c = tr["crossed_plane_below_base"]
     assert c["0.5 mm"] == {"1 ms": 0, "3 ms": 1}       # z = -1 mm is 1 mm above the base's -2 mm
     assert c["5 mm"]["3 ms"] == 1 and c["10 mm"]["3 ms"] == 1     # seen at -8 mm (6 mm below); 10 mm: its exit
+
