@@ -60,6 +60,10 @@ class triboGasCoupler
     //- The overlapped path: eps, U, grad(p) of every cell at the last exchange (what a fetch
     //  gets: the values a request of that exchange got, whichever DEM rank asks)
     std::vector<double> last_;
+    //- Checks rows of this rank not yet sent to the coupler (sendChecks), the wall time of the
+    //  first waiting row and of the last exchange
+    std::vector<std::string> checks_;
+    double checksT0_ = 0.0, exchangeT_ = 0.0;
 
     //- The next message of this exchange from a DEM rank (a later one is kept for later)
     void recvDirect(std::string& from, std::string& rh, std::vector<std::string>& in)
@@ -115,6 +119,44 @@ class triboGasCoupler
             if (in[f].size() != size_t(fw::ncomp[f])*n*sizeof(double)) return false;
         }
         return true;
+    }
+
+    //- The checks row of an exchange (direct paths), sent with the rows of later exchanges
+    //  in one message as the DEM ranks do (fix_cfd_coupling.cpp send_checks; the first row the
+    //  header, the later ones one frame each, docs/wire-format.md): a row waits at most
+    //  checksWait s of wall time and checksRows exchanges (none after an interval longer than
+    //  that), and all go out before the bye. The coupler splits them into the same rows.
+    void sendChecks(const std::string& h)
+    {
+        static const double checksWait = 0.2;
+        static const size_t checksRows = 64;
+        const double now = tribocoupler::now_s();
+        if (checks_.empty()) checksT0_ = now;
+        checks_.push_back(h);
+        if
+        (
+            now - checksT0_ >= checksWait || checks_.size() >= checksRows
+         || now - exchangeT_ >= checksWait
+        )
+        {
+            flushChecks();
+        }
+        exchangeT_ = now;
+    }
+
+    //- The waiting checks rows to the coupler, in one message
+    void flushChecks()
+    {
+        if (checks_.empty()) return;
+        std::vector<tribocoupler::Frame> fr;
+        for (size_t i = 1; i < checks_.size(); ++i)
+        {
+            fr.push_back(tribocoupler::Frame{checks_[i].data(), checks_[i].size()});
+        }
+        std::string err;
+        const bool ok = client_.send(checks_[0], fr, err);
+        checks_.clear();
+        if (!ok) fail(err);
     }
 
     void fail(const std::string& msg) const
@@ -288,6 +330,7 @@ public:
     {
         if (!active_) return;
         if (count_ % nsteps_ == 0) exchange(U, p, voidfraction, Ksl, Us, Fexp, rho);
+        flushChecks();
         std::string err;
         client_.send
         (
@@ -445,7 +488,6 @@ public:
     )
     {
         const label n = U.mesh().nCells();
-        std::string err;
         // 4. the fields of the gas (model-A convention; model B divides by eps in the solver):
         //    Ksl (Us - U) + Fexp = sum K (v - u_p) / V, the momentum the particles take
         scalarField& ef = voidfraction.primitiveFieldRef();
@@ -498,7 +540,7 @@ public:
           + ",\"v_dropped\":" + json_num(vDropped) + ",\"p_gas\":[" + json_num(pGas[0]) + ","
           + json_num(pGas[1]) + "," + json_num(pGas[2]) + "],\"t_compute\":"
           + json_num(tribocoupler::now_s() - t0) + "}";
-        if (!client_.send(h, std::vector<tribocoupler::Frame>(), err)) fail(err);
+        sendChecks(h);
     }
 
     //- The cells' values (eps, U, kinematic grad(p)) of a request, in its order
