@@ -30,6 +30,18 @@ in the fix, vector [5]), the gas solver's CPU time (cfd.log ExecutionTime), the 
 time and the wall time the DEM spent in the fix, with the model of the wait of the overlapped
 path on one core per process, max(0, CFD - DEM) + exchange (synchronous paths: CFD + exchange).
 
+Per coupling interval (`--scenes bed`: the DEM script prints a thermo row with the loop's wall
+time every interval, the gas solver writes a timing row per exchange, TRIBO_COUPLER_TIMING,
+cfd-coupler/solver/common/triboGasCoupler.H) it prints medians and the 10-90 % percentiles over
+the intervals, not means: on the DEM side its own time (the interval's wall time minus the wall
+time in the fix), the exchange's CPU and the wait (the fix's wall time minus its CPU); on the
+CFD side the gas step's wall and CPU time (from the end of one exchange to the start of the
+next), the exchange's CPU and its wait for the DEM ranks. Next to them `gas alone`: the gas
+solver by itself, from the overlapped run's last stored gas with the particles' fields
+(voidfraction, Ksl, Us, Fexp) frozen, over the same simulated time: the bench prints the
+coupled DEM loop against max(DEM alone, gas alone), the two parts' times side by side, and the
+exchange's share of the interval separately.
+
 With --instructions the same variants run with the DEM under valgrind (callgrind, shorter:
 --bed-time 0.02 and one duct interval unless given), and it prints instruction counts, which
 do not depend on the machine's load: of the DEM's run (Verlet::run, inclusive) and its ratio to
@@ -46,6 +58,7 @@ with a message (the others are printed).
 point is used; it is copied, never changed). TRIBO_LIGGGHTS selects the DEM driver.
 """
 import argparse
+import math
 import os
 import re
 import shutil
@@ -127,6 +140,7 @@ def dem_alone(path, sets, run):
     src = s.resolve(s["dem"]["input"]).read_text()
     text = re.sub(r"^(fix\s+\S+\s+\S+\s+cfd/coupling.*)$", r"# \1", src, flags=re.M)
     text = re.sub(r"\bf_cpl\[\d+\]", "step", text)
+    text = per_interval_script(text, "${coupling_nsteps}")
     run.mkdir(parents=True, exist_ok=True)
     (run / "in.alone").write_text(text)
     drv, env = wrapped(run)
@@ -138,13 +152,14 @@ def dem_alone(path, sets, run):
                        timeout=7200)
     if r.returncode:
         raise SystemExit(r.stdout[-3000:])
-    return dict(loop=loop_time(r.stdout), cpu=cpu_time(run), wall=time.time() - t0)
+    own = intervals_of(thermo_rows(r.stdout, ("CPU",)), "CPU")
+    return dict(loop=loop_time(r.stdout), cpu=cpu_time(run), wall=time.time() - t0, own=own)
 
 
-def last_thermo(text, keys):
-    """The values of `keys` in the last thermo row of a LIGGGHTS output."""
+def thermo_rows(text, keys):
+    """The values of `keys` in every thermo row of a LIGGGHTS output that has them all."""
     lines = text.splitlines()
-    out = None
+    out = []
     for i, line in enumerate(lines):
         head = line.split()
         if head and head[0] == "Step" and all(k in head for k in keys):
@@ -153,12 +168,57 @@ def last_thermo(text, keys):
                 if len(v) != len(head):
                     break
                 try:
-                    out = {k: float(v[head.index(k)]) for k in keys}
+                    out.append({k: float(v[head.index(k)]) for k in keys})
                 except ValueError:
                     break
-    if out is None:
-        raise SystemExit(f"no thermo row with {keys}:\n" + text[-2000:])
     return out
+
+
+def last_thermo(text, keys):
+    """The values of `keys` in the last thermo row of a LIGGGHTS output."""
+    out = thermo_rows(text, keys)
+    if not out:
+        raise SystemExit(f"no thermo row with {keys}:\n" + text[-2000:])
+    return out[-1]
+
+
+def per_interval_script(text, nsteps):
+    """A DEM script that prints the loop's wall time (thermo `cpu`, s) in a thermo row every
+    coupling interval of nsteps steps."""
+    text = re.sub(r"^(thermo_style custom .*?)\s*$", r"\1 cpu", text, count=1, flags=re.M)
+    return re.sub(r"^(run\s)", f"thermo {nsteps}\nthermo_modify format float %.12g\n\\1", text, count=1,
+                  flags=re.M)
+
+
+def intervals_of(rows, key):
+    """Per interval: the differences of a cumulative thermo value between successive rows."""
+    v = [r[key] for r in rows]
+    return [b - a for a, b in zip(v, v[1:])]
+
+
+def cfd_timing(run):
+    """Per exchange of the gas solver's rank 0 (TRIBO_COUPLER_TIMING rows, s): gas step wall and
+    CPU since the last exchange, the exchange's wall and CPU, its wait; the first exchange left
+    out (no gas step before it). None without the file."""
+    f = run / "timing-cfd.0"
+    if not f.exists():
+        return None
+    rows = [[float(x) for x in line.split()] for line in f.read_text().splitlines() if line.strip()]
+    cols = ("gas_wall", "gas_cpu", "ex_wall", "ex_cpu", "wait")
+    return {c: [r[1 + i] for r in rows[1:]] for i, c in enumerate(cols)}
+
+
+def pct(v):
+    """(median, 10 %, 90 % percentile) of a list, nan if empty."""
+    if not v:
+        return (math.nan,) * 3
+    v = sorted(v)
+
+    def q(f):
+        x = f * (len(v) - 1)
+        i = int(x)
+        return v[i] if i + 1 >= len(v) else v[i] + (x - i) * (v[i + 1] - v[i])
+    return q(0.5), q(0.1), q(0.9)
 
 
 def cfd_cpu(run):
@@ -185,9 +245,11 @@ def coupled(path, sets, run, extra_args=(), nsteps_scene=None):
     src = s.resolve(s["dem"]["input"]).read_text()
     text = re.sub(r"^(thermo_style custom .*?)\s*$", r"\1 f_cpl[1] f_cpl[5] f_cpl[7] f_cpl[8]", src,
                   count=1, flags=re.M)
+    text = per_interval_script(text, "${coupling_nsteps}")
     if nsteps_scene is not None:
         text = text.replace("${coupling_nsteps}", str(nsteps_scene))
     (run / "in.timed").write_text(text)
+    env = dict(env, TRIBO_COUPLER_TIMING=str(run / "timing-cfd"))
     sets = sets + [f"dem.input={str(run / 'in.timed')!r}".replace("'", '"')]
     t0 = time.time()
     cmd = [PY, str(ROOT / "cfd-coupler" / "run-coupled.py"), str(path), "--dir", str(run), "--quiet", "--force",
@@ -198,9 +260,68 @@ def coupled(path, sets, run, extra_args=(), nsteps_scene=None):
     if r.returncode:
         raise RunFailed(r.stdout[-3000:] + (run / "coupler.log").read_text()[-2000:])
     log = (run / "dem.log").read_text()
-    th = last_thermo(log, ("cpl[1]", "cpl[5]", "cpl[7]", "cpl[8]"))
+    keys = ("cpl[1]", "cpl[5]", "cpl[7]", "cpl[8]", "CPU")
+    th = last_thermo(log, keys)
+    rows = thermo_rows(log, keys)
+    wall, fix, ex = (intervals_of(rows, k) for k in ("CPU", "cpl[5]", "cpl[8]"))
     return dict(loop=loop_time(log), cpu=cpu_time(run), wall=time.time() - t0, nex=th["cpl[1]"],
-                fix_wall=th["cpl[5]"], fix_cpu=th["cpl[7]"], ex_cpu=th["cpl[8]"], cfd_cpu=cfd_cpu(run))
+                fix_wall=th["cpl[5]"], fix_cpu=th["cpl[7]"], ex_cpu=th["cpl[8]"], cfd_cpu=cfd_cpu(run),
+                own=[w - f for w, f in zip(wall, fix)], iv_ex=ex, iv_wait=[f - e for f, e in zip(fix, ex)],
+                iv_wall=wall, cfd=cfd_timing(run))
+
+
+def gas_alone(src, run, duration, nint):
+    """The gas solver alone (coupler off) from the last stored gas of the coupled run `src`
+    (its case/<t> with voidfraction, Ksl, Us and Fexp: the particles' fields, kept frozen: no
+    readCouplingFields), run twice: over one coupling interval and over `duration` s (nint
+    intervals); the difference of the two processes' CPU (wait4) and wall times is the time of
+    nint - 1 intervals of the gas alone, without the start-up (OpenFOAM's ExecutionTime counts
+    in 10 ms ticks: too coarse per interval)."""
+    from tribocoupler import foamcase
+    case = src / "case"
+    times = [(t, n) for t, n in foamcase.stored_times(case) if (case / n / "Ksl").exists()]
+    if not times:
+        raise SystemExit(f"{case}: no stored gas with the particles' fields (Ksl)")
+    t, name = times[-1]
+    rc = run_coupled()
+    env = rc.foam_cfd_env()
+    out = {}
+    for label, span in (("short", duration / nint), ("full", duration)):
+        d = run / label
+        if d.exists():
+            shutil.rmtree(d)
+        d.mkdir(parents=True)
+        dst = d / "case"
+        for sub in ("constant", "system", name):
+            shutil.copytree(case / sub, dst / sub, symlinks=True)
+        cp = dst / "constant" / "couplingProperties"
+        cp.write_text(re.sub(r"^coupler\s+on\s*;", "coupler off;", cp.read_text(), flags=re.M))
+        cd = dst / "system" / "controlDict"
+        text = re.sub(r"startFrom\s+\w+\s*;", "startFrom latestTime;", cd.read_text())
+        cd.write_text(re.sub(r"endTime\s+[^;]+;", f"endTime {t + span!r};", text))
+        w = d / "cpu-wrapper.py"
+        w.write_text(WRAPPER)
+        w.chmod(0o755)
+        t0 = time.time()
+        with open(d / "cfd.log", "w") as log:
+            r = subprocess.run([str(w), rc.case_solver(dst), "-case", str(dst)], env=dict(env, TRIBO_BENCH_CPU=str(
+                d / "cpu.txt")), stdout=log, stderr=subprocess.STDOUT, timeout=7200)
+        if r.returncode:
+            raise SystemExit("gas alone failed:\n" + (d / "cfd.log").read_text()[-3000:])
+        out[label] = (cpu_time(d), time.time() - t0)
+    n = max(1, nint - 1)
+    return dict(loop_cpu=(out["full"][0] - out["short"][0]) * nint / n, wall=out["full"][1],
+                cpu=out["full"][0], iv_cpu=(out["full"][0] - out["short"][0]) / n,
+                iv_wall=(out["full"][1] - out["short"][1]) / n, start=t)
+
+
+def run_coupled():
+    """cfd-coupler/run-coupled.py as a module (its OpenFOAM environment and solver of a case)."""
+    import importlib.util
+    spec = importlib.util.spec_from_file_location("run_coupled", ROOT / "cfd-coupler" / "run-coupled.py")
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    return mod
 
 
 def restart_point(src, dt):
@@ -278,6 +399,8 @@ def report(name, note, res, nint):
           "| wall overhead | load", flush=True)
     rows = []
     for var, r in res.items():
+        if var == "gas alone":
+            continue
         cover = (r["cpu"] - fz["cpu"]) / r["cpu"]
         wover = (r["loop"] - fz["loop"]) / r["loop"]
         ex = r.get("ex_cpu", 0.0)
@@ -301,6 +424,71 @@ def report(name, note, res, nint):
         model = (max(0.0, cfd - dem) if var == "overlap" else cfd) + ex
         print(f"  {var:8s}          {1e3 * dem:8.2f}  {1e3 * cfd:8.2f}  {1e3 * ex:10.3f}     "
               f"{1e3 * r['fix_wall'] / n:12.2f}        {1e3 * model:10.2f}", flush=True)
+    rows += report_intervals(name, res)
+    return rows
+
+
+def fmt(v):
+    """'median [p10-p90]' of a list of seconds, in ms."""
+    m, lo, hi = pct(v)
+    return f"{1e3 * m:7.3f} [{1e3 * lo:.3f}-{1e3 * hi:.3f}]"
+
+
+def report_intervals(name, res):
+    """Per coupling interval: medians and 10-90 % percentiles of the DEM's own time, its exchange
+    CPU and wait, the gas step's wall and CPU, the CFD's exchange CPU and wait; then the coupled
+    loops against max(DEM alone, gas alone) and the exchange's share of the interval."""
+    rows = []
+    print("  per interval, ms, median [10-90 % percentile]:", flush=True)
+    print("  variant   DEM own                  DEM exchange CPU         DEM wait (fix wall - CPU)", flush=True)
+    for var, r in res.items():
+        if var == "gas alone" or not r.get("own"):
+            continue
+        ex, wait = r.get("iv_ex", []), r.get("iv_wait", [])
+        print(f"  {var:8s}  {fmt(r['own']):24s} {fmt(ex) if ex else '-':24s} {fmt(wait) if wait else '-'}",
+              flush=True)
+        row = dict(scene=name, variant=var + " per interval", dem_own_ms=1e3 * pct(r["own"])[0])
+        if ex:
+            row.update(dem_exchange_cpu_ms=1e3 * pct(ex)[0], dem_wait_ms=1e3 * pct(wait)[0],
+                       dem_wait_p90_ms=1e3 * pct(wait)[2])
+        c = r.get("cfd")
+        if c:
+            row.update(cfd_gas_wall_ms=1e3 * pct(c["gas_wall"])[0], cfd_gas_cpu_ms=1e3 * pct(c["gas_cpu"])[0],
+                       cfd_exchange_cpu_ms=1e3 * pct(c["ex_cpu"])[0], cfd_wait_ms=1e3 * pct(c["wait"])[0])
+        rows.append(row)
+    print("  variant   gas step wall            gas step CPU             CFD exchange CPU         CFD wait",
+          flush=True)
+    for var, r in res.items():
+        c = r.get("cfd")
+        if c:
+            print(f"  {var:8s}  {fmt(c['gas_wall']):24s} {fmt(c['gas_cpu']):24s} {fmt(c['ex_cpu']):24s} "
+                  f"{fmt(c['wait'])}", flush=True)
+    g = res.get("gas alone")
+    if g:
+        print(f"  gas alone (particles' fields frozen, from t = {g['start']:g} s), mean per interval: CPU "
+              f"{1e3 * g['iv_cpu']:.3f} ms, wall {1e3 * g['iv_wall']:.3f} ms; its loop's CPU {g['loop_cpu']:.2f} s, "
+              f"the process's wall {g['wall']:.2f} s (CPU {g['cpu']:.2f} s), load {g['load']:.1f}", flush=True)
+        fz = res["frozen"]
+        parts = max(fz["loop"], g["loop_cpu"])
+        print(f"  coupled DEM loop against max(DEM alone = frozen {fz['loop']:.2f} s, gas alone {g['loop_cpu']:.2f} s"
+              f" CPU) = {parts:.2f} s:", flush=True)
+        nint = max(1, len(fz["own"]))
+        dem_cpu = fz["cpu"] / nint
+        print(f"  CPU per interval: DEM alone (frozen) {1e3 * dem_cpu:.2f} ms, gas alone {1e3 * g['iv_cpu']:.2f} ms "
+              f"(gas / DEM {g['iv_cpu'] / dem_cpu:.2f}: the overlapped DEM waits where the gas step is the longer)",
+              flush=True)
+        for var in ("daemon", "direct", "overlap"):
+            r = res[var]
+            own = pct(r["own"])[0]
+            ex = pct(r["iv_ex"])[0]
+            print(f"    {var:8s} loop {r['loop']:7.2f} s  x {r['loop'] / parts:6.3f}   exchange CPU {1e3 * ex:.3f} ms "
+                  f"(median) = {100 * ex / dem_cpu:.2f} % of the DEM's CPU per interval, {100 * ex / own:.2f} % of "
+                  f"its own wall time per interval ({1e3 * own:.2f} ms, median)", flush=True)
+            rows.append(dict(scene=name, variant=var + " vs parts", loop_s=r["loop"], parts_s=parts,
+                             loop_x_parts=r["loop"] / parts, exchange_share_cpu=ex / dem_cpu,
+                             exchange_share_median=ex / own))
+        rows.append(dict(scene=name, variant="gas alone", cfd_cpu_s=g["loop_cpu"], wall_s=g["wall"],
+                         cfd_gas_cpu_ms=1e3 * g["iv_cpu"], cfd_gas_wall_ms=1e3 * g["iv_wall"], load=g["load"]))
     return rows
 
 
@@ -327,7 +515,8 @@ def main():
             path, frozen_gas = SCENES[name]
             res = {}
             if name == "bed":
-                base = [f"run.end_time={a.bed_time!r}"]
+                # the gas stored once, at the end: where `gas alone` starts from
+                base = [f"run.end_time={a.bed_time!r}", f"cfd.write_interval={a.bed_time!r}"]
                 nint = round(a.bed_time / scenes.load(path, base)["coupling"]["interval"])
                 note = f"{a.bed_time:g} s simulated from the start, 480 particles"
                 prepare = lambda run: []  # noqa: E731
@@ -382,12 +571,16 @@ def main():
                 res[var]["load"] = load()
                 if a.instructions:
                     res[var].update(instructions(run))
+            if name == "bed" and not a.instructions:
+                res["gas alone"] = gas_alone(tmp / f"{name}-overlap", tmp / f"{name}-gas-alone", a.bed_time, nint)
+                res["gas alone"]["load"] = load()
             if a.instructions and "frozen" not in res:
                 print(f"{name}: skipped: no `frozen` run to compare with", flush=True)
                 continue
             rows += report_ir(name, note, res) if a.instructions else report(name, note, res, nint)
-    if a.csv:
-        benchutil.write_csv(a.csv, rows)
+    if a.csv:   # the rows' keys differ (per-variant, per-interval rows): one header of them all
+        head = list(dict.fromkeys(k for r in rows for k in r))
+        benchutil.write_csv(a.csv, [[r.get(k, "") for k in head] for r in rows], header=head)
 
 
 if __name__ == "__main__":

@@ -27,6 +27,8 @@
 #include "interpolationCellPoint.H"
 #include "cellPointWeight.H"
 #include <unordered_map>
+#include <cstdio>
+#include <ctime>
 
 namespace Foam
 {
@@ -64,6 +66,48 @@ class triboGasCoupler
     //  first waiting row and of the last exchange
     std::vector<std::string> checks_;
     double checksT0_ = 0.0, exchangeT_ = 0.0;
+    //- Timing of every exchange, opt-in (environment variable TRIBO_COUPLER_TIMING=FILE: this
+    //  rank writes FILE.<rank>, bench/coupling_overhead.py): one row per exchange, in s, of the
+    //  gas solver's own wall and thread CPU time since the end of the last exchange, the
+    //  exchange's wall and thread CPU time and its wall time blocked in receives (the wait for
+    //  the DEM ranks)
+    std::FILE* timing_ = nullptr;
+    double waitS_ = 0.0, endWall_ = -1.0, endCpu_ = 0.0;
+
+    static double threadCpu()
+    {
+        timespec ts;
+        clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
+        return ts.tv_sec + 1e-9*ts.tv_nsec;
+    }
+
+    //- exchange() with its timing row (timing_)
+    void timedExchange
+    (
+        const volVectorField& U,
+        const volScalarField& p,
+        volScalarField& voidfraction,
+        volScalarField& Ksl,
+        volVectorField& Us,
+        volVectorField& Fexp,
+        const volScalarField* rho
+    )
+    {
+        if (!timing_) return exchange(U, p, voidfraction, Ksl, Us, Fexp, rho);
+        const double w0 = tribocoupler::now_s(), c0 = threadCpu();
+        waitS_ = 0.0;
+        const label k = nexchange_;
+        exchange(U, p, voidfraction, Ksl, Us, Fexp, rho);
+        const double w1 = tribocoupler::now_s(), c1 = threadCpu();
+        std::fprintf
+        (
+            timing_, "%ld %.9g %.9g %.9g %.9g %.9g\n", long(k),
+            endWall_ < 0 ? 0.0 : w0 - endWall_, endWall_ < 0 ? 0.0 : c0 - endCpu_,
+            w1 - w0, c1 - c0, waitS_
+        );
+        endWall_ = w1;
+        endCpu_ = c1;
+    }
 
     //- The next message of this exchange from a DEM rank (a later one is kept for later)
     void recvDirect(std::string& from, std::string& rh, std::vector<std::string>& in)
@@ -84,7 +128,10 @@ class triboGasCoupler
         std::string err;
         while (true)
         {
-            if (!client_.recv_peer(from, rh, in, timeout_, err))
+            const double w0 = timing_ ? tribocoupler::now_s() : 0.0;
+            const bool ok = client_.recv_peer(from, rh, in, timeout_, err);
+            if (timing_) waitS_ += tribocoupler::now_s() - w0;
+            if (!ok)
             {
                 fail("exchange " + tribocoupler::json_num(nexchange_) + ": " + err);
             }
@@ -291,6 +338,12 @@ public:
             double ov = 0;
             overlap_ = tribocoupler::json_number(rh, "overlap", ov) && ov != 0;
         }
+        if (const char* f = getenv("TRIBO_COUPLER_TIMING"))
+        {
+            const std::string path = std::string(f) + "." + std::to_string(Pstream::myProcNo());
+            timing_ = std::fopen(path.c_str(), "w");
+            if (!timing_) fail("TRIBO_COUPLER_TIMING: cannot write " + path);
+        }
         Info<< "Coupler: connected to " << endpoint.c_str() << ", interval "
             << nsteps_ << " time steps"
             << (direct_ ? ", direct data path" : "")
@@ -312,7 +365,7 @@ public:
     {
         bool due = (count_ % nsteps_ == 0);
         ++count_;
-        if (due) exchange(U, p, voidfraction, Ksl, Us, Fexp, rho);
+        if (due) timedExchange(U, p, voidfraction, Ksl, Us, Fexp, rho);
         return due;
     }
 
@@ -329,8 +382,13 @@ public:
     )
     {
         if (!active_) return;
-        if (count_ % nsteps_ == 0) exchange(U, p, voidfraction, Ksl, Us, Fexp, rho);
+        if (count_ % nsteps_ == 0) timedExchange(U, p, voidfraction, Ksl, Us, Fexp, rho);
         flushChecks();
+        if (timing_)
+        {
+            std::fclose(timing_);
+            timing_ = nullptr;
+        }
         std::string err;
         client_.send
         (
@@ -394,7 +452,10 @@ public:
         if (!client_.send(h, fr, err)) fail(err);
         std::string rh;
         std::vector<std::string> in;
-        if (!client_.recv(rh, in, timeout_, err))
+        const double w0 = timing_ ? tribocoupler::now_s() : 0.0;
+        const bool ok = client_.recv(rh, in, timeout_, err);
+        if (timing_) waitS_ += tribocoupler::now_s() - w0;
+        if (!ok)
         {
             fail("exchange " + tribocoupler::json_num(nexchange_) + ": " + err);
         }
