@@ -237,6 +237,11 @@ def test_scene_on_a_snappy_mesh(tmp_path):
     mesh = snappy_box(tmp_path / "mesh", (0, 0, 0), (0.1, 0.005, 0.005), 2.5e-3, (0.04, -1, -1), (0.06, 1, 1),
                       u_in=0.0)
     shutil.copytree(mesh / "constant" / "polyMesh", tmp_path / "scene" / "case" / "constant" / "polyMesh")
+    # the template's Laplacians are uncorrected (its block mesh is orthogonal): corrected on this one
+    fvs = tmp_path / "scene" / "case" / "system" / "fvSchemes"
+    fvs.write_text(fvs.read_text().replace("linear uncorrected", "linear corrected")
+                   .replace("default uncorrected", "default corrected"))
+    assert "uncorrected" not in fvs.read_text().split("\nddtSchemes")[1]
     text = (src / "scene.toml").read_text()
     text = re.sub(r"\n\[mesh\]\n(?:[^\[\n][^\n]*\n|\n)*", "\n", text)   # the mesh is the case's
     text = text.replace('input = "in.bed"', 'input = "in.bed"\nvars = { mesh_lo_x = 0.0, mesh_hi_x = 0.1, '
