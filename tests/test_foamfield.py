@@ -133,7 +133,12 @@ def test_nonuniform_vector_one_line_lists_and_empty(tmp_path):
     f = ff.read(p)
     assert f.ncomp == 3 and len(f.rows) == 11
     assert f.rows[0] == (1.0, 2.0, 3.0) and f.rows[1] == (-4e-3, 5.5, 6.0) and f.rows[10] == (0.0, 0.0, 8.0)
-    assert ff.array(p).shape == (11, 3)
+    assert ff.array(p).shape == (11, 3) and ff.array(p, 3, 11).shape == (11, 3)
+    for n in (10, 12):       # a nonuniform field of another size than asked for
+        with pytest.raises(ff.FieldError, match=f"11 values, expected {n}"):
+            ff.array(p, 3, n)
+        with pytest.raises(ff.FieldError, match=f"11 values, expected {n}"):
+            ff.values(p, n)
     with pytest.raises(ff.FieldError, match="3 components, expected 1"):
         ff.array(p, 1)
     b = ff.boundary(p)

@@ -2,7 +2,8 @@
 surfaceScalarField, ... as OpenFOAM v1912 writes them and as hand-written 0/ files have them).
 
     read(path)              the internalField: a Field (uniform: one row; nonuniform: one row a cell/face)
-    values(path, n=None)    its rows as a list of tuples (a uniform field repeated n times if n is given)
+    values(path, n=None)    its rows as a list of tuples (with n: a uniform field n equal rows, a
+                            nonuniform one must have n)
     array(path, ncomp, n)   its rows as an (N, ncomp) numpy array (ncomp checked if given; with n a
                             uniform field is n equal rows and a nonuniform one must have n)
     boundary(path)          {patch: Patch(type, value)} of the boundaryField (value a Field or None)
@@ -199,9 +200,19 @@ def read(path):
 
 
 def values(path, n=None):
-    """The internalField's rows (tuples); a uniform field repeated `n` times if `n` is given."""
-    f = read(path)
-    return f.rows * n if f.uniform and n else f.rows
+    """The internalField's rows (tuples); with `n` a uniform field is `n` equal rows and a
+    nonuniform one must have `n` rows."""
+    return _sized(read(path), path, n)
+
+
+def _sized(f, path, n):
+    if n is None:
+        return f.rows
+    if f.uniform:
+        return f.rows * n
+    if len(f.rows) != n:
+        raise FieldError(f"{path}: internalField has {len(f.rows)} values, expected {n}")
+    return f.rows
 
 
 def array(path, ncomp=None, n=None):
@@ -211,14 +222,8 @@ def array(path, ncomp=None, n=None):
     f = read(path)
     if ncomp is not None and f.ncomp != ncomp:
         raise FieldError(f"{path}: internalField has {f.ncomp} components, expected {ncomp}")
-    a = np.array(f.rows, dtype=float).reshape(len(f.rows), f.ncomp)
-    if n is None:
-        return a
-    if f.uniform:
-        return np.repeat(a, n, axis=0)
-    if len(a) != n:
-        raise FieldError(f"{path}: internalField has {len(a)} values, expected {n}")
-    return a
+    rows = _sized(f, path, n)
+    return np.array(rows, dtype=float).reshape(len(rows), f.ncomp)
 
 
 def boundary(path):
