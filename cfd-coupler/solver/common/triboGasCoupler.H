@@ -81,33 +81,33 @@ class triboGasCoupler
         return ts.tv_sec + 1e-9*ts.tv_nsec;
     }
 
-    //- exchange() with its timing row (timing_)
-    void timedExchange
-    (
-        const volVectorField& U,
-        const volScalarField& p,
-        volScalarField& voidfraction,
-        volScalarField& Ksl,
-        volVectorField& Us,
-        volVectorField& Fexp,
-        const volScalarField* rho
-    )
+    //- The timing row of one exchange (timing_), written when the exchange returns
+    struct TimingRow
     {
-        if (!timing_) return exchange(U, p, voidfraction, Ksl, Us, Fexp, rho);
-        const double w0 = tribocoupler::now_s(), c0 = threadCpu();
-        waitS_ = 0.0;
-        const label k = nexchange_;
-        exchange(U, p, voidfraction, Ksl, Us, Fexp, rho);
-        const double w1 = tribocoupler::now_s(), c1 = threadCpu();
-        std::fprintf
-        (
-            timing_, "%ld %.9g %.9g %.9g %.9g %.9g\n", long(k),
-            endWall_ < 0 ? 0.0 : w0 - endWall_, endWall_ < 0 ? 0.0 : c0 - endCpu_,
-            w1 - w0, c1 - c0, waitS_
-        );
-        endWall_ = w1;
-        endCpu_ = c1;
-    }
+        triboGasCoupler& c;
+        const label k;
+        const double w0, c0;
+        explicit TimingRow(triboGasCoupler& cp)
+        :
+            c(cp), k(cp.nexchange_), w0(cp.timing_ ? tribocoupler::now_s() : 0.0),
+            c0(cp.timing_ ? threadCpu() : 0.0)
+        {
+            c.waitS_ = 0.0;
+        }
+        ~TimingRow()
+        {
+            if (!c.timing_) return;
+            const double w1 = tribocoupler::now_s(), c1 = threadCpu();
+            const bool first = c.endWall_ < 0;
+            std::fprintf
+            (
+                c.timing_, "%ld %.9g %.9g %.9g %.9g %.9g\n", long(k), first ? 0.0 : w0 - c.endWall_,
+                first ? 0.0 : c0 - c.endCpu_, w1 - w0, c1 - c0, c.waitS_
+            );
+            c.endWall_ = w1;
+            c.endCpu_ = c1;
+        }
+    };
 
     //- The next message of this exchange from a DEM rank (a later one is kept for later)
     void recvDirect(std::string& from, std::string& rh, std::vector<std::string>& in)
@@ -365,7 +365,7 @@ public:
     {
         bool due = (count_ % nsteps_ == 0);
         ++count_;
-        if (due) timedExchange(U, p, voidfraction, Ksl, Us, Fexp, rho);
+        if (due) exchange(U, p, voidfraction, Ksl, Us, Fexp, rho);
         return due;
     }
 
@@ -382,7 +382,7 @@ public:
     )
     {
         if (!active_) return;
-        if (count_ % nsteps_ == 0) timedExchange(U, p, voidfraction, Ksl, Us, Fexp, rho);
+        if (count_ % nsteps_ == 0) exchange(U, p, voidfraction, Ksl, Us, Fexp, rho);
         flushChecks();
         if (timing_)
         {
@@ -412,6 +412,7 @@ public:
         const volScalarField* rho = nullptr
     )
     {
+        const TimingRow row(*this);
         if (mesh_)
         {
             return exchangeMesh(U, p, voidfraction, Ksl, Us, Fexp, rho);
