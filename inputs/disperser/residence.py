@@ -31,6 +31,8 @@ sys.path.insert(0, str(ROOT / "postproc"))
 sys.path.insert(0, str(ROOT / "cfd-coupler"))
 import disperser_geometry as G  # noqa: E402
 from tribocoupler import drag as D  # noqa: E402
+from tribocoupler import foamfield as FF  # noqa: E402
+from scene import MU_AIR  # noqa: E402
 
 G_ACC = 9.81
 CROSS_DEPTHS_MM = (0.5, 2.0, 5.0, 10.0)
@@ -151,7 +153,6 @@ def _store_times(case):
 
 
 def analyse(run, store=None, times=(1e-3, 2e-3, 4e-3, 8e-3, 12e-3), log=print):
-    import disperser_gasmesh as GM
     from scipy.spatial import cKDTree
     run = Path(run)
     meta = json.loads((run / "scene.json").read_text())
@@ -159,10 +160,10 @@ def analyse(run, store=None, times=(1e-3, 2e-3, 4e-3, 8e-3, 12e-3), log=print):
     sc = meta["scene"]
     d, dt = float(sc["diameter"]), float(sc["dt"])
     rho_p = float(meta["vars"]["rho_p"])
-    mu = 1.827e-5
+    mu = MU_AIR
     n = int(meta["n_particles"])
     store = Path(store or sc["gas_store"])
-    cc = GM.read_field(run / "gasmesh" / "constant" / "C", 3)
+    cc = FF.array(run / "gasmesh" / "constant" / "C", 3)
     tree = cKDTree(cc)
     stimes = _store_times(store)
     st = np.array([t for t, _ in stimes])
@@ -205,8 +206,8 @@ def analyse(run, store=None, times=(1e-3, 2e-3, 4e-3, 8e-3, 12e-3), log=print):
             continue
         want.pop(0)
         k = int(np.argmin(abs(st - t)))
-        U = GM.read_field(stimes[k][1] / "U", 3)
-        rho = GM.read_field(stimes[k][1] / "rho")
+        U = FF.array(stimes[k][1] / "U", 3)
+        rho = FF.array(stimes[k][1] / "rho", 1)
         x = np.column_stack([a["x"], a["y"], a["z"]])
         _, c = tree.query(x)
         v = np.column_stack([a["vx"], a["vy"], a["vz"]])
@@ -273,11 +274,11 @@ def analyse(run, store=None, times=(1e-3, 2e-3, 4e-3, 8e-3, 12e-3), log=print):
         f"{L:g} mm": {f"{t * 1e3:g} ms": int(sum(v <= t + 0.5 * dt for v in crossed[L].values()))
                       for t in sorted(times)} for L in depths}
     log(json.dumps({k: v for k, v in summ.items() if k != "closed_form"}))
-    vol = GM.read_field(run / "gasmesh" / "constant" / "V")[:, 0]
+    vol = FF.array(run / "gasmesh" / "constant" / "V", 1)[:, 0]
     gas = {}
     for row in rows:
         k = int(np.argmin(abs(st - row["time_ms"] * 1e-3)))
-        gas[f"{stimes[k][0] * 1e3:g} ms"] = gas_profile(p, cc, vol, GM.read_field(stimes[k][1] / "U", 3))
+        gas[f"{stimes[k][0] * 1e3:g} ms"] = gas_profile(p, cc, vol, FF.array(stimes[k][1] / "U", 3))
     log(json.dumps(gas))
     return {"rows": rows, "transit": summ, "gas": gas}
 
