@@ -243,6 +243,9 @@ def main():
         # the cutoff measured for an RMS error of the total force (the forces after the calibration)
         cases += [("converged", f"tol={t:g} cutoff=rms {e:g}", f"method converged tol {t:g} cutoff rms {e:g}")
                   for t, e in ((1e-6, 1e-6), (1e-3, 2.5e-3))]
+        # with the modes of each pair cut in the same calibration
+        cases += [("converged", "tol=1e-06 cutoff=rms 1e-06 modes=rms",
+                   "method converged tol 1e-6 cutoff rms 1e-6 modes rms")]
         cases += MESH_CASES
         if a.only == "mesh":   # the mesh rows beside the paper method's, merged into the CSV
             cases = [c for c in cases if c[1] in ("N_im=2", "tol=0.001 cutoff=rms 0.0025")] + MESH_CASES

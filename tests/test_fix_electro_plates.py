@@ -5,6 +5,7 @@ import re
 
 import numpy as np
 import pytest
+from scipy import special
 
 import plate_ref
 from harness import ELECTRO_DUMP, electro_forces, materials, rel, run
@@ -322,7 +323,7 @@ def test_cuts_along_two_axes_same_forces(tmp_path, method):
         assert np.abs(fa - fb).max() <= 1e-12 * np.abs(fa).max(), (cut, np.abs(fa - fb).max() / np.abs(fa).max())
 
 
-@pytest.mark.parametrize("cut", ["", " cutoff rms 1e-3", " tol 1e-3 farfield mesh"])
+@pytest.mark.parametrize("cut", ["", " cutoff rms 1e-3", " cutoff rms 1e-3 modes rms", " tol 1e-3 farfield mesh"])
 def test_restart_between_evaluations(tmp_path, cut):
     """every 10: a restart at step 15 continues with the held forces; `cutoff rms` with the
     cutoff measured at step 0 (not measured again after the restart); `farfield mesh` with its grid
@@ -410,6 +411,60 @@ def test_cutoff_rms_meets_its_target(tmp_path, dense_strip, target):
     assert np.abs(forces(two) - f).max() <= 1e-12 * np.abs(f).max()
 
 
+def mode_pair_forces(x, q, m, radius=R):
+    """Force on i from j of Fourier-Bessel mode m alone, [i, j, 3] (scipy's K0, K1; heights clamped
+    at the radius as full_reference does), and the in-plane distances s = r/L."""
+    y = np.clip(x[:, 1], radius, L - radius) / L
+    d = x[:, None, :] - x[None, :, :]
+    s = np.hypot(d[..., 0], d[..., 2]) / L
+    with np.errstate(divide="ignore", invalid="ignore"):
+        k0, k1 = special.k0(m * np.pi * s), special.k1(m * np.pi * s)
+        sa, ca, sb = np.sin(m * np.pi * y)[:, None], np.cos(m * np.pi * y)[:, None], np.sin(m * np.pi * y)[None, :]
+        c = -plate_ref.K * q[:, None] * q[None, :] / L ** 2
+        fr = c * 4 * m * np.pi * sa * sb * (-k1)
+        fp = np.stack([fr * d[..., 0] / (s * L), c * 4 * m * np.pi * ca * sb * k0, fr * d[..., 2] / (s * L)], axis=-1)
+    fp[~np.isfinite(fp)] = 0.0
+    return fp, s
+
+
+def mode_seff(m, s):
+    """ConvergedParams::mode_seff: m times the lower edge of s's term-count bin minus ln(m)/pi."""
+    return m * (0.65 + np.floor((s - 0.65) * 64) / 64) - np.log(m) / np.pi
+
+
+@pytest.mark.parametrize("target", [1e-5, 1e-6])
+def test_modes_rms_meets_its_target(tmp_path, dense_strip, target):
+    """`cutoff rms E modes rms`: the Fourier-Bessel modes m >= 2 of a pair are summed only where
+    their effective distance m s - ln(m)/pi is below the cutoff measured in the same calibration (from
+    s = 0.65 on, where the Fourier-Bessel series takes over from the images with modes rms); the
+    RMS force error stays within E of the mean force against the independent reference with every
+    pair.  The check can fail: the modes the same rule with a cut 0.7 times as long would drop
+    (reference forces of each mode alone) miss the target.  The same forces and cutoff on 2 ranks."""
+    atoms, x, ref, fp = dense_strip
+    fix = (f"fix el all electro/plates axis y lo 0 hi {L!r} method converged tol 1e-6 cutoff rms {target} "
+           "modes rms")
+    script = scene(atoms, fix, extra="run 0", zmax=13 * L)
+    out = run(script, tmp_path / "np1")
+    assert out.returncode == 0, out.stdout[-3000:]
+    rc, ncal = calibrated_cutoff(out)
+    assert ncal == 1 and "mode m >= 2 of a pair summed where" in out.stdout
+    f = forces(out)
+    mean = np.linalg.norm(ref, axis=1).mean()
+    err = np.sqrt(np.mean(np.linalg.norm(f - ref, axis=1) ** 2))
+    assert err <= target * mean, err / mean
+    q = np.array([a[3] for a in atoms])
+    short = np.zeros((len(q), 3))
+    for m in range(2, 9):
+        fm, s = mode_pair_forces(x, q, m)
+        drop = (s >= 0.65) & (s * L < rc) & (mode_seff(m, s) >= 0.7 * rc / L)   # kModesSwitch 0.65
+        short += (fm * drop[:, :, None]).sum(axis=1)
+    assert np.sqrt(np.mean(np.sum(short ** 2, axis=1))) > target * mean
+    two = run(script.replace("create_box", "processors 1 2 1\ncreate_box"), tmp_path / "np2", nprocs=2)
+    assert two.returncode == 0, two.stdout[-3000:]
+    assert calibrated_cutoff(two) == (rc, 1)
+    assert np.abs(forces(two) - f).max() <= 1e-12 * np.abs(f).max()
+
+
 def test_cutoff_rms_follows_late_charges(tmp_path):
     """No charged particle at the start: the cutoff is measured at the first evaluation with charged
     ones (15 inserted by fix duct/inlet at step 5), and the forces then meet the target against the
@@ -483,6 +538,9 @@ def test_cutoff_rms_follows_a_rearranging_cloud(tmp_path, move):
     ("method converged tol 1e-2 cutoff rms 1e-3", ["cutoff rms", "'0.001'", "tol", "'0.01'"]),
     ("method converged cutoff rms 0", ["cutoff rms", "'0'"]),
     ("method converged cutoff rms 1e-3x", ["cutoff rms", "'1e-3x'"]),
+    ("method converged cutoff rms 1e-3 modes all", ["modes", "'all'"]),
+    ("method converged modes rms", ["modes", "'rms'", "cutoff rms"]),
+    ("method paper modes tol", ["modes", "'tol'", "method paper"]),
 ])
 def test_cutoff_rms_bad_input(tmp_path, bad, expect):
     check_bad_input(tmp_path, bad, expect)

@@ -25,7 +25,8 @@ FixElectroPlates::FixElectroPlates(LAMMPS *lmp, int narg, char **arg)
       axis_(-1), p1_(0), p2_(2), lo_(0.0), hi_(0.0), method_(CONVERGED), tol_(1e-6),
       cut_mode_(CUT_AUTO), cut_value_(0.0), rc_(0.0), za_(-1), rc_search_(0.0), rc_key_(0),
       rc_auto_(0.0), bin_w_(0.0), nbins_(64), calibrating_(false), calibrated_(false), n_cal_(0.0),
-      q_cal_(0.0), s_cal_(-1.0), h_cal_(-1.0), step_cal_(-1), mesh_(false), near_(0.0), mesh_eps_(-1.0) {
+      q_cal_(0.0), s_cal_(-1.0), h_cal_(-1.0), step_cal_(-1), modes_rms_(false),
+      mode_cut_(HUGE_VAL), mesh_(false), near_(0.0), mesh_eps_(-1.0) {
   restart_global = 1;
   bool have_lo = false, have_hi = false, have_method = false, have_mirror = false;
   static const char *const xyz[] = {"x", "y", "z", 0};
@@ -33,6 +34,8 @@ FixElectroPlates::FixElectroPlates(LAMMPS *lmp, int narg, char **arg)
   static const char *const yesno[] = {"yes", "no", 0};
   static const char *const zaxes[] = {"inplane", "x", "y", "z", 0};
   static const char *const farfields[] = {"none", "mesh", 0};
+  static const char *const modeses[] = {"tol", "rms", 0};
+  bool have_modes = false;
   bool have_cutoff = false;
   double near_given = -1.0;
   tribo::StyleArgs a(error, cmd_, narg, arg, 3);
@@ -63,6 +66,9 @@ FixElectroPlates::FixElectroPlates(LAMMPS *lmp, int narg, char **arg)
     } else if (a.key("tol")) {
       tol_ = a.number();
       if (tol_ < 1e-13 || tol_ > 0.1) a.bad("a relative force error in [1e-13, 0.1]");
+    } else if (a.key("modes")) {
+      modes_rms_ = a.choice(modeses, "'tol' or 'rms'") == 1;
+      have_modes = true;
     } else if (a.key("farfield")) {
       mesh_ = a.choice(farfields, "'none' or 'mesh'") == 1;
     } else if (a.key("near")) {
@@ -111,6 +117,11 @@ FixElectroPlates::FixElectroPlates(LAMMPS *lmp, int narg, char **arg)
     fail(error, cmd_, fmt("keyword 'cutoff rms' (value '%g') is a target below the pairs' own "
                           "tolerance 'tol' (value '%g'): choose tol <= the RMS target",
                           cut_value_, tol_));
+  if (have_modes && method_ == PAPER)
+    fail(error, cmd_, fmt("keyword 'modes' (value '%s') belongs to method converged, not method paper",
+                          modes_rms_ ? "rms" : "tol"));
+  if (modes_rms_ && cut_mode_ != CUT_RMS)
+    fail(error, cmd_, "keyword 'modes' (value 'rms') needs 'cutoff rms E': the modes are cut in its calibration");
   static const char *const axis_names[] = {"x", "y", "z"};
   if (method_ != PAPER && (have_mirror || za_ >= 0))
     fail(error, cmd_, fmt("keyword '%s' (value '%s') belongs to method paper, not method converged",
@@ -162,7 +173,7 @@ void FixElectroPlates::init_style() {
       how += fmt(", z_ff and z_c on the distance along %c (the paper's reading)", "xyz"[za_]);
     }
   } else {
-    cp_ = el::ConvergedParams(tol_);
+    cp_ = el::ConvergedParams(tol_, modes_rms_ ? el::kModesSwitch : el::kDefaultSwitch);
     if (mesh_) {
       how = mesh_setup(L);
     } else if (cut_mode_ == CUT_VALUE) {
@@ -180,11 +191,12 @@ void FixElectroPlates::init_style() {
       // measured at the first evaluation (update_cutoff); kept across runs and restarts
       rc_auto_ = el::cutoff_radius(tol_, L);
       if (!calibrated_) rc_ = rc_auto_;
-      how = fmt("method converged: tol %g, cutoff for an RMS force error %g of the mean force of "
+      if (modes_rms_ && calibrated_) cp_.set_mode_cut(mode_cut_);
+      how = fmt("method converged: tol %g, cutoff%s for an RMS force error %g of the mean force of "
                 "the charged particles, measured on them with the cutoff of tol (%g L) at the first "
                 "evaluation and whenever their number, total |q|, in-plane RMS spread or RMS distance "
                 "from the mid-plane changed by more than 10 %%",
-                tol_, cut_value_, rc_auto_ / L);
+                tol_, modes_rms_ ? " and Fourier-Bessel modes per pair" : "", cut_value_, rc_auto_ / L);
     } else {
       rc_ = el::cutoff_radius(tol_, L);
       how = fmt("method converged: tol %g, cutoff %g m = %g L (pair force beyond it below tol x "
@@ -230,6 +242,10 @@ void FixElectroPlates::update_cutoff(const ChargedStats &st) {
       n_cal_ = st.n;
       q_cal_ = st.qsum;
       rc_ = rc_auto_;
+      if (modes_rms_) {
+        mode_cut_ = HUGE_VAL;  // the calibrating evaluation sums the modes of tol
+        cp_.set_mode_cut(mode_cut_);
+      }
     }
     return;
   }
@@ -297,6 +313,50 @@ void FixElectroPlates::calibrate_bin(int k, double r2, const double *F) {
   t[2] += F[2];
 }
 
+/* the same at in-plane distance r (m) */
+void FixElectroPlates::calibrate_at(int k, double r, const double *F) {
+  int b = (int)(r / bin_w_);
+  b = b < nbins_ ? b : nbins_ - 1;
+  double *t = &bins_[3 * ((size_t)nbins_ * k + b)];
+  t[0] += F[0];
+  t[1] += F[1];
+  t[2] += F[2];
+}
+
+/* calibration of pair (k, j) (own sources k and, if own_j, j; pf its forces): without modes rms
+ * all of it at its in-plane distance; with it, each Fourier-Bessel mode m >= 2 of the pair at its
+ * effective distance mode_seff(m, s) L (the mode alone with exact K0, K1) and the rest at r. */
+void FixElectroPlates::calibrate_pair(int k, int j, double d1, double d2, double r2, const el::PairForce &pf,
+                                      bool own_j) {
+  if (!modes_rms_) {
+    calibrate_bin(k, r2, pf.Fi);
+    if (own_j) calibrate_bin(j, r2, pf.Fj);
+    return;
+  }
+  const double L = hi_ - lo_;
+  const el::PlateSite &si = sites_[k], &sj = sites_[j];
+  const el::detail::PairGeom g =
+      el::detail::pair_geom_sites(ps_, d1, d2, si.a, sj.a, el::detail::pair_s_min(ps_, si, sj));
+  double ri[3] = {pf.Fi[0], pf.Fi[1], pf.Fi[2]}, rj[3] = {pf.Fj[0], pf.Fj[1], pf.Fj[2]};
+  if (g.s >= cp_.s_switch) {
+    const int M = cp_.fb_terms(g.s);
+    for (int m = 2; m <= M; ++m) {
+      const double se = el::ConvergedParams::mode_seff(m, g.s);
+      if (!(se < HUGE_VAL)) break;
+      const el::PairForce pm =
+          el::detail::assemble(ps_, src(k)[3], src(j)[3], g, el::fourier_bessel_mode(g.s, si, sj, m));
+      calibrate_at(k, se * L, pm.Fi);
+      if (own_j) calibrate_at(j, se * L, pm.Fj);
+      for (int c = 0; c < 3; ++c) {
+        ri[c] -= pm.Fi[c];
+        rj[c] -= pm.Fj[c];
+      }
+    }
+  }
+  calibrate_bin(k, r2, ri);
+  if (own_j) calibrate_bin(j, r2, rj);
+}
+
 /* cutoff rms E, at a calibrating evaluation (the cutoff of tol): for each bin edge c the RMS over
  * the charged particles of the force of their pairs beyond c (the error a cutoff at c makes
  * against this evaluation), the cutoff the smallest edge from which on every edge is within
@@ -325,6 +385,10 @@ void FixElectroPlates::finish_evaluation() {
   for (int b = nb - 1; b >= 1 && sqrt(glob[b] / cnt) <= target; --b) best = b;
   const double L = hi_ - lo_;
   rc_ = best * bin_w_;
+  if (modes_rms_) {
+    mode_cut_ = best < nb ? rc_ / L : HUGE_VAL;
+    cp_.set_mode_cut(mode_cut_);
+  }
   calibrating_ = false;
   calibrated_ = true;
   step_cal_ = update->ntimestep;
@@ -334,22 +398,26 @@ void FixElectroPlates::finish_evaluation() {
     const double err = best < nb ? sqrt(glob[best] / cnt) / mean : 0.0;
     std::string m = fmt("%s: cutoff rms %g calibrated at step " BIGINT_FORMAT " on %.0f charged "
                         "particles: cutoff %g m = %g L (RMS force of the pairs beyond it %.3g of "
-                        "the mean force; the cutoff of tol %g L)\n",
-                        cmd_.c_str(), cut_value_, step_cal_, cnt, rc_, rc_ / L, err, rc_auto_ / L);
+                        "the mean force; the cutoff of tol %g L)%s\n",
+                        cmd_.c_str(), cut_value_, step_cal_, cnt, rc_, rc_ / L, err, rc_auto_ / L,
+                        modes_rms_ ? ", mode m >= 2 of a pair summed where m s - ln(m)/pi is below it"
+                                   : "");
     if (screen) fputs(m.c_str(), screen);
     if (logfile) fputs(m.c_str(), logfile);
   }
 }
 
-/* Global restart record: [2 if calibrated (0 if not), cutoff, n, sum |q|, s and h at the
- * calibration] (cutoff rms: a restarted run keeps the measured cutoff as the uninterrupted run
- * does; a record of 4 with 1 first, written before s and h, leaves them to the next evaluation). */
+/* Global restart record: [3 if calibrated (0 if not), cutoff, n, sum |q|, s and h at the
+ * calibration, the modes rms cut (-1: none)] (cutoff rms: a restarted run keeps the measured
+ * cutoff as the uninterrupted run does; a record of 4 with 1 first, written before s and h,
+ * leaves them to the next evaluation; one of 6 with 2 first was written before modes rms). */
 void FixElectroPlates::write_restart(FILE *fp) {
   if (comm->me != 0) return;
-  const double rec[6] = {calibrated_ ? 2.0 : 0.0, rc_, n_cal_, q_cal_, s_cal_, h_cal_};
+  const double rec[7] = {calibrated_ ? 3.0 : 0.0, rc_, n_cal_, q_cal_, s_cal_, h_cal_,
+                         mode_cut_ < HUGE_VAL ? mode_cut_ : -1.0};
   int size = (int)sizeof(rec);
   fwrite(&size, sizeof(int), 1, fp);
-  fwrite(rec, sizeof(double), 6, fp);
+  fwrite(rec, sizeof(double), 7, fp);
 }
 
 void FixElectroPlates::restart(char *buf) {
@@ -363,6 +431,7 @@ void FixElectroPlates::restart(char *buf) {
     s_cal_ = rec[4];
     h_cal_ = rec[5];
   }
+  if (rec[0] > 2.5 && modes_rms_ && rec[6] > 0.0) mode_cut_ = rec[6];
 }
 
 /* Forces on sources ki and kj from their pair; false beyond the cutoff. */
@@ -461,13 +530,12 @@ void FixElectroPlates::sum_pairs() {
       a0 += pf.Fi[0];
       a1 += pf.Fi[1];
       a2 += pf.Fi[2];
-      if (cal) calibrate_bin(k, r2, pf.Fi);
+      if (cal) calibrate_pair(k, j, d1, d2, r2, pf, j < nown);
       if (j < nown) {
         double *fj = fstore_[own_atom(j)];
         fj[p1_] += pf.Fj[0];
         fj[axis_] += pf.Fj[1];
         fj[p2_] += pf.Fj[2];
-        if (cal) calibrate_bin(j, r2, pf.Fj);
       }
     }
     double *fi = fstore_[own_atom(k)];

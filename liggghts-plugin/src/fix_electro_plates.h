@@ -46,6 +46,8 @@ class FixElectroPlates : public FixElectroBase {
   void mesh_far_field();
   std::string mesh_setup(double L);         // farfield mesh: the far part of all own sources (plate_mesh.h)
   void calibrate_bin(int k, double r2, const double *F);
+  void calibrate_at(int k, double r, const double *F);
+  void calibrate_pair(int k, int j, double d1, double d2, double r2, const tribo::electro::PairForce &pf, bool own_j);
   bool arrangement_moved();
   enum Method { PAPER, CONVERGED };
   enum CutMode { CUT_AUTO, CUT_VALUE, CUT_GRAVITY, CUT_RMS };
@@ -74,6 +76,10 @@ class FixElectroPlates : public FixElectroBase {
                                  // there, m (arrangement_moved; < 0: not known yet)
   bigint step_cal_;
   std::vector<double> bins_;
+  // modes rms: the Fourier-Bessel modes m >= 2 of a pair binned at their effective distance
+  // (ConvergedParams::mode_seff) in the same calibration, summed only below the cutoff found
+  bool modes_rms_;
+  double mode_cut_;              // dimensionless cut on mode_seff (+inf: none)
   // farfield mesh: the direct part within near_ (m), the modes' far parts on an in-plane grid
   bool mesh_;
   double near_, mesh_eps_;

@@ -265,6 +265,10 @@ inline KernelGrad near_image_core(double s, double a, double b, bool include_dir
 }  // namespace detail
 
 inline constexpr double kDefaultSwitch = 1.0;  // s = r/L where near field -> Fourier-Bessel (bench-tuned)
+// the same with the modes cut by an RMS calibration (fix electro/plates modes rms: at s = 0.65 the
+// cut at 4.1 L keeps 7 of the 10 modes of tol 1e-6; 5000 duct charges, tol 1e-6 cutoff rms 1e-6:
+// instructions per evaluation 1.087e9 at 1.0, 1.041e9 at 0.75, 1.032e9 at 0.65)
+inline constexpr double kModesSwitch = 0.65;
 
 namespace detail {
 constexpr double csqrt_newton(double x) {
@@ -409,6 +413,10 @@ struct ConvergedParams {
   double s_thr[detail::kFixedMaxM + 1] = {};       // decreasing; s_thr[m_cap] <= kFixedMinS
   static constexpr int kLutPerUnit = 64, kLutSize = 64 * 12;  // covers s in [0.65, 12.65)
   unsigned char m_lut[kLutSize] = {};
+  // modes rms (set_mode_cut): m_lut_tol the counts of tol alone, mode_cut the dimensionless
+  // cut c on the modes' effective distance (mode_seff; +inf: none, m_lut = m_lut_tol)
+  unsigned char m_lut_tol[kLutSize] = {};
+  double mode_cut = std::numeric_limits<double>::infinity();
   // tabulated radial factors (tab_modes > 0): mode m on [s_switch, tab[m-1].s_end)
   int tab_modes = 0;
   double tab_delta = 0.0;  // relative error bound of each tabulated factor
@@ -467,7 +475,7 @@ struct ConvergedParams {
       const double s_lo = detail::kFixedMinS + static_cast<double>(i) / kLutPerUnit;
       int M = 1;
       while (M < m_cap && s_lo < s_thr[M]) ++M;
-      m_lut[i] = static_cast<unsigned char>(M);
+      m_lut[i] = m_lut_tol[i] = static_cast<unsigned char>(M);
     }
     if (tabulate) build_tables();
   }
@@ -504,6 +512,26 @@ struct ConvergedParams {
     tab = std::move(t);
     tab_modes = M;
     tab_delta = delta;
+  }
+  // lower edge of term-count bin i (fb_terms)
+  static double lut_lo(int i) { return detail::kFixedMinS + static_cast<double>(i) / kLutPerUnit; }
+  // Effective distance of Fourier-Bessel mode m >= 2 of a pair at s (modes rms): m s_lo -
+  // ln(m)/pi with s_lo the lower edge of s's term-count bin, the distance at which the first
+  // mode's bound (~ e^(-pi s)/sqrt(s)) equals this mode's (~ m e^(-m pi s)/sqrt(m s)); mode m
+  // is summed iff mode_seff(m, s) < mode_cut. +inf outside the bins (no cut there).
+  static double mode_seff(int m, double s) {
+    const double x = (s - detail::kFixedMinS) * kLutPerUnit;
+    if (!(x >= 0.0 && x < kLutSize)) return std::numeric_limits<double>::infinity();
+    return m * lut_lo(static_cast<int>(x)) - std::log(static_cast<double>(m)) / kPi;
+  }
+  // modes rms: sum mode m >= 2 of a pair only where mode_seff(m, s) < c (c = +inf: tol alone)
+  void set_mode_cut(double c) {
+    mode_cut = c;
+    for (int i = 0; i < kLutSize; ++i) {
+      int M = 1;
+      while (M < m_lut_tol[i] && mode_seff(M + 1, lut_lo(i)) < c) ++M;
+      m_lut[i] = static_cast<unsigned char>(M);
+    }
   }
   int near_order(double s) const {
     int ib = static_cast<int>(s * kNearBinsPerUnit);
@@ -625,6 +653,20 @@ inline KernelGrad fourier_bessel_kernel(double s, const PlateSite& si, const Pla
     }
   }
   return fb.grad();
+}
+// Mode m alone of the Fourier-Bessel series (exact K0, K1; modes rms calibration):
+//   k = 4 sin(m pi a) sin(m pi b) K0(m pi s), its gradient as in fourier_bessel_kernel.
+inline KernelGrad fourier_bessel_mode(double s, const PlateSite& si, const PlateSite& sj, int m) {
+  double K0, K1;
+  bessel_k01(m * kPi * s, K0, K1);
+  const double sa = std::sin(m * kPi * si.a), ca = std::cos(m * kPi * si.a);
+  const double sb = std::sin(m * kPi * sj.a), cb = std::cos(m * kPi * sj.a);
+  KernelGrad g;
+  g.k = 4.0 * sa * sb * K0;
+  g.dk_ds = -4.0 * kPi * m * sa * sb * K1;
+  g.dk_da = 4.0 * kPi * m * ca * sb * K0;
+  g.dk_db = 4.0 * kPi * m * sa * cb * K0;
+  return g;
 }
 namespace detail {
 // Cached ConvergedParams for the convenience overloads taking a bare tol.
