@@ -5,16 +5,36 @@
 #   inputs/duct/accuracy_states.sh OUTDIR [TEND] [ALPHA ...]
 # 100 mg/s, images on, the 2 cm duct, run as the verdict's correct runs (inputs/duct/verdict.sh: the
 # paper's method every 20 steps = 1e-6 s, dt 5e-8 s, dumps every 0.2 ms) to TEND (default 15 ms) with
-# restart points every 1.5 ms, alphas 10 and 100 by default, two at a time (nice 10); the same
-# command again resumes them. Then, at a restart point R (a copy of OUTDIR/m1e-4_i1_aA with only
-# restart.R in it: `errors` reads the latest one):
-#   bench/duct_cost.py errors --from DIR --out OUT --steps 300 --alpha A \
-#     --select conv1e-3-rms3e-3:4:incremental,conv1e-3-rms3e-3:5:incremental,...
+# restart points every 1.5 ms, alphas 10 and 100 by default, all at once (nice 10); the same
+# command again resumes them.
+#   inputs/duct/accuracy_states.sh OUTDIR errors STEP [ALPHA ...]
+# then measures, one alpha after the other, at the restart point STEP (240000 = 12 ms, 300000 = 15 ms)
+# of each run: OUTDIR/atSTEP-aA holds a link to that restart file alone (`errors` reads the latest
+# one), and `bench/duct_cost.py errors --steps 300 --alpha A` compares the converged method at tol 1e-3,
+# cutoff rms 3e-3, every 1, every 3-7 with refresh incremental and every 7 with refresh charge against
+# tol 1e-9 on the same 300 DEM steps (OUTDIR/errors-STEP-aA/errors-selected.csv, the log beside it).
 set -euo pipefail
 here=$(cd "$(dirname "$0")" && pwd)
-out=${1:?usage: accuracy_states.sh OUTDIR [TEND] [ALPHA ...]}; tend=${2:-1.5e-2}; shift $(( $# >= 2 ? 2 : 1 ))
-alphas=("$@"); [ ${#alphas[@]} -gt 0 ] || alphas=(10 100)
+root=$(cd "$here/../.." && pwd)
+out=${1:?usage: accuracy_states.sh OUTDIR [TEND] [ALPHA ...] | OUTDIR errors STEP [ALPHA ...]}
 mkdir -p "$out"; out=$(cd "$out" && pwd)
+if [ "${2:-}" = errors ]; then
+  step=${3:?usage: accuracy_states.sh OUTDIR errors STEP [ALPHA ...]}; shift 3
+  alphas=("$@"); [ ${#alphas[@]} -gt 0 ] || alphas=(10 100)
+  c=conv1e-3-rms3e-3
+  sel="$c:1:none,$c:3:incremental,$c:4:incremental,$c:5:incremental,$c:6:incremental,$c:7:incremental,$c:7:charge"
+  for a in "${alphas[@]}"; do
+    src="$out/m1e-4_i1_a$a/restart.$step" d="$out/at$step-a$a"
+    [ -e "$src" ] || { echo "accuracy_states.sh: no $src" >&2; exit 2; }
+    mkdir -p "$d"; ln -sf "$src" "$d/"
+    mkdir -p "$out/errors-$step-a$a"
+    nice -n 10 /usr/bin/python3 "$root/bench/duct_cost.py" errors --from "$d" --out "$out/errors-$step-a$a" --steps 300 \
+        --alpha "$a" --select "$sel" 2>&1 | tee "$out/errors-$step-a$a/errors.log"
+  done
+  exit 0
+fi
+tend=${2:-1.5e-2}; shift $(( $# >= 2 ? 2 : 1 ))
+alphas=("$@"); [ ${#alphas[@]} -gt 0 ] || alphas=(10 100)
 pids=()
 for a in "${alphas[@]}"; do
   d="$out/m1e-4_i1_a$a" more=()
