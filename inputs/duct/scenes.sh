@@ -18,7 +18,7 @@
 #     RMS force error at 1/6.2 of the CPU time of the paper's method every 2 steps): the
 #     converged method at tol 1e-3 with its cutoff for an RMS error of 3e-3, updated every 6 steps at alpha 300
 #     and every 4 at the other alphas (images: 0.82-0.84 % at alpha 300, 0.83 % at alpha 30, 0.64-0.69 % at
-#     alpha 100, 0.76-0.99 % at alpha 10; inputs/duct/accuracy_states.sh), the changed
+#     alpha 100, 0.70-0.99 % at alpha 10; inputs/duct/accuracy_states.sh), the changed
 #     charges' terms at every step where a charge changed (refresh incremental; without images, fix
 #     electro/coulomb: every 7 steps and a full update where a charge changed); see
 #     docs/duct-scene.md for its measured cost before starting it; restart points every 1.5 simulated ms:
