@@ -127,6 +127,27 @@ MESH_CASES = [("converged", f"tol={t:g} farfield=mesh meshtol={e:g} near={n:g}L"
               for t, e, n in ((1e-3, 1e-3, 0.5), (1e-3, 3e-3, 0.5), (1e-3, 1e-2, 0.5), (1e-4, 1e-4, 0.8))]
 
 
+# issue 14 item 2: the settings of the two goals, re-timed alternately with the paper method
+GOAL_KNOBS = ("N_im=2", "tol=1e-06", "tol=1e-06 cutoff=rms 1e-06", "tol=1e-06 cutoff=rms 1e-06 modes=rms",
+              "tol=0.001 cutoff=rms 0.0025", "tol=0.001 farfield=mesh meshtol=0.003 near=0.5L")
+
+
+def retime_goals(work, base, plates, cases, rows, steps, reps):
+    """A single timing scatters by 10-15 % even on a quiet machine (more than the goals' margins):
+    the goal settings and the paper method run `reps` more times, alternating, and each row keeps
+    its best CPU time per evaluation (the first timing included)."""
+    args = {knob: a for _, knob, a in cases}
+    best = {r[1]: r[5] for r in rows if r[1] in GOAL_KNOBS}
+    for rep in range(reps):
+        for knob in GOAL_KNOBS:
+            if knob in args:
+                t, _ = run_fix(work, base, f"{plates} {args[knob]}", steps, "goal")
+                best[knob] = min(best[knob], t * 1e3)
+    for i, r in enumerate(rows):
+        if r[1] in best:
+            rows[i] = r[:5] + (best[r[1]],)
+
+
 def merge_mesh_rows(path, rows, n):
     """--only mesh: the mesh rows of this run replace those of the CSV (the other rows stay as
     measured by the last full run), after the converged rows with a cutoff; ratios printed."""
@@ -217,6 +238,9 @@ def main():
     ap.add_argument("--timing-steps", type=int, default=20)
     ap.add_argument("--peer-steps", type=int, default=200,
                     help="steps of the peer row's timing (20 steps scattered 0.4-1.1 in the ratio on a quiet machine)")
+    ap.add_argument("--goal-repeats", type=int, default=3,
+                    help="the goal settings and the paper method re-timed this many more times, alternating; "
+                         "their rows keep the best CPU time")
     ap.add_argument("--only", choices=["peer", "mesh"],
                     help="peer: only the peer comparison (writes no files); mesh: only the farfield mesh rows "
                          "beside the paper method's (merged into the CSV)")
@@ -261,6 +285,7 @@ def main():
         if a.only == "mesh":
             merge_mesh_rows(out / "electro-accuracy.csv", rows, a.n)
             return
+        retime_goals(work, base, plates, cases, rows, a.timing_steps, a.goal_repeats)
         # update interval: along one moving trajectory (axial 10 m/s, transverse
         # 1 m/s), the force held since the last evaluation against the fresh one
         mov = head(x, q, vel=True)
@@ -293,14 +318,12 @@ def main():
     benchutil.write_csv(out / "electro-accuracy.csv", rows,
                         ["method", "knob", "cutoff_over_L", "rms_rel_error", "max_rel_error", "ms_per_step"])
     plot(rows, out, a.n)
-    conv = next(r for r in rows if r[1] == "tol=1e-06")
     pap = next(r for r in rows if r[1] == "N_im=2")
-    print(f"converged tol 1e-6 / paper N_im 2 time per step: {conv[5] / pap[5]:.3f} "
-          f"(errors {conv[3]:.2e} vs {pap[3]:.2e})")
-    for knob in ("tol=1e-06 cutoff=rms 1e-06", "tol=0.001 cutoff=rms 0.0025", "tol=0.001 cutoff=rms 0.0025 every=2"):
+    print(f"issue 14 item 2, best CPU time per evaluation of {1 + a.goal_repeats} alternating timings, "
+          f"against the paper method N_im 2 ({pap[5]:.1f} ms, RMS {pap[3]:.2e}):")
+    for knob in GOAL_KNOBS[1:] + ("tol=0.001 cutoff=rms 0.0025 every=2",):
         r = next(r for r in rows if r[1] == knob)
-        print(f"converged {knob} / paper N_im 2 time per step: {r[5] / pap[5]:.3f} (errors {r[3]:.2e} vs {pap[3]:.2e})")
-
+        print(f"  converged {knob} / paper N_im 2 time per step: {r[5] / pap[5]:.3f} (errors {r[3]:.2e} vs {pap[3]:.2e})")
 
 if __name__ == "__main__":
     main()
