@@ -86,6 +86,10 @@ VARIANTS = {
     "direct": ["coupling.data_path=direct"],
     "overlap": ["coupling.data_path=direct", "coupling.overlap=true"],
 }
+# the coupled bed's first 0.05 s (50 intervals): the particles fall onto the bottom, few contacts
+# (76 pairs against 550-710 later, bench/coupling_cpu_account.py): a DEM interval shorter than the
+# gas step, where the overlapped DEM waits for the gas; its share is reported apart
+FALL_INTERVALS = 50
 # the full duct of docs/duct-scene.md's costliest run (100 mg/s, images, alpha 300)
 DUCT_FROM = Path("/work/perf-duct/new")
 DUCT_SETS = ["flow.mass_rate=1e-4", "charging.alpha=300", 'effects.electrostatics="plates"']
@@ -424,7 +428,7 @@ def report(name, note, res, nint):
         model = (max(0.0, cfd - dem) if var == "overlap" else cfd) + ex
         print(f"  {var:8s}          {1e3 * dem:8.2f}  {1e3 * cfd:8.2f}  {1e3 * ex:10.3f}     "
               f"{1e3 * r['fix_wall'] / n:12.2f}        {1e3 * model:10.2f}", flush=True)
-    rows += report_intervals(name, res)
+    rows += report_intervals(name, res, FALL_INTERVALS if name == "bed" else 0)
     return rows
 
 
@@ -434,11 +438,24 @@ def fmt(v):
     return f"{1e3 * m:7.3f} [{1e3 * lo:.3f}-{1e3 * hi:.3f}]"
 
 
-def report_intervals(name, res):
+def report_intervals(name, res, nfall=0):
     """Per coupling interval: medians and 10-90 % percentiles of the DEM's own time, its exchange
     CPU and wait, the gas step's wall and CPU, the CFD's exchange CPU and wait; then the coupled
-    loops against max(DEM alone, gas alone) and the exchange's share of the interval."""
+    loops against max(DEM alone, gas alone) and the exchange's share of the interval. nfall > 0:
+    the fix's wall share also over the first nfall intervals and over the rest apart."""
     rows = []
+    if nfall:
+        print(f"  the fix's wall time (exchange + wait) / the DEM's own time, summed over the intervals: all; "
+              f"the first {nfall} (the bed's fall: few contacts, a DEM interval shorter than the gas step); "
+              "the rest (the bed fluidised):", flush=True)
+        for var, r in res.items():
+            if var in ("gas alone", "off", "frozen") or not r.get("iv_ex"):
+                continue
+            fix = [e + w for e, w in zip(r["iv_ex"], r["iv_wait"])]
+            sh = [sum(fix[s]) / sum(r["own"][s]) if r["own"][s] else math.nan
+                  for s in (slice(None), slice(0, nfall), slice(nfall, None))]
+            print(f"  {var:8s}  {100 * sh[0]:6.2f} %   {100 * sh[1]:6.2f} %   {100 * sh[2]:6.2f} %", flush=True)
+            rows.append(dict(scene=name, variant=var + " fix wall share", all=sh[0], fall=sh[1], fluidised=sh[2]))
     print("  per interval, ms, median [10-90 % percentile]:", flush=True)
     print("  variant   DEM own                  DEM exchange CPU         DEM wait (fix wall - CPU)", flush=True)
     for var, r in res.items():
