@@ -61,15 +61,23 @@ def free_port():
 
 
 class Part:
+    """A part (coupler, DEM, CFD) in its own process group, its output in the file `log`. With
+    `echo` a thread copies the output there line by line and shows it; otherwise the part writes
+    the file itself (no pipe and no copy: the gas solver writes ~15 lines per time step) and
+    `finish` shows its ERROR / FOAM FATAL lines, the lines the copy would have shown."""
+
     def __init__(self, name, cmd, cwd, env, log, echo=False):
         self.name = name
+        self.path = Path(log)
         self.log = open(log, "w")
         env = dict(env, PWD=str(cwd))
-        self.proc = subprocess.Popen(cmd, cwd=cwd, env=env, stdout=subprocess.PIPE,
+        self.proc = subprocess.Popen(cmd, cwd=cwd, env=env, stdout=subprocess.PIPE if echo else self.log,
                                      stderr=subprocess.STDOUT, stdin=subprocess.DEVNULL,
                                      start_new_session=True)
-        self.thread = threading.Thread(target=self.pump, args=(echo,), daemon=True)
-        self.thread.start()
+        self.thread = None
+        if echo:
+            self.thread = threading.Thread(target=self.pump, args=(echo,), daemon=True)
+            self.thread.start()
 
     def pump(self, echo):
         for raw in self.proc.stdout:
@@ -79,6 +87,25 @@ class Part:
             if echo or "ERROR" in line or "FOAM FATAL" in line:
                 sys.stdout.write(f"[{self.name}] {line}" if not line.startswith("coupler:") else line)
                 sys.stdout.flush()
+
+    def finish(self):
+        """After the part ended (or was stopped): the copy thread joined, the log closed, the
+        ERROR / FOAM FATAL lines of a log the part wrote itself shown (once)."""
+        if self.log.closed:
+            return
+        if self.thread is not None:
+            self.thread.join(2)
+        self.log.close()
+        if self.thread is None:
+            try:
+                with open(self.path, "rb") as f:
+                    for raw in f:
+                        if b"ERROR" in raw or b"FOAM FATAL" in raw:
+                            line = raw.decode(errors="replace")
+                            sys.stdout.write(f"[{self.name}] {line}" if not line.startswith("coupler:") else line)
+            except OSError:
+                pass
+            sys.stdout.flush()
 
     def stop(self):
         if self.proc.poll() is not None:
@@ -225,8 +252,7 @@ def gas_only(s, run, foamcase):
         return 124
     finally:
         part.stop()
-        part.thread.join(2)
-        part.log.close()
+        part.finish()
     if rc != 0:
         say(f"ERROR: the gas solver exited with code {rc} (log {run / 'cfd.log'})")
         return 1
@@ -339,7 +365,7 @@ def supervise(run, dem_input, dem_np, dem_vars, cfd_case, ncfd, cfd_env, coupler
         deadline = time.time() + 10
         while True:
             if parts[0].proc.poll() is not None:
-                parts[0].thread.join(2)
+                parts[0].finish()
                 raise SystemExit(f"run-coupled: the coupler exited with code {parts[0].proc.returncode} "
                                  f"before listening (log {run / 'coupler.log'})")
             if transport == "ipc" and os.path.exists(endpoint[6:]):
@@ -392,8 +418,7 @@ def supervise(run, dem_input, dem_np, dem_vars, cfd_case, ncfd, cfd_env, coupler
         for p in reversed(parts):
             p.stop()
         for p in parts:
-            p.thread.join(2)
-            p.log.close()
+            p.finish()
         # the transport's socket files (coupler.sock, coupler.sock.cfdN: ZeroMQ leaves them) would
         # break a copy of the run directory (shutil.copytree)
         from tribocoupler import rundir

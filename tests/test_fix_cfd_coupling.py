@@ -292,6 +292,18 @@ def test_handshake_rejects_interval(tmp_path):
     assert "not a whole multiple of the dem time step" in text, text[-2000:]
 
 
+def test_part_error_lines_shown_from_its_own_log(tmp_path):
+    """The parts write their log files themselves (no copy through run-coupled.py): a DEM error
+    still ends the run non-zero, is in dem.log, and its ERROR line is shown by run-coupled."""
+    script = dem_script(one_particle(1e-4, 2500, 100), dt=1e-5).replace("run ", "no_such_command 1\nrun ", 1)
+    out = run_coupled(script, tmp_path, ["--mode", "analytic", "--interval", 1e-4, "--timeout", 5, *BIG],
+                      timeout=60)
+    assert out.returncode != 0
+    err = [l for l in out.stdout.splitlines() if "ERROR" in l and "no_such_command" in l]   # dem.log
+    assert err, out.stdout[-2000:]
+    assert f"[dem] {err[0]}" in out.runner.splitlines(), out.runner[-2000:]
+
+
 def coupler_proc(tmp_path, endpoint, token, extra=()):
     return subprocess.Popen([PY, str(COUPLER), "--endpoint", endpoint, "--token", token,
                              "--mode", "analytic", "--interval", "1e-4", *map(str, BIG),

@@ -14,12 +14,18 @@ CHECK_UNITS = {"interval": "1", "time": "s", "n": "1", "n_located": "1", "n_lost
 GAS_KEYS = ("gas_momentum", "gas_time", "gas_energy", "gas_dissipation")
 
 
+# the buffered rows go to the file at least this often (s): a flush of the 13 datasets costs the
+# coupler 2-3 ms of CPU on the cores the DEM and the gas step share (docs/tribocoupler.md)
+FLUSH_EVERY = 5.0
+
+
 class CheckLog:
     """One row per exchange; rows are buffered and written at least every
-    second and at the end (also when the run is aborted)."""
+    FLUSH_EVERY s and at the end (also when the run is aborted)."""
 
     def __init__(self, path):
         self.f = None
+        self.ds = {}
         self.rows = 0
         self.buf = []
         self.last_flush = time.time()
@@ -36,7 +42,7 @@ class CheckLog:
                          "p_particles": chk["p_particles"], "p_gas": chk["p_gas"],
                          "p_residual": chk["p_residual"], "dem_impulse": impulse,
                          "t_compute": twall, **{g: chk[g] for g in GAS_KEYS if g in chk}})
-        if time.time() - self.last_flush > 1.0:
+        if time.time() - self.last_flush > FLUSH_EVERY:
             self.flush()
 
     def flush(self):
@@ -45,11 +51,11 @@ class CheckLog:
         m = len(self.buf)
         for key in self.buf[0]:
             val = np.array([np.asarray(r[key], float) for r in self.buf])
-            if key not in self.f:
-                ds = self.f.create_dataset(key, shape=(0,) + val.shape[1:],
-                                           maxshape=(None,) + val.shape[1:], dtype="f8")
+            ds = self.ds.get(key)
+            if ds is None:
+                ds = self.ds[key] = self.f.create_dataset(key, shape=(0,) + val.shape[1:],
+                                                          maxshape=(None,) + val.shape[1:], dtype="f8")
                 ds.attrs["units"] = CHECK_UNITS.get(key, "unknown")
-            ds = self.f[key]
             ds.resize(self.rows + m, axis=0)
             ds[self.rows:] = val
         self.rows += m
@@ -62,3 +68,4 @@ class CheckLog:
             self.flush()
             self.f.close()
             self.f = None
+            self.ds = {}
