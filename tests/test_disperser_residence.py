@@ -51,6 +51,21 @@ def test_closed_form_transit_is_volume_over_flow():
     assert cf["gas_ms"]["funnel"] == pytest.approx(funnel * 1e3, rel=1e-5)
     assert cf["gas_ms"]["duct"] == pytest.approx(math.pi * r1 ** 2 * p.l_duct * 1e-3 / q * 1e3, rel=1e-12)
     assert cf["particle_ms"]["duct"] < cf["gas_ms"]["duct"]          # falling adds the terminal speed
+    # the particle's funnel (closed form with the terminal speed) against a quadrature of dz / u(z)
+    vt = cf["terminal_speed_m_per_s"]
+    z = np.linspace(0.0, L, 20001)
+    r = r1 + (r2 - r1) * z / L
+    f = 1.0 / (q / (math.pi * r * r) + vt)
+    quad = float(np.sum(0.5 * (f[1:] + f[:-1]) * np.diff(z)))
+    assert cf["particle_ms"]["funnel"] == pytest.approx(quad * 1e3, rel=1e-6)
+    # design_estimates() quotes the same transits (one function): the duct alone and the gas volume
+    # below the base (duct + cone + outlet pipe) over the volume flow
+    est = G.design_estimates(p)
+    below = (math.pi * r1 ** 2 * p.l_duct * 1e-3 + funnel * q
+             + math.pi * r2 ** 2 * p.l_outlet * 1e-3) / q
+    assert est["below_base_transit_ms"] == pytest.approx(below * 1e3, rel=1e-9)
+    assert est["duct_transit_ms"] == pytest.approx(cf["gas_ms"]["duct"], rel=1e-12)
+    assert est["below_base_transit_ms"] < (p.l_duct + p.l_funnel + p.l_outlet) * 1e-3 / est["duct_speed_m_per_s"] * 1e3
 
 
 def _foam(path, cls, values):

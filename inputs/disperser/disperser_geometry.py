@@ -77,8 +77,8 @@ class Params:
     r_duct: float = _p(12.0, "mm", "radius of the post-dispersion duct",
                        "as wide as the capsule, so every hole opens into it")
     l_duct: float = _p(14.0, "mm", "length of the duct below the base",
-                       "sets the total gas volume (8900 mm^3 = 139k cubes of 400 um) and the gas's ~12 ms "
-                       "transit of the duct")
+                       "sets the total gas volume (8900 mm^3 = 139k cubes of 400 um) and the gas's ~7 ms "
+                       "transit of the duct (8.9 ms below the base)")
     l_funnel: float = _p(6.0, "mm", "length of the funnel from r_duct to r_outlet",
                          "a smooth contraction to the outlet (to the Faraday cup, Fig. 1b)")
     r_outlet: float = _p(4.0, "mm", "radius of the outlet pipe", "a third of the duct's: the gas leaves at ~18 m/s (1.03 g/s) towards the "
@@ -285,6 +285,32 @@ def _orifice(p0, p1, area):
     return rho * u * area, u
 
 
+def transit_below_base(p, q, v_add=0.0):
+    """Closed-form transit times (s) of the duct, the funnel and the outlet pipe of Params p, and
+    their sum `below_base`, for a plug flow of q (m^3/s) downward, a body moving at the gas speed
+    plus v_add (m/s; 0 for the gas, a particle's terminal speed for a falling particle): each region
+    dz / (q / A(z) + v_add) integrated over its length, the funnel a cone from r_duct to r_outlet
+    (for v_add = 0 its volume over q)."""
+    r1, r2, lf = p.r_duct * 1e-3, p.r_outlet * 1e-3, p.l_funnel * 1e-3
+    pipe = lambda r, length: length / (q / (math.pi * r * r) + v_add)   # noqa: E731
+    if v_add > 0:
+        # r linear in z: dz = lf dr / (r2 - r1); pi r^2 / (q + v pi r^2) = (1 - q / (q + v pi r^2)) / v
+        a = math.sqrt(v_add * math.pi / q)
+        prim = lambda r: (r - math.atan(a * r) / a) / v_add             # noqa: E731
+        funnel = lf / (r2 - r1) * (prim(r2) - prim(r1))
+    else:
+        funnel = math.pi * lf * (r1 * r1 + r1 * r2 + r2 * r2) / 3 / q
+    t = {"duct": pipe(r1, p.l_duct * 1e-3), "funnel": funnel, "outlet": pipe(r2, p.l_outlet * 1e-3)}
+    t["below_base"] = t["duct"] + t["funnel"] + t["outlet"]
+    return t
+
+
+def capsule_flush(p, p_c, mdot, t_gas=None):
+    """Time (s) the mass flow mdot (kg/s) takes to replace the capsule's gas at p_c (Pa), t_gas (K)."""
+    rho_c = p_c / (R_AIR * (T0 if t_gas is None else t_gas))
+    return analytic_volume(p)["capsule"] * 1e-9 * rho_c / mdot
+
+
 def design_estimates(p):
     """Quasi-steady estimates of the paper's pulse in this geometry: the inlet nozzle and the holes
     as two isentropic orifices in series (stagnation pressure p_c in the capsule), 1.5 bar -> 1 bar."""
@@ -301,17 +327,18 @@ def design_estimates(p):
     _, u_h = _orifice(pc, P_OUTLET, a_h)
     _, u_first = _orifice(P_INLET, P_OUTLET, a_in)
     v = analytic_volume(p)
-    rho_c = pc / (R_AIR * T0)
-    rho_d = P_OUTLET / (R_AIR * T0)
-    u_duct = mdot / rho_d / (math.pi * (p.r_duct * 1e-3) ** 2)
+    q = mdot / (P_OUTLET / (R_AIR * T0))          # the volume flow below the base, at 1 bar
+    u_duct = q / (math.pi * (p.r_duct * 1e-3) ** 2)
+    transit = transit_below_base(p, q)
     return {
         "inlet_area_mm2": a_in * 1e6, "holes_throat_area_mm2": a_h * 1e6,
         "capsule_pressure_bar": pc / 1e5, "mass_flow_g_per_s": mdot * 1e3,
         "inlet_jet_first_m_per_s": u_first, "inlet_jet_steady_m_per_s": u_in,
         "hole_jet_steady_m_per_s": u_h,
-        "capsule_flush_ms": v["capsule"] * 1e-9 * rho_c / mdot * 1e3,
+        "capsule_flush_ms": capsule_flush(p, pc, mdot) * 1e3,
         "duct_speed_m_per_s": u_duct,
-        "duct_transit_ms": (p.l_duct + p.l_funnel + p.l_outlet) * 1e-3 / u_duct * 1e3,
+        "duct_transit_ms": transit["duct"] * 1e3,
+        "below_base_transit_ms": transit["below_base"] * 1e3,
         "gas_volume_mm3": v["total"],
         "cells_at_400um": v["total"] / 0.4 ** 3,
     }

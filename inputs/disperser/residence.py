@@ -86,32 +86,22 @@ def region(p, x, y, z):
 def closed_form(p, d, rho_p, mu, mdot=None, t_gas=G.T0):
     """Closed-form residence of a geometry (ms): the gas's transit of the duct, funnel and outlet
     pipe at the mass flow `mdot` (kg/s; default design_estimates()'s) at 1 bar, and a particle's
-    (gas speed + terminal speed, the flow being downward) through each; the capsule's flush time
-    (capsule volume / volume flow at the capsule pressure)."""
+    (gas speed + terminal speed, the flow being downward) through each
+    (`disperser_geometry.transit_below_base`); the capsule's flush time
+    (`disperser_geometry.capsule_flush`: capsule volume / volume flow at the capsule pressure)."""
     est = G.design_estimates(p)
     mdot = est["mass_flow_g_per_s"] * 1e-3 if mdot is None else mdot
     rho_d = G.P_OUTLET / (G.R_AIR * t_gas)
     q = mdot / rho_d
     vt = terminal_speed(d, rho_p, rho_d, mu)
-    a_duct = math.pi * (p.r_duct * 1e-3) ** 2
-    a_out = math.pi * (p.r_outlet * 1e-3) ** 2
-    u_duct, u_out = q / a_duct, q / a_out
-    # the funnel: a cone from r_duct to r_outlet over l_funnel, u = q / (pi r(z)^2)
-    zs = np.linspace(0.0, p.l_funnel * 1e-3, 2001)
-    rs = (p.r_duct + (p.r_outlet - p.r_duct) * zs / (p.l_funnel * 1e-3)) * 1e-3
-    ug = q / (math.pi * rs ** 2)
-    trap = lambda f: float(np.sum(0.5 * (f[1:] + f[:-1]) * np.diff(zs)))   # noqa: E731
-    gas = {"duct": p.l_duct * 1e-3 / u_duct, "funnel": trap(1 / ug),
-           "outlet": p.l_outlet * 1e-3 / u_out}
-    part = {"duct": p.l_duct * 1e-3 / (u_duct + vt), "funnel": trap(1 / (ug + vt)),
-            "outlet": p.l_outlet * 1e-3 / (u_out + vt)}
-    rho_c = est["capsule_pressure_bar"] * 1e5 / (G.R_AIR * t_gas)
-    flush = G.analytic_volume(p)["capsule"] * 1e-9 * rho_c / mdot
-    return {"mass_flow_g_per_s": mdot * 1e3, "duct_gas_speed_m_per_s": u_duct,
-            "outlet_gas_speed_m_per_s": u_out, "terminal_speed_m_per_s": vt,
+    gas = G.transit_below_base(p, q)
+    part = G.transit_below_base(p, q, vt)
+    flush = G.capsule_flush(p, est["capsule_pressure_bar"] * 1e5, mdot, t_gas)
+    return {"mass_flow_g_per_s": mdot * 1e3, "duct_gas_speed_m_per_s": q / (math.pi * (p.r_duct * 1e-3) ** 2),
+            "outlet_gas_speed_m_per_s": q / (math.pi * (p.r_outlet * 1e-3) ** 2), "terminal_speed_m_per_s": vt,
             "capsule_flush_ms": flush * 1e3,
-            "gas_ms": {k: v * 1e3 for k, v in gas.items()} | {"below_base": sum(gas.values()) * 1e3},
-            "particle_ms": {k: v * 1e3 for k, v in part.items()} | {"below_base": sum(part.values()) * 1e3}}
+            "gas_ms": {k: v * 1e3 for k, v in gas.items()},
+            "particle_ms": {k: v * 1e3 for k, v in part.items()}}
 
 
 def gas_profile(p, centres, volumes, U):
