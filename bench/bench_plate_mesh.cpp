@@ -8,6 +8,7 @@
 // the converged method at tol 1e-10 with a 6 L cutoff, relative to the mean total force.
 //   g++ -O2 -std=c++17 -I liggghts-plugin/src bench/bench_plate_mesh.cpp -lfftw3 -o /tmp/bench_plate_mesh
 //   /tmp/bench_plate_mesh [positions.txt (x y z q per line, m and C)]
+#include "electro/force_error.h"
 #include "electro/plate_converged.h"
 #include "electro/plate_mesh.h"
 #include "electro/plate_paper.h"
@@ -88,20 +89,6 @@ std::vector<double> pair_sum(const std::vector<P>& p, const std::vector<Pr>& pl,
   }
   return F;
 }
-void errors(const std::vector<double>& F, const std::vector<double>& R, double& rms, double& mx) {
-  const size_t n = R.size() / 3;
-  double mean = 0.0, s2 = 0.0;
-  for (size_t i = 0; i < n; ++i) mean += std::sqrt(R[3 * i] * R[3 * i] + R[3 * i + 1] * R[3 * i + 1] + R[3 * i + 2] * R[3 * i + 2]);
-  mean /= n;
-  mx = 0.0;
-  for (size_t i = 0; i < n; ++i) {
-    double e2 = 0.0;
-    for (int d = 0; d < 3; ++d) e2 += (F[3 * i + d] - R[3 * i + d]) * (F[3 * i + d] - R[3 * i + d]);
-    s2 += e2;
-    mx = std::max(mx, std::sqrt(e2) / mean);
-  }
-  rms = std::sqrt(s2 / n) / mean;
-}
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -148,7 +135,7 @@ int main(int argc, char** argv) {
   double t_paper = 0.0;
   auto report = [&](const char* name, double t, const std::vector<double>& F, size_t npairs) {
     double rms, mx;
-    errors(F, R, rms, mx);
+    force_errors(F, R, rms, mx);
     std::printf("%-44s CPU %7.2f ms  / paper %.3f  RMS %.2e  max %.2e  pairs %zu\n", name, t * 1e3,
                 t_paper > 0 ? t / t_paper : 1.0, rms, mx, npairs);
     std::fflush(stdout);

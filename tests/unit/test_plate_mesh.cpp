@@ -9,6 +9,7 @@
 // Build and run (from the repository root):
 //   g++ -O2 -std=c++17 -Wall -I liggghts-plugin/src tests/unit/test_plate_mesh.cpp -lfftw3 -o /tmp/test_plate_mesh
 //   /tmp/test_plate_mesh            # last line "N passed, N failed"
+#include "electro/force_error.h"
 #include "electro/plate_converged.h"
 #include "electro/plate_mesh.h"
 #include "electro/plate_paper.h"
@@ -128,21 +129,6 @@ static std::vector<double> mesh_sum(const Charges& c, PlateMesh& pm, double tol,
   });
   return G;
 }
-static void errors(const std::vector<double>& G, const std::vector<double>& R, double& rms, double& mx) {
-  const int n = R.size() / 3;
-  double mean = 0.0;
-  for (int i = 0; i < n; ++i) mean += std::sqrt(R[3 * i] * R[3 * i] + R[3 * i + 1] * R[3 * i + 1] + R[3 * i + 2] * R[3 * i + 2]);
-  mean /= n;
-  double s2 = 0.0;
-  mx = 0.0;
-  for (int i = 0; i < n; ++i) {
-    double e2 = 0.0;
-    for (int d = 0; d < 3; ++d) e2 += (G[3 * i + d] - R[3 * i + d]) * (G[3 * i + d] - R[3 * i + d]);
-    s2 += e2;
-    mx = std::fmax(mx, std::sqrt(e2) / mean);
-  }
-  rms = std::sqrt(s2 / n) / mean;
-}
 
 static void test_split_kernel() {
   PlateMesh pm;
@@ -192,7 +178,7 @@ static void test_against_every_pair(bool periodic, double eps, double sd) {
   const std::vector<double> R = reference(c, periodic ? len : 0.0);
   const std::vector<double> G = mesh_sum(c, pm, 0.1 * eps, periodic ? len : 0.0);
   double rms, mx;
-  errors(G, R, rms, mx);
+  force_errors(G, R, rms, mx);
   char what[256];
   std::snprintf(what, sizeof what,
                 "%s strip, eps %g, s_d %g (M %d, tau %.4g, grid %d x %d, h %.3g): RMS pair-field error",
