@@ -125,23 +125,24 @@ void FixElectroCoulomb::update_cutoff(const ChargedStats &st) {
  * false beyond the cutoff. */
 bool FixElectroCoulomb::pair(int ki, int kj, double F[3]) const {
   const double *xi = src(ki), *xj = src(kj);
+  return pair_of(xi, xj, xi[4] + xj[4], xi[3], xj[3], F);
+}
+
+/* The force on charge qi at xi from qj at xj, rsum the sum of their radii; false beyond the
+ * cutoff (the pair rule of pair() and pair_at()). */
+bool FixElectroCoulomb::pair_of(const double *xi, const double *xj, double rsum, double qi, double qj,
+                                double F[3]) const {
   const double dx = xi[0] - xj[0], dy = xi[1] - xj[1], dz = xi[2] - xj[2];
   const double rsq = dx * dx + dy * dy + dz * dz;
-  const double rsum = xi[4] + xj[4];
   const double rc = rc_radii_ > 0.0 ? rc_radii_ * rsum : rc_;
   if (rsq >= rc * rc || rsq == 0.0) return false;
-  el::coulomb_pair(xi[3], xj[3], dx, dy, dz, rsum, F);
+  el::coulomb_pair(qi, qj, dx, dy, dz, rsum, F);
   return true;
 }
 
 /* refresh incremental: the pair() force of unit charges at xi and xj (radii ri, rj). */
 bool FixElectroCoulomb::pair_at(const double *xi, double ri, const double *xj, double rj, double *gi, double *gj) {
-  const double dx = xi[0] - xj[0], dy = xi[1] - xj[1], dz = xi[2] - xj[2];
-  const double rsq = dx * dx + dy * dy + dz * dz;
-  const double rsum = ri + rj;
-  const double rc = rc_radii_ > 0.0 ? rc_radii_ * rsum : rc_;
-  if (rsq >= rc * rc || rsq == 0.0) return false;
-  el::coulomb_pair(1.0, 1.0, dx, dy, dz, rsum, gi);
+  if (!pair_of(xi, xj, ri + rj, 1.0, 1.0, gi)) return false;
   for (int k = 0; k < 3; ++k) gj[k] = -gi[k];
   return true;
 }

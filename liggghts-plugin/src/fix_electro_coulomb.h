@@ -28,6 +28,7 @@ class FixElectroCoulomb : public FixElectroBase {
   void compute_pairs();
   template <bool RADII> void sum_pairs();
   bool pair(int ki, int kj, double F[3]) const;
+  bool pair_of(const double *xi, const double *xj, double rsum, double qi, double qj, double F[3]) const;
   void self_force(int i, int k, double *f);
   // refresh incremental (a fixed cutoff: with cutoff radii the reach follows the charged radii)
   bool incremental_supported() const { return rc_radii_ <= 0.0; }
