@@ -304,16 +304,9 @@ void FixElectroPlates::prepare_sources() {
 }
 
 /* calibration: the force F of one pair on own source k, into the bin of its in-plane distance */
-void FixElectroPlates::calibrate_bin(int k, double r2, const double *F) {
-  int b = (int)(sqrt(r2) / bin_w_);
-  b = b < nbins_ ? b : nbins_ - 1;
-  double *t = &bins_[3 * ((size_t)nbins_ * k + b)];
-  t[0] += F[0];
-  t[1] += F[1];
-  t[2] += F[2];
-}
+void FixElectroPlates::calibrate_bin(int k, double r2, const double *F) { calibrate_at(k, sqrt(r2), F); }
 
-/* the same at in-plane distance r (m) */
+/* the same at in-plane distance r (m): the bin of r */
 void FixElectroPlates::calibrate_at(int k, double r, const double *F) {
   int b = (int)(r / bin_w_);
   b = b < nbins_ ? b : nbins_ - 1;
