@@ -80,6 +80,10 @@ class Coupler:
         # messages' own count starts at 0)
         self.k0 = int(round(a.start_time / a.interval))
 
+    def time_of(self, k):
+        """The simulated time of this process's exchange k, s (a resumed run: from its start)."""
+        return self.a.start_time + k * self.a.interval
+
     # -------------------------------------------------------------- transport
     def send(self, peer, header, arrays=()):
         self.net.send(peer.ident, peer.name(), header, arrays)
@@ -311,7 +315,7 @@ class Coupler:
             if time.time() > deadline:
                 late = [p.name() for p in live if p.pending is None]
                 raise Abort(f"no data from {', '.join(late)} for {a.timeout:g} s at exchange {k} "
-                            f"(t = {a.start_time + k * a.interval:g} s): peer stalled or died")
+                            f"(t = {self.time_of(k):g} s): peer stalled or died")
             self.watch_parent()
             m = self.poll_once(100)
             if m is None:
@@ -426,7 +430,7 @@ class Coupler:
             self.send(p, {"type": "fields", "exchange": k},
                       wire.fields_arrays("fields", {"voidfraction": eps[c], "Ksl": Ksl[c],
                                                     "Us": Us[c], "Fexp": Fexp[c]}))
-        self.checklog.write(k, self.a.start_time + k * self.a.interval, chk, impulse, tcomp)
+        self.checklog.write(k, self.time_of(k), chk, impulse, tcomp)
         self.last_chk = chk
 
     def exchange_hit(self, k):
@@ -451,7 +455,7 @@ class Coupler:
             frames = [out[i0:i0 + n]] + ([tq[i0:i0 + n]] if gas.spin else [])
             self.send(p, {"type": "forces", "exchange": k, "n": n}, frames)
             i0 += n
-        self.checklog.write(k, self.a.start_time + k * self.a.interval, chk, impulse, tcomp)
+        self.checklog.write(k, self.time_of(k), chk, impulse, tcomp)
         self.last_chk = chk
 
     def checks_direct(self, k):
@@ -479,7 +483,7 @@ class Coupler:
                 raise Abort(msg)
             log("WARNING: " + msg)
         tcomp = max([float(r.get("t_compute", 0.0)) for r in dem + cfd] or [0.0])
-        self.checklog.write(k, self.a.start_time + k * self.a.interval, chk, total(dem, "impulse", (3,)), tcomp)
+        self.checklog.write(k, self.time_of(k), chk, total(dem, "impulse", (3,)), tcomp)
         self.last_chk = chk
 
     def progress(self, k, tc, twait):
@@ -495,7 +499,7 @@ class Coupler:
             eta = f", ETA {el / k * max(a.intervals - kr, 0):.1f} s"
         c = self.last_chk
         tot = f"/{a.intervals}" if a.intervals else ""
-        log(f"exchange {kr}{tot} t = {a.start_time + k * a.interval:.6g} s, {c['n']} particles "
+        log(f"exchange {kr}{tot} t = {self.time_of(k):.6g} s, {c['n']} particles "
             f"({c['n_lost']} lost), compute {tc * 1e3:.2f} ms, momentum residual "
             f"{c['p_residual']:.1e}, wall {el:.1f} s{eta}")
 
