@@ -1,7 +1,8 @@
 """The one reader of ASCII OpenFOAM field files (cfd-coupler/tribocoupler/foamfield.py) on hand-written
 files in the layouts OpenFOAM v1912 writes (uniform, nonuniform List<scalar> / List<vector> in long and
 one-line form, the compact N{V} form, an empty list) and on broken ones, whose errors name the file and
-the token; and on a field written by OpenFOAM itself (postProcess writeCellCentres of a blockMesh)."""
+the token; and on a field written by OpenFOAM itself (postProcess writeCellCentres of a blockMesh).
+Also its polyMesh readers (points, faces, boundary) on hand-written files and on blockMesh's."""
 import subprocess
 import sys
 
@@ -186,6 +187,77 @@ def test_boundary_errors(tmp_path):
         ff.boundary(write(tmp_path, "c", "internalField uniform 0;\n"))
 
 
+POINTS = HEAD.split("dimensions")[0].replace("%s", "vectorField", 1).replace("%s", "points") + """
+4
+(
+(0 0 0)
+(1.5e-3 0 0)
+(1.5e-3 -2 0.25)
+(0 1 0)
+)
+"""
+
+FACES = HEAD.split("dimensions")[0].replace("%s", "faceList", 1).replace("%s", "faces") + """
+3
+(
+4(0 1 2 3)
+3(0 1 2)
+5(3 2 1 0 2)
+)
+"""
+
+BOUNDARY = HEAD.split("dimensions")[0].replace("%s", "polyBoundaryMesh", 1).replace("%s", "boundary") + """
+2
+(
+    inlet
+    {
+        type            patch;
+        nFaces          2;
+        startFace       1;
+    }
+    walls
+    {
+        type            wall;
+        inGroups        1(wall);
+        nFaces          0;
+        startFace       3;
+    }
+)
+"""
+
+
+def test_polymesh_files(tmp_path):
+    P = ff.points(write(tmp_path, "points", POINTS))
+    assert P.shape == (4, 3) and P[1, 0] == 1.5e-3 and P[2].tolist() == [1.5e-3, -2.0, 0.25]
+    assert ff.faces(write(tmp_path, "faces", FACES)) == [[0, 1, 2, 3], [0, 1, 2], [3, 2, 1, 0, 2]]
+    b = ff.patches(write(tmp_path, "boundary", BOUNDARY))
+    assert list(b) == ["inlet", "walls"]
+    assert b["inlet"] == {"type": "patch", "nFaces": 2, "startFace": 1}
+    assert b["walls"] == {"type": "wall", "inGroups": "1(wall)", "nFaces": 0, "startFace": 3}
+
+
+@pytest.mark.parametrize("reader, text, token", [
+    ("points", POINTS.replace("(0 1 0)", "(0 1)"), "different lengths"),
+    ("points", POINTS.replace("(0 1 0)", "(0 1 x)"), "'x'"),
+    ("points", POINTS.replace("\n4\n", "\n5\n"), "size 5 has 4"),
+    ("points", POINTS.replace("(0 0 0)", "(0 0 0 0)").replace("(1.5e-3 0 0)", "(1 0 0 0)")
+     .replace("(1.5e-3 -2 0.25)", "(1 0 0 0)").replace("(0 1 0)", "(1 0 0 0)"), "4 components, expected 3"),
+    ("points", POINTS.replace("format      ascii", "format      binary"), "format binary"),
+    ("faces", FACES.replace("3(0 1 2)", "3(0 1)"), "expected 3 labels of face 1"),
+    ("faces", FACES.replace("3(0 1 2)", "3(0 -1 2)"), "'-1'"),
+    ("faces", FACES.replace("\n3\n", "\n4\n"), "expected the size of face 3"),
+    ("faces", FACES.replace("faceList", "faceCompactList"), "faceCompactList"),
+    ("faces", FACES + "junk\n", "'junk'"),
+    ("patches", BOUNDARY.replace("startFace       1;", "startFace       1.5;"), "startFace must be a label"),
+    ("patches", BOUNDARY.replace("        nFaces          0;\n", ""), "nFaces must be a label, found 'nothing'"),
+])
+def test_polymesh_errors_name_the_file_and_the_token(tmp_path, reader, text, token):
+    p = write(tmp_path, reader, text)
+    with pytest.raises(ff.FieldError) as e:
+        getattr(ff, reader)(p)
+    assert str(p) in str(e.value) and token in str(e.value), str(e.value)
+
+
 def test_a_field_openfoam_wrote(tmp_path):
     """writeCellCentres of a 3 x 2 x 1 blockMesh of the unit box: the centres are known."""
     case = tmp_path / "box"
@@ -213,3 +285,13 @@ def test_a_field_openfoam_wrote(tmp_path):
     assert np.abs(C - want).max() < 1e-12
     walls = ff.boundary(case / "constant" / "C")["walls"]
     assert walls.type == "calculated" and len(walls.value.rows) == 2 * (3 * 2 + 3 * 1 + 2 * 1)
+    # the polyMesh blockMesh wrote: 4 x 3 x 2 points on the unit grid, 7 internal faces (2 x 2 + 3 x 1)
+    # then the 22 wall faces, each a quad whose points span a unit square
+    mesh = case / "constant" / "polyMesh"
+    P = ff.points(mesh / "points")
+    assert sorted(map(tuple, P.tolist())) == [(i, j, k) for i in range(4) for j in range(3) for k in range(2)]
+    F = ff.faces(mesh / "faces")
+    assert ff.patches(mesh / "boundary") == {"walls": {"type": "wall", "inGroups": "1(wall)",
+                                                       "nFaces": 22, "startFace": 7}}
+    assert len(F) == 29 and all(len(f) == 4 for f in F)
+    assert all(sorted(np.ptp(P[f], axis=0).tolist()) == [0.0, 1.0, 1.0] for f in F)

@@ -25,6 +25,9 @@ from pathlib import Path
 
 import numpy as np
 
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+from tribocoupler import foamfield  # noqa: E402
+
 NTERMS = 101  # odd indices 1..201: the series converges as 1/(n m (n^2 + m^2))
 
 
@@ -63,25 +66,18 @@ def face_average(x1, x2, y1, y2, a, b, u_mean, nterms=NTERMS):
     return u_mean * v / series_mean(a, b, nterms)
 
 
-def _foam_list(path):
-    """Entries of an ascii OpenFOAM list file (points or faces)."""
-    text = Path(path).read_text()
-    start = text.index("(", text.index("}", text.index("FoamFile")))
-    return text[start:]
-
-
 def _patch_faces(case, patch):
+    """The mesh's points and the point labels of each face of `patch` (the project's polyMesh
+    reader, tribocoupler/foamfield.py)."""
     mesh = Path(case) / "constant" / "polyMesh"
-    btext = (mesh / "boundary").read_text()
-    blk = re.search(r"\b" + re.escape(patch) + r"\s*\{(.*?)\}", btext, re.S)
-    if not blk:
-        raise SystemExit(f"duct_inlet: patch '{patch}' not in {mesh / 'boundary'}")
-    nfaces = int(re.search(r"nFaces\s+(\d+);", blk.group(1)).group(1))
-    start = int(re.search(r"startFace\s+(\d+);", blk.group(1)).group(1))
-    pts = np.array([[float(t) for t in v.split()]
-                    for v in re.findall(r"\(([-+0-9.eE ]+)\)", _foam_list(mesh / "points"))])
-    faces = re.findall(r"\d+\(([\d ]+)\)", _foam_list(mesh / "faces"))
-    return pts, [[int(i) for i in f.split()] for f in faces[start:start + nfaces]]
+    try:
+        patches = foamfield.patches(mesh / "boundary")
+        if patch not in patches:
+            raise SystemExit(f"duct_inlet: patch '{patch}' not in {mesh / 'boundary'}")
+        start, nfaces = patches[patch]["startFace"], patches[patch]["nFaces"]
+        return foamfield.points(mesh / "points"), foamfield.faces(mesh / "faces")[start:start + nfaces]
+    except foamfield.FieldError as e:
+        raise SystemExit(f"duct_inlet: {e}") from None
 
 
 def set_inlet(case, u_mean, patch="inlet", axis=2):

@@ -9,10 +9,17 @@ surfaceScalarField, ... as OpenFOAM v1912 writes them and as hand-written 0/ fil
     boundary(path)          {patch: Patch(type, value)} of the boundaryField (value a Field or None)
     max_diff(a, b)          max |a - b| over all components and max |a| of two files' internalFields
 
-Values are written `uniform V`, `nonuniform List<T> N (V V ...)`, the compact `nonuniform List<T> N{V}`
+and of the ASCII polyMesh files (constant/polyMesh, as blockMesh and snappyHexMesh write them):
+
+    points(path)            the points file as an (N, 3) numpy array
+    faces(path)             the faces file (faceList `N ( 4(a b c d) ... )`) as a list of lists of labels
+    patches(path)           the boundary file as {patch: {keyword: value}}, nFaces and startFace ints,
+                            other values strings (a list such as `inGroups 1(wall)` as its text)
+
+Field values are written `uniform V`, `nonuniform List<T> N (V V ...)`, the compact `nonuniform List<T> N{V}`
 (N equal values), V a number or a parenthesised tuple of numbers.  Anything else (a binary file, a
 macro `$x`, a malformed number, a count that does not match the list) is a FieldError that names the
-file and the offending token.
+file and the offending token; so is a polyMesh file in another form (binary, faceCompactList).
 """
 import re
 from pathlib import Path
@@ -275,3 +282,97 @@ def max_diff(path_a, path_b):
     dmax = max(abs(x - y) for va, vb in zip(a, b) for x, y in zip(va, vb))
     amax = max(abs(x) for va in a for x in va)
     return dmax, amax
+
+
+# --- polyMesh files: a FoamFile header, then one top-level list `N ( ... )` ------------------------
+
+def _top_list(path):
+    """The tokens of the polyMesh file `path`, moved past its FoamFile header, its list size N and
+    the list's '('; and N."""
+    t = _tokens(path)
+    if t.peek() == "FoamFile":
+        t.i += 1
+        if t.peek() != "{":
+            raise t.error("expected '{' after FoamFile")
+        t.skip_block()
+    nt = t.next()
+    if not nt.isdigit():
+        t.i -= 1
+        raise t.error("expected the list's size")
+    t.expect("(")
+    return t, int(nt)
+
+
+def _end_list(t):
+    if t.peek() is not None:
+        raise t.error("expected the end of the file after the list")
+
+
+def points(path):
+    """The points of a polyMesh points file as an (N, 3) float array (m)."""
+    import numpy as np
+    t, n = _top_list(path)
+    rows = t._rows(n)
+    if n and len(rows[0]) != 3:
+        raise FieldError(f"{path}: points have {len(rows[0])} components, expected 3")
+    _end_list(t)
+    return np.array(rows, dtype=float).reshape(n, 3)
+
+
+def faces(path):
+    """The faces of a polyMesh faces file (a faceList, each face `K(l1 ... lK)`) as lists of labels."""
+    t, n = _top_list(path)
+    if "faceCompactList" in t.toks[:t.i]:
+        raise FieldError(f"{path}: a faceCompactList: only faceList files are read")
+    out = []
+    for _ in range(n):
+        kt = t.next()
+        if not kt.isdigit():
+            t.i -= 1
+            raise t.error(f"expected the size of face {len(out)}")
+        t.expect("(")
+        labels = t.toks[t.i:t.i + int(kt)]
+        if not all(x.isdigit() for x in labels) or len(labels) != int(kt):
+            t.i += next((k for k, x in enumerate(labels) if not x.isdigit()), len(labels))
+            raise t.error(f"expected {kt} labels of face {len(out)}")
+        t.i += int(kt)
+        t.expect(")")
+        out.append([int(x) for x in labels])
+    t.expect(")")
+    _end_list(t)
+    return out
+
+
+def patches(path):
+    """{patch: {keyword: value}} of a polyMesh boundary file; nFaces and startFace are ints (and
+    must be there), other values the text of their tokens."""
+    t, n = _top_list(path)
+    out = {}
+    for _ in range(n):
+        name = t.next()
+        if name in ("{", "}", "(", ")", ";"):
+            t.i -= 1
+            raise t.error("expected a patch name")
+        t.expect("{")
+        entry = {}
+        while t.peek() != "}":
+            key = t.next()
+            words = []
+            depth = 0
+            while depth or t.peek() != ";":
+                w = t.next()
+                depth += (w in ("(", "{")) - (w in (")", "}"))
+                words.append(w)
+            t.i += 1
+            entry[key] = "".join(w if not k or w in "()" or words[k - 1] == "(" else " " + w
+                                 for k, w in enumerate(words))
+        t.i += 1
+        for key in ("nFaces", "startFace"):
+            if not entry.get(key, "").isdigit():
+                raise FieldError(f"{path}: patch '{name}': {key} must be a label, found "
+                                 f"'{entry.get(key, 'nothing')}'")
+            entry[key] = int(entry[key])
+        out[name.strip('"')] = entry
+    t.expect(")")
+    _end_list(t)
+    return out
