@@ -2,7 +2,6 @@
 processes started by cfd-coupler/run-coupled.py (harness.py conventions)."""
 import math
 import os
-import re
 import shutil
 import subprocess
 import sys
@@ -349,27 +348,11 @@ mergeTolerance 1e-6;
     return case
 
 
-def _foam_list(text, name):
-    """The entries of the (single) list of an ASCII polyMesh file."""
-    text = re.sub(r"/\*.*?\*/", " ", text, flags=re.S)
-    text = re.sub(r"//[^\n]*", " ", text)
-    body = text[text.index("}", text.index("FoamFile")) + 1:]
-    m = re.search(r"(\d+)\s*\(", body)
-    return int(m.group(1)), body[m.end():]
-
-
 def read_polymesh(case):
     """points (P,3), faces (list of index arrays), owner (F,), neighbour (Fi,) of constant/polyMesh."""
     d = Path(case) / "constant" / "polyMesh"
-    n, b = _foam_list((d / "points").read_text(), "points")
-    pts = np.array([[float(x) for x in m.split()] for m in re.findall(r"\(([^()]*)\)", b)[:n]])
-    n, b = _foam_list((d / "faces").read_text(), "faces")
-    faces = [np.array(m.group(1).split(), int) for m in re.finditer(r"\d+\s*\(([^()]*)\)", b)][:n]
-    lists = []
-    for name in ("owner", "neighbour"):
-        n, b = _foam_list((d / name).read_text(), name)
-        lists.append(np.array(b.split(")", 1)[0].split(), int)[:n])
-    return pts, faces, lists[0], lists[1]
+    return (foamfield.points(d / "points"), [np.array(f, int) for f in foamfield.faces(d / "faces")],
+            foamfield.labels(d / "owner"), foamfield.labels(d / "neighbour"))
 
 
 def brute_force_cells(case, x):

@@ -226,7 +226,22 @@ BOUNDARY = HEAD.split("dimensions")[0].replace("%s", "polyBoundaryMesh", 1).repl
 """
 
 
+OWNER = HEAD.split("dimensions")[0].replace("%s", "labelList", 1).replace("%s", "owner") + """
+5
+(
+0
+0
+1
+12
+3
+)
+"""
+
+
 def test_polymesh_files(tmp_path):
+    assert ff.labels(write(tmp_path, "owner", OWNER)).tolist() == [0, 0, 1, 12, 3]
+    assert ff.labels(write(tmp_path, "cellLevel", OWNER.split("5\n(")[0] + "4{2}\n")).tolist() == [2] * 4
+
     P = ff.points(write(tmp_path, "points", POINTS))
     assert P.shape == (4, 3) and P[1, 0] == 1.5e-3 and P[2].tolist() == [1.5e-3, -2.0, 0.25]
     assert ff.faces(write(tmp_path, "faces", FACES)) == [[0, 1, 2, 3], [0, 1, 2], [3, 2, 1, 0, 2]]
@@ -248,6 +263,9 @@ def test_polymesh_files(tmp_path):
     ("faces", FACES.replace("\n3\n", "\n4\n"), "expected the size of face 3"),
     ("faces", FACES.replace("faceList", "faceCompactList"), "faceCompactList"),
     ("faces", FACES + "junk\n", "'junk'"),
+    ("labels", OWNER.replace("12", "1e1"), "expected 5 labels, found '1e1'"),
+    ("labels", OWNER.replace("\n5\n", "\n6\n"), "expected 6 labels, found ')'"),
+    ("labels", OWNER.split("5\n(")[0] + "4{-2}\n", "expected a label, found '-2'"),
     ("patches", BOUNDARY.replace("startFace       1;", "startFace       1.5;"), "startFace must be a label"),
     ("patches", BOUNDARY.replace("        nFaces          0;\n", ""), "nFaces must be a label, found 'nothing'"),
 ])
@@ -294,4 +312,9 @@ def test_a_field_openfoam_wrote(tmp_path):
     assert ff.patches(mesh / "boundary") == {"walls": {"type": "wall", "inGroups": "1(wall)",
                                                        "nFaces": 22, "startFace": 7}}
     assert len(F) == 29 and all(len(f) == 4 for f in F)
+    own, nei = ff.labels(mesh / "owner"), ff.labels(mesh / "neighbour")
+    # every hex of the 6 has 6 faces; an internal face's owner is the lower cell label
+    assert len(own) == 29 and len(nei) == 7 and np.all(own[:7] < nei)
+    assert (np.bincount(own, minlength=6) + np.bincount(nei, minlength=6)).tolist() == [6] * 6
+
     assert all(sorted(np.ptp(P[f], axis=0).tolist()) == [0.0, 1.0, 1.0] for f in F)

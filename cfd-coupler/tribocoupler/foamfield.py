@@ -13,6 +13,7 @@ and of the ASCII polyMesh files (constant/polyMesh, as blockMesh and snappyHexMe
 
     points(path)            the points file as an (N, 3) numpy array
     faces(path)             the faces file (faceList `N ( 4(a b c d) ... )`) as a list of lists of labels
+    labels(path)            a labelList file (owner, neighbour, cellLevel; also `N{l}`) as an int array
     patches(path)           the boundary file as {patch: {keyword: value}}, nFaces and startFace ints,
                             other values strings (a list such as `inGroups 1(wall)` as its text)
 
@@ -286,9 +287,9 @@ def max_diff(path_a, path_b):
 
 # --- polyMesh files: a FoamFile header, then one top-level list `N ( ... )` ------------------------
 
-def _top_list(path):
+def _top_list(path, also=None):
     """The tokens of the polyMesh file `path`, moved past its FoamFile header, its list size N and
-    the list's '('; and N."""
+    the list's '(' (or `also`, another opening the caller reads); and N."""
     t = _tokens(path)
     if t.peek() == "FoamFile":
         t.i += 1
@@ -299,7 +300,10 @@ def _top_list(path):
     if not nt.isdigit():
         t.i -= 1
         raise t.error("expected the list's size")
-    t.expect("(")
+    if also is None or t.peek() != also:
+        t.expect("(")
+    else:
+        t.i += 1
     return t, int(nt)
 
 
@@ -376,3 +380,27 @@ def patches(path):
     t.expect(")")
     _end_list(t)
     return out
+
+
+def labels(path):
+    """A polyMesh labelList file (owner, neighbour, cellLevel, ...: `N ( l ... )` or the compact
+    `N{l}` of N equal labels) as an int numpy array."""
+    import numpy as np
+    t, n = _top_list(path, "{")
+    if t.toks[t.i - 1] == "{":
+        v = t.next()
+        if not v.isdigit():
+            t.i -= 1
+            raise t.error("expected a label")
+        t.expect("}")
+        _end_list(t)
+        return np.full(n, int(v), dtype=int)
+    block = t.toks[t.i:t.i + n]
+    bad = next((k for k, x in enumerate(block) if not x.isdigit()), None)
+    if bad is not None or len(block) != n:
+        t.i += len(block) if bad is None else bad
+        raise t.error(f"expected {n} labels")
+    t.i += n
+    t.expect(")")
+    _end_list(t)
+    return np.array(block, dtype=int)

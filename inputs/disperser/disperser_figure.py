@@ -1,10 +1,14 @@
 """Picture of the disperser's STL set: the vertical cut through two holes, the horizontal cut
 through the base (the twelve holes), and a view of the walls cut open (PNG)."""
+import sys
 from pathlib import Path
 
 import numpy as np
 
 import disperser_geometry as geo
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[2] / "cfd-coupler"))
+from tribocoupler import foamfield as FF  # noqa: E402
 
 COLOURS = {"walls": "0.55", "inlet": "tab:blue", "outlet": "tab:red"}
 
@@ -76,22 +80,14 @@ def figure(p, stl_dir, png):
     plt.close(fig)
 
 
-def _foam_list(path):
-    """Body lines of an ascii OpenFOAM list file (between the count's '(' and the closing ')')."""
-    lines = Path(path).read_text().splitlines()
-    k = next(i for i, l in enumerate(lines) if l.strip().isdigit() and lines[i + 1].strip() == "(")
-    n = int(lines[k])
-    return lines[k + 2:k + 2 + n]
-
-
 def mesh_section(case, y=0.0):
     """Segments (K, 2, 2) in (x, z) mm where the faces of an OpenFOAM polyMesh cross the plane y."""
     poly = Path(case) / "constant" / "polyMesh"
-    pts = np.array([l.strip("()").split() for l in _foam_list(poly / "points")], dtype=float) * 1e3
+    pts = FF.points(poly / "points") * 1e3
     segs = []
     side = pts[:, 1] >= y * 1e3
-    for l in _foam_list(poly / "faces"):
-        idx = np.array(l[l.index("(") + 1:-1].split(), dtype=int)
+    for f in FF.faces(poly / "faces"):
+        idx = np.array(f, dtype=int)
         s = side[idx]
         if s.all() or not s.any():
             continue

@@ -233,14 +233,8 @@ def _run(case, env, args, log, timeout):
 
 def read_boundary(case):
     """{patch: (type, nFaces)} of constant/polyMesh/boundary."""
-    txt = (Path(case) / "constant" / "polyMesh" / "boundary").read_text()
-    out = {}
-    for m in re.finditer(r"\n\s*(\w+)\s*\{([^}]*)\}", txt):
-        t = re.search(r"\btype\s+(\w+);", m.group(2))
-        nf = re.search(r"\bnFaces\s+(\d+);", m.group(2))
-        if t and nf:
-            out[m.group(1)] = (t.group(1), int(nf.group(1)))
-    return out
+    b = FF.patches(Path(case) / "constant" / "polyMesh" / "boundary")
+    return {k: (v["type"], v["nFaces"]) for k, v in b.items() if "type" in v}
 
 
 # --- the twelve holes: cells in each, gas through each ---------------------------------------------
@@ -366,11 +360,4 @@ def mesh(case, p, timeout=900):
 
 def _cell_levels(case):
     f = Path(case) / "constant" / "polyMesh" / "cellLevel"
-    if not f.exists():
-        return None
-    txt = f.read_text()
-    m = re.search(r"\n(\d+)\s*\(([^)]*)\)", txt)
-    if m:
-        return np.array(m.group(2).split(), dtype=int)
-    m = re.search(r"\n(\d+)\s*\{(\d+)\}", txt)
-    return np.full(int(m.group(1)), int(m.group(2)))
+    return FF.labels(f) if f.exists() else None
