@@ -652,3 +652,15 @@ def test_unknown_model_option_is_refused(tmp_path):
               timeout=60)
     assert out.returncode != 0
     assert "ERROR" in out.stdout
+
+
+@pytest.mark.parametrize("value", ["0", "-0.02"])
+def test_non_positive_critical_rolling_angle_is_refused(tmp_path, value):
+    script = head().replace("criticalRollingAngle peratomtypepair 2 0.02 0.02 0.02 0.02",
+                            f"criticalRollingAngle peratomtypepair 2 {value} 0.02 0.02 0.02")
+    out = run(script + pair_model(rolling="jkr") + "create_atoms 1 single 0 0 0\n"
+         f"set atom * diameter {2 * R_P} density {RHO}\nrun 1\n", tmp_path, timeout=60)
+    assert out.returncode != 0
+    msg = [l for l in out.stdout.splitlines() if "ERROR" in l]
+    assert msg and "criticalRollingAngle for types 1 1 is " + value in msg[0] and "rad" in msg[0], \
+        out.stdout[-2000:]

@@ -41,29 +41,34 @@ namespace jkr {
 enum Slot { FORMED = 0, STEP, ACTIVE, A, RATIO, FNE, FC, ETAN, NSLOT };
 const char *const kHistoryName = "jkr_formed";
 
-/* surfaceEnergy (peratomtypepair, J/m^2) with a check that names the keyword,
- * the types and the value. */
-inline ::MatrixProperty *create_surface_energy(::PropertyRegistry &registry,
-                                                        const char *caller, bool) {
+/* A per-type-pair property (fix property/global NAME peratomtypepair) that must be > 0 and
+ * finite for every pair of the types in use, with an error that names the caller, the keyword,
+ * the types and the value (in UNIT), then HINT. */
+inline ::MatrixProperty *create_positive_pair_property(::PropertyRegistry &registry, const char *caller,
+                                                       const char *name, const char *unit, const char *hint) {
   LAMMPS_NS::LAMMPS *lmp = registry.getLAMMPS();
   const int max_type = registry.max_type();
   ::MatrixProperty *m = new ::MatrixProperty(max_type + 1, max_type + 1);
   LAMMPS_NS::FixPropertyGlobal *p = registry.getGlobalProperty(
-      "surfaceEnergy", "property/global", "peratomtypepair", max_type, max_type, caller);
+      name, "property/global", "peratomtypepair", max_type, max_type, caller);
   for (int i = 1; i <= max_type; ++i)
     for (int j = 1; j <= max_type; ++j) {
       const double v = p->compute_array(i - 1, j - 1);
       if (!(v > 0.0) || !std::isfinite(v)) {
         char buf[256];
-        snprintf(buf, sizeof buf,
-                 "%s: fix property/global surfaceEnergy for types %d %d is %g J/m^2; "
-                 "it must be > 0 (use model hertz without adhesion)",
-                 caller, i, j, v);
+        snprintf(buf, sizeof buf, "%s: fix property/global %s for types %d %d is %g %s; it must be > 0%s",
+                 caller, name, i, j, v, unit, hint);
         lmp->error->all(FLERR, buf);
       }
       m->data[i][j] = v;
     }
   return m;
+}
+
+/* surfaceEnergy (peratomtypepair, J/m^2), > 0 */
+inline ::MatrixProperty *create_surface_energy(::PropertyRegistry &registry, const char *caller, bool) {
+  return create_positive_pair_property(registry, caller, "surfaceEnergy", "J/m^2",
+                                       " (use model hertz without adhesion)");
 }
 
 /* In the gap (surfacesClose) LIGGGHTS passes no normal, relative velocity or

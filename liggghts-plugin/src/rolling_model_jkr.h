@@ -31,26 +31,8 @@ namespace tribo {
 namespace jkr {
 
 /* criticalRollingAngle (peratomtypepair, rad), > 0 */
-inline ::MatrixProperty *create_critical_rolling_angle(::PropertyRegistry &registry,
-                                                                const char *caller, bool) {
-  LAMMPS_NS::LAMMPS *lmp = registry.getLAMMPS();
-  const int max_type = registry.max_type();
-  ::MatrixProperty *m = new ::MatrixProperty(max_type + 1, max_type + 1);
-  LAMMPS_NS::FixPropertyGlobal *p = registry.getGlobalProperty(
-      "criticalRollingAngle", "property/global", "peratomtypepair", max_type, max_type, caller);
-  for (int i = 1; i <= max_type; ++i)
-    for (int j = 1; j <= max_type; ++j) {
-      const double v = p->compute_array(i - 1, j - 1);
-      if (!(v > 0.0) || !std::isfinite(v)) {
-        char buf[256];
-        snprintf(buf, sizeof buf,
-                 "%s: fix property/global criticalRollingAngle for types %d %d is %g rad; it must be > 0",
-                 caller, i, j, v);
-        lmp->error->all(FLERR, buf);
-      }
-      m->data[i][j] = v;
-    }
-  return m;
+inline ::MatrixProperty *create_critical_rolling_angle(::PropertyRegistry &registry, const char *caller, bool) {
+  return create_positive_pair_property(registry, caller, "criticalRollingAngle", "rad", "");
 }
 
 }  // namespace jkr
