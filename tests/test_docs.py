@@ -9,9 +9,10 @@ from harness import ROOT, run
 
 DOCS = sorted((ROOT / "docs").glob("*.md"))
 SECTIONS = ["Syntax", "Examples", "Description", "Output", "Restart", "Restrictions", "Related"]
-STYLE_PAGES = [p for p in DOCS if p.name.startswith(("fix_", "pair_", "compute_"))
-               or p.name in ("liggghts-tribo.md", "scene-file.md", "preflight.md", "run-coupled.md",
-                             "wire-format.md")]
+# every page documents a style, tool, scene or format and has the fixed sections, but for these
+# notes of measurements and design (no syntax of their own)
+NOTES = ("electro-accuracy.md", "electro-plate-kernels.md")
+STYLE_PAGES = [p for p in DOCS if p.name not in NOTES]
 
 
 def blocks():
@@ -31,3 +32,7 @@ def test_doc_example_runs(tmp_path, script):
 def test_style_page_sections(page):
     heads = re.findall(r"^## (\w+)", page.read_text(), re.M)
     assert heads == SECTIONS, heads
+
+
+def test_the_notes_are_pages():
+    assert all((ROOT / "docs" / n).exists() for n in NOTES)

@@ -28,3 +28,14 @@ def test_every_style_has_its_code_test_and_page():
             paths.append(ROOT / "liggghts-plugin" / "src" / f"{stem}.cpp")
         missing += [str(p.relative_to(ROOT)) for p in paths if not p.exists()]
     assert not missing, missing
+
+
+def test_every_style_page_and_test_names_a_style():
+    """The other way: docs/fix_*.md, docs/pair_gran_*.md, tests/test_fix_*.py and tests/test_pair_gran_*.py
+    each belong to a style of the driver (no page or test under a stale or misspelt name)."""
+    stems = {stem for stem, _ in styles()}
+    pages = [p for pat in ("fix_*.md", "pair_*.md") for p in (ROOT / "docs").glob(pat)]
+    tests = [p for pat in ("test_fix_*.py", "test_pair_*.py") for p in (ROOT / "tests").glob(pat)]
+    stray = [str(p.relative_to(ROOT)) for p in pages if p.stem not in stems]
+    stray += [str(p.relative_to(ROOT)) for p in tests if p.stem[len("test_"):] not in stems]
+    assert len(pages) == len(stems) and not stray, stray
