@@ -10,6 +10,10 @@ pkgs=(liggghts libliggghts-dev openmpi-bin libopenmpi-dev libhdf5-dev hdf5-tools
 "$here/ensure-packages.sh" setup "${pkgs[@]}"
 
 nproc_=$(nproc 2>/dev/null || echo 2)
+# one plugin build at a time in this checkout's build/ (`make run` and `make test` may start together)
+. "$here/build-lock.sh"
+build_lock 8 "$here/build/.lock" -x setup
 make -s -C "$here/liggghts-plugin" -j"$nproc_" BUILD="$here/build"
+exec 8>&-
 # the gas solver (OpenFOAM v1912 application) and what the coupler needs
 "$here/cfd-coupler/setup-coupling.sh"

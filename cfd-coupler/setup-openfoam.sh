@@ -15,6 +15,15 @@
 # It is idempotent: steps 1-3 are skipped when the cache stamp matches, and
 # a solver is rebuilt only when one of its source files changed.
 #
+# Concurrent runs are safe (build-lock.sh): steps 2-4 hold the build dir's lock
+# (<build dir>/.lock, exclusive: one build per build dir; `make run`, `make test`
+# and a test's own call can start at once) and the cache's lock
+# ($CACHE_DIR/.lock: exclusive while steps 2-3 write the cache, shared while
+# the solvers build against it, so another checkout cannot re-prepare the cache
+# under a link).  A lock not had within TRIBO_BUILD_LOCK_WAIT s (default 1800)
+# is an error that names its file.  Each build dir is its own (default: the
+# checkout's build/openfoam).
+#
 # Usage: cfd-coupler/setup-openfoam.sh [--force] [--jobs N] [--check] [--help]
 #   --force    redo steps 2-4 even if the stamps say they are done
 #   --jobs N   make jobs for wmake (default 1, at most 2)
@@ -24,6 +33,7 @@
 #   TRIBO_OPENFOAM_CACHE  cache dir (default /var/cache/tribo-openfoam if
 #                         writable, else ${XDG_CACHE_HOME:-$HOME/.cache}/tribo-openfoam)
 #   TRIBO_OPENFOAM_BUILD  build dir (default <repo>/build/openfoam)
+#   TRIBO_BUILD_LOCK_WAIT seconds to wait for a lock (default 1800)
 #
 # Afterwards:  . cfd-coupler/openfoam-env.sh   (puts triboGasFoam and
 #              triboRhoGasFoam on PATH)
@@ -53,6 +63,8 @@ JOBS=1
 CHECK_ONLY=0
 
 msg()  { printf 'setup-openfoam: %s\n' "$*"; }
+# shellcheck source=../build-lock.sh
+. "$REPO_ROOT/build-lock.sh"
 die()  { printf 'setup-openfoam: ERROR: %s\n' "$*" >&2; exit 1; }
 
 while [ $# -gt 0 ]; do
@@ -200,11 +212,16 @@ foam_build_env() {
     unset MAKEFLAGS MFLAGS MAKELEVEL FOAM_EXTRA_CXXFLAGS
 }
 
+CACHE_LOCK="$CACHE_DIR/.lock"
+if [ "$CHECK_ONLY" = 0 ]; then
+    # one build per build dir, and the cache unchanged while this one reads it
+    build_lock 8 "$BUILD_DIR/.lock" -x setup-openfoam
+    mkdir -p "$CACHE_DIR" || die "cannot create cache dir $CACHE_DIR"
+    build_lock 9 "$CACHE_LOCK" -s setup-openfoam
+fi
 if [ "$FORCE" = 1 ] || ! cache_ready; then
     [ "$CHECK_ONLY" = 1 ] && { msg "OpenFOAM source cache not prepared in $CACHE_DIR"; exit 1; }
-    mkdir -p "$CACHE_DIR" || die "cannot create cache dir $CACHE_DIR"
-    exec 9>"$CACHE_DIR/.lock"
-    command -v flock >/dev/null 2>&1 && { flock 9 || die "cannot lock $CACHE_DIR/.lock"; }
+    build_lock 9 "$CACHE_LOCK" -x setup-openfoam
 
     if [ "$FORCE" = 1 ] || ! cache_ready; then
         rm -f "$STAMP" "$STAMP_EXTRA"
@@ -266,7 +283,8 @@ if [ "$FORCE" = 1 ] || ! cache_ready; then
         echo "$STAMP_WANT" > "$STAMP"
         msg "OpenFOAM build environment ready in $SRC_DIR"
     fi
-    exec 9>&-
+    build_lock 9 "$CACHE_LOCK" -s setup-openfoam
+    cache_ready || die "the cache $CACHE_DIR changed while this build waited for its lock (another checkout prepared it differently); run again"
 fi
 
 # -------------------------------------------------- 3b. extra lnInclude trees
@@ -281,8 +299,7 @@ extra_missing() {
 }
 if [ -n "$(extra_missing)" ]; then
     [ "$CHECK_ONLY" = 1 ] && { msg "lnInclude trees missing in $CACHE_DIR: $(extra_missing)"; exit 1; }
-    exec 9>"$CACHE_DIR/.lock"
-    command -v flock >/dev/null 2>&1 && { flock 9 || die "cannot lock $CACHE_DIR/.lock"; }
+    build_lock 9 "$CACHE_LOCK" -x setup-openfoam
     MISSING_EXTRA="$(extra_missing)"
     if [ -n "$MISSING_EXTRA" ]; then
         foam_build_env
@@ -294,7 +311,8 @@ if [ -n "$(extra_missing)" ]; then
             echo "$d" >> "$STAMP_EXTRA"
         done
     fi
-    exec 9>&-
+    build_lock 9 "$CACHE_LOCK" -s setup-openfoam
+    cache_ready || die "the cache $CACHE_DIR changed while this build waited for its lock (another checkout prepared it differently); run again"
 fi
 
 # ------------------------------------------------------------- 4. solvers
