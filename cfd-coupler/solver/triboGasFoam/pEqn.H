@@ -9,40 +9,8 @@ volScalarField rAU(1.0/UEqn.A());
 surfaceScalarField rAUf("rAUf", fvc::interpolate(rAU));
 volVectorField HbyA(constrainHbyA(rAU*UEqn.H(), U, p));
 
-// Face flux of the explicit particle force.  On fixed-velocity patches the
-// boundary flux must stay eps_b*(U_b & S): there phiForces is zero, unless
-// p is fixedFluxPressure, where it carries the whole particle source
-// (Fsrc - Kimp*U_b) so that constrainPressure sets the pressure gradient
-// that balances the particle force at the patch.
-surfaceScalarField phiForces("phiForces", rAUf*fvc::flux(Fsrc));
-{
-    surfaceScalarField::Boundary& phiForcesBf = phiForces.boundaryFieldRef();
-
-    forAll(phiForcesBf, patchi)
-    {
-        const fvPatchVectorField& Up = U.boundaryField()[patchi];
-
-        if (!Up.assignable())
-        {
-            if (isA<fixedFluxPressureFvPatchScalarField>(p.boundaryField()[patchi]))
-            {
-                phiForcesBf[patchi] =
-                    rAUf.boundaryField()[patchi]
-                   *(
-                        mesh.Sf().boundaryField()[patchi]
-                      & (
-                            Fsrc.boundaryField()[patchi]
-                          - Kimp.boundaryField()[patchi]*Up
-                        )
-                    );
-            }
-            else
-            {
-                phiForcesBf[patchi] = Zero;
-            }
-        }
-    }
-}
+// Face flux of the explicit particle force (common/particleForceFlux.H)
+const surfaceScalarField phiForces(particleForceFlux(rAUf, Fsrc, Kimp, U, p));
 
 surfaceScalarField phiHbyA
 (

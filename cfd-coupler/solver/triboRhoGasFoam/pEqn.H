@@ -38,39 +38,8 @@ surfaceScalarField phiHbyA
 
 if (particleSource)
 {
-    // Face flux of the explicit particle force.  On fixed-velocity patches
-    // the boundary flux must stay eps_b rho_b (U_b & S): there it is zero,
-    // unless p is fixedFluxPressure, where it carries the whole particle
-    // source (Fsrc - Kimp U_b), so that constrainPressure sets the pressure
-    // gradient that balances it (as in triboGasFoam).
-    surfaceScalarField phiForces("phiForces", rhorAUf*fvc::flux(Fsrc));
-    surfaceScalarField::Boundary& phiForcesBf = phiForces.boundaryFieldRef();
-
-    forAll(phiForcesBf, patchi)
-    {
-        const fvPatchVectorField& Up = U.boundaryField()[patchi];
-
-        if (!Up.assignable())
-        {
-            if (isA<fixedFluxPressureFvPatchScalarField>(p.boundaryField()[patchi]))
-            {
-                phiForcesBf[patchi] =
-                    rhorAUf.boundaryField()[patchi]
-                   *(
-                        mesh.Sf().boundaryField()[patchi]
-                      & (
-                            Fsrc.boundaryField()[patchi]
-                          - Kimp.boundaryField()[patchi]*Up
-                        )
-                    );
-            }
-            else
-            {
-                phiForcesBf[patchi] = Zero;
-            }
-        }
-    }
-
+    // Face flux of the explicit particle force (common/particleForceFlux.H)
+    const surfaceScalarField phiForces(particleForceFlux(rhorAUf, Fsrc, Kimp, U, p));
     phiHbyA += voidfractionf*phiForces;
 }
 

@@ -47,6 +47,7 @@ Description
 #include "fixedFluxPressureFvPatchScalarField.H"
 #include "triboGasCoupler.H"
 #include "readFieldIfPresent.H"
+#include "particleForceFlux.H"
 #include "triboGasReplay.H"
 
 // * * * * * * * * * * * * * * * * * * * * * * * * * * * * * * * * * * * * * //
