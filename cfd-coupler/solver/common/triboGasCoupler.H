@@ -213,6 +213,58 @@ class triboGasCoupler
             << nl << exit(FatalError);
     }
 
+    //- The refusal of a DEM rank's message of the wrong type or layout (the direct paths)
+    void unexpected(const std::string& rh) const
+    {
+        fail("exchange " + tribocoupler::json_num(nexchange_)
+           + ": unexpected message of a DEM rank: " + rh.substr(0, 200));
+    }
+
+    //- A "senders" message (how many DEM ranks send this exchange): its count into
+    //  expected, once an exchange
+    void readSenders(const std::string& rh, label& expected) const
+    {
+        double s = -1;
+        if (expected >= 0 || !tribocoupler::json_number(rh, "n", s)) unexpected(rh);
+        expected = label(s + 0.5);
+    }
+
+    //- The kinematic pressure gradient the particles feel: p is kinematic (rho == nullptr)
+    //  or in Pa (a solver that passes its density)
+    static volVectorField kinematicGradp(const volScalarField& p, const volScalarField* rho)
+    {
+        return rho ? volVectorField(fvc::grad(p)/(*rho)) : volVectorField(fvc::grad(p));
+    }
+
+    //- Add the m rows of a sources frame (cfd-coupler/wire/wire.toml) to the sums of the n
+    //  cells: ksum, kv and corr (3 a cell); a cell out of range refuses the message rh
+    void addSources
+    (
+        const std::string& rh,
+        const std::string& frame,
+        label m,
+        label n,
+        std::vector<double>& ksum,
+        std::vector<double>& kv,
+        std::vector<double>& corr
+    ) const
+    {
+        namespace sw = tribowire::sources;
+        const double* q = reinterpret_cast<const double*>(frame.data());
+        for (label k = 0; k < m; ++k)
+        {
+            const double* r = q + sw::ncol*k;
+            const label i = label(r[sw::cell]);
+            if (i < 0 || i >= n) unexpected(rh);
+            ksum[i] += r[sw::ksum];
+            for (int a = 0; a < 3; ++a)
+            {
+                kv[3*i + a] += r[sw::kvx + a];
+                corr[3*i + a] += r[sw::cx + a];
+            }
+        }
+    }
+
 public:
 
     triboGasCoupler()
@@ -426,11 +478,7 @@ public:
             return exchangeDirect(U, p, voidfraction, Ksl, Us, Fexp, rho);
         }
         const label n = U.mesh().nCells();
-        // kinematic pressure gradient: p is kinematic (rho == nullptr) or in Pa
-        const volVectorField gradp
-        (
-            rho ? volVectorField(fvc::grad(p)/(*rho)) : volVectorField(fvc::grad(p))
-        );
+        const volVectorField gradp(kinematicGradp(p, rho));
         namespace gw = tribowire::gas;
         namespace fw = tribowire::fields;
         std::vector<double> u(gw::ncomp[gw::U]*n), g(gw::ncomp[gw::gradp]*n);
@@ -661,11 +709,7 @@ public:
         namespace sw = tribowire::sources;
         const double t0 = tribocoupler::now_s();
         const label n = U.mesh().nCells();
-        // kinematic, as the daemon path (p in Pa for a solver that passes its density)
-        const volVectorField gradp
-        (
-            rho ? volVectorField(fvc::grad(p)/(*rho)) : volVectorField(fvc::grad(p))
-        );
+        const volVectorField gradp(kinematicGradp(p, rho));
         std::vector<double> eps0;
         std::vector<double> solid(n, 0.0), solid0(n, 0.0);
         std::vector<double> ksum(n, 0.0), kv(3*n, 0.0), corr(3*n, 0.0);
@@ -673,11 +717,7 @@ public:
         std::vector<std::vector<label>> asked, asked0;
         label expected = -1;
         const bool prologue = nexchange_ == 0;
-        auto wrong = [&](const std::string& rh)
-        {
-            fail("exchange " + tribocoupler::json_num(nexchange_)
-               + ": unexpected message of a DEM rank: " + rh.substr(0, 200));
-        };
+        auto wrong = [&](const std::string& rh) { unexpected(rh); };
         auto rows = [&](const std::string& rh, const std::string& f, const char* key, int ncol)
         {
             double m = -1;
@@ -707,9 +747,7 @@ public:
             const std::string type = tribocoupler::json_string(rh, "type");
             if (type == tribowire::msg::senders)
             {
-                double s = -1;
-                if (expected >= 0 || !tribocoupler::json_number(rh, "n", s)) wrong(rh);
-                expected = label(s + 0.5);
+                readSenders(rh, expected);
             }
             else if (type == tribowire::msg::fetch)
             {
@@ -753,19 +791,7 @@ public:
                 const double* d = reinterpret_cast<const double*>(in[0].data());
                 for (label k = 0; k < m; ++k) solid[c[k]] += d[dw::ncol*k + dw::solid];
                 if (rows(rh, in[1], "m", sw::ncol) != m) wrong(rh);
-                const double* q = reinterpret_cast<const double*>(in[1].data());
-                for (label k = 0; k < m; ++k)
-                {
-                    const double* r = q + sw::ncol*k;
-                    const label i = label(r[sw::cell]);
-                    if (i < 0 || i >= n) wrong(rh);
-                    ksum[i] += r[sw::ksum];
-                    for (int a = 0; a < 3; ++a)
-                    {
-                        kv[3*i + a] += r[sw::kvx + a];
-                        corr[3*i + a] += r[sw::cx + a];
-                    }
-                }
+                addSources(rh, in[1], m, n, ksum, kv, corr);
                 who.push_back(from);
                 asked.push_back(cellsOf(rh, in[2], rows(rh, in[2], "r", rw::ncol), rw::ncol, rw::cell));
             }
@@ -805,21 +831,13 @@ public:
         namespace sw = tribowire::sources;
         const double t0 = tribocoupler::now_s();
         const label n = U.mesh().nCells();
-        // kinematic, as the daemon path (p in Pa for a solver that passes its density)
-        const volVectorField gradp
-        (
-            rho ? volVectorField(fvc::grad(p)/(*rho)) : volVectorField(fvc::grad(p))
-        );
+        const volVectorField gradp(kinematicGradp(p, rho));
         std::vector<double> solid(n, 0.0);
         std::vector<std::string> who;                // routing ids of the depositors
         std::vector<std::vector<label>> cells;       // their cells, in their order
         label expected = -1;
         std::string err;
-        auto wrong = [&](const std::string& rh)
-        {
-            fail("exchange " + tribocoupler::json_num(nexchange_)
-               + ": unexpected message of a DEM rank: " + rh.substr(0, 200));
-        };
+        auto wrong = [&](const std::string& rh) { unexpected(rh); };
         // 1. the deposits (and from one DEM rank how many there are)
         while (expected < 0 || label(who.size()) < expected)
         {
@@ -830,9 +848,7 @@ public:
             const std::string type = tribocoupler::json_string(rh, "type");
             if (type == tribowire::msg::senders)
             {
-                double s = -1;
-                if (expected >= 0 || !tribocoupler::json_number(rh, "n", s)) wrong(rh);
-                expected = label(s + 0.5);
+                readSenders(rh, expected);
                 continue;
             }
             if
@@ -880,19 +896,7 @@ public:
             {
                 wrong(rh);
             }
-            const double* d = reinterpret_cast<const double*>(in[0].data());
-            for (label k = 0; k < label(m); ++k)
-            {
-                const double* r = d + sw::ncol*k;
-                const label i = label(r[sw::cell]);
-                if (i < 0 || i >= n) wrong(rh);
-                ksum[i] += r[sw::ksum];
-                for (int a = 0; a < 3; ++a)
-                {
-                    kv[3*i + a] += r[sw::kvx + a];
-                    corr[3*i + a] += r[sw::cx + a];
-                }
-            }
+            addSources(rh, in[0], label(m), n, ksum, kv, corr);
         }
         setFields(U, eps.data(), ksum.data(), kv.data(), corr.data(), nullptr, vSolid, vDropped, t0, voidfraction, Ksl, Us, Fexp);
         ++nexchange_;
@@ -1006,11 +1010,7 @@ public:
         std::vector<std::vector<label>> scells;        // the cells of its samples (-1: not here)
         label expected = -1;
         std::string err;
-        auto wrong = [&](const std::string& rh)
-        {
-            fail("exchange " + tribocoupler::json_num(nexchange_)
-               + ": unexpected message of a DEM rank: " + rh.substr(0, 200));
-        };
+        auto wrong = [&](const std::string& rh) { unexpected(rh); };
         // 1. the particles, located; the volume of their samples into the cells
         scalarField solid(n, 0.0);
         while (expected < 0 || label(who.size()) < expected)
@@ -1022,9 +1022,7 @@ public:
             const std::string type = tribocoupler::json_string(rh, "type");
             if (type == tribowire::msg::senders)
             {
-                double s = -1;
-                if (expected >= 0 || !tribocoupler::json_number(rh, "n", s)) wrong(rh);
-                expected = label(s + 0.5);
+                readSenders(rh, expected);
                 continue;
             }
             if
