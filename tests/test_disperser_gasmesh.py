@@ -89,3 +89,42 @@ def test_the_check_follows_the_holes_parameters(tmp_path):
     holes = gm.hole_cells(C[keep], V[keep], p)
     assert [x["hole"] for x in holes if not x["open"]] == [7]
     assert "hole 7 at 210 deg (fill 0.00)" in gm.holes_message(holes, "open", "have cells")
+
+
+def test_capsule_level_off_leaves_the_dictionaries_as_they_were(tmp_path):
+    """capsule_level = 0 (the default) writes no capsule region: the snappyHexMeshDict of a level-2
+    capsule is the level-0 one plus exactly the two entries of capsule_region()."""
+    p0 = geo.params(geo.parse_sets(STL + RING + MESHES["all-holes"]))
+    p2 = geo.params(geo.parse_sets(STL + RING + MESHES["all-holes"] + ["capsule_level=2"]))
+    assert gm.capsule_region(p0) == ("", "")
+    (tmp_path / "stl").mkdir()
+    for k in geo.PATCHES:
+        (tmp_path / "stl" / f"{k}.stl").write_text("solid x\nendsolid x\n")
+    d0 = (gm.write_case(p0, tmp_path / "stl", tmp_path / "c0") / "system" / "snappyHexMeshDict").read_text()
+    d2 = (gm.write_case(p2, tmp_path / "stl", tmp_path / "c2") / "system" / "snappyHexMeshDict").read_text()
+    assert "capsule" not in d0
+    g, r = gm.capsule_region(p2)
+    assert d2.count(g) == 1 and d2.count(r) == 1 and d2.replace(g, "").replace(r, "") == d0
+
+
+def test_capsule_level_refines_the_capsule_to_its_closed_form_volume(stl, tmp_path):
+    """The CI's mesh with capsule_level = 1 (cells of 0.55 mm in the capsule): every cell whose
+    centre lies in the capsule's cylinder (0 < z < h_centre, r < r_capsule) is at level >= 1, and
+    those cells hold the closed-form volume of the capsule below h_centre (the capsule of
+    analytic_volume() less the inlet pipe above it, pi r_inlet^2 l_inlet) to 1 %; their number is
+    that volume over (0.55 mm)^3 to 10 % (the snapped cells at the walls are not cubes)."""
+    import math
+    import numpy as np
+    r, out = _gas_mesh(stl, tmp_path, "ci", "--set=capsule_level=1")
+    assert r.returncode in (0, 3), r.stderr[-2000:]
+    case = tmp_path / "ci" / "case"
+    p = geo.params(geo.parse_sets(STL + RING + MESHES["ci"] + ["capsule_level=1"]))
+    C, V = gm.case_cells(case)
+    lev = gm._cell_levels(case)
+    z0, z1, rc = gm.capsule_cylinder(p)
+    x, y, z = (C * 1e3).T
+    cap = (z > z0) & (z < z1) & (np.hypot(x, y) < rc)
+    closed = geo.analytic_volume(p)["capsule"] - math.pi * p.r_inlet ** 2 * p.l_inlet
+    assert lev[cap].min() >= 1
+    assert V[cap].sum() * 1e9 == pytest.approx(closed, rel=0.01)
+    assert cap.sum() == pytest.approx(closed / (p.cell / 2) ** 3, rel=0.10)

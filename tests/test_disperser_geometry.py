@@ -112,7 +112,8 @@ def test_bad_parameters_are_refused_by_name():
     cases = [("r_holes=13", "r_holes"), ("n_holes=60", "n_holes"), ("h_rim=5", "h_rim"),
              ("d_hole_top=-1", "d_hole_top"), ("d_hole_top=abc", "d_hole_top"), ("n_holes=12.5", "n_holes"),
              ("r_duct=10.2", "r_duct"), ("r_inlet=3", "r_inlet"), ("l_duct=nan", "l_duct"),
-             ("bogus=1", "bogus"), ("cell=2", "cell")]
+             ("bogus=1", "bogus"), ("cell=2", "cell"), ("capsule_level=-1", "capsule_level"),
+             ("capsule_level=5", "capsule_level"), ("capsule_level=1.5", "capsule_level")]
     for s, name in cases:
         r = subprocess.run([harness.PY, str(CLI), "info", "--set", s], capture_output=True, text=True, timeout=60)
         assert r.returncode == 2, (s, r.stdout, r.stderr)

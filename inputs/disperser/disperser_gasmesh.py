@@ -124,6 +124,7 @@ walls.stl
     rin, rout = (p.r_holes - p.ring_width) * mm, (p.r_holes + p.ring_width) * mm
     za, zb = p.ring_above * mm, -(p.t_base + p.ring_below) * mm
     x, y, z = (c * mm for c in inside_point(p))
+    cap_geom, cap_region = capsule_region(p)
     geom = "\n".join(f"    {k}.stl {{ type triSurfaceMesh; name {k}; }}" for k in geo.PATCHES)
     (case / "system" / "snappyHexMeshDict").write_text(_dict("dictionary", "snappyHexMeshDict", f"""
 castellatedMesh true;
@@ -143,7 +144,7 @@ geometry
     {{
         type searchableCylinder;
         point1 (0 0 0); point2 (0 0 {p.z_inlet * mm + p.cell * mm:.9g}); radius {p.jet_radius * mm:.9g};
-    }}
+    }}{cap_geom}
 }}
 
 castellatedMeshControls
@@ -164,7 +165,7 @@ castellatedMeshControls
     refinementRegions
     {{
         holeRing {{ mode inside; levels ((1e15 {p.hole_level})); }}
-        inletJet {{ mode inside; levels ((1e15 {p.hole_level})); }}
+        inletJet {{ mode inside; levels ((1e15 {p.hole_level})); }}{cap_region}
     }}
     locationInMesh ({x:.9g} {y:.9g} {z:.9g});
     allowFreeStandingZoneFaces true;
@@ -212,6 +213,24 @@ meshQualityControls
 mergeTolerance 1e-6;
 """))
     return case
+
+
+def capsule_cylinder(p):
+    """(z0, z1, radius) in mm of the capsule's refinement region: the cylinder 0 < z < h_centre,
+    r < r_capsule (the well, the lip, the gap under the inclined top, the annulus)."""
+    return 0.0, p.h_centre, p.r_capsule
+
+
+def capsule_region(p):
+    """The snappyHexMeshDict text of the capsule's refinement (geometry entry, region entry): empty
+    when capsule_level is 0, so the dictionaries of every other mesh stay as they were."""
+    if not p.capsule_level:
+        return "", ""
+    mm = 1e-3
+    z0, z1, r = capsule_cylinder(p)
+    return ("\n    capsule\n    {\n        type searchableCylinder;\n"
+            f"        point1 (0 0 {z0 * mm:.9g}); point2 (0 0 {z1 * mm:.9g}); radius {r * mm:.9g};\n    }}",
+            f"\n        capsule {{ mode inside; levels ((1e15 {p.capsule_level})); }}")
 
 
 class MeshError(RuntimeError):

@@ -31,6 +31,8 @@ from pathlib import Path
 import numpy as np
 
 PATCHES = ("inlet", "walls", "outlet")
+# the parameters whose 0 means "off" (every other one must be positive)
+_MAY_BE_ZERO = ("capsule_level",)
 
 
 def _p(default, unit, meaning, reason):
@@ -100,6 +102,9 @@ class Params:
                            "with it the mesh has 143k cells, 0.396 mm on average")
     ring_above: float = _p(1.5, "mm", "refined ring reaches this far above the floor", "the annulus")
     ring_below: float = _p(2.0, "mm", "and this far below the base", "the jets leaving the holes")
+    capsule_level: int = _p(0, "-", "refinement level in the whole capsule (0 < z < h_centre, r < r_capsule; 0 = off)",
+                            "off, the meshes above unchanged; 2 on cell 1.1 mm makes the capsule's cells the holes' "
+                            "0.275 mm (the page's \"A finer capsule mesh\")")
 
     # ------------------------------------------------------------------------------------
     def __post_init__(self):
@@ -110,13 +115,18 @@ class Params:
                     _bad(f.name, v, "must be an integer")
             elif not isinstance(v, (int, float)) or isinstance(v, bool) or not math.isfinite(v):
                 _bad(f.name, v, "must be a finite number")
-            if v <= 0:
+            if f.name in _MAY_BE_ZERO:
+                if v < 0:
+                    _bad(f.name, v, "must not be negative")
+            elif v <= 0:
                 _bad(f.name, v, "must be positive")
         p = self
         if p.n_holes < 2:
             _bad("n_holes", p.n_holes, "must be at least 2")
         if p.hole_level > 4:
             _bad("hole_level", p.hole_level, "must be at most 4")
+        if p.capsule_level > 4:
+            _bad("capsule_level", p.capsule_level, "must be at most 4")
         if p.stl_curvature < 8:
             _bad("stl_curvature", p.stl_curvature, "must be at least 8 (triangles per 2 pi)")
         if p.h_rim > p.h_centre:
