@@ -141,3 +141,14 @@ def test_impacts_of_a_hand_made_run(tmp_path):
     assert o["placed"] == "back" and o["distance_um"] == pytest.approx(Rm * 1e6, abs=0.5)
     assert o["z_mm"] == pytest.approx(0.7)
     assert res["by_wall"]["well"]["max"] == 20.0 and res["by_wall"]["outer wall"]["above_10"] == 0
+
+
+def test_fall_through_a_uniform_profile_is_the_jet_fall():
+    d, rho_p, mu, rho, u = 109e-6, 2500.0, 1.827e-5, 1.3, 237.0
+    zp = np.array([0.0, 5e-3])
+    v = I.fall_through_profile(d, rho_p, mu, 3.9e-3, 0.05e-3, zp, np.full(2, u), np.full(2, rho))
+    assert v == pytest.approx(I.jet_fall_speed(d, rho_p, rho, mu, u, 3.85e-3), rel=1e-4)
+    # a stream that slows towards the floor (a stagnation zone) gives less
+    slow = I.fall_through_profile(d, rho_p, mu, 3.9e-3, 0.05e-3, np.array([0.0, 1e-3, 5e-3]),
+                                  np.array([0.0, u, u]), np.full(3, rho))
+    assert slow < v

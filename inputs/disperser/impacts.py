@@ -132,6 +132,37 @@ def jet_fall_speed(d, rho_p, rho_g, mu, u, L, drag=None):
     return float(np.interp(L, z, v))
 
 
+def fall_through_profile(d, rho_p, mu, z0, z_end, zp, up, rhop, dt=1e-7):
+    """Speed (m/s) at z_end of a sphere released at rest at height z0 (m) in a vertical stream whose
+    downward speed up(z) and density rhop(z) are given at the heights zp (m, ascending), linearly
+    interpolated: m dv/dt = K(w) w, w = u(z) - v, the scene's drag (Syamlal-O'Brien at eps = 1),
+    RK4 in time (dt s); gravity and the pressure gradient left out.  A stream uniform in z gives
+    jet_fall_speed()."""
+    m = rho_p * math.pi / 6 * d ** 3
+
+    def acc(z, v):
+        u = float(np.interp(z, zp, up))
+        w = u - v
+        return float(RES.D.syamlal(1.0, d, float(np.interp(z, zp, rhop)), mu, abs(w))) * w / m
+
+    z, v = z0, 0.0
+    for _ in range(int(1e6)):
+        k1v = acc(z, v)
+        k1z = -v
+        k2v = acc(z + 0.5 * dt * k1z, v + 0.5 * dt * k1v)
+        k2z = -(v + 0.5 * dt * k1v)
+        k3v = acc(z + 0.5 * dt * k2z, v + 0.5 * dt * k2v)
+        k3z = -(v + 0.5 * dt * k2v)
+        k4v = acc(z + dt * k3z, v + dt * k3v)
+        k4z = -(v + dt * k3v)
+        zn = z + dt / 6 * (k1z + 2 * k2z + 2 * k3z + k4z)
+        vn = v + dt / 6 * (k1v + 2 * k2v + 2 * k3v + k4v)
+        if zn <= z_end:
+            return float(v + (vn - v) * (z - z_end) / (z - zn))
+        z, v = zn, vn
+    raise RuntimeError("fall_through_profile: no arrival within 1e6 steps")
+
+
 def contact_time(meta):
     """Duration (s) of a p-w contact of the run's linear spring-dashpot (the pulse's springs):
     pi sqrt(m / k) sqrt(1 + (ln e / pi)^2)."""
