@@ -1,8 +1,8 @@
 """The disperser's gas mesh: an OpenFOAM v1912 snappyHexMesh case built from the STL set.
 
 write_case() writes the case (blockMeshDict of a background box of `cell`-sized cubes,
-surfaceFeatureExtractDict, snappyHexMeshDict with the patches inlet, outlet, walls and the ring of
-the holes refined to `hole_level`); mesh() runs blockMesh, surfaceFeatureExtract, snappyHexMesh,
+surfaceFeatureExtractDict, snappyHexMeshDict with the patches inlet, outlet, walls, the ring of
+the holes refined to `hole_level` and, if `capsule_level` > 0, the capsule to that level); mesh() runs blockMesh, surfaceFeatureExtract, snappyHexMesh,
 checkMesh and writeCellVolumes + writeCellCentres (Debian's binaries) with a deadline each and
 returns the numbers, with the check of the holes (hole_cells; after a gas run: hole_flow).
 """
