@@ -124,4 +124,10 @@ def test_run_bookkeeping(tmp_path):
     c = tr["crossed_plane_below_base"]
     assert c["0.5 mm"] == {"1 ms": 0, "3 ms": 1}       # z = -1 mm is 1 mm above the base's -2 mm
     assert c["5 mm"]["3 ms"] == 1 and c["10 mm"]["3 ms"] == 1     # seen at -8 mm (6 mm below); 10 mm: its exit
+    # analysed at 1 ms the same run is the run as it was at 1 ms: 2 in a hole (its pass over the
+    # mouth captured), 3's pass over hole 3 not ended yet, nothing in the duct or gone
+    tr1 = R.analyse(run, times=(1e-3,), log=lambda *a: None)["transit"]
+    assert tr1["mouth_passes"] == 1 and tr1["mouth_passes_captured"] == 1
+    assert tr1["reached_holes"] == 1 and tr1["reached_duct"] == 0 and tr1["left"] == 0
+    assert tr1["last_time_ms"] == pytest.approx(1.0) and tr1["crossed_plane_below_base"]["10 mm"] == {"1 ms": 0}
 

@@ -11,7 +11,8 @@ device (`region()`: well, lip, capsule, holes, duct, funnel, outlet pipe, gone),
 speed, the gas speed at them (the nearest cell centre of the nearest stored time), the slip,
 the particle Reynolds number and the relaxation time of the scene's drag (Syamlal-O'Brien,
 eps = 1: `relaxation_time()`), and per particle the times of its first entry into the holes,
-the duct and its exit (medians over the particles that got there).  `closed_form()` is the
+the duct and its exit (medians over the particles that got there); the counts and times are those
+up to the last asked time (later dumps and exits are not read).  `closed_form()` is the
 closed-form residence estimate of a geometry (the gas's transit of each region from the mass
 flow of `design_estimates()`, the particles' with their terminal speed added in the duct).
 """
@@ -163,6 +164,10 @@ def analyse(run, store=None, times=(1e-3, 2e-3, 4e-3, 8e-3, 12e-3), log=print):
             tok = line.split()
             if tok and not tok[0].startswith("#"):
                 exits[int(float(tok[0]))] = float(tok[1])
+    # the run as it was at the last asked time: later exits and dumps are not read (a 20 ms run
+    # analysed at 12 ms gives the 12 ms run's counts)
+    t_end = max(times) + 0.5 * dt
+    exits = {i: te for i, te in exits.items() if te <= t_end}
     first = {"holes": {}, "duct": {}}
     over_prev, visits, captured = set(), 0, 0      # passes over a hole mouth (capsule side)
     hc = p.hole_centres() * 1e-3
@@ -173,6 +178,8 @@ def analyse(run, store=None, times=(1e-3, 2e-3, 4e-3, 8e-3, 12e-3), log=print):
     crossed = {L: {} for L in depths}
     for s in _snapshots(run / "dump.disperser"):
         t = s.step * dt
+        if t > t_end:
+            break
         a = s.data
         ids = a["id"].astype(int)
         reg = region(p, a["x"], a["y"], a["z"])
