@@ -134,3 +134,27 @@ def test_cumulative_charge_and_final_charges():
     x, y = F.charge_fit_points(np.array([1, 2, 3, 4]), q, -1.0, L["id"], L["partner"], L["wall"], L["vn"])
     assert x.tolist() == [2.0, 6.0, 4.0] and y.tolist() == [0.5, 0.75, 2.0]
     assert F.pp_off_effect(-10.0, -9.92) == pytest.approx(-0.008)
+
+
+def test_charge_to_mass_and_the_lines_of_fig9a(tmp_path):
+    """Fig. 9a: |Q|/m of a sample by hand (343 glass spheres of 109 um, rho 2500 kg/m^3, Q = -1e-10 C:
+    m = 343 x 2500 x 4/3 pi (54.5 um)^3 = 0.5815 mg, 172 nC/g), and the lines: one per material and
+    size, sorted by volume, p-p charging off left out, one row per volume (the first)."""
+    from tribopost import disperser_figures as F
+    from tribopost import plots
+    m = 343 * 2500.0 * 4.0 / 3.0 * math.pi * 54.5e-6 ** 3
+    assert m == pytest.approx(5.815e-7, rel=1e-3)
+    assert F.sample_charge_to_mass(-1e-10, 343, 109e-6, 2500.0) == pytest.approx(1e-10 / m, rel=1e-12)
+    assert F.sample_charge_to_mass(-1e-10, 343, 109e-6, 2500.0) * 1e6 == pytest.approx(172.0, rel=2e-3)
+
+    def row(run, d, v, qm, pair="yes"):
+        return {"run": run, "material": "glass", "diameter": d, "volume_mm3": v, "q_over_m": qm,
+                "pair_charging": pair}
+    rows = [row("a7", 109e-6, 7.0, 1.0), row("b1", 78e-6, 1.0, 5.0), row("a1", 109e-6, 1.0, 2.0),
+            row("a3", 109e-6, 3.0, 1.5), row("a1-off", 109e-6, 1.0, 9.0, pair="no"), row("a3-again", 109e-6, 3.0, 0.0)]
+    lines = F.by_volume(rows)
+    assert list(lines) == [("glass", 78e-6), ("glass", 109e-6)]
+    assert [r["run"] for r in lines[("glass", 109e-6)]] == ["a1", "a3", "a7"]
+    assert [r["run"] for r in lines[("glass", 78e-6)]] == ["b1"]
+    png = plots.charge_to_mass_vs_volume([("glass 109 um", [1, 3, 7], [2e-4, 1.5e-4, 1e-4])], tmp_path / "f.png")
+    assert png.stat().st_size > 0

@@ -8,6 +8,10 @@ data); `all_figures` makes, for the runs given:
   fig5_collisions_RUN.png    cumulative p-p and p-w collisions per particle against time (Fig. 5)
   fig7_inside.png            fraction of the particles still inside against time (Fig. 7)
   fig8_charge.png            cumulative |charge| against time with N q_eq (Fig. 8)
+  fig9a_charge_to_mass.png   |charge|/mass of the sample against its bulk volume, one line per
+                             material and size (Fig. 9a; drawn when the runs have two volumes)
+  fig9a_charge_to_mass.csv   its points with Table 5's fit (C, R^2) and the impacts per particle
+                             of Fig. 5a, per run
   fig9b_charge_vs_area.png   total |charge| against total surface area, slope per material (Fig. 9b)
   fig11_charge_fit_RUN.png   q/q_eq against impacts x mean impact speed, 1 - exp(-x/C) (Fig. 11)
   table4_6.csv               impacts per particle and impact speeds p-p, p-w (Tables 4, 6), the
@@ -65,6 +69,23 @@ def charge_fit_points(ids, q_final, q_eq, event_id, partner, wall, speed):
     n, s = A.impact_speed_sums(ids, event_id, partner, wall, speed, impacts="wall")
     ok = n > 0
     return s[ok], np.asarray(q_final)[ok] / q_eq
+
+
+def sample_charge_to_mass(q_sample, n, diameter, density):
+    """|Q| / (N rho pi d^3/6): the charge-to-mass ratio of a sample of N spheres (C/kg; Fig. 9a)."""
+    return abs(q_sample) / (n * density * np.pi / 6 * diameter ** 3)
+
+
+def by_volume(rows):
+    """Fig. 9a's lines: {(material, diameter): rows sorted by sample volume} for the rows of
+    Run.summary() with particle-particle charging on (one row per volume: the first given)."""
+    lines = {}
+    for row in rows:
+        if row["pair_charging"] != "yes":
+            continue
+        line = lines.setdefault((row["material"], row["diameter"]), {})
+        line.setdefault(row["volume_mm3"], row)
+    return {k: [v[x] for x in sorted(v)] for k, v in sorted(lines.items())}
 
 
 def pp_off_effect(q_on, q_off):
@@ -146,17 +167,14 @@ class Run:
             "inside_end": int(last.natoms), "left_outlet": int(len(self.exits)),
             "q_sample": Q, "abs_q_sample": abs(Q), "n_q_eq": self.n * self.q_eq,
             "fraction_of_n_q_eq": Q / (self.n * self.q_eq), "surface_area": area,
-            "sigma": abs(Q) / area, "q_over_m": abs(Q) / (self.n * self._mass()),
+            "sigma": abs(Q) / area,
+            "q_over_m": sample_charge_to_mass(Q, self.n, self.d, float(self.meta["vars"]["rho_p"])),
             "q_inside": float(np.sum(last["q"])), "q_left": float(self.q_final[gone - 1].sum()) if len(gone) else 0.0,
             "q_walls_received": q_walls_received,
             "fit_C": fit["C"], "fit_r2": fit["r2"], "fit_n": fit["n"],
             "max_abs_q_over_q_eq": float(np.max(np.abs(self.q_final)) / abs(self.q_eq)),
         })
         return row
-
-    def _mass(self):
-        rho = float(self.meta["vars"]["rho_p"])
-        return rho * np.pi / 6 * self.d ** 3
 
 
 UNITS = {"diameter": "m", "volume_mm3": "mm^3", "time_end": "s", "q_sample": "C", "abs_q_sample": "C",
@@ -270,6 +288,17 @@ def all_figures(folders, out, log=print, t_end=None):
         O.write_summary(out / "fig9b_charge_vs_area_fit.csv",
                         [("slope", fit["slope"], "C/m^2"), ("intercept", fit["intercept"], "C"), ("r2", fit["r2"], "1"),
                          ("slope_through_origin", fit0["slope"], "C/m^2"), ("r2_through_origin", fit0["r2"], "1")])
+    # Fig. 9a (with Table 5 and Fig. 5a per volume): the lines with two or more volumes
+    lines = {k: v for k, v in by_volume(rows).items() if len(v) >= 2}
+    if lines:
+        plots.charge_to_mass_vs_volume(
+            [(f"{m} {d * 1e6:g} um", [r["volume_mm3"] for r in v], [r["q_over_m"] for r in v])
+             for (m, d), v in lines.items()], out / "fig9a_charge_to_mass.png")
+        keys = ("run", "material", "diameter", "volume_mm3", "n_particles", "q_over_m", "fraction_of_n_q_eq", "sigma",
+                "fit_C", "fit_r2", "fit_n", "pp_impacts_per_particle", "pw_impacts_per_particle", "time_end",
+                "inside_end")
+        sel = [r for v in lines.values() for r in v]
+        O.write_table(out / "fig9a_charge_to_mass.csv", {k: [r[k] for r in sel] for k in keys}, UNITS)
     # section 4.5: pairs of runs that differ only in particle-particle charging
     pairs = {"run": [], "q_on": [], "q_off": [], "relative_change": []}
     for a in on:

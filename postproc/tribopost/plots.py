@@ -77,6 +77,18 @@ def charge_vs_area(area, charge, fit, path, labels=None, title=None):
     return _save(fig, path, title)
 
 
+def charge_to_mass_vs_volume(lines, path, title=None):
+    """lines: list of (label, volumes in mm^3, |Q|/m in C/kg) -> one line each (disperser Fig. 9a)."""
+    fig, (ax,) = _figure()
+    for k, (label, vol, qm) in enumerate(lines):
+        ax.plot(vol, np.asarray(qm) * UC_KG, "o-", color=COLORS[k % len(COLORS)], label=label)
+    ax.set_xlabel(r"sample volume (mm$^3$)")
+    ax.set_ylabel(r"|charge-to-mass ratio| (nC/g)")
+    ax.set_ylim(bottom=0)
+    ax.legend(fontsize="small")
+    return _save(fig, path, title)
+
+
 def cumulative_collisions(t, pp, pw, path, title=None):
     """Cumulative p-p and p-w collisions per particle against time, log-x (disperser Fig. 5)."""
     fig, (ax,) = _figure()
