@@ -221,24 +221,6 @@ def place(ev_t, ev_id, all_t, all_ids, times, X, V, t_contact):
     return pos, vel, k0, how
 
 
-class _Gas:
-    """The stored gas nearest a time, at the nearest cell centre of positions (m)."""
-
-    def __init__(self, run, store):
-        from scipy.spatial import cKDTree
-        self.tree = cKDTree(FF.array(Path(run) / "gasmesh" / "constant" / "C", 3))
-        self.times = RES._store_times(store)
-        self.st = np.array([t for t, _ in self.times])
-        self.cache = {}
-
-    def at(self, t, x):
-        k = int(np.argmin(abs(self.st - t)))
-        if k not in self.cache:
-            self.cache = {k: FF.array(self.times[k][1] / "U", 3)}
-        _, c = self.tree.query(np.atleast_2d(x))
-        return self.cache[k][c]
-
-
 def analyse(run, top=20, store=None, path_dumps=4, log=print):
     from tribopost.events import read_event_log
     run = Path(run)
@@ -283,13 +265,13 @@ def analyse(run, top=20, store=None, path_dumps=4, log=print):
         res.setdefault("by_time", {})[f"{lo * 1e3:g}-{hi * 1e3:g} ms"] = {
             "n": int(m.sum()), "max": float(vn[m].max()) if m.any() else 0.0,
             "above_20": int((vn[m] > 20).sum())}
-    gas = _Gas(run, store or meta["scene"]["gas_store"]) if (store or meta["scene"].get("gas_store")) else None
+    gas = RES.StoredGas(run, store or meta["scene"]["gas_store"]) if (store or meta["scene"].get("gas_store")) else None
     for e in np.argsort(-vn)[:top]:
         i, k = eid[e], k0[e]
         path = []
         for j in range(max(0, k - path_dumps + 1), k + 1):
             x, v = X[j, i], V[j, i]
-            u = gas.at(times[j], x)[0] if gas is not None else np.full(3, np.nan)
+            u = gas.field(times[j], "U", 3)[gas.cells(x)[0]] if gas is not None else np.full(3, np.nan)
             rr = float(np.hypot(x[0], x[1]))
             path.append({"t_ms": times[j] * 1e3, "r_mm": rr * 1e3, "z_mm": float(x[2] * 1e3),
                          "region": str(RES.region(p, x[:1], x[1:2], x[2:3])[0]),

@@ -143,8 +143,39 @@ def _store_times(case):
     return [(t, Path(case) / name) for t, name in stored_times(case) if (Path(case) / name / "U").exists()]
 
 
+class StoredGas:
+    """A run's stored gas: the stored time nearest a time, and its fields at the gas cells nearest
+    positions (m) (the cell centres of the run's `gasmesh`).  Read by `analyse` and by
+    impacts.py; one stored time's fields are kept."""
+
+    def __init__(self, run, store):
+        from scipy.spatial import cKDTree
+        self.centres = FF.array(Path(run) / "gasmesh" / "constant" / "C", 3)
+        self.tree = cKDTree(self.centres)
+        self.times = _store_times(store)
+        self.st = np.array([t for t, _ in self.times])
+        self._k, self._fields = None, {}
+
+    def nearest(self, t):
+        """(index, time s) of the stored time nearest t."""
+        k = int(np.argmin(abs(self.st - t)))
+        return k, self.times[k][0]
+
+    def cells(self, x):
+        """Indices of the cells whose centres are nearest the positions x (N, 3) m."""
+        return self.tree.query(np.atleast_2d(x))[1]
+
+    def field(self, t, name, ncomp):
+        """The field `name` (ncomp components per value) of the stored time nearest t."""
+        k, _ = self.nearest(t)
+        if k != self._k:
+            self._k, self._fields = k, {}
+        if name not in self._fields:
+            self._fields[name] = FF.array(self.times[k][1] / name, ncomp)
+        return self._fields[name]
+
+
 def analyse(run, store=None, times=(1e-3, 2e-3, 4e-3, 8e-3, 12e-3), log=print):
-    from scipy.spatial import cKDTree
     run = Path(run)
     meta = json.loads((run / "scene.json").read_text())
     p = G.params({k: v for k, v in meta["geometry"].items()})
@@ -154,10 +185,7 @@ def analyse(run, store=None, times=(1e-3, 2e-3, 4e-3, 8e-3, 12e-3), log=print):
     mu = MU_AIR
     n = int(meta["n_particles"])
     store = Path(store or sc["gas_store"])
-    cc = FF.array(run / "gasmesh" / "constant" / "C", 3)
-    tree = cKDTree(cc)
-    stimes = _store_times(store)
-    st = np.array([t for t, _ in stimes])
+    stored = StoredGas(run, store)
     exits = {}
     for f in glob.glob(str(run / "exits.txt*")):
         for line in Path(f).read_text().splitlines():
@@ -202,11 +230,8 @@ def analyse(run, store=None, times=(1e-3, 2e-3, 4e-3, 8e-3, 12e-3), log=print):
         if not want or t < want[0] - 0.5 * dt:
             continue
         want.pop(0)
-        k = int(np.argmin(abs(st - t)))
-        U = FF.array(stimes[k][1] / "U", 3)
-        rho = FF.array(stimes[k][1] / "rho", 1)
-        x = np.column_stack([a["x"], a["y"], a["z"]])
-        _, c = tree.query(x)
+        U, rho = stored.field(t, "U", 3), stored.field(t, "rho", 1)
+        c = stored.cells(np.column_stack([a["x"], a["y"], a["z"]]))
         v = np.column_stack([a["vx"], a["vy"], a["vz"]])
         u = U[c]
         rg = rho[c, 0] if rho.shape[0] > 1 else np.full(len(c), rho[0, 0])
@@ -214,7 +239,7 @@ def analyse(run, store=None, times=(1e-3, 2e-3, 4e-3, 8e-3, 12e-3), log=print):
         tau = relaxation_time(d, rho_p, rg, mu, w)
         rr = np.hypot(a["x"], a["y"])
         er = np.column_stack([a["x"] / np.maximum(rr, 1e-12), a["y"] / np.maximum(rr, 1e-12)])
-        row = {"time_ms": t * 1e3, "store_time_ms": stimes[k][0] * 1e3, "regions": {}}
+        row = {"time_ms": t * 1e3, "store_time_ms": stored.nearest(t)[1] * 1e3, "regions": {}}
         for name in REGIONS[:-1]:
             m = reg == name
             if not m.any():
@@ -274,8 +299,8 @@ def analyse(run, store=None, times=(1e-3, 2e-3, 4e-3, 8e-3, 12e-3), log=print):
     vol = FF.array(run / "gasmesh" / "constant" / "V", 1)[:, 0]
     gas = {}
     for row in rows:
-        k = int(np.argmin(abs(st - row["time_ms"] * 1e-3)))
-        gas[f"{stimes[k][0] * 1e3:g} ms"] = gas_profile(p, cc, vol, FF.array(stimes[k][1] / "U", 3))
+        t = row["time_ms"] * 1e-3
+        gas[f"{stored.nearest(t)[1] * 1e3:g} ms"] = gas_profile(p, stored.centres, vol, stored.field(t, "U", 3))
     log(json.dumps(gas))
     return {"rows": rows, "transit": summ, "gas": gas}
 
