@@ -37,6 +37,12 @@ from tribocoupler import foamfield as FF  # noqa: E402
 WALLS = ("well", "lip", "floor", "top", "outer wall", "inlet pipe", "holes", "duct ceiling", "duct wall",
          "funnel", "outlet pipe", "inlet disc")
 SPEED_LIMITS = (10.0, 20.0)
+# the wall each edge of Params.capsule_profile() and duct_profile() is (None: the axis, the outlet disc)
+CAPSULE_EDGES = ("well", "lip", "floor", "outer wall", "top", "inlet pipe", "inlet disc", None)
+DUCT_EDGES = (None, None, "outlet pipe", "funnel", "duct wall", "duct ceiling")
+# the order the walls are tried in (the first of equally near ones is named)
+_NEAREST_ORDER = ("well", "lip", "floor", "top", "outer wall", "inlet pipe", "inlet disc", "holes", "duct ceiling",
+                  "duct wall", "funnel", "outlet pipe")
 
 
 def _segment(pr, pz, a, b):
@@ -65,40 +71,30 @@ def wall_of(p, x, y, z):
     hx, hy = x - hc[k, 0], y - hc[k, 1]
     rho = np.hypot(hx, hy)
     eh = np.column_stack([hx / np.maximum(rho, 1e-300), hy / np.maximum(rho, 1e-300)])
-    z1 = -p.t_base
-    z2 = z1 - p.l_duct
-    z3 = z2 - p.l_funnel
-    z4 = p.z_outlet
-    lip_c = p.r_well + p.r_lip
+    # the walls are the edges of the device's half sections (Params.capsule_profile, duct_profile)
+    cp, dp = p.capsule_profile(), p.duct_profile()
+    edge = {name: (P[i], P[(i + 1) % len(P)]) for P, names in ((cp, CAPSULE_EDGES), (dp, DUCT_EDGES))
+            for i, name in enumerate(names) if name}
+    (lip_r0, _), (lip_r1, _) = edge["lip"]
+    lip_c, lip_a = 0.5 * (lip_r0 + lip_r1), 0.5 * (lip_r1 - lip_r0)
     inf = np.full(r.shape, np.inf)
     cand = {}            # name: (distance, n_radial (about the device axis or the hole axis), n_z, axis)
-    d, nr, nz = _segment(r, z, (0.0, 0.0), (p.r_well, 0.0))
-    cand["well"] = (d, nr, nz, "dev")
-    # the lip: the upper half of the torus of minor radius r_lip about the circle (lip_c, 0)
-    dl = np.hypot(r - lip_c, z)
-    up = z >= 0
-    cand["lip"] = (np.where(up, np.abs(dl - p.r_lip), inf), (r - lip_c) / np.maximum(dl, 1e-300),
-                   z / np.maximum(dl, 1e-300), "dev")
-    d, nr, nz = _segment(r, z, (p.r_well + 2 * p.r_lip, 0.0), (p.r_capsule, 0.0))
-    cand["floor"] = (np.where(rho < p.d_hole_top / 2, inf, d), nr, nz, "dev")     # no floor over a mouth
-    d, nr, nz = _segment(r, z, (p.r_inlet, p.h_centre), (p.r_capsule, p.h_rim))
-    cand["top"] = (d, nr, nz, "dev")
-    d, nr, nz = _segment(r, z, (p.r_capsule, 0.0), (p.r_capsule, p.h_rim))
-    cand["outer wall"] = (d, nr, nz, "dev")
-    d, nr, nz = _segment(r, z, (p.r_inlet, p.h_centre), (p.r_inlet, p.z_inlet))
-    cand["inlet pipe"] = (d, nr, nz, "dev")
-    d, nr, nz = _segment(r, z, (0.0, p.z_inlet), (p.r_inlet, p.z_inlet))
-    cand["inlet disc"] = (d, nr, nz, "dev")
-    d, nr, nz = _segment(rho, z, (p.d_hole_top / 2, 0.0), (p.d_hole_bottom / 2, z1))
-    cand["holes"] = (d, nr, nz, "hole")
-    d, nr, nz = _segment(r, z, (0.0, z1), (p.r_duct, z1))
-    cand["duct ceiling"] = (np.where(rho < p.d_hole_bottom / 2, inf, d), nr, nz, "dev")
-    d, nr, nz = _segment(r, z, (p.r_duct, z1), (p.r_duct, z2))
-    cand["duct wall"] = (d, nr, nz, "dev")
-    d, nr, nz = _segment(r, z, (p.r_duct, z2), (p.r_outlet, z3))
-    cand["funnel"] = (d, nr, nz, "dev")
-    d, nr, nz = _segment(r, z, (p.r_outlet, z3), (p.r_outlet, z4))
-    cand["outlet pipe"] = (d, nr, nz, "dev")
+    for name in _NEAREST_ORDER:
+        if name == "lip":
+            # the upper half of the torus about the circle (lip_c, 0), its minor radius the bulge
+            dl = np.hypot(r - lip_c, z)
+            cand[name] = (np.where(z >= 0, np.abs(dl - lip_a), inf), (r - lip_c) / np.maximum(dl, 1e-300),
+                          z / np.maximum(dl, 1e-300), "dev")
+        elif name == "holes":
+            d, nr, nz = _segment(rho, z, (p.d_hole_top / 2, 0.0), (p.d_hole_bottom / 2, -p.t_base))
+            cand[name] = (d, nr, nz, "hole")
+        else:
+            d, nr, nz = _segment(r, z, *edge[name])
+            if name == "floor":                    # no floor over a mouth
+                d = np.where(rho < p.d_hole_top / 2, inf, d)
+            elif name == "duct ceiling":           # nor a ceiling under a throat
+                d = np.where(rho < p.d_hole_bottom / 2, inf, d)
+            cand[name] = (d, nr, nz, "dev")
     names = list(cand)
     D = np.column_stack([cand[n][0] for n in names])
     j = np.argmin(D, axis=1)
