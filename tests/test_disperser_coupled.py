@@ -28,13 +28,15 @@ from tribopost.dump import iter_snapshots  # noqa: E402
 
 # 27 beads, 3 ms of deposition, 0.5 ms of the pulse; softened springs (1 %) and 0.4 us DEM steps;
 # the coarse STL set and a coarse gas mesh (background cells of 1.1 mm, 0.55 mm in the holes and
-# the nozzle, refined only closely around them: about 11k cells); gas steps of 4 us (largest Courant
-# number 3.5; 2.5 us gave the same jet mean to 0.02 % and the same balance), coupling every 20 us
+# the nozzle, the refined ring and jet at the defaults' widths, a thin ring above and below:
+# 13.3k cells, all 12 holes); gas steps of 4 us (largest Courant number 22 from 0.15 ms on, in a
+# few cells; 3.5 on the previous geometry's 4-hole mesh, where 2.5 us gave the same jet mean to
+# 0.02 % and the same balance), coupling every 20 us
 SETS = ["gas_model=coupled", "n_particles=27", "dep_time=3e-3", "dt_dep=1e-6", "pulse_time=5e-4", "skin=3e-4",
         "dt=4e-7", "kscale=1e-2", "dump_time=5e-5", "ranks=1", "electro_every=1", "cfd_dt=4e-6",
         "interval=2e-5", "gas_write=5e-4", "timeout=900",
         "geom.stl_size=1.2", "geom.stl_curvature=12", "geom.cell=1.1", "geom.hole_level=1",
-        "geom.ring_width=0.75", "geom.ring_above=0.1", "geom.ring_below=0.1", "geom.jet_radius=1.0"]
+        "geom.ring_above=0.1", "geom.ring_below=0.1"]
 
 
 def openfoam_ready():
@@ -99,12 +101,13 @@ def test_jet_against_the_isentropic_estimate(tiny):
     the 0.1 ms rise to 0.5 ms), against the isentropic quasi-steady estimates of design_estimates()
     (241 m/s once the capsule holds 1.051 bar, 256 m/s with the capsule at 1 bar): within
     [0.9 x 241, 1.15 x 256] m/s.  Why these bounds: the nozzle's slug of air and the capsule's
-    compliance make a Helmholtz resonator (period 2 pi sqrt(V L / A) / c = 0.58 ms for the
-    1081 mm^3 capsule and the 3 mm x 3.1 mm^2 nozzle), and the first 0.5 ms hold its overshooting
-    half (the jet peaks near 310 m/s at 0.27 ms, the paper's "above 300 m/s in the first
-    instants"), so the mean lies above the quasi-steady value (+15 %); the coarse nozzle (4 cells
-    across) puts the no-slip wall's slow cells into the area mean (-10 %).  A pulse of 0.25 barg
-    (185 m/s) or a gas of the wrong gamma or R falls outside."""
+    compliance make a Helmholtz resonator (period 2 pi sqrt(V L / A) / c = 0.30 ms for the
+    1148.5 mm^3 capsule and the 3 mm x 12.6 mm^2 nozzle), whose overshoot lifts the mean above
+    the quasi-steady value (up to +15 %: on the previous geometry's throttled 4-hole capsule,
+    0.58 ms, the first 0.5 ms held the overshooting half and the jet peaked near 310 m/s; here
+    the hold spans 1.3 periods, measured 253 m/s, peak 262 m/s at 0.22 ms); the coarse nozzle
+    (7 cells across) puts the no-slip wall's slow cells into the area mean (-10 %).  A pulse of
+    0.25 barg (185 m/s) or a gas of the wrong gamma or R falls outside."""
     out, s, p = tiny
     est = G.design_estimates(p)
     a = _fo(out / "case", "inletU")
@@ -154,22 +157,23 @@ def test_charge_particles_outlet_walls(tiny):
     assert np.all(c["p_residual"] < 1e-12)
 
 
-def test_the_ci_mesh_carries_gas_through_four_of_the_twelve_holes(tiny):
+def test_the_ci_mesh_carries_gas_through_all_twelve_holes(tiny):
     """The holes' check of the scene (disperser_gasmesh.hole_cells / hole_flow, in scene.json):
-    this coarse mesh has cells in only the 4 holes on the x and y axes, and after the pulse only
-    those carry gas (each about 3 mean holes' mass flux, the 8 others none); the all-holes mesh's
-    check is tests/test_disperser_gasmesh.py."""
+    the 2 mm throats are 3.6 cells of 0.55 mm across, so every hole has cells and after the pulse
+    each carries about a twelfth of the gas (measured 0.84-1.12 of the mean hole's mass flux),
+    their sum below the two ideal orifices' flow of design_estimates() (Cd = 1; measured 0.94 of
+    its 4.11 g/s at 0.5 ms) and above 0.8 of it; the all-holes mesh's check and a mesh that closes
+    holes are in tests/test_disperser_gasmesh.py."""
     out, s, p = tiny
     meta = json.loads((out / "scene.json").read_text())
-    off_axis = [1, 2, 4, 5, 7, 8, 10, 11]
-    assert [h["hole"] for h in meta["gas_mesh"]["holes"] if not h["open"]] == off_axis
+    assert all(h["open"] for h in meta["gas_mesh"]["holes"])
     flow = meta["hole_flow"]
     assert flow["time_s"] == pytest.approx(s.pulse_time)
-    assert flow["holes_carrying_gas"] == 4
-    assert [h["hole"] for h in flow["holes"] if not h["carries_gas"]] == off_axis
+    assert flow["holes_carrying_gas"] == 12
     for h in flow["holes"]:
-        assert abs(h["of_mean"]) < 0.05 if h["hole"] in off_axis else 2.5 < h["of_mean"] < 3.5
-    assert sum(h["mass_flux_kg_s"] for h in flow["holes"]) > 1e-4     # kg/s: down into the duct (0.7 g/s)
+        assert 0.7 < h["of_mean"] < 1.3
+    design = G.design_estimates(p)["mass_flow_g_per_s"] * 1e-3       # kg/s
+    assert 0.8 * design < sum(h["mass_flux_kg_s"] for h in flow["holes"]) < 1.0 * design
 
 
 def test_no_particle_outside_the_walls(tiny):
@@ -177,9 +181,11 @@ def test_no_particle_outside_the_walls(tiny):
     snaps = list(iter_snapshots(out / "dump.deposition")) + list(iter_snapshots(out / "dump.disperser"))
     _, pts = assert_inside_walls(out, p, snaps)
     assert len(pts) > 27 * 10
-    # the particles moved with the gas: the pulse started them (the deposit rolls at cm/s)
+    # the particles moved with the gas: the pulse started them (the deposit rolls at up to
+    # 5 cm/s; measured at 0.4-0.5 ms 0.76 m/s the fastest: the 4 mm jet's stagnation flow over the
+    # 5 mm well; the previous geometry's 4-hole capsule, with its 310 m/s overshoot, above 1 m/s)
     v = np.concatenate([np.column_stack([s_["vx"], s_["vy"], s_["vz"]]) for s_ in snaps[-3:]])
-    assert np.linalg.norm(v, axis=1).max() > 1.0
+    assert np.linalg.norm(v, axis=1).max() > 0.3
 
 
 def test_the_pages_coupled_example_is_a_valid_scene(tmp_path):

@@ -1,9 +1,13 @@
 """The gas mesh's check of the twelve holes (inputs/disperser/disperser_gasmesh.py: hole_cells,
 holes_message; `disperser.py gas-mesh`; docs/disperser-scene.md, "Mesh convergence of the gas"):
 a hole has cells when the cells whose centres lie in its tapered volume hold half its volume.
-On the CI's coarse mesh (background cells of 1.1 mm, 0.55 mm in the ring) snappyHexMesh closes
-the 8 holes off the x and y axes (measured: 0 cells in each, the 4 others 12 cells, 0.89 of the
-frustum); on the all-holes mesh (0.275 mm in the ring) every hole fills 0.94-0.95 of its frustum.
+On the CI's coarse mesh (background cells of 1.1 mm, 0.55 mm in the ring) the default 2 mm throats
+are 3.6 cells across, the count that opened every hole on the previous geometry's meshes
+(h0.275: 3.6 cells across its 1 mm throats), so all 12 holes have cells (measured: 50-52 cells
+each, 0.85-0.88 of the frustum's 10.8 mm^3: about 65 cubes of 0.55 mm); with the previous
+geometry's 1 mm throats (1.8 cells across) snappyHexMesh closes the 8 holes off the x and y axes
+(measured: 0 cells in each, the 4 others 12 cells, 0.89 of the frustum), which the check names;
+on the all-holes mesh (0.275 mm in the ring) every hole fills 0.97-0.98 of its frustum.
 The gas through the holes after a run (hole_flow) is checked on the CI run in
 tests/test_disperser_coupled.py.  Real tools (gmsh, blockMesh, snappyHexMesh), no mocks."""
 import json
@@ -21,14 +25,16 @@ import disperser_gasmesh as gm  # noqa: E402
 
 CLI = SCENE / "disperser.py"
 STL = ["stl_size=1.2", "stl_curvature=12"]
-RING = ["ring_width=0.75", "ring_above=0.1", "ring_below=0.1", "jet_radius=1.0"]
-MESHES = {"ci": ["cell=1.1", "hole_level=1"],           # tests/test_disperser_coupled.py's (11k cells)
-          "all-holes": ["cell=1.1", "hole_level=2"]}    # the replay store's (27.5k cells)
+RING = ["ring_above=0.1", "ring_below=0.1"]   # ring_width, jet_radius: the defaults (the mouths', the nozzle's)
+MESHES = {"ci": ["cell=1.1", "hole_level=1"],           # tests/test_disperser_coupled.py's (13.3k cells)
+          "all-holes": ["cell=1.1", "hole_level=2"]}    # the replay store's (40.7k cells)
+# the previous default geometry (1 mm throats, 1.4 mm mouths) and its small refined regions
+PREVIOUS = ["r_inlet=1.0", "d_hole_bottom=1.0", "r_holes=10.0", "d_hole_top=1.4", "ring_width=0.75", "jet_radius=1.0"]
 OFF_AXIS = [1, 2, 4, 5, 7, 8, 10, 11]     # the holes at 30, 60, 120, ... deg
 
 
-def _sets(name):
-    return [f"--set={s}" for s in STL + RING + MESHES[name]]
+def _sets(name, *extra):
+    return [f"--set={s}" for s in STL + RING + MESHES[name] + list(extra)]
 
 
 @pytest.fixture(scope="module")
@@ -38,14 +44,26 @@ def stl(tmp_path_factory):
     return out
 
 
-def _gas_mesh(stl, tmp_path, name, *extra):
-    r = subprocess.run([sys.executable, str(CLI), "gas-mesh", str(tmp_path / name), "--stl", str(stl),
-                        *_sets(name), *extra], capture_output=True, text=True, timeout=900)
+def _gas_mesh(stl, tmp_path, name, *extra, sets=()):
+    r = subprocess.run([sys.executable, str(CLI), "gas-mesh", str(tmp_path / name),
+                        *(["--stl", str(stl)] if stl else []), *_sets(name, *sets), *extra],
+                       capture_output=True, text=True, timeout=900)
     return r, (json.loads(r.stdout) if r.stdout.strip().startswith("{") else None)
 
 
-def test_the_ci_mesh_is_reported_missing_eight_holes(stl, tmp_path):
+def test_the_ci_mesh_has_all_twelve_holes(stl, tmp_path):
     r, out = _gas_mesh(stl, tmp_path, "ci")
+    assert r.returncode == 0, r.stderr[-2000:]
+    assert out["cells"] == pytest.approx(13271, rel=0.02)
+    assert out["holes_open"] == 12
+    assert all(0.8 < h["fill"] < 1.02 for h in out["holes"])
+    assert "WARNING" not in r.stderr
+
+
+def test_a_mesh_that_closes_holes_is_reported(tmp_path):
+    """The previous geometry's 1 mm throats on the CI mesh (its own STL set): exit 3, the 8
+    off-axis holes named."""
+    r, out = _gas_mesh(None, tmp_path, "ci", sets=PREVIOUS)
     assert r.returncode == 3, r.stderr[-2000:]
     assert out["cells"] == pytest.approx(11284, rel=0.02)
     holes = out["holes"]
@@ -62,21 +80,24 @@ def test_the_ci_mesh_is_reported_missing_eight_holes(stl, tmp_path):
 def test_the_all_holes_mesh_passes(stl, tmp_path):
     r, out = _gas_mesh(stl, tmp_path, "all-holes")
     assert r.returncode == 0, r.stderr[-2000:]
-    assert out["cells"] == pytest.approx(27512, rel=0.02)
+    assert out["cells"] == pytest.approx(40704, rel=0.02)
     assert out["holes_open"] == 12
     assert all(0.9 < h["fill"] < 1.02 for h in out["holes"])
     assert "WARNING" not in r.stderr
 
 
 def test_the_check_follows_the_holes_parameters(tmp_path):
-    """The frustum test itself against a closed form: cell centres on a lattice of 0.04 mm cubes
-    around each hole; the cells inside each frustum hold its closed-form volume to the lattice's
-    resolution, and a lattice with one hole's cells removed reports exactly that hole."""
+    """The frustum test itself against a closed form: cell centres on a lattice of cubes of a
+    25th of the throat (0.08 mm) around each hole; the cells inside each frustum hold its
+    closed-form volume to the lattice's resolution, and a lattice with one hole's cells removed
+    reports exactly that hole."""
     import numpy as np
     p = geo.params(geo.parse_sets(STL + RING + MESHES["ci"]))
-    h = 0.04
-    a = np.arange(-p.d_hole_top, p.d_hole_top, h) + h / 2       # a box of cubes around each hole
-    az = np.arange(-p.t_base - 0.2, 0.2, h) + h / 2             # and a little above and below the base
+    h = p.d_hole_bottom / 25
+    # a box of cubes around each hole (narrower than the holes' spacing: no cube in two boxes),
+    # three layers above and below the base (the floor and the duct side on cube faces)
+    a = np.arange(-p.d_hole_top / 2 - 2 * h, p.d_hole_top / 2 + 2 * h, h) + h / 2
+    az = (np.arange(-round(p.t_base / h) - 3, 3) + 0.5) * h
     X, Y, Z = np.meshgrid(a, a, az, indexing="ij")
     C = np.concatenate([np.column_stack([X.ravel() + x, Y.ravel() + y, Z.ravel()])
                         for x, y in p.hole_centres()]) * 1e-3

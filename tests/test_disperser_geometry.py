@@ -22,8 +22,8 @@ CLI = SCENE / "disperser.py"
 # The STL is the parametric surface to within the chords of its triangles: the largest chord
 # (stl_size 0.6 mm) on the smallest radius of curvature of the big surfaces (the 12 mm capsule and
 # duct walls) cuts off h^2/(6 R^2) = 4e-4 of their volume, the hole and lip curvatures
-# (20 chords per 2 pi) less in absolute terms.  Stated tolerance: 0.1 %, a third of the holes'
-# 0.31 % share, so a missing or unfused set of holes fails the check.
+# (20 chords per 2 pi) less in absolute terms.  Stated tolerance: 0.1 %, below the holes'
+# 1.43 % share (129.7 of 9069.4 mm^3), so a missing or unfused set of holes fails the check.
 VOLUME_TOL = 1e-3
 
 
@@ -81,6 +81,14 @@ def test_stl_set_is_closed_oriented_and_has_the_volume(stl_set):
     assert s["triangles"] == {k: len(soups[k][0]) for k in geo.PATCHES}
 
 
+def _circle_centre(loop):
+    """Centre of the least-squares circle through a loop's points (x^2 + y^2 = 2 a x + 2 b y + c):
+    the vertex mean drifts by 0.1 mm on the 3.2 mm mouths, whose cut points are unevenly spaced."""
+    x, y = loop[:, 0], loop[:, 1]
+    (a, b, _), *_ = np.linalg.lstsq(np.column_stack([2 * x, 2 * y, np.ones_like(x)]), x * x + y * y, rcond=None)
+    return np.array([a, b])
+
+
 def test_twelve_tapered_holes(stl_set):
     p, out, _ = stl_set
     walls = geo.read_stl(out / "walls.stl")[0] * 1e3
@@ -89,8 +97,10 @@ def test_twelve_tapered_holes(stl_set):
         z = -frac * p.t_base
         lp = geo.loops(geo.section(walls, 2, z))
         assert len(lp) == p.n_holes == 12      # only the holes cross the base
-        centres = np.array([l.mean(axis=0) for l in lp])
-        ang = np.sort(np.degrees(np.arctan2(centres[:, 1], centres[:, 0])) % 360)
+        centres = np.array([_circle_centre(l) for l in lp])
+        # angles folded to [-15, 345) deg: the hole on the +x axis may sit a hair below it (its
+        # loop's vertex mean, 359.94 deg on the 3.2 mm mouths)
+        ang = np.sort((np.degrees(np.arctan2(centres[:, 1], centres[:, 0])) + 15) % 360 - 15)
         assert np.allclose(ang, 360 * np.arange(12) / 12, atol=1.0)
         assert np.allclose(np.hypot(centres[:, 0], centres[:, 1]), p.r_holes, atol=0.1)
         # the cut points of each hole lie on the circle of the taper's radius about the hole's
@@ -272,11 +282,28 @@ def _frames(path):
 
 
 # --- the gas mesh: snappyHexMesh on the same STL set -------------------------------------------------
-# Full size (cell 0.46 mm, hole_level 1), one run (docs/disperser-scene.md): 146,432 cells, mean
-# size (V/N)^(1/3) = 0.393 mm, 63,315 cells of 0.230 mm in the ring of the holes and the jet,
-# checkMesh OK.  The test meshes at twice the cell size (8x fewer cells, ~25 s) and checks against
-# the paper's numbers scaled by 2: ~140k/8 cells of ~0.8 mm, the refined ones 0.46 mm.
+# Full size (cell 0.46 mm, hole_level 1), one run (docs/disperser-scene.md): 172,969 cells, mean
+# size (V/N)^(1/3) = 0.374 mm, 91,447 cells of 0.229 mm in the ring of the holes and the jet,
+# checkMesh OK.  The test meshes at twice the cell size (8x fewer cells, ~25 s) and checks the
+# count against the closed form (V + (8^level - 1) V_refined) / cell^3 of cubes filling the gas
+# volume V, those in the refined regions (the ring of the holes within the gas, the holes, the
+# jet's cylinder) split into 8^level: snapped cells at the walls are smaller than cubes, so the
+# mesh has more (measured: 1.06 of it at full size, 1.15 at twice the cell size; the previous
+# geometry's 1.08 and 1.26), and the refined cells' median size against the level's cell.
 COARSE = 2
+
+
+def refined_volume(p):
+    """Closed form (mm^3) of the gas in snappyHexMesh's refined regions: the ring r_holes +-
+    ring_width from ring_below under the base to ring_above over the floor (or the top, if lower),
+    the holes, and the jet's cylinder (jet_radius, floor to inlet, within the gas)."""
+    w = p.ring_width
+    r = np.linspace(p.r_holes - w, p.r_holes + w, 2001)
+    cap = np.trapz(2 * np.pi * r * np.minimum(p.ring_above, [p.top_height(x) for x in r]), r)
+    duct = np.pi * ((p.r_holes + w) ** 2 - (p.r_holes - w) ** 2) * p.ring_below
+    rj = np.linspace(0, p.jet_radius, 2001)
+    jet = np.trapz(2 * np.pi * rj * np.array([p.z_inlet if x < p.r_inlet else p.top_height(x) for x in rj]), rj)
+    return cap + duct + geo.analytic_volume(p)["holes"] + jet
 
 
 def test_gas_mesh_patches_checkmesh_and_cell_sizes(stl_set, tmp_path):
@@ -290,10 +317,12 @@ def test_gas_mesh_patches_checkmesh_and_cell_sizes(stl_set, tmp_path):
     assert r["patches"]["inlet"][0] == r["patches"]["outlet"][0] == "patch"
     assert min(n for _, n in r["patches"].values()) > 0
     # the mesh fills the parametric solid (snapped to within 1 %)
-    assert r["volume_mm3"] == pytest.approx(geo.analytic_volume(p)["total"], rel=0.01)
-    # against the paper's mesh, scaled: 140k cells of ~400 um, the smallest ~230 um near the holes
-    assert r["cells"] == pytest.approx(140e3 / COARSE ** 3, rel=0.3)
-    assert r["mean_size_mm"] == pytest.approx(0.400 * COARSE, rel=0.1)
+    v = geo.analytic_volume(p)["total"]
+    assert r["volume_mm3"] == pytest.approx(v, rel=0.01)
+    # the cells: the closed form's cubes, more at the snapped walls; the refined ones half the cell
+    # (the paper's ~230 um near the holes at full size)
+    closed = (v + (8 ** p.hole_level - 1) * refined_volume(p)) / p.cell ** 3
+    assert 0.95 * closed < r["cells"] < 1.3 * closed, (r["cells"], closed)
     assert r["size_median_ring_mm"] == pytest.approx(0.230 * COARSE, rel=0.02)
     assert r["refined_cells"] > 0.2 * r["cells"]
 

@@ -45,61 +45,64 @@ class Params:
     # --- capsule -------------------------------------------------------------------------
     r_capsule: float = _p(12.0, "mm", "inner radius of the capsule",
                           "assumed 24 mm across (a hand-held capsule, Fig. 1a); with the duct it "
-                          "gives the ~8900 mm^3 of gas that 140k cells of ~400 um fill")
+                          "gives the ~9070 mm^3 of gas that 142k cells of ~400 um fill")
     h_centre: float = _p(4.0, "mm", "height of the inclined top at the inlet",
                          "particles lifted by the lip (at r ~ 3-4 mm) hit the top within ~3 mm "
                          "and are reflected outwards-down (paper section 4.3)")
     h_rim: float = _p(1.5, "mm", "height of the annulus at the outer wall",
                       "the 'thin annular region' the gas passes before the holes (section 4.2): "
                       "~14 diameters of the largest (109 um) particles")
-    r_inlet: float = _p(1.0, "mm", "radius of the inlet pipe (the pulse nozzle)",
-                        "the narrowest section (3.1 mm^2 < the holes' 9.4 mm^2): most of the 0.5 "
-                        "bar drop is across it, so the impinging jet exceeds 200 m/s")
+    r_inlet: float = _p(2.0, "mm", "radius of the inlet pipe (the pulse nozzle)",
+                        "the narrowest section (12.6 mm^2 < the holes' 37.7 mm^2): most of the 0.5 "
+                        "bar drop is across it, so the impinging jet exceeds 200 m/s; its 4.1 g/s "
+                        "empties the capsule as the paper's (the page's 'More candidates', DE2)")
     l_inlet: float = _p(3.0, "mm", "length of the inlet pipe above the top",
                         "a few diameters, so the inlet patch is away from the jet's origin")
     r_well: float = _p(2.5, "mm", "radius of the flat sample well",
                        "7 mm^3 of powder (Table 3) makes a ~0.36 mm layer (3 diameters of 109 um), "
-                       "under the 2 mm jet (Fig. 2, 4a)")
+                       "under the 4 mm jet (Fig. 2, 4a)")
     r_lip: float = _p(0.75, "mm", "minor radius (height) of the toroidal lip",
                       "a bump twice the deposit's height: particles pushed out radially are "
                       "lifted, not slid to the holes (section 4.3)")
     # --- holes ---------------------------------------------------------------------------
     n_holes: int = _p(12, "-", "number of tapered holes", "the paper: twelve (section 4.2)")
-    r_holes: float = _p(10.0, "mm", "radius of the circle of hole axes",
-                        "in the outer annulus, 1.3 mm inside the wall: the gas reaches them after "
-                        "the thin annulus")
-    d_hole_top: float = _p(1.4, "mm", "hole diameter at the capsule floor (z = 0)",
-                           "tapered (section 4.2); 6 cells of 230 um across")
-    d_hole_bottom: float = _p(1.0, "mm", "hole diameter at the duct side (z = -t_base)",
-                              "throat 9 diameters of a 109 um particle; 4 cells of 230 um across "
-                              "(the paper's smallest cells are near the holes)")
+    r_holes: float = _p(10.2, "mm", "radius of the circle of hole axes",
+                        "in the outer annulus, the mouths' outer edge 0.2 mm inside the wall: the gas "
+                        "reaches them after the thin annulus")
+    d_hole_top: float = _p(3.2, "mm", "hole diameter at the capsule floor (z = 0)",
+                           "tapered (section 4.2): countersunk mouths covering 60 % of the holes' "
+                           "circle; 14 cells of 230 um across")
+    d_hole_bottom: float = _p(2.0, "mm", "hole diameter at the duct side (z = -t_base)",
+                              "throat 18 diameters of a 109 um particle, the throats 3.0 times the "
+                              "nozzle's area; 9 cells of 230 um across (the paper's smallest cells "
+                              "are near the holes)")
     t_base: float = _p(2.0, "mm", "thickness of the base (length of the holes)",
-                       "two throat diameters: a short nozzle")
+                       "one throat diameter: a short nozzle")
     # --- post-dispersion duct and outlet ---------------------------------------------------
     r_duct: float = _p(12.0, "mm", "radius of the post-dispersion duct",
                        "as wide as the capsule, so every hole opens into it")
     l_duct: float = _p(14.0, "mm", "length of the duct below the base",
-                       "sets the total gas volume (8900 mm^3 = 139k cubes of 400 um) and the gas's ~7 ms "
-                       "transit of the duct (8.9 ms below the base)")
+                       "sets the total gas volume (9070 mm^3 = 142k cubes of 400 um) and the gas's ~1.8 ms "
+                       "transit of the duct (2.2 ms below the base)")
     l_funnel: float = _p(6.0, "mm", "length of the funnel from r_duct to r_outlet",
                          "a smooth contraction to the outlet (to the Faraday cup, Fig. 1b)")
-    r_outlet: float = _p(4.0, "mm", "radius of the outlet pipe", "a third of the duct's: the gas leaves at ~18 m/s (1.03 g/s) towards the "
+    r_outlet: float = _p(4.0, "mm", "radius of the outlet pipe", "a third of the duct's: the gas leaves at ~70 m/s (4.11 g/s) towards the "
                         "Faraday cup (Fig. 1b)")
     l_outlet: float = _p(3.0, "mm", "length of the outlet pipe", "the outlet patch away from the funnel")
     # --- surface mesh (STL) ----------------------------------------------------------------
     stl_size: float = _p(0.6, "mm", "largest STL triangle edge",
-                         "the volume error (chords) stays below 0.05 % (the holes are 0.3 %)")
+                         "the volume error (chords) stays below 0.06 % (the holes are 1.4 %)")
     stl_curvature: int = _p(20, "-", "STL triangles per 2 pi of curvature",
-                            "holes resolved by >= 20 chords (0.16-0.22 mm)")
+                            "holes resolved by >= 20 chords (0.31-0.50 mm)")
     # --- gas mesh (snappyHexMesh) ------------------------------------------------------------
     cell: float = _p(0.46, "mm", "background (blockMesh) cell size",
                      "2 x 230 um: one refinement level gives the paper's smallest cells")
     hole_level: int = _p(1, "-", "refinement level in the ring of the holes and the inlet jet",
                          "0.46 mm / 2 = 230 um near the holes")
     jet_radius: float = _p(2.0, "mm", "radius of the refined cylinder of the inlet jet (floor to inlet)",
-                           "the nozzle (9 cells of 230 um across its 2 mm) and the jet impinging on the well")
-    ring_width: float = _p(1.1, "mm", "radial half width of the refined ring around r_holes",
-                           "with it the mesh has 143k cells, 0.396 mm on average")
+                           "the nozzle (17 cells of 230 um across its 4 mm) and the jet impinging on the well")
+    ring_width: float = _p(1.7, "mm", "radial half width of the refined ring around r_holes",
+                           "beyond the 1.6 mm mouth radius; with it the mesh has 173k cells, 0.374 mm on average")
     ring_above: float = _p(1.5, "mm", "refined ring reaches this far above the floor", "the annulus")
     ring_below: float = _p(2.0, "mm", "and this far below the base", "the jets leaving the holes")
     capsule_level: int = _p(0, "-", "refinement level in the whole capsule (0 < z < h_centre, r < r_capsule; 0 = off)",
