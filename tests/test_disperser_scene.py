@@ -134,3 +134,27 @@ def test_figures_of_the_tiny_run(tiny, tmp_path):
     assert list(tmp_path.glob("particles_*.vtk"))
     r = rows[0]
     assert 0 < r["fraction_of_n_q_eq"] <= 1 + 1e-9                # (the strong stand-in saturates them)
+
+
+def test_the_standin_duct_speed_is_the_designs():
+    """u_duct = 0 (the default): the stand-in's duct speed carries the design's mass flow
+    (design_estimates(), two ideal orifices) down the duct: u rho(1 bar, 25 C) pi r_duct^2 = mdot
+    (4.11 g/s at the defaults, 7.8 m/s), and follows the geometry (a quarter of the flow with
+    throats and nozzle half as wide); an explicit u_duct is used as given."""
+    import math
+    import re
+
+    def speed(sets):
+        s, p = S.parse_sets(sets)
+        line = S.standin_field(s, p).strip().splitlines()[-1]
+        return float(re.search(r"speeds (\S+) (\S+) (\S+)$", line).group(3)), p
+
+    previous = ["geom.r_inlet=1.0", "geom.d_hole_bottom=1.0", "geom.d_hole_top=1.4", "geom.r_holes=10.0",
+                "geom.ring_width=1.1"]
+    for sets in ([], previous):
+        u, p = speed(sets)
+        mdot = G.design_estimates(p)["mass_flow_g_per_s"] * 1e-3
+        rho = G.P_OUTLET / (G.R_AIR * G.T0)
+        assert u * rho * math.pi * (p.r_duct * 1e-3) ** 2 == pytest.approx(mdot, rel=1e-12)
+    assert speed([])[0] == pytest.approx(4 * speed(previous)[0], rel=1e-9)
+    assert speed(["u_duct=30"])[0] == 30.0

@@ -81,7 +81,8 @@ class Scene:
     gas_store: str = ""              # replay: the stored gas, the case directory a `gas-store` run wrote
     u_jet: float = 100.0             # stand-in: radial speed over the well edge, m/s
     u_holes: float = 90.0            # stand-in: speed into the nearest hole (design estimate 92), m/s
-    u_duct: float = 2.0              # stand-in: speed down the duct (design estimate 1.9), m/s
+    u_duct: float = 0.0              # stand-in: speed down the duct, m/s (0: the design's, design_estimates()'
+                                     # duct_speed_m_per_s: 7.8 at the default geometry)
     ring: float = 2.0                # stand-in: the holes draw from within this distance of r_holes, mm
     dump_time: float = 1e-4          # s between dumps and event-log flushes of the pulse
     ranks: int = 1                   # the DEM on one rank: two were 9x slower (the mesh wall's communication)
@@ -176,16 +177,19 @@ def standin_field(s, p):
     """gas.in of the analytic gas STAND-IN: fix drag/disperser (docs/fix_drag_disperser.md) in this
     geometry: in the capsule radial outward at u_jet min(r/r_well, r_well/r), within `ring` mm
     of the circle of hole axes toward the nearest hole's throat at u_holes, down the holes at
-    u_holes, down the duct at u_duct (and inward along the funnel); Syamlal-O'Brien drag (Eqs.
-    8-9) at void fraction 1, air at 25 C and 1 bar.  Not the paper's compressible pulse."""
+    u_holes, down the duct at u_duct (0: the design's duct speed of this geometry, the mass flow
+    of design_estimates() at 1 bar over the duct's section; and inward along the funnel);
+    Syamlal-O'Brien drag (Eqs. 8-9) at void fraction 1, air at 25 C and 1 bar.  Not the paper's
+    compressible pulse."""
     mm = 1e-3
+    u_duct = s.u_duct or G.design_estimates(p)["duct_speed_m_per_s"]
     z_funnel = -(p.t_base + p.l_duct) * mm
     return ("# THE GAS STAND-IN (inputs/disperser/scene.py standin_field): an analytic velocity field,\n"
             "# not the coupled compressible pulse\n"
             f"fix gas all drag/disperser viscosity {MU_AIR!r} density {RHO_AIR!r} law syamlal "
             f"well {p.r_well * mm!r} holes {p.n_holes} {p.r_holes * mm!r} {p.t_base * mm!r} {s.ring * mm!r} "
             f"duct {z_funnel!r} {p.r_duct * mm!r} {p.r_outlet * mm!r} {p.l_funnel * mm!r} "
-            f"speeds {s.u_jet!r} {s.u_holes!r} {s.u_duct!r}\n")
+            f"speeds {s.u_jet!r} {s.u_holes!r} {u_duct!r}\n")
 
 
 def variables(s, p, t):
