@@ -45,8 +45,9 @@ from tribocoupler import foamfield as FF  # noqa: E402
 # the CI's coarse mesh (tests/test_disperser_coupled.py) and two refinements of it: background cells
 # (geom.cell) and the level of the holes' ring and the nozzle cylinder (geom.hole_level), the
 # refined regions as small as the CI's; the gas step keeps the largest Courant number of the CI's
-# (4 us in 0.55 mm cells) roughly constant
-RING = ["geom.ring_width=0.75", "geom.ring_above=0.1", "geom.ring_below=0.1", "geom.jet_radius=1.0"]
+# (4 us in 0.55 mm cells) roughly constant; the ring's and the jet's widths are the defaults' (the
+# mouths' radius and the nozzle's: the previous geometry's table on the page used 0.75 and 1.0 mm)
+RING = ["geom.ring_above=0.1", "geom.ring_below=0.1"]
 STL = ["geom.stl_size=1.2", "geom.stl_curvature=12"]
 MESHES = {   # named by the refined cell size (holes and nozzle), mm
     "h0.55": ["geom.cell=1.1", "geom.hole_level=1", "cfd_dt=4e-6"],     # the CI's: 1.8 cells across the throat
