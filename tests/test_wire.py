@@ -48,12 +48,43 @@ def test_cpp_clients_see_the_layout_the_daemon_reads(tmp_path):
             assert out[f"{g}.{n}"] == f"{k} {comp}"
 
 
+def test_header_writer_and_keys(tmp_path):
+    """tribocoupler::Header (the one writer of the JSON header frames on the C++ side) writes what
+    a JSON reader reads back, escapes included, and tribowire::key has every header key of
+    wire.toml spelt as there."""
+    sys.path.insert(0, str(WIRE))
+    import json
+
+    import gen_header
+    keys = gen_header.header_keys(wire.SPEC)
+    assert {"type", "exchange", "rank", "m", "senders", "n_lost", "t_compute"} <= set(keys)
+    prog = tmp_path / "hdr.cpp"
+    lines = ['#include "triboCouplerClient.H"', "#include <cstdio>", "int main() {",
+             "namespace k = tribowire::key;", "const double v[3] = {0.1, -2e-300, 3};",
+             'printf("%s\\n", tribocoupler::Header(tribowire::msg::checks).num(k::exchange, 12)'
+             '.text(k::role, "a\\"b\\\\c").nums(k::impulse, v, 3).nums(k::p_particles, v, 0)'
+             '.json(k::lost_at, "[[1,2,3]]").num(k::dt, 1e-6).str().c_str());']
+    lines += [f'printf("%s\\n", tribowire::key::{k});' for k in keys]
+    lines.append("return 0; }")
+    prog.write_text("\n".join(lines) + "\n")
+    exe = tmp_path / "hdr"
+    subprocess.run(["g++", "-std=c++11", f"-I{WIRE}", str(prog), "-o", str(exe), "-ldl"], check=True, timeout=120)
+    out = subprocess.run([str(exe)], capture_output=True, text=True, check=True).stdout.splitlines()
+    h = json.loads(out[0])
+    assert list(h) == ["type", "exchange", "role", "impulse", "p_particles", "lost_at", "dt"]
+    assert h == {"type": "checks", "exchange": 12, "role": 'a"b\\c', "impulse": [0.1, -2e-300, 3.0],
+                 "p_particles": [], "lost_at": [[1, 2, 3]], "dt": 1e-6}
+    assert out[1:] == keys
+
+
 def test_no_layout_written_out_by_hand():
-    """The clients take the column counts and message names from tribo_wire.h, not literals."""
+    """The clients take the column counts and message names from tribo_wire.h, not literals;
+    fix cfd/coupling writes its headers only through tribocoupler::Header with tribowire::key."""
     fix = (ROOT / "liggghts-plugin/src/fix_cfd_coupling.cpp").read_text()
     gas = (ROOT / "cfd-coupler/solver/common/triboGasCoupler.H").read_text()
+    assert '\\"' not in fix and "tc::Header(tribowire::msg::" in fix
+    assert '\\"type\\":\\"' in gas and "tribowire::msg::" in gas
     for text in (fix, gas):
-        assert '\\"type\\":\\"' in text and "tribowire::msg::" in text
         for name in wire.SPEC["messages"]:
             assert f'\\"type\\":\\"{name}\\"' not in text, name
     assert "row[8]" not in fix and "* 7 *" not in fix

@@ -36,8 +36,24 @@ def header(w):
                 "}", ""]
     out += ["// message types (the \"type\" of the JSON header frame)", "namespace msg {"]
     out += [f"const char *const {m} = \"{m}\";" for m in w["messages"]]
+    out += ["}", "", "// the keys of the JSON header frames (every *keys list of the messages; a message that",
+            "// other headers carry is a key too)", "namespace key {"]
+    out += [f"const char *const {k} = \"{k}\";" for k in header_keys(w)]
     out += ["}", "", "}  // namespace tribowire", "", "#endif", ""]
     return "\n".join(out)
+
+
+def header_keys(w):
+    """The header keys of all messages, first seen first: "type", each message's lists named *keys,
+    the name of a message carried by others (\"senders\")."""
+    keys = ["type"]
+    for name, m in w["messages"].items():
+        for k, v in m.items():
+            if k.endswith("keys"):
+                keys += v
+        if "carried_by" in m:
+            keys.append(name)
+    return list(dict.fromkeys(keys))
 
 
 def main():

@@ -144,6 +144,40 @@ inline std::string json_num(double v) {
   return b;
 }
 
+/* The JSON header frame of a message, written key by key: a flat object of numbers, arrays of
+ * numbers and strings (the one place of the format on the C++ side; the keys are
+ * tribowire::key, the message types tribowire::msg, both from wire.toml).  Header(t).num(k, v).str() */
+class Header {
+ public:
+  explicit Header(const char *type) : s_("{") { text(tribowire::key::type, type); }
+  Header &num(const char *key, double v) {
+    put(key) += json_num(v);
+    return *this;
+  }
+  Header &nums(const char *key, const double *v, size_t n) {
+    put(key) += '[';
+    for (size_t i = 0; i < n; ++i) s_ += (i ? "," : "") + json_num(v[i]);
+    s_ += ']';
+    return *this;
+  }
+  Header &text(const char *key, const std::string &v) {
+    put(key) += '"' + json_escape(v) + '"';
+    return *this;
+  }
+  Header &json(const char *key, const std::string &v) {   // a value already in JSON
+    put(key) += v;
+    return *this;
+  }
+  std::string str() const { return s_ + "}"; }
+
+ private:
+  std::string &put(const char *key) {
+    if (s_.size() > 1) s_ += ',';
+    return (s_ += '"').append(key) += "\":";
+  }
+  std::string s_;
+};
+
 struct Frame {
   const void *data;
   size_t size;

@@ -134,6 +134,60 @@ const char *const abort = "abort";
 const char *const error = "error";
 }
 
+// the keys of the JSON header frames (every *keys list of the messages; a message that
+// other headers carry is a key too)
+namespace key {
+const char *const type = "type";
+const char *const role = "role";
+const char *const protocol = "protocol";
+const char *const units = "units";
+const char *const rank = "rank";
+const char *const nranks = "nranks";
+const char *const dt = "dt";
+const char *const token = "token";
+const char *const rho = "rho";
+const char *const nu = "nu";
+const char *const model = "model";
+const char *const ncells = "ncells";
+const char *const peer = "peer";
+const char *const bbox = "bbox";
+const char *const interval = "interval";
+const char *const nsteps = "nsteps";
+const char *const mode = "mode";
+const char *const datapath = "datapath";
+const char *const spin = "spin";
+const char *const locate = "locate";
+const char *const drag = "drag";
+const char *const voidfraction = "voidfraction";
+const char *const mu = "mu";
+const char *const eps_min = "eps_min";
+const char *const vcell = "vcell";
+const char *const peers = "peers";
+const char *const overlap = "overlap";
+const char *const ncfd = "ncfd";
+const char *const samples = "samples";
+const char *const ndem = "ndem";
+const char *const exchange = "exchange";
+const char *const n = "n";
+const char *const senders = "senders";
+const char *const m = "m";
+const char *const r = "r";
+const char *const n_lost = "n_lost";
+const char *const n_double = "n_double";
+const char *const lost_at = "lost_at";
+const char *const v_particles = "v_particles";
+const char *const v_lost = "v_lost";
+const char *const p_particles = "p_particles";
+const char *const p_abs = "p_abs";
+const char *const impulse = "impulse";
+const char *const t_compute = "t_compute";
+const char *const fetched = "fetched";
+const char *const step = "step";
+const char *const time = "time";
+const char *const exchanges = "exchanges";
+const char *const message = "message";
+}
+
 }  // namespace tribowire
 
 #endif

@@ -30,8 +30,34 @@ namespace pw = tribowire::particles;
 namespace fw = tribowire::forces;
 namespace sw_ = tribowire::spins;
 namespace tw = tribowire::torques;
+namespace k = tribowire::key;
 
 namespace {
+// ---- the message headers (tc::Header; their keys: wire.toml, messages)
+// to a CFD rank on the direct path: type, exchange, this rank
+tc::Header to_cfd(const char *type, long ex, int rank) {
+  return tc::Header(type).num(k::exchange, ex).num(k::rank, rank);
+}
+
+// and the senders' count it carries if any (FixCfdCoupling::send_senders; -1: none, then none)
+std::string carrying(tc::Header &h, long &senders) {
+  if (senders >= 0) h.num(k::senders, senders);
+  senders = -1;
+  return h.str();
+}
+
+// the checks of a DEM rank: the values both paths have, before and after those of locate "mesh"
+tc::Header checks_head(long ex, int rank, double n, double nlost) {
+  return tc::Header(tribowire::msg::checks).num(k::exchange, ex).text(k::role, "dem").num(k::rank, rank)
+      .num(k::n, n).num(k::n_lost, nlost);
+}
+
+void checks_tail(tc::Header &h, double vp, double vlost, const double pp[3], double pabs, const double imp[3],
+                 double t0) {
+  h.num(k::v_particles, vp).num(k::v_lost, vlost).nums(k::p_particles, pp, 3).num(k::p_abs, pabs)
+      .nums(k::impulse, imp, 3).num(k::t_compute, tc::now_s() - t0);
+}
+
 // CPU time of this thread, s (the fix's own work, without the waits; a system call: taken
 // around every exchange and, for the drag loop, at every 16th step only)
 double cpu_now() {
@@ -126,8 +152,7 @@ FixCfdCoupling::~FixCfdCoupling() {
   if (client_ && connected_) {
     std::string err;
     send_checks_rows(err);
-    std::string h = std::string("{\"type\":\"") + tribowire::msg::bye + "\",\"exchanges\":" +
-                    tc::json_num(nexchange_) + "}";
+    std::string h = tc::Header(tribowire::msg::bye).num(k::exchanges, nexchange_).str();
     client_->send(h, std::vector<tc::Frame>(), err);
   }
   delete client_;
@@ -158,11 +183,9 @@ void FixCfdCoupling::handshake() {
   client_ = new tc::Client();
   std::string err;
   if (!client_->connect(endpoint_, err)) die(err);
-  std::string h = std::string("{\"type\":\"") + tribowire::msg::hello + "\",\"role\":\"dem\",\"protocol\":" +
-                  tc::json_num(tc::kProtocol) + ",\"units\":\"" + tribowire::kUnits + "\",\"rank\":" +
-                  tc::json_num(comm->me) + ",\"nranks\":" + tc::json_num(comm->nprocs) +
-                  ",\"dt\":" + tc::json_num(update->dt) + ",\"token\":\"" +
-                  tc::json_escape(token_) + "\"}";
+  std::string h = tc::Header(tribowire::msg::hello).text(k::role, "dem").num(k::protocol, tc::kProtocol)
+      .text(k::units, tribowire::kUnits).num(k::rank, comm->me).num(k::nranks, comm->nprocs)
+      .num(k::dt, update->dt).text(k::token, token_).str();
   if (!client_->send(h, std::vector<tc::Frame>(), err)) die(err);
   std::string rh;
   std::vector<std::string> fr;
@@ -310,10 +333,8 @@ void FixCfdCoupling::exchange() {
   size_t n = idx.size();
   for (int c = 0; c < 3; ++c)
     if (!std::isfinite(impulse_[c])) die("the drag impulse of this rank is not finite");
-  std::string h = std::string("{\"type\":\"") + tribowire::msg::particles + "\",\"exchange\":" + tc::json_num(nexchange_) +
-                  ",\"n\":" + tc::json_num(n) + ",\"step\":" + tc::json_num(update->ntimestep) +
-                  ",\"impulse\":[" + tc::json_num(impulse_[0]) + "," + tc::json_num(impulse_[1]) +
-                  "," + tc::json_num(impulse_[2]) + "]}";
+  std::string h = tc::Header(tribowire::msg::particles).num(k::exchange, nexchange_).num(k::n, n)
+      .num(k::step, update->ntimestep).nums(k::impulse, impulse_, 3).str();
   std::vector<tc::Frame> fr(1, tc::Frame{buf.data(), buf.size() * sizeof(double)});
   std::vector<double> spins;
   if (spin_) {
@@ -639,18 +660,17 @@ void FixCfdCoupling::touch_cells(const std::vector<double> &buf, Touch &t) {
 /* Every CFD rank learns how many DEM ranks send to it this exchange (rank c hears it from DEM
  * rank c % P): in the header of the first message this rank sends it anyway (carry[c], the
  * key "senders"; wire.toml), else in a "senders" message of its own. */
-void FixCfdCoupling::send_senders(const std::vector<int> &touch, std::vector<std::string> &carry) {
+void FixCfdCoupling::send_senders(const std::vector<int> &touch, std::vector<long> &carry) {
   std::vector<int> senders(ncfd_);
   MPI_Allreduce(const_cast<int *>(touch.data()), senders.data(), ncfd_, MPI_INT, MPI_SUM, world);
-  carry.assign(ncfd_, std::string());
+  carry.assign(ncfd_, -1);
   std::string err;
   for (int c = comm->me; c < ncfd_; c += comm->nprocs) {
     if (touch[c]) {
-      carry[c] = ",\"senders\":" + tc::json_num(senders[c]);
+      carry[c] = senders[c];
       continue;
     }
-    std::string h = std::string("{\"type\":\"") + tribowire::msg::senders + "\",\"exchange\":" +
-                    tc::json_num(nexchange_) + ",\"n\":" + tc::json_num(senders[c]) + "}";
+    std::string h = tc::Header(tribowire::msg::senders).num(k::exchange, nexchange_).num(k::n, senders[c]).str();
     if (!client_->send_peer(c, h, std::vector<tc::Frame>(), err)) die(err);
   }
 }
@@ -681,17 +701,13 @@ void FixCfdCoupling::recv_values(long ex, const std::vector<size_t> &want, std::
  * the header, built before the exchange's last messages to the CFD ranks so that all go out
  * together (each burst of sends wakes the messaging thread once), */
 std::string FixCfdCoupling::checks_header(const Touch &t, size_t n, const double pp[3], double pabs, double t0,
-                                          const std::string &extra) {
+                                          long fetched) {
   for (int c = 0; c < 3; ++c)
     if (!std::isfinite(impulse_[c])) die("the drag impulse of this rank is not finite");
-  return std::string("{\"type\":\"") + tribowire::msg::checks + "\",\"exchange\":" +
-         tc::json_num(nexchange_) + ",\"role\":\"dem\",\"rank\":" + tc::json_num(comm->me) +
-         ",\"n\":" + tc::json_num(n) + ",\"n_lost\":" + tc::json_num(t.nlost) +
-         ",\"v_particles\":" + tc::json_num(t.vp_sum) + ",\"v_lost\":" + tc::json_num(t.vp_lost) +
-         ",\"p_particles\":[" + tc::json_num(pp[0]) + "," + tc::json_num(pp[1]) + "," +
-         tc::json_num(pp[2]) + "],\"p_abs\":" + tc::json_num(pabs) + ",\"impulse\":[" +
-         tc::json_num(impulse_[0]) + "," + tc::json_num(impulse_[1]) + "," + tc::json_num(impulse_[2]) +
-         "],\"t_compute\":" + tc::json_num(tc::now_s() - t0) + extra + "}";
+  tc::Header h = checks_head(nexchange_, comm->me, n, t.nlost);
+  checks_tail(h, t.vp_sum, t.vp_lost, pp, pabs, impulse_, t0);
+  if (fetched >= 0) h.num(k::fetched, fetched);
+  return h.str();
 }
 
 /* and its sending, then the exchange is done (its wall time with the sends).  The rows of
@@ -756,14 +772,12 @@ void FixCfdCoupling::exchange_direct() {
     touch[c] = t.dep[c].empty() ? 0 : 1;
     want[c] = t.cells[c].size();
   }
-  std::vector<std::string> carry;
+  std::vector<long> carry;
   send_senders(touch, carry);
-  std::string ex = tc::json_num(nexchange_);
   for (int c = 0; c < ncfd_; ++c) {
     if (!touch[c]) continue;
-    std::string h = std::string("{\"type\":\"") + tribowire::msg::deposit + "\",\"exchange\":" + ex +
-                    ",\"rank\":" + tc::json_num(comm->me) + ",\"m\":" + tc::json_num(t.cells[c].size()) +
-                    carry[c] + "}";
+    tc::Header hd = to_cfd(tribowire::msg::deposit, nexchange_, comm->me).num(k::m, t.cells[c].size());
+    std::string h = carrying(hd, carry[c]);
     std::vector<tc::Frame> fr(1, tc::Frame{t.dep[c].data(), t.dep[c].size() * sizeof(double)});
     if (!client_->send_peer(c, h, fr, err)) die(err);
   }
@@ -777,11 +791,10 @@ void FixCfdCoupling::exchange_direct() {
   std::vector<std::vector<double>> &src = src_;
   double pp[3] = {0, 0, 0}, pabs = 0.0;
   drag_sources(idx, buf, t, gval_, src, pp, pabs);
-  const std::string checks = checks_header(t, n, pp, pabs, t0, "");
+  const std::string checks = checks_header(t, n, pp, pabs, t0, -1);
   for (int c = 0; c < ncfd_; ++c) {
     if (!touch[c]) continue;
-    std::string h = std::string("{\"type\":\"") + tribowire::msg::sources + "\",\"exchange\":" + ex +
-                    ",\"rank\":" + tc::json_num(comm->me) + ",\"m\":" + tc::json_num(t.cells[c].size()) + "}";
+    std::string h = to_cfd(tribowire::msg::sources, nexchange_, comm->me).num(k::m, t.cells[c].size()).str();
     std::vector<tc::Frame> fr(1, tc::Frame{src[c].data(), src[c].size() * sizeof(double)});
     if (!client_->send_peer(c, h, fr, err)) die(err);
   }
@@ -827,19 +840,17 @@ void FixCfdCoupling::exchange_overlap() {
   }
   std::vector<int> touch(ncfd_);
   for (int c = 0; c < ncfd_; ++c) touch[c] = req[c].empty() ? 0 : 1;
-  std::vector<std::string> carry;   // the senders' count, with the prologue or the overlap message
+  std::vector<long> carry;   // the senders' count, with the prologue or the overlap message
   send_senders(touch, carry);
-  std::string ex = tc::json_num(nexchange_), me = tc::json_num(comm->me);
   std::vector<std::vector<double>> rloc(ncfd_);
   for (int c = 0; c < ncfd_; ++c)
     for (long q : req[c]) rloc[c].push_back((double)local_[q]);
   if (nexchange_ == 0) {
     for (int c = 0; c < ncfd_; ++c) {
       if (!touch[c]) continue;
-      std::string h = std::string("{\"type\":\"") + tribowire::msg::prologue + "\",\"exchange\":" + ex +
-                      ",\"rank\":" + me + ",\"m\":" + tc::json_num(t.cells[c].size()) +
-                      ",\"r\":" + tc::json_num(req[c].size()) + carry[c] + "}";
-      carry[c].clear();
+      tc::Header hd = to_cfd(tribowire::msg::prologue, nexchange_, comm->me).num(k::m, t.cells[c].size())
+          .num(k::r, req[c].size());
+      std::string h = carrying(hd, carry[c]);
       std::vector<tc::Frame> fr;
       fr.push_back(tc::Frame{t.dep[c].data(), t.dep[c].size() * sizeof(double)});
       fr.push_back(tc::Frame{rloc[c].data(), rloc[c].size() * sizeof(double)});
@@ -874,8 +885,7 @@ void FixCfdCoupling::exchange_overlap() {
       if (miss[c].empty()) continue;
       std::vector<double> loc;
       for (long q : miss[c]) loc.push_back((double)local_[q]);
-      std::string h = std::string("{\"type\":\"") + tribowire::msg::fetch + "\",\"exchange\":" + ex +
-                      ",\"rank\":" + me + ",\"r\":" + tc::json_num(loc.size()) + "}";
+      std::string h = to_cfd(tribowire::msg::fetch, nexchange_, comm->me).num(k::r, loc.size()).str();
       std::vector<tc::Frame> fr(1, tc::Frame{loc.data(), loc.size() * sizeof(double)});
       if (!client_->send_peer(c, h, fr, err)) die(err);
     }
@@ -895,13 +905,13 @@ void FixCfdCoupling::exchange_overlap() {
   std::vector<std::vector<double>> &src = src_;
   double pp[3] = {0, 0, 0}, pabs = 0.0;
   drag_sources(idx, buf, t, gval_, src, pp, pabs);
-  const std::string checks = checks_header(t, n, pp, pabs, t0, ",\"fetched\":" + tc::json_num(nmiss));
+  const std::string checks = checks_header(t, n, pp, pabs, t0, nmiss);
   // deposit, sources and the request of exchange n, answered for exchange n + 1
   for (int c = 0; c < ncfd_; ++c) {
     if (!touch[c]) continue;
-    std::string h = std::string("{\"type\":\"") + tribowire::msg::overlap + "\",\"exchange\":" + ex +
-                    ",\"rank\":" + me + ",\"m\":" + tc::json_num(t.cells[c].size()) +
-                    ",\"r\":" + tc::json_num(req[c].size()) + carry[c] + "}";
+    tc::Header hd = to_cfd(tribowire::msg::overlap, nexchange_, comm->me).num(k::m, t.cells[c].size())
+        .num(k::r, req[c].size());
+    std::string h = carrying(hd, carry[c]);
     std::vector<tc::Frame> fr;
     fr.push_back(tc::Frame{t.dep[c].data(), t.dep[c].size() * sizeof(double)});
     fr.push_back(tc::Frame{src[c].data(), src[c].size() * sizeof(double)});
@@ -961,18 +971,15 @@ void FixCfdCoupling::exchange_mesh() {
   std::vector<int> touch(ncfd_), senders(ncfd_);
   for (int c = 0; c < ncfd_; ++c) touch[c] = who[c].empty() ? 0 : 1;
   MPI_Allreduce(touch.data(), senders.data(), ncfd_, MPI_INT, MPI_SUM, world);
-  std::string ex = tc::json_num(nexchange_);
   for (int c = comm->me; c < ncfd_; c += comm->nprocs) {
-    std::string h = std::string("{\"type\":\"") + tribowire::msg::senders + "\",\"exchange\":" + ex +
-                    ",\"n\":" + tc::json_num(senders[c]) + "}";
+    std::string h = tc::Header(tribowire::msg::senders).num(k::exchange, nexchange_).num(k::n, senders[c]).str();
     if (!client_->send_peer(c, h, std::vector<tc::Frame>(), err)) die(err);
   }
   int nwait = 0;
   for (int c = 0; c < ncfd_; ++c) {
     if (!touch[c]) continue;
     ++nwait;
-    std::string h = std::string("{\"type\":\"") + tribowire::msg::mparticles + "\",\"exchange\":" + ex +
-                    ",\"rank\":" + tc::json_num(comm->me) + ",\"m\":" + tc::json_num(who[c].size()) + "}";
+    std::string h = to_cfd(tribowire::msg::mparticles, nexchange_, comm->me).num(k::m, who[c].size()).str();
     std::vector<tc::Frame> fr(1, tc::Frame{rows[c].data(), rows[c].size() * sizeof(double)});
     if (!client_->send_peer(c, h, fr, err)) die(err);
   }
@@ -1063,8 +1070,7 @@ void FixCfdCoupling::exchange_mesh() {
       src[ms::ncol * k + ms::K] = kp[p];
       for (int a = 0; a < 3; ++a) src[ms::ncol * k + ms::ux + a] = at[p][mv::Ux + a];
     }
-    std::string h = std::string("{\"type\":\"") + tribowire::msg::msources + "\",\"exchange\":" + ex +
-                    ",\"rank\":" + tc::json_num(comm->me) + ",\"m\":" + tc::json_num(who[c].size()) + "}";
+    std::string h = to_cfd(tribowire::msg::msources, nexchange_, comm->me).num(k::m, who[c].size()).str();
     std::vector<tc::Frame> fr(1, tc::Frame{src.data(), src.size() * sizeof(double)});
     if (!client_->send_peer(c, h, fr, err)) die(err);
   }
@@ -1072,15 +1078,10 @@ void FixCfdCoupling::exchange_mesh() {
   for (int c = 0; c < 3; ++c)
     if (!std::isfinite(impulse_[c])) die("the drag impulse of this rank is not finite");
   time_ += tc::now_s() - t0;
-  std::string h = std::string("{\"type\":\"") + tribowire::msg::checks + "\",\"exchange\":" + ex +
-                  ",\"role\":\"dem\",\"rank\":" + tc::json_num(comm->me) + ",\"n\":" + tc::json_num(n) +
-                  ",\"n_lost\":" + tc::json_num(nlost) + ",\"n_double\":" + tc::json_num(ndouble) +
-                  ",\"lost_at\":[" + lost_at + "],\"v_particles\":" + tc::json_num(vp_sum) +
-                  ",\"v_lost\":" + tc::json_num(vp_lost) + ",\"p_particles\":[" + tc::json_num(pp[0]) + "," +
-                  tc::json_num(pp[1]) + "," + tc::json_num(pp[2]) + "],\"p_abs\":" + tc::json_num(pabs) +
-                  ",\"impulse\":[" + tc::json_num(impulse_[0]) + "," + tc::json_num(impulse_[1]) + "," +
-                  tc::json_num(impulse_[2]) + "],\"t_compute\":" + tc::json_num(tc::now_s() - t0) + "}";
-  if (!client_->send(h, std::vector<tc::Frame>(), err)) die(err);
+  tc::Header h = checks_head(nexchange_, comm->me, n, nlost);
+  h.num(k::n_double, ndouble).json(k::lost_at, "[" + lost_at + "]");
+  checks_tail(h, vp_sum, vp_lost, pp, pabs, impulse_, t0);
+  if (!client_->send(h.str(), std::vector<tc::Frame>(), err)) die(err);
   impulse_[0] = impulse_[1] = impulse_[2] = 0.0;
   ++nexchange_;
   last_step_ = update->ntimestep;

@@ -71,10 +71,10 @@ class FixCfdCoupling : public Fix {
                     const std::vector<const double *> &gval, std::vector<std::vector<double>> &src,
                     double pp[3], double &pabs);
   template <bool IMPLICIT> void step_drag(double im[3], double fl[3]);
-  void send_senders(const std::vector<int> &touch, std::vector<std::string> &carry);
+  void send_senders(const std::vector<int> &touch, std::vector<long> &carry);
   void recv_values(long ex, const std::vector<size_t> &want, std::vector<std::string> &vals);
   std::string checks_header(const Touch &t, size_t n, const double pp[3], double pabs, double t0,
-                            const std::string &extra);
+                            long fetched);
   void send_checks(const std::string &h, double t0);
   bool send_checks_rows(std::string &err);
   void flush_checks();
