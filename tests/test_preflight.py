@@ -39,6 +39,19 @@ def test_hertz_duration_against_the_integrated_impact():
     assert preflight.hooke_duration(m, 1e4) == pytest.approx(math.pi * math.sqrt(m / 1e4), rel=1e-15)
 
 
+@pytest.mark.parametrize("c", [0.0, 0.02, 0.2])
+def test_damped_duration_against_the_integrated_spring_dashpot(c):
+    """m x'' = -k x - c x' from x = 0 at 1 m/s, integrated: it leaves (x = 0 again) after
+    hooke_duration * damping_stretch(e) with e the speed it leaves with (c = 0: e = 1)."""
+    m, k = 1e-3, 1e2
+    out = solve_ivp(lambda t, y: [y[1], (-k * y[0] - c * y[1]) / m], [0, 1.0], [0.0, 1.0],
+                    events=lambda t, y: y[0] if t > 1e-6 else 1.0, rtol=1e-12, atol=1e-15)
+    t_out, v_out = out.t_events[0][0], out.y_events[0][0][1]
+    e = -v_out
+    assert 0 < e <= 1 + 1e-9
+    assert preflight.hooke_duration(m, k) * preflight.damping_stretch(min(e, 1.0)) == pytest.approx(t_out, rel=1e-8)
+
+
 def test_restitution_error_is_the_measured_table():
     import csv
     with open(preflight.CONTACT_TABLE) as f:

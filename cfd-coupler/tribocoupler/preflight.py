@@ -52,6 +52,12 @@ def hooke_duration(m_eff, k):
     return math.pi * math.sqrt(m_eff / k)
 
 
+def damping_stretch(e):
+    """How much the dashpot of a linear spring-dashpot with restitution e (0 < e <= 1) lengthens
+    its contact: the damped half period over the undamped one, sqrt(1 + (ln e / pi)^2)."""
+    return math.sqrt(1 + (math.log(e) / math.pi) ** 2)
+
+
 def pair_and_wall(p, w):
     """(m*, R*, E*) of a particle-particle and of a particle-wall contact."""
     r = 0.5 * p["diameter"]

@@ -19,7 +19,6 @@ and largest normal speed, counts above 10 and 20 m/s) and the `--top` fastest wi
 """
 import argparse
 import json
-import math
 import sys
 from pathlib import Path
 
@@ -33,6 +32,8 @@ sys.path.insert(0, str(ROOT / "cfd-coupler"))
 import disperser_geometry as G  # noqa: E402
 import residence as RES  # noqa: E402
 from tribocoupler import foamfield as FF  # noqa: E402
+from tribocoupler import preflight as PF  # noqa: E402
+from tribopost.disperser import sphere_mass  # noqa: E402
 
 WALLS = ("well", "lip", "floor", "top", "outer wall", "inlet pipe", "holes", "duct ceiling", "duct wall",
          "funnel", "outlet pipe", "inlet disc")
@@ -117,7 +118,7 @@ def jet_fall_speed(d, rho_p, rho_g, mu, u, L, drag=None):
     z(v) = int_0^v m v' / (K(u - v') (u - v')) dv', solved for z(v) = L on a fine grid of v.  K(w)
     (kg/s) is `drag` (default the scene's Syamlal-O'Brien at eps = 1); gravity and the pressure
     gradient left out."""
-    m = rho_p * math.pi / 6 * d ** 3
+    m = sphere_mass(d, rho_p)
     K = drag or (lambda w: RES.D.syamlal(1.0, d, rho_g, mu, w))
     v = np.linspace(0.0, u * (1 - 1e-6), 200001)
     w = u - v
@@ -134,7 +135,7 @@ def fall_through_profile(d, rho_p, mu, z0, z_end, zp, up, rhop, dt=1e-7):
     interpolated: m dv/dt = K(w) w, w = u(z) - v, the scene's drag (Syamlal-O'Brien at eps = 1),
     RK4 in time (dt s); gravity and the pressure gradient left out.  A stream uniform in z gives
     jet_fall_speed()."""
-    m = rho_p * math.pi / 6 * d ** 3
+    m = sphere_mass(d, rho_p)
 
     def acc(z, v):
         u = float(np.interp(z, zp, up))
@@ -163,11 +164,9 @@ def contact_time(meta):
     """Duration (s) of a p-w contact of the run's linear spring-dashpot (the pulse's springs):
     pi sqrt(m / k) sqrt(1 + (ln e / pi)^2)."""
     v = meta["vars"]
-    d = float(meta["scene"]["diameter"])
-    m = float(v["rho_p"]) * math.pi / 6 * d ** 3
+    m = sphere_mass(float(meta["scene"]["diameter"]), float(v["rho_p"]))
     k = float(v["kn_pw"]) * float(v["kscale_pulse"])
-    le = math.log(float(v["e_pw"]))
-    return math.pi * math.sqrt(m / k) * math.sqrt(1 + (le / math.pi) ** 2)
+    return PF.hooke_duration(m, k) * PF.damping_stretch(float(v["e_pw"]))
 
 
 def _trajectories(run, n):
