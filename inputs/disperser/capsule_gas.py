@@ -60,13 +60,11 @@ def analyse(case, t=2e-3, radii=(5.0, 7.5), dr=0.25, nbins=8, floor=0.3, log=pri
     out = case.parent
     meta = json.loads((out / "scene.json").read_text())
     p = G.params(meta["geometry"])
-    C = FF.array(out / "gasmesh" / "constant" / "C", 3)
+    gas = RES.StoredGas(out, case)
+    C = gas.centres
     V = FF.array(out / "gasmesh" / "constant" / "V", 1)[:, 0]
-    st = RES._store_times(case)
-    k = int(np.argmin([abs(s - t) for s, _ in st]))
-    U = FF.array(st[k][1] / "U", 3, n=len(C))
-    rho = FF.array(st[k][1] / "rho", 1, n=len(C))[:, 0]
-    res = {"case": str(case), "cells": len(C), "time_ms": st[k][0] * 1e3,
+    U, rho = gas.field(t, "U", 3), gas.field(t, "rho", 1)[:, 0]
+    res = {"case": str(case), "cells": len(C), "time_ms": gas.nearest(t)[1] * 1e3,
            "profiles": [gap_profile(p, C, V, U, rho, r0, dr, nbins, floor) for r0 in radii]}
     log(_fmt(res))
     return res

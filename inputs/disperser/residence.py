@@ -145,16 +145,14 @@ def _store_times(case):
 
 class StoredGas:
     """A run's stored gas: the stored time nearest a time, and its fields at the gas cells nearest
-    positions (m) (the cell centres of the run's `gasmesh`).  Read by `analyse` and by
-    impacts.py; one stored time's fields are kept."""
+    positions (m) (the cell centres of the run's `gasmesh`).  Read by `analyse`, impacts.py and
+    capsule_gas.py; one stored time's fields are kept, one row per cell (a uniform field too)."""
 
     def __init__(self, run, store):
-        from scipy.spatial import cKDTree
         self.centres = FF.array(Path(run) / "gasmesh" / "constant" / "C", 3)
-        self.tree = cKDTree(self.centres)
         self.times = _store_times(store)
         self.st = np.array([t for t, _ in self.times])
-        self._k, self._fields = None, {}
+        self._k, self._fields, self._tree = None, {}, None
 
     def nearest(self, t):
         """(index, time s) of the stored time nearest t."""
@@ -163,7 +161,10 @@ class StoredGas:
 
     def cells(self, x):
         """Indices of the cells whose centres are nearest the positions x (N, 3) m."""
-        return self.tree.query(np.atleast_2d(x))[1]
+        if self._tree is None:
+            from scipy.spatial import cKDTree
+            self._tree = cKDTree(self.centres)
+        return self._tree.query(np.atleast_2d(x))[1]
 
     def field(self, t, name, ncomp):
         """The field `name` (ncomp components per value) of the stored time nearest t."""
@@ -171,7 +172,7 @@ class StoredGas:
         if k != self._k:
             self._k, self._fields = k, {}
         if name not in self._fields:
-            self._fields[name] = FF.array(self.times[k][1] / name, ncomp)
+            self._fields[name] = FF.array(self.times[k][1] / name, ncomp, n=len(self.centres))
         return self._fields[name]
 
 
