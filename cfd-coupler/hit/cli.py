@@ -14,23 +14,12 @@ from hit.solver import HIT, SCHEMES          # noqa: E402
 from hit.spectral import BACKENDS, DEALIAS   # noqa: E402
 from hit.output import RunFile, write_vtk    # noqa: E402
 
+sys.path.insert(0, str(Path(__file__).resolve().parents[2] / "postproc"))
+from tribopost.argtypes import number as _num   # noqa: E402
+
 
 PHYSICS = {"n": 32, "length": 2 * math.pi, "nu": 0.01, "rho": 1.0, "power": 0.1, "kf": 5.0, "cfl": 0.5,
            "dt": 0.01, "scheme": "rk3", "dealias": "sphere", "energy": 0.5, "seed": 12345, "fft": "auto"}
-
-
-def _num(kind, lo=None, strict=False):
-    def parse(text):
-        try:
-            v = kind(text)
-        except ValueError:
-            raise argparse.ArgumentTypeError(f"not a{'n integer' if kind is int else ' number'}: {text!r}")
-        if isinstance(v, float) and not math.isfinite(v):
-            raise argparse.ArgumentTypeError(f"not a finite number: {text!r}")
-        if lo is not None and (v <= lo if strict else v < lo):
-            raise argparse.ArgumentTypeError(f"{text} must be {'>' if strict else '>='} {lo}")
-        return v
-    return parse
 
 
 def parser():

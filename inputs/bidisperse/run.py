@@ -34,6 +34,7 @@ ROOT = HERE.parent.parent
 sys.path.insert(0, str(ROOT / "postproc"))
 from tribopost import bidisperse as bd  # noqa: E402
 from tribopost import bidisperse_theory as bt  # noqa: E402
+from tribopost.argtypes import finite  # noqa: E402
 from tribopost.dump import iter_snapshots  # noqa: E402
 
 # Table 2 of the paper: the physical parameters, and per phi (d_s, d_l, box L)
@@ -336,9 +337,9 @@ def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("out")
     ap.add_argument("--cases", default="1,2,3")
-    ap.add_argument("--time", type=float, default=0.8)
-    ap.add_argument("--transient", type=float, default=0.4)
-    ap.add_argument("--box-factor", type=float, default=1.5)
+    ap.add_argument("--time", type=finite, default=0.8)
+    ap.add_argument("--transient", type=finite, default=0.4)
+    ap.add_argument("--box-factor", type=finite, default=1.5)
     ap.add_argument("--seeds", default="10007")
     ap.add_argument("--windows", type=int, default=8)
     ap.add_argument("--every", type=int, default=2000)

@@ -27,6 +27,8 @@ sys.path.insert(0, str(ROOT / "cfd-coupler"))
 import disperser_geometry as G  # noqa: E402
 import residence as RES  # noqa: E402
 from tribocoupler import foamfield as FF  # noqa: E402
+sys.path.insert(0, str(ROOT / "postproc"))
+from tribopost.argtypes import finite  # noqa: E402
 
 
 def gap_profile(p, C, V, U, rho, r0, dr=0.25, nbins=8, floor=0.3):
@@ -86,9 +88,9 @@ def _fmt(res):
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("cases", nargs="+")
-    ap.add_argument("--time", type=float, default=2e-3)
-    ap.add_argument("--radii", type=float, nargs="+", default=[5.0, 7.5])
-    ap.add_argument("--dr", type=float, default=0.25)
+    ap.add_argument("--time", type=finite, default=2e-3)
+    ap.add_argument("--radii", type=finite, nargs="+", default=[5.0, 7.5])
+    ap.add_argument("--dr", type=finite, default=0.25)
     ap.add_argument("--bins", type=int, default=8)
     ap.add_argument("--json")
     a = ap.parse_args(argv)

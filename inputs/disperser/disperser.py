@@ -16,6 +16,8 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 import disperser_geometry as geo  # noqa: E402
+sys.path.insert(0, str(Path(__file__).resolve().parents[2] / "postproc"))
+from tribopost.argtypes import finite  # noqa: E402
 
 
 def main(argv=None):
@@ -27,7 +29,7 @@ def main(argv=None):
     ap.add_argument("--params", help="TOML file of parameter overrides (NAME = VALUE)")
     ap.add_argument("--stl", help="folder of an existing STL set (default: make it)")
     ap.add_argument("--case", help="an OpenFOAM case made by gas-mesh (mesh-figure)")
-    ap.add_argument("--timeout", type=float, default=1800, help="deadline per OpenFOAM tool (s)")
+    ap.add_argument("--timeout", type=finite, default=1800, help="deadline per OpenFOAM tool (s)")
     ap.add_argument("--allow-missing-holes", action="store_true",
                     help="gas-mesh: a mesh without cells in some of the holes is a warning, not an error (exit 3)")
     a = ap.parse_args(argv)

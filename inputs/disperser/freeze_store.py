@@ -17,6 +17,8 @@ from pathlib import Path
 HERE = Path(__file__).resolve().parent
 sys.path.insert(0, str(HERE.parent.parent / "cfd-coupler"))
 from tribocoupler.foamcase import replay_check, stored_times  # noqa: E402
+sys.path.insert(0, str(HERE.parent.parent / "postproc"))
+from tribopost.argtypes import finite  # noqa: E402
 
 
 def freeze(src, dst, t_freeze, t_end):
@@ -51,8 +53,8 @@ def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("src")
     ap.add_argument("dst")
-    ap.add_argument("t_freeze", type=float)
-    ap.add_argument("t_end", type=float)
+    ap.add_argument("t_freeze", type=finite)
+    ap.add_argument("t_end", type=finite)
     a = ap.parse_args(argv)
     try:
         held = freeze(a.src, a.dst, a.t_freeze, a.t_end)

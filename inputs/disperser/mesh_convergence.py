@@ -41,6 +41,8 @@ sys.path.insert(0, str(HERE.parent.parent / "cfd-coupler"))
 import disperser_geometry as G      # noqa: E402
 import disperser_gasmesh as GM      # noqa: E402
 from tribocoupler import foamfield as FF  # noqa: E402
+sys.path.insert(0, str(HERE.parent.parent / "postproc"))
+from tribopost.argtypes import finite  # noqa: E402
 
 # the CI's coarse mesh (tests/test_disperser_coupled.py) and two refinements of it: background cells
 # (geom.cell) and the level of the holes' ring and the nozzle cylinder (geom.hole_level), the
@@ -146,8 +148,8 @@ def main(argv=None):
     ap = argparse.ArgumentParser(prog="mesh_convergence.py", description=__doc__.split("\n\n")[0])
     ap.add_argument("out")
     ap.add_argument("--meshes", nargs="+", default=["h0.55", "h0.4", "h0.275", "h0.2"], choices=list(MESHES))
-    ap.add_argument("--time", type=float, default=2.4e-3)
-    ap.add_argument("--window", type=float, nargs=2, default=[1.4e-3, 2.4e-3])
+    ap.add_argument("--time", type=finite, default=2.4e-3)
+    ap.add_argument("--window", type=finite, nargs=2, default=[1.4e-3, 2.4e-3])
     ap.add_argument("--csv", default=str(HERE.parent.parent / "docs" / "disperser" / "gas-mesh-convergence.csv"))
     ap.add_argument("--analyse-only", action="store_true", help="do not run, analyse OUT/NAME as they are")
     a = ap.parse_args(argv)

@@ -33,6 +33,7 @@ sys.path.insert(0, str(ROOT / "cfd-coupler"))
 import disperser_geometry as G  # noqa: E402
 from tribocoupler import drag as D  # noqa: E402
 from tribocoupler import foamfield as FF  # noqa: E402
+from tribopost.argtypes import finite  # noqa: E402
 from scene import MU_AIR  # noqa: E402
 
 G_ACC = 9.81
@@ -327,7 +328,7 @@ def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("run")
     ap.add_argument("--store")
-    ap.add_argument("--times", nargs="+", type=float, default=[1e-3, 2e-3, 4e-3, 8e-3, 12e-3])
+    ap.add_argument("--times", nargs="+", type=finite, default=[1e-3, 2e-3, 4e-3, 8e-3, 12e-3])
     ap.add_argument("--json")
     a = ap.parse_args(argv)
     if any(not t > 0 for t in a.times):

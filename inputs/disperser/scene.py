@@ -40,6 +40,7 @@ sys.path.insert(0, str(ROOT / "postproc"))
 import disperser_gascase as GC  # noqa: E402
 import disperser_geometry as G  # noqa: E402
 from tribopost import disperser as DP  # noqa: E402
+from tribopost.argtypes import finite  # noqa: E402
 
 DRIVER = os.environ.get("TRIBO_LIGGGHTS", str(ROOT / "build" / "bin" / "liggghts-tribo"))
 RUN_COUPLED = ROOT / "cfd-coupler" / "run-coupled.py"
@@ -516,7 +517,7 @@ def main(argv=None):
     f = sub.add_parser("figures")
     f.add_argument("runs", nargs="+")
     f.add_argument("-o", "--output", required=True)
-    f.add_argument("--until", type=float, help="s of the pulse: the runs up to this time only (compare runs of "
+    f.add_argument("--until", type=finite, help="s of the pulse: the runs up to this time only (compare runs of "
                                                  "different lengths)")
     a = ap.parse_args(argv)
     if a.cmd == "figures":

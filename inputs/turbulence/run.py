@@ -32,6 +32,7 @@ sys.path.insert(0, str(ROOT / "cfd-coupler"))
 sys.path.insert(0, str(ROOT / "postproc"))
 import hit  # noqa: E402
 from tribopost import agglomeration as ag  # noqa: E402
+from tribopost.argtypes import finite  # noqa: E402
 from tribopost.dump import iter_snapshots  # noqa: E402
 
 PY = "/usr/bin/python3"
@@ -519,7 +520,7 @@ def main(argv=None):
     ap.add_argument("--profile", choices=sorted(PROFILES), default="reduced")
     ap.add_argument("--out", default=None)
     ap.add_argument("--np", type=int, default=1, help="DEM ranks")
-    ap.add_argument("--duration", type=float, default=None, help="run length in tau_eta")
+    ap.add_argument("--duration", type=finite, default=None, help="run length in tau_eta")
     ap.add_argument("--effects", default=None, help="lift,magnus,torque or none (default: the profile's)")
     ap.add_argument("--coupling", choices=("two-way", "one-way"), default="two-way")
     ap.add_argument("--dry", action="store_true", help="parameters and cost only")

@@ -7,6 +7,7 @@ import sys
 import numpy as np
 
 from . import __version__
+from .argtypes import finite
 from . import analysis as A
 from . import disperser, duct
 from . import output as O
@@ -640,7 +641,7 @@ def build_parser():
     s = sub.add_parser("dump2h5", help="convert a LIGGGHTS custom dump to HDF5")
     s.add_argument("dump")
     s.add_argument("-o", "--output", required=True, help="HDF5 file to write")
-    s.add_argument("--dt", type=float, help="time-step size (s): also store time = step * dt")
+    s.add_argument("--dt", type=finite, help="time-step size (s): also store time = step * dt")
     g = s.add_mutually_exclusive_group()
     g.add_argument("--progress", action="store_true", default=None, help="always show the progress bar")
     g.add_argument("--no-progress", dest="progress", action="store_false", help="never show it")
@@ -668,7 +669,7 @@ def build_parser():
     s = sub.add_parser("charge-to-mass", help="charge-to-mass ratio of samples and of each particle")
     s.add_argument("dumps", nargs="+")
     snap(s)
-    s.add_argument("--density", type=float, help="particle density (kg/m^3) when the dump has no mass column")
+    s.add_argument("--density", type=finite, help="particle density (kg/m^3) when the dump has no mass column")
     s.add_argument("--bins", type=int, default=30)
     fig(s)
     s.set_defaults(func=cmd_charge_to_mass)
@@ -733,10 +734,10 @@ def build_parser():
     s.add_argument("--run", nargs="+", action="extend", required=True, metavar="ALPHA:IMAGES:DUMP",
                    help="one run: charging efficiency alpha, images on|off, dump")
     pool(s)
-    s.add_argument("--ylo", type=float, help="lower plate y (m); default: the dump's lower y box bound")
-    s.add_argument("--yhi", type=float, help="upper plate y (m); default: the dump's upper y box bound")
-    s.add_argument("--qsat", type=float, help="saturation charge (C): marked, and the charge axis spans 0..q_sat")
-    s.add_argument("--qrange", type=float, nargs=2, metavar=("LO", "HI"), help="charge histogram range (C)")
+    s.add_argument("--ylo", type=finite, help="lower plate y (m); default: the dump's lower y box bound")
+    s.add_argument("--yhi", type=finite, help="upper plate y (m); default: the dump's upper y box bound")
+    s.add_argument("--qsat", type=finite, help="saturation charge (C): marked, and the charge axis spans 0..q_sat")
+    s.add_argument("--qrange", type=finite, nargs=2, metavar=("LO", "HI"), help="charge histogram range (C)")
     s.add_argument("--bins", type=int, default=30, help="bins of the charge (and y) histograms (default 30)")
     s.add_argument("--ybins", type=int, help="bins of the y histogram (default: --bins)")
     fig(s)
@@ -753,21 +754,21 @@ def build_parser():
                        "time of duct runs (issue 15)")
     s.add_argument("--run", nargs="+", action="extend", required=True, metavar="LABEL:DUMP",
                    help="one run: its label and its dump2h5 file (or text dump with --dt)")
-    s.add_argument("--qsat", type=float, required=True, help="saturation charge (C)")
-    s.add_argument("--dt", type=float, help="DEM step (s) of text dumps (dump2h5 files carry their times)")
-    s.add_argument("--xlim", type=float, nargs=2, metavar=("LO", "HI"), help="inert walls x (m); default: the box")
-    s.add_argument("--ylim", type=float, nargs=2, metavar=("LO", "HI"), help="plates y (m); default: the box")
-    s.add_argument("--band", type=float, default=0.05, help="near a plate/wall: within BAND L (default 0.05)")
-    s.add_argument("--window", type=float, default=5e-3, help="window of the averages and y PDFs (s, default 5e-3)")
-    s.add_argument("--block", type=float, default=1e-3,
+    s.add_argument("--qsat", type=finite, required=True, help="saturation charge (C)")
+    s.add_argument("--dt", type=finite, help="DEM step (s) of text dumps (dump2h5 files carry their times)")
+    s.add_argument("--xlim", type=finite, nargs=2, metavar=("LO", "HI"), help="inert walls x (m); default: the box")
+    s.add_argument("--ylim", type=finite, nargs=2, metavar=("LO", "HI"), help="plates y (m); default: the box")
+    s.add_argument("--band", type=finite, default=0.05, help="near a plate/wall: within BAND L (default 0.05)")
+    s.add_argument("--window", type=finite, default=5e-3, help="window of the averages and y PDFs (s, default 5e-3)")
+    s.add_argument("--block", type=finite, default=1e-3,
                    help="block of the standard errors (s, default 1e-3: longer than the snapshots' correlation)")
     s.add_argument("--ybins", type=int, default=20, help="bins of the y PDFs (default 20)")
-    s.add_argument("--trend", type=float, nargs=2, metavar=("LO", "HI"),
+    s.add_argument("--trend", type=finite, nargs=2, metavar=("LO", "HI"),
                    help="interval of the drift fits (s; default: the second half of the longest run)")
-    s.add_argument("--trend-block", type=float, default=2e-3, help="block of the drift fits (s, default 2e-3)")
-    s.add_argument("--smooth", type=float, default=0.0,
+    s.add_argument("--trend-block", type=finite, default=2e-3, help="block of the drift fits (s, default 2e-3)")
+    s.add_argument("--smooth", type=finite, default=0.0,
                    help="figure only: moving average over this time (s, default 0: the snapshots as they are)")
-    s.add_argument("--ref-q", type=float, nargs="+", metavar="Q",
+    s.add_argument("--ref-q", type=finite, nargs="+", metavar="Q",
                    help="figure only: reference mean charges (C) drawn dotted (e.g. the paper's)")
     fig(s)
     s.set_defaults(func=cmd_duct_series)
@@ -775,9 +776,9 @@ def build_parser():
     s = sub.add_parser("duct-picture", help="particles in the duct coloured by charge (PNG) and a VTK file")
     s.add_argument("dump")
     snap(s)
-    s.add_argument("--qsat", type=float, help="saturation charge (C): colour by q/q_sat (default: q in pC)")
-    s.add_argument("--ylo", type=float, help="lower plate y (m), drawn as a line")
-    s.add_argument("--yhi", type=float, help="upper plate y (m), drawn as a line")
+    s.add_argument("--qsat", type=finite, help="saturation charge (C): colour by q/q_sat (default: q in pC)")
+    s.add_argument("--ylo", type=finite, help="lower plate y (m), drawn as a line")
+    s.add_argument("--yhi", type=finite, help="upper plate y (m), drawn as a line")
     s.add_argument("--cmap", default="viridis", help="matplotlib colour map (default viridis)")
     g = s.add_mutually_exclusive_group()
     g.add_argument("--vtk", help="legacy-VTK file to write (default: FIG.vtk beside the PNG)")
@@ -788,8 +789,8 @@ def build_parser():
     s = sub.add_parser("disperser-table2", help="Table 2 of the disperser paper: Hertz-matched stiffness and "
                        "contact areas (Eqs. 20-22) from the materials table")
     s.add_argument("--materials", help="materials table (default inputs/disperser/materials.toml)")
-    s.add_argument("--diameter", type=float, default=109e-6, help="particle diameter, m (default 109e-6)")
-    s.add_argument("--speed", type=float, help="impact speed, m/s (default: the table's vref, 10)")
+    s.add_argument("--diameter", type=finite, default=109e-6, help="particle diameter, m (default 109e-6)")
+    s.add_argument("--speed", type=finite, help="impact speed, m/s (default: the table's vref, 10)")
     s.add_argument("-o", "--output", help="CSV file of the table (SI units)")
     s.set_defaults(func=cmd_disperser_table2)
     return p
