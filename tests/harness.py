@@ -111,6 +111,16 @@ def tribopost_cli(*args, cwd=None, check=True):
     return p
 
 
+def foam_field_file(path, cls, values):
+    """Writes an OpenFOAM field file of a nonuniform internalField: values (N, 3) or (N, 1)."""
+    vals = np.atleast_2d(values)
+    body = "\n".join("(" + " ".join(repr(float(v)) for v in row) + ")" if vals.shape[1] == 3
+                     else repr(float(row[0])) for row in vals)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    path.write_text(f"FoamFile\n{{\n    class {cls};\n}}\ninternalField   nonuniform List<x> \n"
+                    f"{len(vals)}\n(\n{body}\n)\n;\n")
+
+
 def run(script, workdir, nprocs=1, timeout=300, args=()):
     """Writes `script` to workdir/in.test and runs it; returns a Run."""
     workdir = Path(workdir)

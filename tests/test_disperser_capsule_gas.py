@@ -1,16 +1,19 @@
-"""The capsule-gas profile of a gas mesh (inputs/disperser/capsule_gas.py, docs/disperser-scene.md
-"A finer capsule mesh")
+"""The capsule-gas profile of a gas mesh (inputs/disperser/capsule_gas.py, docs/disperser-capsule-gas.md)
 on a hand-made field whose answers are closed forms: a source flow u_r = mdot / (rho 2 pi r h(r)),
 uniform over the gap, on a lattice of small cubes; the same as a stored gas read from its files
-(the stored time nearest the asked one)."""
+(the stored time nearest the asked one), and the page's examples on it."""
 import json
 import math
+import os
+import re
+import shlex
+import subprocess
 import sys
 
 import numpy as np
 import pytest
 
-from harness import ROOT
+from harness import PY, ROOT, foam_field_file
 
 sys.path.insert(0, str(ROOT / "inputs" / "disperser"))
 import disperser_geometry as G  # noqa: E402
@@ -54,15 +57,6 @@ def test_gap_profile_of_a_source_flow():
     assert q["near_floor_speed"] == pytest.approx(math.hypot(q["near_floor_u_r"], 1.0), rel=2e-3)
 
 
-def _foam(path, cls, values):
-    vals = np.atleast_2d(values)
-    body = "\n".join("(" + " ".join(repr(float(v)) for v in row) + ")" if vals.shape[1] == 3
-                     else repr(float(row[0])) for row in vals)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    path.write_text(f"FoamFile\n{{\n    class {cls};\n}}\ninternalField   nonuniform List<x> \n"
-                    f"{len(vals)}\n(\n{body}\n)\n;\n")
-
-
 def hand_made_store(out, r0=7.5, dr=0.4, h=0.2):
     """A stored gas OUT/case as `scene.py gas-store` leaves it (OUT/scene.json, OUT/gasmesh/constant
     C and V): the source flow at 2 ms, the gas at rest (rho 1.2) at 1 and 3 ms."""
@@ -70,11 +64,11 @@ def hand_made_store(out, r0=7.5, dr=0.4, h=0.2):
     C, V, U = source_flow(p, r0, dr, h)
     (out / "case").mkdir(parents=True)
     (out / "scene.json").write_text(json.dumps({"geometry": {}}))
-    _foam(out / "gasmesh" / "constant" / "C", "volVectorField", C)
-    _foam(out / "gasmesh" / "constant" / "V", "volScalarField", V[:, None])
+    foam_field_file(out / "gasmesh" / "constant" / "C", "volVectorField", C)
+    foam_field_file(out / "gasmesh" / "constant" / "V", "volScalarField", V[:, None])
     for t, u, rho in (("0.001", 0 * U, 1.2), ("0.002", U, RHO), ("0.003", 0 * U, 1.2)):
-        _foam(out / "case" / t / "U", "volVectorField", u)
-        _foam(out / "case" / t / "rho", "volScalarField", np.full((len(C), 1), rho))
+        foam_field_file(out / "case" / t / "U", "volVectorField", u)
+        foam_field_file(out / "case" / t / "rho", "volScalarField", np.full((len(C), 1), rho))
     return p
 
 
@@ -89,3 +83,20 @@ def test_analyse_reads_the_nearest_stored_time(tmp_path):
     rest = CG.analyse(tmp_path / "gas" / "case", t=2.6e-3, radii=(7.5,), dr=0.4, nbins=4, log=lambda *a: None)
     assert rest["time_ms"] == pytest.approx(3.0) and rest["profiles"][0]["mass_flux_g_s"] == 0.0
 
+
+def test_the_pages_examples_run(tmp_path):
+    """The Examples of docs/disperser-capsule-gas.md on hand_made_store() in the folder `gas`."""
+    text = (ROOT / "docs" / "disperser-capsule-gas.md").read_text()
+    ex = re.search(r"^## Examples\n(.*?)^## ", text, re.S | re.M).group(1)
+    lines = [l for b in re.findall(r"```sh\n(.*?)```", ex, re.S) for l in b.splitlines() if l.strip()]
+    assert lines and all(l.startswith("inputs/disperser/capsule_gas.py gas/case ") for l in lines)
+    hand_made_store(tmp_path / "gas")
+    env = dict(os.environ, PYTHONPATH=str(ROOT / "postproc"))
+    for line in lines:
+        args = shlex.split(line.split("#")[0])
+        r = subprocess.run([PY, str(ROOT / args[0])] + args[1:], cwd=tmp_path, env=env, capture_output=True,
+                           text=True, timeout=120)
+        assert r.returncode == 0, r.stderr
+        assert "at 2 ms" in r.stdout and "mass flux" in r.stdout
+    (res,) = json.loads((tmp_path / "gap.json").read_text())
+    assert res["profiles"][0]["mass_flux_g_s"] == pytest.approx(MDOT * 1e3, rel=2e-2)

@@ -92,13 +92,12 @@ def test_jet_fall_speed_against_constant_drag():
     assert 0 < v4 < v16 < u
 
 
-def test_impacts_of_a_hand_made_run(tmp_path):
-    """Bead 1 falls at 20 m/s onto the well from z = 2 mm; bead 2 flies at 10 m/s radially into the
-    outer wall after a p-p collision with bead 3, so its impact is placed back from the dump after;
-    the events in a real event log (tribopost's writer)."""
+def hand_made_run(run):
+    """The folder `run` of a hand-made run: bead 1 falls at 20 m/s onto the well from z = 2 mm;
+    bead 2 flies at 10 m/s radially into the outer wall after a p-p collision with bead 3, so its
+    impact is placed back from the dump after; the events in a real event log (tribopost's writer)."""
     from tribopost.events import write_event_log
     p = G.Params()
-    run = tmp_path / "run"
     run.mkdir()
     dt, d = 4e-7, 109e-6
     meta = {"geometry": {}, "n_particles": 3,
@@ -130,6 +129,13 @@ def test_impacts_of_a_hand_made_run(tmp_path):
           "vt": [0.0, 0.0, 0.0], "delta_max": [0.0] * 3, "area": [0.0] * 3, "dq": [0.0] * 3,
           "q_before": [0.0] * 3, "q_partner_before": [0.0] * 3}
     write_event_log(run / "events.h5", {k: np.array(v) for k, v in ev.items()}, walls=("walls", "inlet"))
+    return p, d / 2
+
+
+def test_impacts_of_a_hand_made_run(tmp_path):
+    """The impacts of hand_made_run() where they were made."""
+    run = tmp_path / "run"
+    p, Rm = hand_made_run(run)
     res = I.analyse(run, top=2, log=lambda *a: None)
     assert res["pw_events"] == 2
     assert set(res["by_wall"]) == {"well", "outer wall"}
@@ -152,3 +158,26 @@ def test_fall_through_a_uniform_profile_is_the_jet_fall():
     slow = I.fall_through_profile(d, rho_p, mu, 3.9e-3, 0.05e-3, np.array([0.0, 1e-3, 5e-3]),
                                   np.array([0.0, u, u]), np.full(3, rho))
     assert slow < v
+
+
+def test_the_pages_examples_run(tmp_path):
+    """The Examples of docs/disperser-impacts.md on hand_made_run() in the folder `run`."""
+    import os
+    import re
+    import shlex
+    import subprocess
+    from harness import PY
+    text = (ROOT / "docs" / "disperser-impacts.md").read_text()
+    ex = re.search(r"^## Examples\n(.*?)^## ", text, re.S | re.M).group(1)
+    lines = [l for b in re.findall(r"```sh\n(.*?)```", ex, re.S) for l in b.splitlines() if l.strip()]
+    assert lines and all(l.startswith("inputs/disperser/impacts.py run ") for l in lines)
+    hand_made_run(tmp_path / "run")
+    env = dict(os.environ, PYTHONPATH=str(ROOT / "postproc"))
+    for line in lines:
+        args = shlex.split(line.split("#")[0])
+        r = subprocess.run([PY, str(ROOT / args[0])] + args[1:], cwd=tmp_path, env=env, capture_output=True,
+                           text=True, timeout=120)
+        assert r.returncode == 0, r.stderr
+        assert "well" in r.stdout and "outer wall" in r.stdout
+    (res,) = json.loads((tmp_path / "impacts.json").read_text())
+    assert res["pw_events"] == 2 and len(res["top"]) == 2

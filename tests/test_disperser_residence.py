@@ -10,7 +10,7 @@ import sys
 import numpy as np
 import pytest
 
-from harness import ROOT
+from harness import ROOT, foam_field_file
 
 sys.path.insert(0, str(ROOT / "inputs" / "disperser"))
 import disperser_geometry as G  # noqa: E402
@@ -68,15 +68,6 @@ def test_closed_form_transit_is_volume_over_flow():
     assert est["below_base_transit_ms"] < (p.l_duct + p.l_funnel + p.l_outlet) * 1e-3 / est["duct_speed_m_per_s"] * 1e3
 
 
-def _foam(path, cls, values):
-    vals = np.atleast_2d(values)
-    body = "\n".join("(" + " ".join(repr(float(v)) for v in row) + ")" if vals.shape[1] == 3
-                     else repr(float(row[0])) for row in vals)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    path.write_text(f"FoamFile\n{{\n    class {cls};\n}}\ninternalField   nonuniform List<x> \n"
-                    f"{len(vals)}\n(\n{body}\n)\n;\n")
-
-
 def test_run_bookkeeping(tmp_path):
     p = G.Params()
     run = tmp_path / "run"
@@ -101,11 +92,11 @@ def test_run_bookkeeping(tmp_path):
     (run / "dump.disperser").write_text("\n".join(lines) + "\n")
     (run / "exits.txt").write_text("# ID time ...\n2 0.0025 0.000109 0 0 -0.025 0 0 -5\n")
     cells = np.array([[x, y, z] for x in (-0.01, 0, 0.01) for y in (-0.01, 0, 0.01) for z in (-0.02, -0.005, 0.001)])
-    _foam(run / "gasmesh" / "constant" / "C", "volVectorField", cells)
-    _foam(run / "gasmesh" / "constant" / "V", "volScalarField", np.full((len(cells), 1), 1e-9))
+    foam_field_file(run / "gasmesh" / "constant" / "C", "volVectorField", cells)
+    foam_field_file(run / "gasmesh" / "constant" / "V", "volScalarField", np.full((len(cells), 1), 1e-9))
     for t in ("0", "0.001", "0.002", "0.003"):
-        _foam(tmp_path / "case" / t / "U", "volVectorField", np.tile([10.0, 0, 0], (len(cells), 1)))
-        _foam(tmp_path / "case" / t / "rho", "volScalarField", np.full((len(cells), 1), RHO_G))
+        foam_field_file(tmp_path / "case" / t / "U", "volVectorField", np.tile([10.0, 0, 0], (len(cells), 1)))
+        foam_field_file(tmp_path / "case" / t / "rho", "volScalarField", np.full((len(cells), 1), RHO_G))
     res = R.analyse(run, times=(1e-3, 3e-3), log=lambda *a: None)
     r1, r3 = res["rows"]
     assert {k: v["n"] for k, v in r1["regions"].items() if v["n"]} == {"well": 1, "holes": 1, "capsule": 1}
