@@ -27,6 +27,8 @@ sys.path.insert(0, str(ROOT / "cfd-coupler"))
 import disperser_geometry as G  # noqa: E402
 import residence as RES  # noqa: E402
 from tribocoupler import foamfield as FF  # noqa: E402
+sys.path.insert(0, str(ROOT / "postproc"))
+from tribopost.argtypes import finite  # noqa: E402
 
 
 def gap_profile(p, C, V, U, rho, r0, dr=0.25, nbins=8, floor=0.3):
@@ -60,13 +62,11 @@ def analyse(case, t=2e-3, radii=(5.0, 7.5), dr=0.25, nbins=8, floor=0.3, log=pri
     out = case.parent
     meta = json.loads((out / "scene.json").read_text())
     p = G.params(meta["geometry"])
-    C = FF.array(out / "gasmesh" / "constant" / "C", 3)
+    gas = RES.StoredGas(out, case)
+    C = gas.centres
     V = FF.array(out / "gasmesh" / "constant" / "V", 1)[:, 0]
-    st = RES._store_times(case)
-    k = int(np.argmin([abs(s - t) for s, _ in st]))
-    U = FF.array(st[k][1] / "U", 3, n=len(C))
-    rho = FF.array(st[k][1] / "rho", 1, n=len(C))[:, 0]
-    res = {"case": str(case), "cells": len(C), "time_ms": st[k][0] * 1e3,
+    U, rho = gas.field(t, "U", 3), gas.field(t, "rho", 1)[:, 0]
+    res = {"case": str(case), "cells": len(C), "time_ms": gas.nearest(t)[1] * 1e3,
            "profiles": [gap_profile(p, C, V, U, rho, r0, dr, nbins, floor) for r0 in radii]}
     log(_fmt(res))
     return res
@@ -88,9 +88,9 @@ def _fmt(res):
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("cases", nargs="+")
-    ap.add_argument("--time", type=float, default=2e-3)
-    ap.add_argument("--radii", type=float, nargs="+", default=[5.0, 7.5])
-    ap.add_argument("--dr", type=float, default=0.25)
+    ap.add_argument("--time", type=finite, default=2e-3)
+    ap.add_argument("--radii", type=finite, nargs="+", default=[5.0, 7.5])
+    ap.add_argument("--dr", type=finite, default=0.25)
     ap.add_argument("--bins", type=int, default=8)
     ap.add_argument("--json")
     a = ap.parse_args(argv)
