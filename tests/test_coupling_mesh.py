@@ -316,3 +316,52 @@ def test_one_way_on_a_snappy_mesh(tmp_path):
     assert np.abs(np.array(foam_field(case, last_time(case), "p"), float)).max() < 1e-9
     c = out.checks()
     assert np.all(c["n_lost"] == 0) and c["p_particles"][-1][0] > 0
+
+
+# ---- particles in no cell at a wall (coupling.near_wall, docs/coupling-mesh.md) --------------
+@pytest.mark.parametrize("cn", [1, 2])
+def test_near_wall_particle_takes_the_wall_cell(tmp_path, cn):
+    """--near-wall 0.5 on a channel of 2.5 x 1.25 x 1.25 mm cells (h = V^(1/3) = 1.575 mm, the
+    tolerance 0.79 mm): particle A (d = 0.2 mm, at rest) 0.3 mm outside the y = 0 wall and 0.2 mm
+    past the 2-rank cut (x = LX/2) feels the drag of its wall cell's gas, K(eps = 1) u_in with
+    Syamlal-O'Brien's K (1e-9), is counted n_near and named; its volume is in that cell's void
+    fraction (1 - V_p/V_cell, 1e-12) and the gas takes its momentum (p_residual); particle B 1.2 mm
+    outside stays in no cell (n_lost, the warning with its position); the same on 1 and 2 CFD
+    ranks (the cut beside A: rank 0's wall face is 0.36 mm from it, rank 1's 0.3 mm)."""
+    from coupling_util import k_syamlal
+    d, u_in = 2e-4, 0.5
+    case = foam_case(tmp_path / "case", (0, 0, 0), (LX, W, W), (20, 4, 4), u_in=u_in, end=2e-3, dt=1e-4,
+                     write=10)
+    xa = (0.5 * LX + 2e-4, -3e-4, 0.5 * W + 3e-4)
+    xb = (0.25 * LX, -1.2e-3, 0.5 * W + 3e-4)
+    script = granular_head(f"-4e-3 {LX + 4e-3!r} -4e-3 {W!r} 0 {W!r}", 1e-5, "neighbor 1e-4 bin") + \
+        "".join(f"create_atoms 1 single {x!r} {y!r} {z!r}\n" for x, y, z in (xa, xb)) + f"""
+set group all diameter {d} density {RHO_P}
+fix cpl all cfd/coupling timeout 20 force explicit
+thermo_style custom step f_cpl[1] f_cpl[2]
+thermo_modify format float %.15g
+thermo 100
+run 200
+"""
+    out = run_coupled(script, tmp_path / "run", coupler_args(drag="syamlal", extra=["--near-wall", 0.5]),
+                      cfd_case=case, cfd_np=cn)
+    assert out.returncode == 0, out.runner + out.coupler[-3000:] + out.stdout[-2000:]
+    K = k_syamlal(1.0, d, u_in)
+    assert rel(_first_force(out.stdout), K * u_in) < 1e-9, (_first_force(out.stdout), K * u_in)
+    c = out.checks()
+    assert np.all(c["n_near"] == 1) and np.all(c["n_lost"] == 1) and np.all(c["n_located"] == 1)
+    assert np.all(c["p_residual"] < 1e-12)
+    vp = math.pi * d ** 3 / 6
+    assert np.allclose(c["v_solid_cells"], vp, rtol=1e-12) and np.allclose(c["v_dropped"], vp, rtol=1e-12)
+    assert re.search(r"NOTE: exchange \d+: 1 particle\(s\) in no cell .*near-wall 0\.5 .*up to 0\.0003 m\)"
+                     r".*\(0\.0252 -0\.0003 0\.0028\)", out.coupler), out.coupler[-2000:]
+    assert re.search(r"WARNING: exchange \d+: 1 particle\(s\) in no cell .*\(0\.0125 -0\.0012 0\.0028\)",
+                     out.coupler)
+    p_field(case, cn)
+    _, V = cell_data(case)
+    eps = np.array(foam_field(case, last_time(case), "voidfraction"), float)[:, 0]
+    i = brute_force_cells(case, np.array([[xa[0], 1e-4, xa[2]]]))[0]
+    assert i >= 0
+    want = np.ones(len(V))
+    want[i] = 1 - vp / V[i]
+    assert np.abs(eps - want).max() < 1e-12, (np.argmin(eps), i, eps.min(), want[i])

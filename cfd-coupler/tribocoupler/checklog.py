@@ -4,7 +4,7 @@ import time
 import numpy as np
 
 
-CHECK_UNITS = {"interval": "1", "time": "s", "n": "1", "n_located": "1", "n_lost": "1",
+CHECK_UNITS = {"interval": "1", "time": "s", "n": "1", "n_located": "1", "n_lost": "1", "n_near": "1",
                "v_particles": "m^3", "v_solid_cells": "m^3", "v_dropped": "m^3",
                "p_particles": "N", "p_gas": "N", "p_residual": "1",
                "dem_impulse": "N s", "t_compute": "s",
@@ -41,7 +41,7 @@ class CheckLog:
                          "v_solid_cells": chk["v_solid_cells"], "v_dropped": chk["v_dropped"],
                          "p_particles": chk["p_particles"], "p_gas": chk["p_gas"],
                          "p_residual": chk["p_residual"], "dem_impulse": impulse,
-                         "t_compute": twall, **{g: chk[g] for g in GAS_KEYS if g in chk}})
+                         "t_compute": twall, **{g: chk[g] for g in GAS_KEYS + ("n_near",) if g in chk}})
         if time.time() - self.last_flush > FLUSH_EVERY:
             self.flush()
 

@@ -177,7 +177,7 @@ class Coupler:
         a = self.a
         cfd = sorted((p for p in self.peers.values() if p.role == "cfd"), key=lambda p: p.rank)
         common = {"type": "welcome", "interval": a.interval, "datapath": "direct", "locate": "mesh",
-                  "model": a.model, "mode": a.mode, "vcell": 0.0, "eps_min": a.eps_min}
+                  "model": a.model, "mode": a.mode, "vcell": 0.0, "eps_min": a.eps_min, "near_wall": a.near_wall}
         layout = wire.fields_arrays("meshlayout", {"gravity": np.asarray(a.gravity, float),
                                                    "bbox": np.array([q.bbox for q in cfd], float)})
         for p in self.peers.values():
@@ -244,6 +244,12 @@ class Coupler:
                 if not (isinstance(bb, list) and len(bb) == 6 and all(isinstance(v, (int, float)) for v in bb)):
                     reject(f"CFD rank {rank} gives no bounding box (an older solver?)")
                 p.bbox = [float(v) for v in bb]
+                if a.near_wall > 0:   # a centre up to near_wall wall cells outside this rank's mesh
+                    wc = hdr.get("wall_cell")
+                    if not (isinstance(wc, (int, float)) and not isinstance(wc, bool) and wc >= 0):
+                        reject(f"CFD rank {rank} gives no wall_cell for --near-wall (an older solver?)")
+                    grow = a.near_wall * float(wc)
+                    p.bbox = [v - grow for v in p.bbox[:3]] + [v + grow for v in p.bbox[3:]]
                 idx = np.arange(nc)
                 bad = 0
             else:
@@ -469,7 +475,8 @@ class Coupler:
         n = int(total(dem, "n"))
         lost = int(total(dem, "n_lost"))
         pp, pg = total(dem, "p_particles", (3,)), total(cfd, "p_gas", (3,))
-        chk = dict(n=n, n_located=n - lost, n_lost=lost, v_particles=float(total(dem, "v_particles")),
+        near = int(total(dem, "n_near"))
+        chk = dict(n=n, n_located=n - lost, n_lost=lost, n_near=near, v_particles=float(total(dem, "v_particles")),
                    v_solid_cells=float(total(cfd, "v_solid_cells")),
                    v_dropped=float(total(cfd, "v_dropped") + total(dem, "v_lost")),
                    p_particles=pp, p_gas=pg,
@@ -482,6 +489,13 @@ class Coupler:
             if self.a.strict_locate:
                 raise Abort(msg)
             log("WARNING: " + msg)
+        if near:
+            where = [x for r in dem for x in r.get("near_at", [])][:10]
+            dmax = max(float(r.get("near_max", 0.0)) for r in dem)
+            log(f"NOTE: exchange {k}: {near} particle(s) in no cell of the gas mesh but within --near-wall "
+                f"{self.a.near_wall:g} cells of a wall face (up to {dmax:.3g} m) took the gas of that face's "
+                "cell, at " + ", ".join("(%.6g %.6g %.6g)" % tuple(x) for x in where)
+                + (" ..." if near > len(where) else ""))
         tcomp = max([float(r.get("t_compute", 0.0)) for r in dem + cfd] or [0.0])
         self.checklog.write(k, self.time_of(k), chk, total(dem, "impulse", (3,)), tcomp)
         self.last_chk = chk
@@ -585,6 +599,10 @@ def parse_args(argv=None):
                          "the cells they fall in (1: all in the cell of the centre)")
     ap.add_argument("--strict-locate", action="store_true",
                     help="abort when a particle is outside the grid")
+    ap.add_argument("--near-wall", type=float, default=0.0,
+                    help="locate mesh: a particle in no cell whose centre is within this fraction of "
+                         "the wall cell's size V^(1/3) of a wall face takes that cell's gas, volume and "
+                         "sources (counted as n_near; 0: off; docs/coupling-mesh.md)"),
     ap.add_argument("--log", default="", help="HDF5 file of the per-interval checks")
     ap.add_argument("--timeout", type=float, default=30.0,
                     help="deadline for each exchange's messages, s")
@@ -620,6 +638,10 @@ def parse_args(argv=None):
         a.data_path = "daemon" if a.mode in NO_CFD else "direct"
     if a.locate == "mesh" and a.data_path != "direct":
         ap.error("--locate mesh needs --data-path direct (the CFD ranks locate the particles)")
+    if not (math.isfinite(a.near_wall) and a.near_wall >= 0):
+        ap.error(f"--near-wall {a.near_wall}: must be a finite number >= 0")
+    if a.near_wall > 0 and a.locate != "mesh":
+        ap.error("--near-wall needs --locate mesh (the CFD ranks find the wall faces)")
     if a.locate == "mesh" and a.overlap:
         ap.error("--overlap needs --locate grid (the overlapped exchange is written for the uniform grid)")
     if a.drag == "bvk-poly" and not a.dmean > 0:

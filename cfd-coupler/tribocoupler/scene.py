@@ -146,6 +146,8 @@ SCHEMA = {
         "samples": k("int", 14, "locate = 'mesh': points per particle that spread its volume and sources over "
                      "the cells they fall in: 1 (the centre's cell), 14, 64 or 256 (docs/coupling-mesh.md)",
                      (lambda v: v in SAMPLE_SETS, "1, 14, 64 or 256")),
+        "near_wall": k("float", 0.0, "locate = 'mesh': a particle in no cell within this fraction of the wall "
+                       "cell's size of a wall face takes that cell's gas (0: off; docs/coupling-mesh.md)", NONNEG),
     },
     "particles": {
         "diameter": k("float", REQUIRED, "largest particle diameter, m", POS),
@@ -539,7 +541,7 @@ def daemon_args(s):
                 strict_locate=c["strict_locate"], timeout=c["timeout"], progress=c["progress"],
                 data_path="daemon" if analytic else "direct" if c["data_path"] == "auto" else c["data_path"],
                 overlap=c["overlap"] and not analytic, locate=c["locate"],
-                samples=c["samples"])
+                samples=c["samples"], near_wall=c["near_wall"])
 
 
 def describe():

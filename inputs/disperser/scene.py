@@ -76,6 +76,7 @@ class Scene:
     cfd_dt: float = 1e-6             # coupled: gas time step, s
     interval: float = 1e-5           # coupled: coupling interval, s (whole DEM and gas steps)
     samples: int = 14                # coupled: sample points per particle (docs/coupling-mesh.md)
+    near_wall: float = 0.0           # coupled: wall tolerance of the locate, wall cells (0: off; docs/coupling-mesh.md)
     gas_write: float = 1e-3          # coupled: s between written gas fields (a whole number of intervals)
     cfd_ranks: int = 1               # coupled: MPI ranks of the gas solver
     gas_store: str = ""              # replay: the stored gas, the case directory a `gas-store` run wrote
@@ -279,7 +280,7 @@ def scene_file(s, p, t, n, var):
         "effects": {"coupling": "one-way" if s.gas_model == "replay" else "two-way", "charging": "condenser",
                     "electrostatics": "coulomb" if s.electro else "none"},
         "coupling": {"interval": s.interval, "drag": "syamlal", "model": "A", "data_path": "direct",
-                     "locate": "mesh", "samples": s.samples, "timeout": s.timeout},
+                     "locate": "mesh", "samples": s.samples, "near_wall": s.near_wall, "timeout": s.timeout},
         "particles": {"diameter": s.diameter, "density": mat["density"], "youngs_modulus": mat["youngs_modulus"],
                       "poisson_ratio": mat["poisson_ratio"], "restitution": mat["restitution_pp"],
                       "friction": mat["friction_pp"], "contact": "hooke", "stiffness": s.kscale * c["K_pp"]},

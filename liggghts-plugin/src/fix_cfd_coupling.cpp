@@ -920,7 +920,10 @@ void FixCfdCoupling::exchange_overlap() {
  * check log's n_lost, the coupler's warning with positions); one claimed twice (a centre on a
  * face between two ranks' cells) counts for the lowest rank only (n_double).  Every rank that got
  * the particle puts the volume and the sources of the particle's sample points in its cells
- * there; the volume of sample points in no cell counts as lost (v_lost). */
+ * there; the volume of sample points in no cell counts as lost (v_lost).  With the coupler's
+ * near_wall, an unclaimed particle takes the gas of the nearest wall cell that a rank offers
+ * (mvalues' near: the smallest distance, the lowest rank on a tie); that rank also gets the volume
+ * and the sources of its sample points in no cell (msources' miss); counted as n_near. */
 void FixCfdCoupling::exchange_mesh() {
   namespace mp = tribowire::mparticles;
   namespace mv = tribowire::mvalues;
@@ -995,6 +998,8 @@ void FixCfdCoupling::exchange_mesh() {
   std::vector<const double *> at(n, (const double *)NULL);   // the claimer's row
   std::vector<int> claimer(n, -1);
   std::vector<double> nsamp(n, 0.0);   // sample points in a cell, all ranks
+  std::vector<const double *> near_at(n, (const double *)NULL);   // the nearest wall cell's offer
+  std::vector<int> near_c(n, -1);
   long ndouble = 0;
   for (int c = 0; c < ncfd_; ++c) {
     const double *val = reinterpret_cast<const double *>(vals[c].data());
@@ -1002,13 +1007,36 @@ void FixCfdCoupling::exchange_mesh() {
       const double *r = val + mv::ncol * k;
       int p = who[c][k];
       nsamp[p] += r[mv::samples];
-      if (r[mv::claimed] == 0.0) continue;
+      if (r[mv::claimed] == 0.0) {
+        if (r[mv::near] >= 0.0 && (!near_at[p] || r[mv::near] < near_at[p][mv::near])) {
+          near_at[p] = r;
+          near_c[p] = c;
+        }
+        continue;
+      }
       if (claimer[p] >= 0) {
         ++ndouble;
         continue;
       }
       claimer[p] = c;
       at[p] = r;
+    }
+  }
+  // a particle no rank claims takes the nearest wall cell offered (near_wall)
+  long nnear = 0;
+  double near_max = 0.0;
+  std::string near_at_s;
+  std::vector<char> isnear(n, 0);
+  for (size_t p = 0; p < n; ++p) {
+    if (at[p] || !near_at[p]) continue;
+    at[p] = near_at[p];
+    claimer[p] = near_c[p];
+    isnear[p] = 1;
+    near_max = std::max(near_max, near_at[p][mv::near]);
+    if (++nnear <= 10) {
+      const double *row = &buf[pw::ncol * p];
+      near_at_s += std::string(nnear > 1 ? "," : "") + "[" + tc::json_num(row[pw::x]) + "," +
+                   tc::json_num(row[pw::y]) + "," + tc::json_num(row[pw::z]) + "]";
     }
   }
   // 3. the drag (tribocpl::drag_ka with the local gas density) and K to the claimers
@@ -1021,7 +1049,7 @@ void FixCfdCoupling::exchange_mesh() {
     double *out = data_[idx[p]];
     double d = row[pw::d], vp = pi / 6.0 * d * d * d;
     vp_sum += vp;
-    vp_lost += vp * (1.0 - nsamp[p] / nsamples_);
+    if (!isnear[p]) vp_lost += vp * (1.0 - nsamp[p] / nsamples_);   // a near particle's go to its wall cell
     out[C_VALID] = 1.0;
     for (int a = 0; a < 3; ++a) out[C_V + a] = v[idx[p]][a];
     if (!at[p]) {
@@ -1062,6 +1090,7 @@ void FixCfdCoupling::exchange_mesh() {
       if (!at[p]) continue;
       src[ms::ncol * k + ms::K] = kp[p];
       for (int a = 0; a < 3; ++a) src[ms::ncol * k + ms::ux + a] = at[p][mv::Ux + a];
+      if (isnear[p] && claimer[p] == c) src[ms::ncol * k + ms::miss] = 1.0 - nsamp[p] / nsamples_;
     }
     std::string h = std::string("{\"type\":\"") + tribowire::msg::msources + "\",\"exchange\":" + ex +
                     ",\"rank\":" + tc::json_num(comm->me) + ",\"m\":" + tc::json_num(who[c].size()) + "}";
@@ -1075,7 +1104,9 @@ void FixCfdCoupling::exchange_mesh() {
   std::string h = std::string("{\"type\":\"") + tribowire::msg::checks + "\",\"exchange\":" + ex +
                   ",\"role\":\"dem\",\"rank\":" + tc::json_num(comm->me) + ",\"n\":" + tc::json_num(n) +
                   ",\"n_lost\":" + tc::json_num(nlost) + ",\"n_double\":" + tc::json_num(ndouble) +
-                  ",\"lost_at\":[" + lost_at + "],\"v_particles\":" + tc::json_num(vp_sum) +
+                  ",\"lost_at\":[" + lost_at + "],\"n_near\":" + tc::json_num(nnear) +
+                  ",\"near_at\":[" + near_at_s + "],\"near_max\":" + tc::json_num(near_max) +
+                  ",\"v_particles\":" + tc::json_num(vp_sum) +
                   ",\"v_lost\":" + tc::json_num(vp_lost) + ",\"p_particles\":[" + tc::json_num(pp[0]) + "," +
                   tc::json_num(pp[1]) + "," + tc::json_num(pp[2]) + "],\"p_abs\":" + tc::json_num(pabs) +
                   ",\"impulse\":[" + tc::json_num(impulse_[0]) + "," + tc::json_num(impulse_[1]) + "," +

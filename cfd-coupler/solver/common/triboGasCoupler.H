@@ -18,7 +18,10 @@
 // face neighbours, else polyMesh::findCell; CELL_TETS), spreads their volume and
 // sources over the cells of a fixed set of sample points in each sphere (the
 // welcome's samples: 1, 14, 64, 256; tribocoupler/grid.py sample_points) and
-// interpolates eps, U, grad(p) and rho at the particles (cellPoint).
+// interpolates eps, U, grad(p) and rho at the particles (cellPoint).  With the welcome's
+// near_wall = f > 0, a centre in no cell of this rank but within f h of its nearest wall face
+// (h = V^(1/3) of that face's cell) is offered the gas of that cell (mvalues' near column; the
+// DEM rank takes the nearest offer when no rank claims the particle).
 
 #ifndef triboGasCoupler_H
 #define triboGasCoupler_H
@@ -26,6 +29,9 @@
 #include "triboCouplerClient.H"
 #include "interpolationCellPoint.H"
 #include "cellPointWeight.H"
+#include "indexedOctree.H"
+#include "treeDataFace.H"
+#include "wallPolyPatch.H"
 #include <unordered_map>
 #include <cstdio>
 #include <ctime>
@@ -52,6 +58,12 @@ class triboGasCoupler
     std::vector<vector> unitSamples_;           // the sample points of the unit sphere
     scalar rho_;                                 // the constant density (kinematic p)
     std::unordered_map<long, label> hint_;       // particle tag -> its cell at the last exchange
+    //- The wall tolerance (the welcome's near_wall, a fraction of the wall cell's size; 0: off),
+    //  this rank's wall faces, their tree and the largest tolerance of this rank (m)
+    scalar nearWall_ = 0;
+    labelList wallFaces_;
+    autoPtr<indexedOctree<treeDataFace>> wallTree_;
+    scalar wallReach_ = 0;
     double vcell_, epsMin_;
     //- Added to the kinematic grad(p) sent to the particles (triboGasFoam's meanFlux: -a)
     vector gradpShift_;
@@ -334,6 +346,22 @@ public:
         using tribocoupler::json_num;
         rho_ = rho;
         const boundBox bb(mesh.points(), false);    // this rank's cells only
+        // this rank's wall faces and the largest size V^(1/3) of their cells (the coupler widens
+        // this rank's box by near_wall times it)
+        {
+            DynamicList<label> wf;
+            for (const polyPatch& pp : mesh.boundaryMesh())
+            {
+                if (!isA<wallPolyPatch>(pp)) continue;
+                forAll(pp, i) wf.append(pp.start() + i);
+            }
+            wallFaces_.transfer(wf);
+        }
+        scalar wallCell = 0;
+        for (const label f : wallFaces_)
+        {
+            wallCell = max(wallCell, std::cbrt(V[mesh.faceOwner()[f]]));
+        }
         std::string h =
             std::string("{\"type\":\"") + tribowire::msg::hello
           + "\",\"role\":\"cfd\",\"protocol\":" + json_num(tribocoupler::kProtocol)
@@ -347,6 +375,7 @@ public:
           + ",\"bbox\":[" + json_num(bb.min().x()) + "," + json_num(bb.min().y()) + ","
           + json_num(bb.min().z()) + "," + json_num(bb.max().x()) + ","
           + json_num(bb.max().y()) + "," + json_num(bb.max().z()) + "]"
+          + ",\"wall_cell\":" + json_num(wallCell)
           + ",\"token\":\"" + tribocoupler::json_escape(token) + "\"}";
         std::vector<tribocoupler::Frame> fr;
         fr.push_back(tribocoupler::Frame{cc.data(), cc.size()*sizeof(double)});
@@ -389,6 +418,21 @@ public:
             }
             double ov = 0;
             overlap_ = tribocoupler::json_number(rh, "overlap", ov) && ov != 0;
+            double nw = 0;
+            if (tribocoupler::json_number(rh, "near_wall", nw) && nw > 0 && mesh_ && wallFaces_.size())
+            {
+                nearWall_ = nw;
+                wallReach_ = nw*wallCell;
+                Random rnd(17);
+                const treeBoundBox tb = treeBoundBox(mesh.points()).extend(rnd, 1e-4);
+                wallTree_.reset
+                (
+                    new indexedOctree<treeDataFace>
+                    (
+                        treeDataFace(false, mesh, wallFaces_), tb, 8, 10, 3.0
+                    )
+                );
+            }
         }
         if (const char* f = getenv("TRIBO_COUPLER_TIMING"))
         {
@@ -914,6 +958,21 @@ public:
         return c;
     }
 
+    //- The cell of this rank's wall face nearest pt when pt is within the wall tolerance of it
+    //  (nearWall_ times the cell's V^(1/3)), and the distance d (m); -1: none (or off)
+    label nearWallCell(const fvMesh& mesh, const point& pt, scalar& d) const
+    {
+        d = -1;
+        if (!wallTree_.valid()) return -1;
+        const pointIndexHit hit = wallTree_().findNearest(pt, sqr(wallReach_));
+        if (!hit.hit()) return -1;
+        const label c = mesh.faceOwner()[wallFaces_[hit.index()]];
+        const scalar dist = mag(hit.hitPoint() - pt);
+        if (dist > nearWall_*std::cbrt(mesh.V()[c])) return -1;
+        d = dist;
+        return c;
+    }
+
     //- The sample points of the unit sphere (tribocoupler/grid.py sample_points); false: no such set
     bool setSamples(label n)
     {
@@ -1008,6 +1067,8 @@ public:
         std::vector<std::vector<double>> rows;         // their particles
         std::vector<std::vector<label>> cells;         // the cell of each centre (-1: not here)
         std::vector<std::vector<label>> scells;        // the cells of its samples (-1: not here)
+        std::vector<std::vector<label>> ncells;        // near_wall: the wall cell offered (-1: none)
+        std::vector<std::vector<double>> ndist;        // and the centre's distance to its face
         label expected = -1;
         std::string err;
         auto wrong = [&](const std::string& rh) { unexpected(rh); };
@@ -1035,7 +1096,8 @@ public:
             }
             const double* d = reinterpret_cast<const double*>(in[0].data());
             std::vector<double> r(d, d + size_t(m)*mp::ncol);
-            std::vector<label> c(static_cast<size_t>(m)), sc(size_t(m)*ns);
+            std::vector<label> c(static_cast<size_t>(m)), sc(size_t(m)*ns), nc(size_t(m), -1);
+            std::vector<double> nd(size_t(m), -1.0);
             for (label k = 0; k < label(m); ++k)
             {
                 const double* q = &r[mp::ncol*k];
@@ -1043,6 +1105,7 @@ public:
                 const scalar rad = 0.5*q[mp::d];
                 const scalar vs = pi/6.0*q[mp::d]*q[mp::d]*q[mp::d]/ns;
                 c[k] = locate(mesh, x, long(q[mp::tag]));
+                if (c[k] < 0 && nearWall_ > 0) nc[k] = nearWallCell(mesh, x, nd[k]);
                 for (label j = 0; j < ns; ++j)
                 {
                     const label i =
@@ -1055,18 +1118,25 @@ public:
             rows.push_back(r);
             cells.push_back(c);
             scells.push_back(sc);
+            ncells.push_back(nc);
+            ndist.push_back(nd);
         }
         // 2. the void fraction (at least eps_min) and the gas at the claimed particles
         volScalarField epsP(IOobject("tribo:epsP", mesh.time().timeName(), mesh), voidfraction);
         scalarField& ep = epsP.primitiveFieldRef();
         double vSolid = 0, vDropped = 0;
-        for (label i = 0; i < n; ++i)
+        auto voidFraction = [&]()
         {
-            const double cap = (1.0 - epsMin_)*V[i];
-            vDropped += std::max(solid[i] - cap, 0.0);
-            ep[i] = 1.0 - std::min(solid[i], cap)/V[i];
-            vSolid += std::min(solid[i], cap);
-        }
+            vSolid = vDropped = 0;
+            for (label i = 0; i < n; ++i)
+            {
+                const double cap = (1.0 - epsMin_)*V[i];
+                vDropped += std::max(solid[i] - cap, 0.0);
+                ep[i] = 1.0 - std::min(solid[i], cap)/V[i];
+                vSolid += std::min(solid[i], cap);
+            }
+        };
+        voidFraction();
         epsP.correctBoundaryConditions();
         // the pressure gradient in Pa/m: p in Pa (rho given) or kinematic (times rho_)
         const volVectorField gradP(rho ? volVectorField(fvc::grad(p)) : volVectorField(fvc::grad(p)*rho_));
@@ -1082,7 +1152,21 @@ public:
             {
                 double* o = &v[mv::ncol*k];
                 for (label j = 0; j < ns; ++j) o[mv::samples] += scells[s][ns*k + j] >= 0 ? 1 : 0;
+                o[mv::near] = -1;
                 const label i = cells[s][k];
+                const label w = ncells[s][k];
+                if (i < 0 && w >= 0)
+                {
+                    // in no cell of this rank, within the wall tolerance: the gas of the wall cell
+                    o[mv::near] = ndist[s][k];
+                    o[mv::eps] = std::min(std::max(double(ep[w]), epsMin_), 1.0);
+                    o[mv::rho] = rho ? (*rho)[w] : rho_;
+                    for (int a = 0; a < 3; ++a)
+                    {
+                        o[mv::Ux + a] = U[w][a];
+                        o[mv::gx + a] = gradP[w][a];
+                    }
+                }
                 if (i < 0) continue;
                 const double* q = &rows[s][mp::ncol*k];
                 // the tet of the cell that holds the particle and its weights, once for all fields
@@ -1107,6 +1191,7 @@ public:
         }
         // 3. K and u of the particles: the sources at their sample points in this rank's cells
         std::vector<double> ks(n, 0.0), kv(3*n, 0.0), ku(3*n, 0.0);
+        bool nearVolume = false;
         for (label got = 0; got < label(who.size()); ++got)
         {
             std::string from, rh;
@@ -1130,8 +1215,23 @@ public:
             {
                 const double* r = d + ms::ncol*k;
                 const double K = r[ms::K]/ns;
-                if (K == 0.0) continue;
                 const double* q = &rows[s][mp::ncol*k];
+                const label w = ncells[s][k];
+                if (r[ms::miss] > 0 && w >= 0)
+                {
+                    // this rank's wall cell took the particle: the volume and the sources of its
+                    // sample points in no rank's cell go there
+                    solid[w] += r[ms::miss]*pi/6.0*q[mp::d]*q[mp::d]*q[mp::d];
+                    nearVolume = true;
+                    const double Km = r[ms::K]*r[ms::miss];
+                    ks[w] += Km;
+                    for (int a = 0; a < 3; ++a)
+                    {
+                        kv[3*w + a] += Km*q[mp::vx + a];
+                        ku[3*w + a] += Km*r[ms::ux + a];
+                    }
+                }
+                if (K == 0.0) continue;
                 for (label j = 0; j < ns; ++j)
                 {
                     const label i = scells[s][ns*k + j];
@@ -1146,6 +1246,7 @@ public:
             }
         }
         // 4. the fields of the gas and the checks: sum K (U - u_p) per cell from sum K and sum K u_p
+        if (nearVolume) voidFraction();
         std::vector<double> corr(3*n);
         for (label i = 0; i < n; ++i)
         {
