@@ -365,3 +365,22 @@ run 200
     want = np.ones(len(V))
     want[i] = 1 - vp / V[i]
     assert np.abs(eps - want).max() < 1e-12, (np.argmin(eps), i, eps.min(), want[i])
+
+
+def test_near_wall_option_checked(capsys):
+    """--near-wall: a negative or non-finite fraction, or one without --locate mesh, is an error
+    that names the option and the value; 0 (the default) is off."""
+    import sys
+    from harness import ROOT
+    sys.path.insert(0, str(ROOT / "cfd-coupler"))
+    from tribocoupler import daemon
+    base = ["--endpoint", "ipc:///tmp/x", "--interval", "1e-4", "--rho-g", "1", "--mu-g", "1e-5",
+            "--mode", "two-way", "--cfd-ranks", "1"]
+    mesh = base + ["--data-path", "direct", "--locate", "mesh"]
+    assert daemon.parse_args(mesh).near_wall == 0.0
+    assert daemon.parse_args(mesh + ["--near-wall", "0.25"]).near_wall == 0.25
+    for bad, why in ((mesh + ["--near-wall", "-0.1"], "--near-wall -0.1"), (mesh + ["--near-wall", "nan"], "--near-wall nan"),
+                     (base + ["--grid", *["0"] * 3, *["1"] * 3, *["2"] * 3, "--near-wall", "0.5"], "needs --locate mesh")):
+        with pytest.raises(SystemExit):
+            daemon.parse_args(bad)
+        assert why in capsys.readouterr().err
