@@ -930,7 +930,10 @@ void FixCfdCoupling::exchange_overlap() {
  * check log's n_lost, the coupler's warning with positions); one claimed twice (a centre on a
  * face between two ranks' cells) counts for the lowest rank only (n_double).  Every rank that got
  * the particle puts the volume and the sources of the particle's sample points in its cells
- * there; the volume of sample points in no cell counts as lost (v_lost). */
+ * there; the volume of sample points in no cell counts as lost (v_lost).  With the coupler's
+ * near_wall, an unclaimed particle takes the gas of the nearest wall cell that a rank offers
+ * (mvalues' near: the smallest distance, the lowest rank on a tie); that rank also gets the volume
+ * and the sources of its sample points in no cell (msources' miss); counted as n_near. */
 void FixCfdCoupling::exchange_mesh() {
   namespace mp = tribowire::mparticles;
   namespace mv = tribowire::mvalues;
@@ -1002,6 +1005,8 @@ void FixCfdCoupling::exchange_mesh() {
   std::vector<const double *> at(n, (const double *)NULL);   // the claimer's row
   std::vector<int> claimer(n, -1);
   std::vector<double> nsamp(n, 0.0);   // sample points in a cell, all ranks
+  std::vector<const double *> near_at(n, (const double *)NULL);   // the nearest wall cell's offer
+  std::vector<int> near_c(n, -1);
   long ndouble = 0;
   for (int c = 0; c < ncfd_; ++c) {
     const double *val = reinterpret_cast<const double *>(vals[c].data());
@@ -1009,13 +1014,36 @@ void FixCfdCoupling::exchange_mesh() {
       const double *r = val + mv::ncol * k;
       int p = who[c][k];
       nsamp[p] += r[mv::samples];
-      if (r[mv::claimed] == 0.0) continue;
+      if (r[mv::claimed] == 0.0) {
+        if (r[mv::near] >= 0.0 && (!near_at[p] || r[mv::near] < near_at[p][mv::near])) {
+          near_at[p] = r;
+          near_c[p] = c;
+        }
+        continue;
+      }
       if (claimer[p] >= 0) {
         ++ndouble;
         continue;
       }
       claimer[p] = c;
       at[p] = r;
+    }
+  }
+  // a particle no rank claims takes the nearest wall cell offered (near_wall)
+  long nnear = 0;
+  double near_max = 0.0;
+  std::string near_at_s;
+  std::vector<char> isnear(n, 0);
+  for (size_t p = 0; p < n; ++p) {
+    if (at[p] || !near_at[p]) continue;
+    at[p] = near_at[p];
+    claimer[p] = near_c[p];
+    isnear[p] = 1;
+    near_max = std::max(near_max, near_at[p][mv::near]);
+    if (++nnear <= 10) {
+      const double *row = &buf[pw::ncol * p];
+      near_at_s += std::string(nnear > 1 ? "," : "") + "[" + tc::json_num(row[pw::x]) + "," +
+                   tc::json_num(row[pw::y]) + "," + tc::json_num(row[pw::z]) + "]";
     }
   }
   // 3. the drag (tribocpl::drag_ka with the local gas density) and K to the claimers
@@ -1028,7 +1056,7 @@ void FixCfdCoupling::exchange_mesh() {
     double *out = data_[idx[p]];
     double d = row[pw::d], vp = pi / 6.0 * d * d * d;
     vp_sum += vp;
-    vp_lost += vp * (1.0 - nsamp[p] / nsamples_);
+    if (!isnear[p]) vp_lost += vp * (1.0 - nsamp[p] / nsamples_);   // a near particle's go to its wall cell
     out[C_VALID] = 1.0;
     for (int a = 0; a < 3; ++a) out[C_V + a] = v[idx[p]][a];
     if (!at[p]) {
@@ -1069,6 +1097,7 @@ void FixCfdCoupling::exchange_mesh() {
       if (!at[p]) continue;
       src[ms::ncol * k + ms::K] = kp[p];
       for (int a = 0; a < 3; ++a) src[ms::ncol * k + ms::ux + a] = at[p][mv::Ux + a];
+      if (isnear[p] && claimer[p] == c) src[ms::ncol * k + ms::miss] = 1.0 - nsamp[p] / nsamples_;
     }
     std::string h = to_cfd(tribowire::msg::msources, nexchange_, comm->me).num(k::m, who[c].size()).str();
     std::vector<tc::Frame> fr(1, tc::Frame{src.data(), src.size() * sizeof(double)});
@@ -1079,7 +1108,8 @@ void FixCfdCoupling::exchange_mesh() {
     if (!std::isfinite(impulse_[c])) die("the drag impulse of this rank is not finite");
   time_ += tc::now_s() - t0;
   tc::Header h = checks_head(nexchange_, comm->me, n, nlost);
-  h.num(k::n_double, ndouble).json(k::lost_at, "[" + lost_at + "]");
+  h.num(k::n_double, ndouble).json(k::lost_at, "[" + lost_at + "]").num(k::n_near, nnear)
+      .json(k::near_at, "[" + near_at_s + "]").num(k::near_max, near_max);
   checks_tail(h, vp_sum, vp_lost, pp, pabs, impulse_, t0);
   if (!client_->send(h.str(), std::vector<tc::Frame>(), err)) die(err);
   impulse_[0] = impulse_[1] = impulse_[2] = 0.0;
