@@ -63,10 +63,10 @@ const int ncol = 8;
 enum Column { tag = 0, x = 1, y = 2, z = 3, vx = 4, vy = 5, vz = 6, d = 7 };
 }
 
-// table 'mvalues': one frame of rows x 11 float64 columns
+// table 'mvalues': one frame of rows x 12 float64 columns
 namespace mvalues {
-const int ncol = 11;
-enum Column { claimed = 0, samples = 1, eps = 2, Ux = 3, Uy = 4, Uz = 5, gx = 6, gy = 7, gz = 8, rho = 9, near = 10 };
+const int ncol = 12;
+enum Column { claimed = 0, samples = 1, eps = 2, Ux = 3, Uy = 4, Uz = 5, gx = 6, gy = 7, gz = 8, rho = 9, near = 10, near_tol = 11 };
 }
 
 // table 'msources': one frame of rows x 5 float64 columns

@@ -932,7 +932,8 @@ void FixCfdCoupling::exchange_overlap() {
  * the particle puts the volume and the sources of the particle's sample points in its cells
  * there; the volume of sample points in no cell counts as lost (v_lost).  With the coupler's
  * near_wall, an unclaimed particle takes the gas of the nearest wall cell that a rank offers
- * (mvalues' near: the smallest distance, the lowest rank on a tie); that rank also gets the volume
+ * (mvalues' near: the smallest distance, the lowest rank on a tie) if it is within that cell's
+ * tolerance (near <= near_tol); that rank also gets the volume
  * and the sources of its sample points in no cell (msources' miss); counted as n_near. */
 void FixCfdCoupling::exchange_mesh() {
   namespace mp = tribowire::mparticles;
@@ -1029,13 +1030,14 @@ void FixCfdCoupling::exchange_mesh() {
       at[p] = r;
     }
   }
-  // a particle no rank claims takes the nearest wall cell offered (near_wall)
+  // a particle no rank claims takes the nearest wall cell offered (near_wall), if it is within
+  // that cell's tolerance: the nearest face of all ranks decides, so the cut does not
   long nnear = 0;
   double near_max = 0.0;
   std::string near_at_s;
   std::vector<char> isnear(n, 0);
   for (size_t p = 0; p < n; ++p) {
-    if (at[p] || !near_at[p]) continue;
+    if (at[p] || !near_at[p] || near_at[p][mv::near] > near_at[p][mv::near_tol]) continue;
     at[p] = near_at[p];
     claimer[p] = near_c[p];
     isnear[p] = 1;

@@ -19,9 +19,10 @@
 // sources over the cells of a fixed set of sample points in each sphere (the
 // welcome's samples: 1, 14, 64, 256; tribocoupler/grid.py sample_points) and
 // interpolates eps, U, grad(p) and rho at the particles (cellPoint).  With the welcome's
-// near_wall = f > 0, a centre in no cell of this rank but within f h of its nearest wall face
-// (h = V^(1/3) of that face's cell) is offered the gas of that cell (mvalues' near column; the
-// DEM rank takes the nearest offer when no rank claims the particle).
+// near_wall = f > 0, a centre in no cell of this rank but within f h_max of its nearest wall face
+// (h_max the largest V^(1/3) of all ranks' wall cells) is offered the gas of that face's cell
+// (mvalues' near: the distance; near_tol: f V^(1/3) of that cell); the DEM rank takes the nearest
+// offer of all ranks when no rank claims the particle, if near <= near_tol.
 
 #ifndef triboGasCoupler_H
 #define triboGasCoupler_H
@@ -64,6 +65,7 @@ class triboGasCoupler
     labelList wallFaces_;
     autoPtr<indexedOctree<treeDataFace>> wallTree_;
     scalar wallReach_ = 0;
+    scalar wallCell_ = 0;           // the largest V^(1/3) of the wall cells of all CFD ranks, m
     double vcell_, epsMin_;
     //- Added to the kinematic grad(p) sent to the particles (triboGasFoam's meanFlux: -a)
     vector gradpShift_;
@@ -357,11 +359,15 @@ public:
             }
             wallFaces_.transfer(wf);
         }
+        // the largest V^(1/3) of the wall cells of all CFD ranks: the reach of the wall tolerance
+        // and the growth of every rank's bounding box are the same on any cut
         scalar wallCell = 0;
         for (const label f : wallFaces_)
         {
             wallCell = max(wallCell, std::cbrt(V[mesh.faceOwner()[f]]));
         }
+        reduce(wallCell, maxOp<scalar>());
+        wallCell_ = wallCell;
         std::string h =
             std::string("{\"type\":\"") + tribowire::msg::hello
           + "\",\"role\":\"cfd\",\"protocol\":" + json_num(tribocoupler::kProtocol)
@@ -422,7 +428,7 @@ public:
             if (tribocoupler::json_number(rh, "near_wall", nw) && nw > 0 && mesh_ && wallFaces_.size())
             {
                 nearWall_ = nw;
-                wallReach_ = nw*wallCell;
+                wallReach_ = nw*wallCell_;
                 Random rnd(17);
                 const treeBoundBox tb = treeBoundBox(mesh.points()).extend(rnd, 1e-4);
                 wallTree_.reset
@@ -958,18 +964,21 @@ public:
         return c;
     }
 
-    //- The cell of this rank's wall face nearest pt when pt is within the wall tolerance of it
-    //  (nearWall_ times the cell's V^(1/3)), and the distance d (m); -1: none (or off)
-    label nearWallCell(const fvMesh& mesh, const point& pt, scalar& d) const
+    //- The cell of this rank's wall face nearest pt within the reach (nearWall_ times the largest
+    //  wall cell of all ranks), the distance d (m) and that cell's tolerance tol = nearWall_
+    //  V^(1/3) (m); -1: none (or off).  The tolerance is applied by the DEM rank to the nearest
+    //  offer of all ranks, so a nearer face of another rank that fails its own tolerance is not
+    //  overruled by this rank's farther one: the choice does not depend on the cut.
+    label nearWallCell(const fvMesh& mesh, const point& pt, scalar& d, scalar& tol) const
     {
         d = -1;
+        tol = 0;
         if (!wallTree_.valid()) return -1;
         const pointIndexHit hit = wallTree_().findNearest(pt, sqr(wallReach_));
         if (!hit.hit()) return -1;
         const label c = mesh.faceOwner()[wallFaces_[hit.index()]];
-        const scalar dist = mag(hit.hitPoint() - pt);
-        if (dist > nearWall_*std::cbrt(mesh.V()[c])) return -1;
-        d = dist;
+        d = mag(hit.hitPoint() - pt);
+        tol = nearWall_*std::cbrt(mesh.V()[c]);
         return c;
     }
 
@@ -1069,6 +1078,7 @@ public:
         std::vector<std::vector<label>> scells;        // the cells of its samples (-1: not here)
         std::vector<std::vector<label>> ncells;        // near_wall: the wall cell offered (-1: none)
         std::vector<std::vector<double>> ndist;        // and the centre's distance to its face
+        std::vector<std::vector<double>> ntol;         // and that cell's wall tolerance (m)
         label expected = -1;
         std::string err;
         auto wrong = [&](const std::string& rh) { unexpected(rh); };
@@ -1097,7 +1107,7 @@ public:
             const double* d = reinterpret_cast<const double*>(in[0].data());
             std::vector<double> r(d, d + size_t(m)*mp::ncol);
             std::vector<label> c(static_cast<size_t>(m)), sc(size_t(m)*ns), nc(size_t(m), -1);
-            std::vector<double> nd(size_t(m), -1.0);
+            std::vector<double> nd(size_t(m), -1.0), nt(size_t(m), 0.0);
             for (label k = 0; k < label(m); ++k)
             {
                 const double* q = &r[mp::ncol*k];
@@ -1105,7 +1115,7 @@ public:
                 const scalar rad = 0.5*q[mp::d];
                 const scalar vs = pi/6.0*q[mp::d]*q[mp::d]*q[mp::d]/ns;
                 c[k] = locate(mesh, x, long(q[mp::tag]));
-                if (c[k] < 0 && nearWall_ > 0) nc[k] = nearWallCell(mesh, x, nd[k]);
+                if (c[k] < 0 && nearWall_ > 0) nc[k] = nearWallCell(mesh, x, nd[k], nt[k]);
                 for (label j = 0; j < ns; ++j)
                 {
                     const label i =
@@ -1120,6 +1130,7 @@ public:
             scells.push_back(sc);
             ncells.push_back(nc);
             ndist.push_back(nd);
+            ntol.push_back(nt);
         }
         // 2. the void fraction (at least eps_min) and the gas at the claimed particles
         volScalarField epsP(IOobject("tribo:epsP", mesh.time().timeName(), mesh), voidfraction);
@@ -1159,6 +1170,7 @@ public:
                 {
                     // in no cell of this rank, within the wall tolerance: the gas of the wall cell
                     o[mv::near] = ndist[s][k];
+                    o[mv::near_tol] = ntol[s][k];
                     o[mv::eps] = std::min(std::max(double(ep[w]), epsMin_), 1.0);
                     o[mv::rho] = rho ? (*rho)[w] : rho_;
                     for (int a = 0; a < 3; ++a)
