@@ -174,3 +174,23 @@ def materials(E, nu, e=1.0, mu=0.0):
     n = len(E)
     return MATERIALS.format(E=" ".join(map(str, E)), nu=" ".join(map(str, nu)), n=n,
                             e=" ".join([str(e)] * n * n), mu=" ".join([str(mu)] * n * n))
+
+
+def run_page_examples(page, prefix, cwd, timeout=120):
+    """Run the `sh` lines of a tool page's Examples section (docs/PAGE) in cwd with the project's
+    Python (postproc on PYTHONPATH); each line must start with prefix (the tool's path). Returns
+    the CompletedProcess of each line; a line that fails is an assertion error with its stderr."""
+    import shlex
+    text = (ROOT / "docs" / page).read_text()
+    ex = re.search(r"^## Examples\n(.*?)^## ", text, re.S | re.M).group(1)
+    lines = [ln for b in re.findall(r"```sh\n(.*?)```", ex, re.S) for ln in b.splitlines() if ln.strip()]
+    assert lines and all(ln.startswith(prefix) for ln in lines), lines
+    env = dict(os.environ, PYTHONPATH=str(ROOT / "postproc"))
+    out = []
+    for line in lines:
+        args = shlex.split(line.split("#")[0])
+        r = subprocess.run([PY, str(ROOT / args[0])] + args[1:], cwd=cwd, env=env, capture_output=True,
+                           text=True, timeout=timeout)
+        assert r.returncode == 0, (line, r.stderr)
+        out.append(r)
+    return out

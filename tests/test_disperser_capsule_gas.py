@@ -4,16 +4,12 @@ uniform over the gap, on a lattice of small cubes; the same as a stored gas read
 (the stored time nearest the asked one), and the page's examples on it."""
 import json
 import math
-import os
-import re
-import shlex
-import subprocess
 import sys
 
 import numpy as np
 import pytest
 
-from harness import PY, ROOT, foam_field_file
+from harness import ROOT, foam_field_file, run_page_examples
 
 sys.path.insert(0, str(ROOT / "inputs" / "disperser"))
 import disperser_geometry as G  # noqa: E402
@@ -89,17 +85,8 @@ def test_analyse_reads_the_nearest_stored_time(tmp_path):
 
 def test_the_pages_examples_run(tmp_path):
     """The Examples of docs/disperser-capsule-gas.md on hand_made_store() in the folder `gas`."""
-    text = (ROOT / "docs" / "disperser-capsule-gas.md").read_text()
-    ex = re.search(r"^## Examples\n(.*?)^## ", text, re.S | re.M).group(1)
-    lines = [l for b in re.findall(r"```sh\n(.*?)```", ex, re.S) for l in b.splitlines() if l.strip()]
-    assert lines and all(l.startswith("inputs/disperser/capsule_gas.py gas/case ") for l in lines)
     hand_made_store(tmp_path / "gas")
-    env = dict(os.environ, PYTHONPATH=str(ROOT / "postproc"))
-    for line in lines:
-        args = shlex.split(line.split("#")[0])
-        r = subprocess.run([PY, str(ROOT / args[0])] + args[1:], cwd=tmp_path, env=env, capture_output=True,
-                           text=True, timeout=120)
-        assert r.returncode == 0, r.stderr
+    for r in run_page_examples("disperser-capsule-gas.md", "inputs/disperser/capsule_gas.py gas/case ", tmp_path):
         assert "at 2 ms" in r.stdout and "mass flux" in r.stdout
     (res,) = json.loads((tmp_path / "gap.json").read_text())
     assert res["profiles"][0]["mass_flux_g_s"] == pytest.approx(MDOT * 1e3, rel=0.1)

@@ -162,22 +162,9 @@ def test_fall_through_a_uniform_profile_is_the_jet_fall():
 
 def test_the_pages_examples_run(tmp_path):
     """The Examples of docs/disperser-impacts.md on hand_made_run() in the folder `run`."""
-    import os
-    import re
-    import shlex
-    import subprocess
-    from harness import PY
-    text = (ROOT / "docs" / "disperser-impacts.md").read_text()
-    ex = re.search(r"^## Examples\n(.*?)^## ", text, re.S | re.M).group(1)
-    lines = [l for b in re.findall(r"```sh\n(.*?)```", ex, re.S) for l in b.splitlines() if l.strip()]
-    assert lines and all(l.startswith("inputs/disperser/impacts.py run ") for l in lines)
+    from harness import run_page_examples
     hand_made_run(tmp_path / "run")
-    env = dict(os.environ, PYTHONPATH=str(ROOT / "postproc"))
-    for line in lines:
-        args = shlex.split(line.split("#")[0])
-        r = subprocess.run([PY, str(ROOT / args[0])] + args[1:], cwd=tmp_path, env=env, capture_output=True,
-                           text=True, timeout=120)
-        assert r.returncode == 0, r.stderr
+    for r in run_page_examples("disperser-impacts.md", "inputs/disperser/impacts.py run ", tmp_path):
         assert "well" in r.stdout and "outer wall" in r.stdout
     (res,) = json.loads((tmp_path / "impacts.json").read_text())
     assert res["pw_events"] == 2 and len(res["top"]) == 2
