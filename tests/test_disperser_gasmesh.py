@@ -28,8 +28,11 @@ STL = ["stl_size=1.2", "stl_curvature=12"]
 RING = ["ring_above=0.1", "ring_below=0.1"]   # ring_width, jet_radius: the defaults (the mouths', the nozzle's)
 MESHES = {"ci": ["cell=1.1", "hole_level=1"],           # tests/test_disperser_coupled.py's (13.3k cells)
           "all-holes": ["cell=1.1", "hole_level=2"]}    # the replay store's (40.7k cells)
-# the previous default geometry (1 mm throats, 1.4 mm mouths) and its small refined regions
-PREVIOUS = ["r_inlet=1.0", "d_hole_bottom=1.0", "r_holes=10.0", "d_hole_top=1.4", "ring_width=0.75", "jet_radius=1.0"]
+# the previous default geometry (1 mm throats, 1.4 mm mouths, the funnel to a 4 mm outlet) and its
+# small refined regions
+FUNNEL = ["l_duct=14", "l_funnel=6", "r_outlet=4", "l_outlet=3"]
+PREVIOUS = ["r_inlet=1.0", "d_hole_bottom=1.0", "r_holes=10.0", "d_hole_top=1.4", "ring_width=0.75", "jet_radius=1.0",
+            *FUNNEL]
 OFF_AXIS = [1, 2, 4, 5, 7, 8, 10, 11]     # the holes at 30, 60, 120, ... deg
 
 

@@ -23,7 +23,7 @@ CLI = SCENE / "disperser.py"
 # (stl_size 0.6 mm) on the smallest radius of curvature of the big surfaces (the 12 mm capsule and
 # duct walls) cuts off h^2/(6 R^2) = 4e-4 of their volume, the hole and lip curvatures
 # (20 chords per 2 pi) less in absolute terms.  Stated tolerance: 0.1 %, below the holes'
-# 1.43 % share (129.7 of 9069.4 mm^3), so a missing or unfused set of holes fails the check.
+# 1.43 % share (129.7 of 9059.3 mm^3), so a missing or unfused set of holes fails the check.
 VOLUME_TOL = 1e-3
 
 
@@ -282,8 +282,8 @@ def _frames(path):
 
 
 # --- the gas mesh: snappyHexMesh on the same STL set -------------------------------------------------
-# Full size (cell 0.46 mm, hole_level 1), one run (docs/disperser-scene.md): 172,969 cells, mean
-# size (V/N)^(1/3) = 0.374 mm, 91,447 cells of 0.229 mm in the ring of the holes and the jet,
+# Full size (cell 0.46 mm, hole_level 1), one run (docs/disperser-scene.md): 172,529 cells, mean
+# size (V/N)^(1/3) = 0.374 mm, 91,453 cells of 0.229 mm in the ring of the holes and the jet,
 # checkMesh OK.  The test meshes at twice the cell size (8x fewer cells, ~25 s) and checks the
 # count against the closed form (V + (8^level - 1) V_refined) / cell^3 of cubes filling the gas
 # volume V, those in the refined regions (the ring of the holes within the gas, the holes, the

@@ -42,8 +42,13 @@ def test_terminal_speed_balances_weight_and_drag():
     assert vt < RHO_P * D ** 2 * 9.81 / (18 * MU)        # below Stokes' 0.89 m/s (Re ~ 4)
 
 
-def test_closed_form_transit_is_volume_over_flow():
-    p = G.Params()
+# the defaults' straight duct and session 9's funnel (l_duct 14, a 6 mm cone from 12 to 4 mm, a 3 mm pipe)
+FUNNEL = {"l_duct": 14.0, "l_funnel": 6.0, "r_outlet": 4.0, "l_outlet": 3.0}
+
+
+@pytest.mark.parametrize("duct", [{}, FUNNEL], ids=["straight", "funnel"])
+def test_closed_form_transit_is_volume_over_flow(duct):
+    p = G.Params(**duct)
     cf = R.closed_form(p, D, RHO_P, MU)
     q = cf["mass_flow_g_per_s"] * 1e-3 / (G.P_OUTLET / (G.R_AIR * G.T0))
     r1, r2, L = p.r_duct * 1e-3, p.r_outlet * 1e-3, p.l_funnel * 1e-3
@@ -65,7 +70,12 @@ def test_closed_form_transit_is_volume_over_flow():
              + math.pi * r2 ** 2 * p.l_outlet * 1e-3) / q
     assert est["below_base_transit_ms"] == pytest.approx(below * 1e3, rel=1e-9)
     assert est["duct_transit_ms"] == pytest.approx(cf["gas_ms"]["duct"], rel=1e-12)
-    assert est["below_base_transit_ms"] < (p.l_duct + p.l_funnel + p.l_outlet) * 1e-3 / est["duct_speed_m_per_s"] * 1e3
+    # a contraction speeds the gas up (the straight duct: its length over the duct's speed)
+    straight = (p.l_duct + p.l_funnel + p.l_outlet) * 1e-3 / est["duct_speed_m_per_s"] * 1e3
+    if p.r_outlet < p.r_duct:
+        assert est["below_base_transit_ms"] < straight
+    else:
+        assert est["below_base_transit_ms"] == pytest.approx(straight, rel=1e-12)
 
 
 def test_run_bookkeeping(tmp_path):

@@ -158,3 +158,31 @@ def test_charge_to_mass_and_the_lines_of_fig9a(tmp_path):
     assert [r["run"] for r in lines[("glass", 78e-6)]] == ["b1"]
     png = plots.charge_to_mass_vs_volume([("glass 109 um", [1, 3, 7], [2e-4, 1.5e-4, 1e-4])], tmp_path / "f.png")
     assert png.stat().st_size > 0
+
+
+def test_fig9b_fits_each_material_alone(tmp_path):
+    """Fig. 9b: the slope of |Q| against the sample's area is a material's own. Two glass samples
+    on sigma = 5 pC/mm^2 with an offset of 1 pC (|Q| = 1e-12 C + 5e-6 C/m^2 x A) and one aspirin
+    sample of four times the charge at the first glass area: glass's line is exactly 5 pC/mm^2
+    through (0, 1 pC); aspirin (one area) and the pair-charging-off run get no line. (Fitted all
+    together, the three points would give a negative slope, the bug this test guards.)"""
+    from tribopost import disperser_figures as F
+    from tribopost import plots
+
+    def row(run, m, a, q, pair="yes"):
+        return {"run": run, "material": m, "surface_area": a, "abs_q_sample": q, "pair_charging": pair}
+    a1, a2 = 1.28e-5, 2.54e-5
+    rows = [row("glass-109", "glass", a1, 1e-12 + 5e-6 * a1), row("aspirin-109", "aspirin", a1, 4 * 5e-6 * a1),
+            row("glass-78", "glass", a2, 1e-12 + 5e-6 * a2), row("glass-109-pp-off", "glass", a1, 1.0, pair="no")]
+    fits = F.charge_vs_area_fits(rows)
+    assert list(fits) == ["glass"]
+    fit, fit0 = fits["glass"]
+    assert fit["slope"] == pytest.approx(5e-6, rel=1e-9)
+    assert fit["intercept"] == pytest.approx(1e-12, rel=1e-6)
+    assert fit["r2"] == pytest.approx(1.0)
+    # through the origin: sum(A Q) / sum(A^2)
+    q1, q2 = 1e-12 + 5e-6 * a1, 1e-12 + 5e-6 * a2
+    assert fit0["slope"] == pytest.approx((a1 * q1 + a2 * q2) / (a1 ** 2 + a2 ** 2), rel=1e-9)
+    png = plots.charge_vs_area([a1, a1, a2], [q1, 4 * 5e-6 * a1, q2], [("glass", fit)], tmp_path / "f.png",
+                               labels=["glass-109", "aspirin-109", "glass-78"])
+    assert png.stat().st_size > 0

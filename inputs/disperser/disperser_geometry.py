@@ -45,7 +45,7 @@ class Params:
     # --- capsule -------------------------------------------------------------------------
     r_capsule: float = _p(12.0, "mm", "inner radius of the capsule",
                           "assumed 24 mm across (a hand-held capsule, Fig. 1a); with the duct it "
-                          "gives the ~9070 mm^3 of gas that 142k cells of ~400 um fill")
+                          "gives the ~9060 mm^3 of gas that 142k cells of ~400 um fill")
     h_centre: float = _p(4.0, "mm", "height of the inclined top at the inlet",
                          "particles lifted by the lip (at r ~ 3-4 mm) hit the top within ~3 mm "
                          "and are reflected outwards-down (paper section 4.3)")
@@ -81,14 +81,16 @@ class Params:
     # --- post-dispersion duct and outlet ---------------------------------------------------
     r_duct: float = _p(12.0, "mm", "radius of the post-dispersion duct",
                        "as wide as the capsule, so every hole opens into it")
-    l_duct: float = _p(14.0, "mm", "length of the duct below the base",
-                       "sets the total gas volume (9070 mm^3 = 142k cubes of 400 um) and the gas's ~1.8 ms "
-                       "transit of the duct (2.2 ms below the base)")
-    l_funnel: float = _p(6.0, "mm", "length of the funnel from r_duct to r_outlet",
-                         "a smooth contraction to the outlet (to the Faraday cup, Fig. 1b)")
-    r_outlet: float = _p(4.0, "mm", "radius of the outlet pipe", "a third of the duct's: the gas leaves at ~70 m/s (4.11 g/s) towards the "
-                        "Faraday cup (Fig. 1b)")
-    l_outlet: float = _p(3.0, "mm", "length of the outlet pipe", "the outlet patch away from the funnel")
+    l_duct: float = _p(13.2, "mm", "length of the duct below the base",
+                       "with the funnel and the outlet pipe 17.2 mm of straight duct: the total gas volume "
+                       "(9059 mm^3 = 142k cubes of 400 um) and the gas's 2.2 ms below the base")
+    l_funnel: float = _p(2.0, "mm", "length of the funnel from r_duct to r_outlet",
+                         "with r_outlet = r_duct a straight piece of the duct (a contraction can be set)")
+    r_outlet: float = _p(12.0, "mm", "radius of the outlet pipe",
+                         "the duct's own: the duct opens at its full width into the Faraday cup the "
+                         "disperser sits on (Fig. 1b; 'immediately dispensed into the cup'); a funnel to 4 mm "
+                         "made a ring vortex that held the beads (the page's 'The open duct')")
+    l_outlet: float = _p(2.0, "mm", "length of the outlet pipe", "the outlet patch away from the funnel")
     # --- surface mesh (STL) ----------------------------------------------------------------
     stl_size: float = _p(0.6, "mm", "largest STL triangle edge",
                          "the volume error (chords) stays below 0.06 % (the holes are 1.4 %)")
@@ -306,7 +308,9 @@ def transit_below_base(p, q, v_add=0.0):
     (for v_add = 0 its volume over q)."""
     r1, r2, lf = p.r_duct * 1e-3, p.r_outlet * 1e-3, p.l_funnel * 1e-3
     pipe = lambda r, length: length / (q / (math.pi * r * r) + v_add)   # noqa: E731
-    if v_add > 0:
+    if v_add > 0 and r1 == r2:
+        funnel = pipe(r1, lf)                                             # a straight funnel: a pipe
+    elif v_add > 0:
         # r linear in z: dz = lf dr / (r2 - r1); pi r^2 / (q + v pi r^2) = (1 - q / (q + v pi r^2)) / v
         a = math.sqrt(v_add * math.pi / q)
         prim = lambda r: (r - math.atan(a * r) / a) / v_add             # noqa: E731

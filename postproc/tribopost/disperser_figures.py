@@ -88,6 +88,23 @@ def by_volume(rows):
     return {k: [v[x] for x in sorted(v)] for k, v in sorted(lines.items())}
 
 
+def charge_vs_area_fits(rows):
+    """Fig. 9b: {material: (least-squares line, line through the origin)} of |sample charge|
+    against the sample's surface area, over the runs of `rows` with particle-particle charging,
+    for each material with two or more distinct areas (the paper's slope is glass's; materials
+    are never fitted together)."""
+    on = [row for row in rows if row["pair_charging"] == "yes"]
+    fits = {}
+    for m in sorted({row["material"] for row in on}):
+        mine = [row for row in on if row["material"] == m]
+        if len({row["surface_area"] for row in mine}) < 2:
+            continue
+        area = np.array([row["surface_area"] for row in mine])
+        q = np.array([row["abs_q_sample"] for row in mine])
+        fits[m] = (A.linear_fit(area, q), A.linear_fit(area, q, through_origin=True))
+    return fits
+
+
 def pp_off_effect(q_on, q_off):
     """Relative change of the final total charge when particle-particle charging is off,
     (Q_off - Q_on)/Q_on (the paper: < 0.8 %)."""
@@ -275,19 +292,23 @@ def all_figures(folders, out, log=print, t_end=None):
     plt.close("all")
     cols = {k: [row[k] for row in rows] for k in rows[0]}
     O.write_table(out / "table4_6.csv", cols, UNITS)
-    # Fig. 9b: per material, the runs with particle-particle charging
+    # Fig. 9b: the runs with particle-particle charging; one line per material with two or more
+    # sample areas (the paper's 6.85 pC/mm^2 is glass's: materials are never fitted together)
     on = [row for row in rows if row["pair_charging"] == "yes"]
-    if len({row["surface_area"] for row in on}) >= 2:
-        area = np.array([row["surface_area"] for row in on])
-        q = np.array([row["abs_q_sample"] for row in on])
-        fit = A.linear_fit(area, q)
-        fit0 = A.linear_fit(area, q, through_origin=True)
-        plots.charge_vs_area(area, q, fit, out / "fig9b_charge_vs_area.png", labels=[row["run"] for row in on])
-        O.write_table(out / "fig9b_charge_vs_area.csv", {"run": [row["run"] for row in on], "surface_area": area,
-                                                         "abs_q_sample": q}, UNITS)
-        O.write_summary(out / "fig9b_charge_vs_area_fit.csv",
-                        [("slope", fit["slope"], "C/m^2"), ("intercept", fit["intercept"], "C"), ("r2", fit["r2"], "1"),
-                         ("slope_through_origin", fit0["slope"], "C/m^2"), ("r2_through_origin", fit0["r2"], "1")])
+    fits, summary = [], []
+    for m, (fit, fit0) in charge_vs_area_fits(rows).items():
+        fits.append((m, fit))
+        summary += [(f"{m}_slope", fit["slope"], "C/m^2"), (f"{m}_intercept", fit["intercept"], "C"),
+                    (f"{m}_r2", fit["r2"], "1"), (f"{m}_slope_through_origin", fit0["slope"], "C/m^2"),
+                    (f"{m}_r2_through_origin", fit0["r2"], "1")]
+    if fits:
+        plots.charge_vs_area([row["surface_area"] for row in on], [row["abs_q_sample"] for row in on], fits,
+                             out / "fig9b_charge_vs_area.png", labels=[row["run"] for row in on])
+        O.write_table(out / "fig9b_charge_vs_area.csv", {"run": [row["run"] for row in on],
+                                                         "material": [row["material"] for row in on],
+                                                         "surface_area": [row["surface_area"] for row in on],
+                                                         "abs_q_sample": [row["abs_q_sample"] for row in on]}, UNITS)
+        O.write_summary(out / "fig9b_charge_vs_area_fit.csv", summary)
     # Fig. 9a (with Table 5 and Fig. 5a per volume): the lines with two or more volumes
     lines = {k: v for k, v in by_volume(rows).items() if len(v) >= 2}
     if lines:

@@ -58,7 +58,9 @@ def charge_to_mass(runs, path, bins=30, title=None):
 
 
 def charge_vs_area(area, charge, fit, path, labels=None, title=None):
-    """Total charge against total surface area with the least-squares line (disperser Fig. 9b)."""
+    """Total charge against total surface area with the least-squares line (disperser Fig. 9b).
+    fit: one fit (linear_fit's dict), or a list of (name, fit) pairs, one line each (one per
+    material: the paper's slope is a material's)."""
     fig, (ax,) = _figure()
     a = np.asarray(area) * MM2
     q = np.asarray(charge) * PC
@@ -67,9 +69,11 @@ def charge_vs_area(area, charge, fit, path, labels=None, title=None):
         for x, y, s in zip(a, q, labels):
             ax.annotate(s, (x, y), textcoords="offset points", xytext=(4, 4), fontsize="x-small")
     xx = np.linspace(0, a.max() * 1.05, 50)
-    slope = fit["slope"] * PC / MM2
-    ax.plot(xx, slope * xx + fit["intercept"] * PC, "-", color="tab:red",
-            label=f"slope {fit['slope'] * PC_MM2:.4g} pC/mm$^2$, $R^2$ = {fit['r2']:.4f}")
+    fits = fit if isinstance(fit, list) else [(None, fit)]
+    for k, (name, f) in enumerate(fits):
+        slope = f["slope"] * PC / MM2
+        ax.plot(xx, slope * xx + f["intercept"] * PC, "-", color=COLORS[(k + 3) % len(COLORS)],
+                label=(f"{name}: " if name else "") + f"slope {f['slope'] * PC_MM2:.4g} pC/mm$^2$, $R^2$ = {f['r2']:.4f}")
     ax.set_xlabel(r"total surface area $\Sigma \pi d^2$ (mm$^2$)")
     ax.set_ylabel("total charge (pC)")
     ax.set_xlim(left=0)
