@@ -89,7 +89,12 @@ def test_gas_mass_balance_closes(tiny):
     print(f"mass in {m_in:.6e} kg, out {m_out:.6e} kg, in - out {m_in - m_out:.6e}, "
           f"gas mass change {m1 - m0:.6e} kg; mismatch {(m_in - m_out - (m1 - m0)) / m_in:.2e} of the inflow")
     assert m_in > 1e-7 and m_out > 0          # the pulse ran: air came in, and out at the outlet
-    assert m1 - m0 > 0.1 * m_in               # the capsule pressurised
+    # the capsule pressurised: the domain gained at least half the mass of the capsule's isentropic
+    # compression to the design's capsule pressure (1.051 bar: V rho0 ((p_c / p0)^(1/gamma) - 1),
+    # 4.9e-8 kg; measured 5.2e-8, the duct's own rise included; the open duct lets the rest go)
+    p_c = G.design_estimates(p)["capsule_pressure_bar"] * 1e5
+    m_cap = G.analytic_volume(p)["capsule"] * 1e-9 * G.P_OUTLET / (G.R_AIR * G.T0) * ((p_c / G.P_OUTLET) ** (1 / G.GAMMA) - 1)
+    assert m1 - m0 > 0.5 * m_cap
     assert abs(m_in - m_out - (m1 - m0)) < 1e-6 * m_in
     # the solver's own mass history agrees (volFieldValue of eps rho every step)
     mass = _fo(case, "gasMass")

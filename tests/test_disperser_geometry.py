@@ -389,5 +389,10 @@ def test_the_parameters_drive_the_solid(tmp_path):
     assert abs(geo.signed_volume(pts, tri) * 1e9 / ref - 1) < VOLUME_TOL
     lp = geo.loops(geo.section(soups["walls"][0] * 1e3, 2, -p.t_base / 2))
     assert len(lp) == 16
-    c = np.array([l.mean(axis=0) for l in lp])
+    # each hole's centre: the least-squares circle through its section's points (the points' mean
+    # leans towards where the triangulation puts more points)
+    def centre(l):
+        A = np.column_stack([2 * l[:, 0], 2 * l[:, 1], np.ones(len(l))])
+        return np.linalg.lstsq(A, l[:, 0] ** 2 + l[:, 1] ** 2, rcond=None)[0][:2]
+    c = np.array([centre(l) for l in lp])
     assert np.allclose(np.hypot(c[:, 0], c[:, 1]), 9.5, atol=0.1)
