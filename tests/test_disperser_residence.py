@@ -122,3 +122,54 @@ def test_run_bookkeeping(tmp_path):
     assert tr1["reached_holes"] == 1 and tr1["reached_duct"] == 0 and tr1["left"] == 0
     assert tr1["last_time_ms"] == pytest.approx(1.0) and tr1["crossed_plane_below_base"]["10 mm"] == {"1 ms": 0}
 
+
+
+def _rings(edges, z_lo, z_hi, n_sub=4, n_theta=8, n_z=3):
+    """Cells of a polar grid (centres m, volumes m^3, centre radii mm) between the radial edges
+    (mm, each interval split in n_sub) and z_lo..z_hi (mm); a cell's centre sits at the radius
+    sqrt((r_i^2 + r_i+1^2) / 2), where r^2 takes its ring's mean, so a field u = r^2 has exact
+    cell means."""
+    r = np.unique(np.concatenate([np.linspace(a, b, n_sub + 1) for a, b in zip(edges[:-1], edges[1:])]))
+    rc = np.sqrt(0.5 * (r[:-1] ** 2 + r[1:] ** 2))
+    dv = np.pi * (r[1:] ** 2 - r[:-1] ** 2) / n_theta * (z_hi - z_lo) / n_z
+    th = 2 * np.pi * (np.arange(n_theta) + 0.5) / n_theta
+    zc = z_lo + (z_hi - z_lo) * (np.arange(n_z) + 0.5) / n_z
+    R_, T_, Z_ = np.meshgrid(rc, th, zc, indexing="ij")
+    V_ = np.broadcast_to(dv[:, None, None], R_.shape)
+    cen = np.column_stack([(R_ * np.cos(T_)).ravel(), (R_ * np.sin(T_)).ravel(), Z_.ravel()]) * 1e-3
+    return cen, V_.ravel() * 1e-9, R_.ravel()
+
+
+@pytest.mark.parametrize("over", [{}, {"r_duct": 15.0, "d_hole_bottom": 2.6, "l_duct": 30.0, "r_holes": 9.0}])
+def test_gas_profile_bands_tile_the_duct_and_average_exactly(over):
+    p = G.params(over)
+    bands = R.duct_bands(p)
+    edges = [lo for lo, _ in bands.values()] + [p.r_duct]
+    assert edges[0] == 0.0 and all(a < b for a, b in zip(edges[:-1], edges[1:]))      # tile, in order
+    assert all(bands[k][1] == bands[j][0] for k, j in zip(list(bands)[:-1], list(bands)[1:]))
+    rb = p.d_hole_bottom / 2
+    assert bands["under_holes"] == (p.r_holes - rb, p.r_holes + rb)
+    z1 = -p.t_base
+    duct = _rings(edges, z1 - p.l_duct, z1)
+    cap_edges = sorted({e for b in R.capsule_bands(p) for e in b} | {0.0})
+    cap = _rings(cap_edges, 0.0, 0.5)
+    cen = np.vstack([duct[0], cap[0]])
+    vol = np.concatenate([duct[1], cap[1]])
+    rc = np.concatenate([duct[2], cap[2]])
+    is_duct = np.arange(len(rc)) < len(duct[2])
+    # u_z = r^2 (m/s, r in mm) in the duct, -1 in the capsule; u_r = r^2 in the capsule, 0 in the duct
+    phi = np.arctan2(cen[:, 1], cen[:, 0])
+    U = np.zeros((len(rc), 3))
+    U[:, 2] = np.where(is_duct, rc ** 2, -1.0)
+    U[~is_duct, 0] = rc[~is_duct] ** 2 * np.cos(phi[~is_duct])
+    U[~is_duct, 1] = rc[~is_duct] ** 2 * np.sin(phi[~is_duct])
+    g = R.gas_profile(p, cen, vol, U)
+    # the volume mean of r^2 over the annulus lo..hi: (lo^2 + hi^2) / 2
+    for k, (lo, hi) in bands.items():
+        assert g["duct_u_z"][k] == pytest.approx(0.5 * (lo * lo + hi * hi), rel=1e-12), k
+        assert g["duct_band_volume_mm3"][k] == pytest.approx(math.pi * (hi * hi - lo * lo) * p.l_duct, rel=1e-12)
+    assert sum(g["duct_band_volume_mm3"].values()) == pytest.approx(math.pi * p.r_duct ** 2 * p.l_duct, rel=1e-12)
+    assert g["duct_upward_volume_fraction"] == 1.0
+    for (lo, hi), v in zip(R.capsule_bands(p), g["capsule_u_r"].values()):
+        assert lo < hi <= p.r_capsule
+        assert v == pytest.approx(0.5 * (lo * lo + hi * hi), rel=1e-12)

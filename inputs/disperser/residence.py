@@ -106,29 +106,48 @@ def closed_form(p, d, rho_p, mu, mdot=None, t_gas=G.T0):
             "particle_ms": {k: v * 1e3 for k, v in part.items()}}
 
 
+def duct_bands(p):
+    """The duct's radial bands {name: (r_lo, r_hi)} (mm), tiling 0..r_duct in order: the axis
+    (r < (r_holes - r_b) / 2), between it and the holes, under the holes (|r - r_holes| < r_b, the
+    holes' bottom radius r_b = d_hole_bottom / 2), outside them (to r_duct).  Params' checks keep
+    r_b < r_holes (holes that do not overlap on their circle) and r_holes + r_b < r_duct."""
+    rb = p.d_hole_bottom / 2
+    edges = (0.0, 0.5 * (p.r_holes - rb), p.r_holes - rb, p.r_holes + rb, p.r_duct)
+    return {k: (edges[n], edges[n + 1]) for n, k in enumerate(("axis", "between", "under_holes", "outside"))}
+
+
+def capsule_bands(p):
+    """The capsule's radial bands (mm) outside the lip: from r_well + 2 r_lip to halfway to the
+    holes' inner edge, from there to the holes (r_holes - r_t, r_t = d_hole_top / 2, their mouth's
+    radius), from the holes' outer edge r_holes + r_t to r_capsule."""
+    rt = p.d_hole_top / 2
+    lo = p.r_well + 2 * p.r_lip
+    mid = 0.5 * (lo + p.r_holes - rt)
+    return ((lo, mid), (mid, p.r_holes - rt), (p.r_holes + rt, p.r_capsule))
+
+
 def gas_profile(p, centres, volumes, U):
-    """Volume means of the gas (m/s) in rings of the duct and the capsule: the duct's u_z at the
-    axis (r < r_holes - 3 d_hole_top), under the holes (|r - r_holes| < d_hole_top), between and
-    outside; the fraction of the duct's volume whose gas goes up; the capsule's radial speed.
-    centres (N, 3) m, volumes (N,), U (N, 3)."""
+    """Volume means of the gas (m/s) in rings of the duct and the capsule: the duct's u_z in the
+    bands of `duct_bands` (their edges `duct_bands_mm`, their volumes `duct_band_volume_mm3`), the
+    fraction of the duct's and the funnel's volume whose gas goes up, the capsule's radial speed in
+    the bands of `capsule_bands`.  centres (N, 3) m, volumes (N,) m^3, U (N, 3) m/s."""
     x, y, z = (centres * 1e3).T
     r = np.hypot(x, y)
     reg = region(p, centres[:, 0], centres[:, 1], centres[:, 2])
     vm = lambda f, m: float(np.sum(f[m] * volumes[m]) / np.sum(volumes[m])) if m.any() else float("nan")  # noqa: E731
     duct = reg == "duct"
-    a, b = p.r_holes - 3 * p.d_hole_top, p.d_hole_top
-    rings = {"axis": r < a, "between": (r >= a) & (r < p.r_holes - b),
-             "under_holes": abs(r - p.r_holes) <= b, "outside": r > p.r_holes + b}
+    bands = duct_bands(p)
+    rings = {k: duct & (r >= lo) & (r < hi) for k, (lo, hi) in bands.items()}
     er = np.column_stack([x / np.maximum(r, 1e-9), y / np.maximum(r, 1e-9)])
     ur = np.sum(U[:, :2] * er, axis=1)
     cap = np.isin(reg, ("lip", "capsule"))
-    return {"duct_u_z": {k: vm(U[:, 2], duct & m) for k, m in rings.items()},
+    return {"duct_u_z": {k: vm(U[:, 2], m) for k, m in rings.items()},
+            "duct_bands_mm": {k: list(v) for k, v in bands.items()},
+            "duct_band_volume_mm3": {k: float(np.sum(volumes[m])) * 1e9 for k, m in rings.items()},
             "duct_upward_volume_fraction": vm((U[:, 2] > 0).astype(float), duct),
             "funnel_upward_volume_fraction": vm((U[:, 2] > 0).astype(float), reg == "funnel"),
             "capsule_u_r": {f"{lo:g}-{hi:g} mm": vm(ur, cap & (r >= lo) & (r < hi))
-                            for lo, hi in ((p.r_well + 2 * p.r_lip, 0.5 * (p.r_well + p.r_holes)),
-                                           (0.5 * (p.r_well + p.r_holes), p.r_holes - b),
-                                           (p.r_holes + b, p.r_capsule))}}
+                            for lo, hi in capsule_bands(p)}}
 
 
 # --- the run --------------------------------------------------------------------------------------
