@@ -8,8 +8,10 @@ For each mesh of MESHES: `scene.py gas-store OUT/NAME` (the coupled pulse's gas 
 snappy mesh of the geometry's cell-size parameters, the first --time s of the pulse), then from
 the run's own function objects and written fields:
 
-* the capsule pressure: the volume mean of p over the capsule's cells (0 < z < h_centre, outside
-  the jet cylinder r > 2 r_inlet, so the stagnation point under the jet is not in it);
+* the capsule pressure: the volume mean of p over the capsule's cells outside the lip
+  (0 < z < h_centre, r_well + 2 r_lip < r < r_capsule: the jet's stagnation point on the well
+  and its turn over the lip are not in it, whatever r_inlet < r_well; the rows before session 10
+  used r > 2 r_inlet, which moved into the well when r_inlet went from 1 to 2 mm);
 * the impinging jet: the inlet's area-averaged speed (function object `inletU`, every step), and
   the volume mean of |U| over the nozzle's cells (r < r_inlet, h_centre < z < z_inlet);
 * the holes that carry gas (disperser_gasmesh.hole_flow: a hole's mass flux at least a fifth of
@@ -73,10 +75,13 @@ def fo(case, name):
 
 
 def regions(C, p):
-    """Boolean masks of the capsule, nozzle and hole-throat cells (C in m)."""
+    """Boolean masks of the capsule, nozzle and hole-throat cells (C in m): the capsule outside the
+    lip (0 < z < h_centre, r_well + 2 r_lip < r < r_capsule; Params keep r_inlet < r_well, so the
+    jet's stagnation point is never in it), the nozzle (r < r_inlet, h_centre < z < z_inlet), the
+    throat half of the holes."""
     x, y, z = (C[:, i] * 1e3 for i in range(3))
     r = np.hypot(x, y)
-    capsule = (z > 0) & (z < p.h_centre) & (r > 2 * p.r_inlet)
+    capsule = (z > 0) & (z < p.h_centre) & (r > p.r_well + 2 * p.r_lip) & (r < p.r_capsule)
     nozzle = (r < p.r_inlet) & (z > p.h_centre) & (z < p.z_inlet)
     rh = p.d_hole_bottom / 2 + (p.d_hole_top - p.d_hole_bottom) / 4
     d = np.min([np.hypot(x - hx, y - hy) for hx, hy in p.hole_centres()], axis=0)
