@@ -25,6 +25,7 @@ from pathlib import Path
 import numpy as np
 
 import benchutil  # noqa: E402  (paths, driver, CSV, figures of the benches)
+from tribocoupler.argtypes import integer  # noqa: E402
 
 ROOT = Path(__file__).resolve().parent.parent
 
@@ -52,7 +53,7 @@ def main():
     ap.add_argument("--csv", default=str(ROOT / "docs" / "coupling-paths.csv"))
     ap.add_argument("--out", default=str(ROOT / "docs"))
     ap.add_argument("--path", default="direct")
-    ap.add_argument("--cores", type=int, default=2)
+    ap.add_argument("--cores", type=integer, default=2)
     a = ap.parse_args()
     with open(a.csv) as fh:
         rows = [r for r in csv.DictReader(fh) if r["path"] == a.path]

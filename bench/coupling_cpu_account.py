@@ -29,6 +29,7 @@ import time
 from pathlib import Path
 
 import benchutil  # noqa: F401  (paths)
+from tribocoupler.argtypes import finite  # noqa: E402
 import coupling_overhead as co
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -113,12 +114,12 @@ def rows_in(log):
 
 def main():
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawTextHelpFormatter)
-    ap.add_argument("--time", type=float, default=0.3, help="simulated time of the bed, s")
+    ap.add_argument("--time", type=finite, default=0.3, help="simulated time of the bed, s")
     ap.add_argument("--variant", default="overlap", choices=("overlap", "direct", "daemon"))
     ap.add_argument("--run-coupled", default=str(ROOT / "cfd-coupler" / "run-coupled.py"))
     ap.add_argument("--set", action="append", default=[])
     ap.add_argument("--keep", type=Path, default=None)
-    ap.add_argument("--sample", type=float, default=0.05, help="sampling period, s")
+    ap.add_argument("--sample", type=finite, default=0.05, help="sampling period, s")
     a = ap.parse_args()
     with tempfile.TemporaryDirectory() as tmpd:
         run = (a.keep or Path(tmpd)) / f"bed-{a.variant}"

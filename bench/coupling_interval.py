@@ -24,6 +24,7 @@ import time
 from pathlib import Path
 
 import benchutil  # noqa: E402  (paths, driver, CSV, figures of the benches)
+from tribocoupler.argtypes import integer  # noqa: E402
 
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT / "tests"))
@@ -34,7 +35,7 @@ from test_fix_cfd_coupling import BIG, one_particle  # noqa: E402
 def main():
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawTextHelpFormatter)
     ap.add_argument("--out", default=str(ROOT / "docs"))
-    ap.add_argument("--part", type=int, choices=(1, 2), default=None, help="only this part")
+    ap.add_argument("--part", type=integer, choices=(1, 2), default=None, help="only this part")
     a = ap.parse_args()
     out = Path(a.out)
     out.mkdir(parents=True, exist_ok=True)

@@ -16,6 +16,7 @@ import time
 from pathlib import Path
 
 import benchutil  # noqa: E402  (paths, driver, CSV, figures of the benches)
+from tribocoupler.argtypes import integer  # noqa: E402
 
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT / "tests"))
@@ -47,7 +48,7 @@ def run(tmp, n, locate, samples, nint=20):
 
 def main():
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawTextHelpFormatter)
-    ap.add_argument("--n", type=int, nargs="+", default=[1000, 10000],
+    ap.add_argument("--n", type=integer, nargs="+", default=[1000, 10000],
                     help="particle counts (the figure: the largest)")
     ap.add_argument("--out", default=str(ROOT / "docs"))
     ap.add_argument("--figure-only", action="store_true", help="redraw the figure from the csv files")

@@ -69,6 +69,7 @@ import time
 from pathlib import Path
 
 import benchutil  # noqa: E402  (paths, driver, CSV, figures of the benches)
+from tribocoupler.argtypes import finite, integer  # noqa: E402
 
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT / "cfd-coupler"))
@@ -512,10 +513,10 @@ def report_intervals(name, res, nfall=0):
 def main():
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawTextHelpFormatter)
     ap.add_argument("--scenes", default="bed,duct")
-    ap.add_argument("--bed-time", type=float, default=0.1, help="simulated time of the bed, s")
+    ap.add_argument("--bed-time", type=finite, default=0.1, help="simulated time of the bed, s")
     ap.add_argument("--duct-from", type=Path, default=DUCT_FROM, help="a full duct's run directory")
-    ap.add_argument("--duct-window", type=float, default=6e-5, help="simulated time of the duct from its restart point, s")
-    ap.add_argument("--eevery", type=int, default=10, help="the duct's electrostatics.every")
+    ap.add_argument("--duct-window", type=finite, default=6e-5, help="simulated time of the duct from its restart point, s")
+    ap.add_argument("--eevery", type=integer, default=10, help="the duct's electrostatics.every")
     ap.add_argument("--csv", default=None)
     ap.add_argument("--keep", type=Path, default=None, help="keep the runs in this directory")
     ap.add_argument("--instructions", action="store_true", help="instruction counts (callgrind), shorter runs")

@@ -17,6 +17,7 @@ from pathlib import Path
 import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent / "cfd-coupler"))
+from tribocoupler.argtypes import integer  # noqa: E402
 from tribocoupler.grid import SAMPLE_SETS, Grid, deposit_weights, sample_points  # noqa: E402
 
 N = 9   # cells per axis of the test box (the particle in the middle cell)
@@ -38,7 +39,7 @@ def exact_cells(x, r, h, m=48):
 
 def main():
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    ap.add_argument("--positions", type=int, default=200)
+    ap.add_argument("--positions", type=integer, default=200)
     ap.add_argument("--csv", default="")
     a = ap.parse_args()
     rng = np.random.default_rng(10007)

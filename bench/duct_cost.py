@@ -41,6 +41,7 @@ import numpy as np
 
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT / "cfd-coupler"))
+from tribocoupler.argtypes import finite, integer  # noqa: E402
 from tribocoupler import rundir, scene as scenes  # noqa: E402
 
 sys.path.insert(0, str(ROOT / "tests"))
@@ -269,10 +270,10 @@ def main():
     ap.add_argument("what", choices=["cost", "errors"])
     ap.add_argument("--from", dest="src", required=True, help="a duct run folder with restart.* and case/")
     ap.add_argument("--out", required=True)
-    ap.add_argument("--tend", type=float, default=1.95e-4, help="simulated time after the restart point, s")
+    ap.add_argument("--tend", type=finite, default=1.95e-4, help="simulated time after the restart point, s")
     ap.add_argument("--only", default="", help="comma list of the default candidates to run")
     ap.add_argument("--candidate", action="append", default=[], help="NAME=old|new:RANKS:NAME=VALUE,...")
-    ap.add_argument("--steps", type=int, default=60, help="errors: DEM steps of the trajectory")
+    ap.add_argument("--steps", type=integer, default=60, help="errors: DEM steps of the trajectory")
     ap.add_argument("--select", default="", help="errors: comma list of METHOD:EVERY:REFRESH (default: all of "
                     "paper, conv1e-3, conv1e-4, conv1e-2, conv3e-2 x every 1 2 5 10 20 40 x refresh none, charge)")
     ap.add_argument("--ranks-check", action="store_true", help="errors: also the forces of one evaluation on "
@@ -280,8 +281,8 @@ def main():
     ap.add_argument("--reference", default="converged", choices=["converged"] + [m for m, _ in ERROR_METHODS],
                     help="errors: the reference forces: method converged tol 1e-9 (default) or METHOD every step "
                     "(coulomb: the free-space runs' error of holding the forces)")
-    ap.add_argument("--alpha", type=float, default=300, help="errors: charging.alpha of the run at RUNDIR")
-    ap.add_argument("--nice", type=int, default=10)
+    ap.add_argument("--alpha", type=finite, default=300, help="errors: charging.alpha of the run at RUNDIR")
+    ap.add_argument("--nice", type=integer, default=10)
     a = ap.parse_args()
     (cost if a.what == "cost" else errors)(a)
 

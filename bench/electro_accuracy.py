@@ -30,6 +30,7 @@ from pathlib import Path
 import numpy as np
 
 import benchutil  # noqa: E402  (paths, driver, CSV, figures of the benches)
+from tribocoupler.argtypes import integer  # noqa: E402
 
 import electro_run  # noqa: E402  (the one run of an electro fix for these benches)
 
@@ -233,12 +234,12 @@ def plot(rows, out, n):
 
 def main():
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawTextHelpFormatter)
-    ap.add_argument("--n", type=int, default=5000)
+    ap.add_argument("--n", type=integer, default=5000)
     ap.add_argument("--out", default=str(ROOT / "docs"))
-    ap.add_argument("--timing-steps", type=int, default=20)
-    ap.add_argument("--peer-steps", type=int, default=200,
+    ap.add_argument("--timing-steps", type=integer, default=20)
+    ap.add_argument("--peer-steps", type=integer, default=200,
                     help="steps of the peer row's timing (20 steps scattered 0.4-1.1 in the ratio on a quiet machine)")
-    ap.add_argument("--goal-repeats", type=int, default=3,
+    ap.add_argument("--goal-repeats", type=integer, default=3,
                     help="the goal settings and the paper method re-timed this many more times, alternating; "
                          "their rows keep the best CPU time")
     ap.add_argument("--only", choices=["peer", "mesh"],

@@ -37,6 +37,7 @@ from pathlib import Path
 import numpy as np
 
 import benchutil  # noqa: E402  (paths, driver, CSV, figures of the benches)
+from tribocoupler.argtypes import integer  # noqa: E402
 
 import electro_run  # noqa: E402  (the driver of the electro benches)
 
@@ -192,14 +193,14 @@ def main():
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawTextHelpFormatter)
     ap.add_argument("--quick", action="store_true")
     ap.add_argument("--out", default=str(ROOT / "docs"))
-    ap.add_argument("--steps", type=int, default=3, help="timed steps per run (default 3)")
+    ap.add_argument("--steps", type=integer, default=3, help="timed steps per run (default 3)")
     ap.add_argument("--instructions", action="store_true", help="count instructions under valgrind")
     names = [m[0] for m in METHODS] + ["coupler"]
     ap.add_argument("--methods", default=",".join(names),
                     help="comma-separated subset of: " + ", ".join(names) + " (default all)")
     ap.add_argument("--keep", help="an earlier electro-scaling.csv: its rows of the methods not run now "
                                    "join this run's in the table, the fit and the plot")
-    ap.add_argument("--nmax", type=int, default=10000, help="--instructions: the largest N (default 1e4)")
+    ap.add_argument("--nmax", type=integer, default=10000, help="--instructions: the largest N (default 1e4)")
     a = ap.parse_args()
     a.methods = [m.strip() for m in a.methods.split(",")]
     for m in a.methods:

@@ -34,6 +34,7 @@ from pathlib import Path
 import numpy as np
 
 import benchutil  # noqa: E402  (paths, driver, CSV, figures of the benches)
+from tribocoupler.argtypes import finite, integer  # noqa: E402
 
 import electro_run  # noqa: E402  (the one run of an electro fix for these benches)
 
@@ -167,11 +168,11 @@ def instructions(x, q, F, steps=2):
 
 def main():
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawTextHelpFormatter)
-    ap.add_argument("--n", type=int, default=2000)
+    ap.add_argument("--n", type=integer, default=2000)
     ap.add_argument("--out", default=str(ROOT / "docs"))
-    ap.add_argument("--timing-steps", type=int, default=10)
-    ap.add_argument("--cutoff", type=float, default=2e-4)
-    ap.add_argument("--repeats", type=int, default=3, help="timings: the fastest of this many runs")
+    ap.add_argument("--timing-steps", type=integer, default=10)
+    ap.add_argument("--cutoff", type=finite, default=2e-4)
+    ap.add_argument("--repeats", type=integer, default=3, help="timings: the fastest of this many runs")
     ap.add_argument("--plot-only", action="store_true", help="redraw the PNG from OUT/ewald-accuracy.csv")
     ap.add_argument("--instructions", action="store_true",
                     help="instructions per step against LAMMPS pppm at each cutoff (valgrind; no files)")

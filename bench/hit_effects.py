@@ -17,15 +17,16 @@ import numpy as np
 
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT / "cfd-coupler"))
+from tribocoupler.argtypes import integer  # noqa: E402
 import hit  # noqa: E402
 from tribocoupler.hitgas import HitGas  # noqa: E402
 
 
 def main():
     ap = argparse.ArgumentParser()
-    ap.add_argument("--n", type=int, default=32)
-    ap.add_argument("--particles", type=int, default=10000)
-    ap.add_argument("--repeat", type=int, default=5)
+    ap.add_argument("--n", type=integer, default=32)
+    ap.add_argument("--particles", type=integer, default=10000)
+    ap.add_argument("--repeat", type=integer, default=5)
     a = ap.parse_args()
     L, nu, rho = 7e-4, 1e-5, 1.0
     tmp = Path(tempfile.mkdtemp())

@@ -16,6 +16,7 @@ from pathlib import Path
 import numpy as np
 
 import benchutil  # noqa: E402  (paths, driver, CSV, figures of the benches)
+from tribocoupler.argtypes import finite  # noqa: E402
 
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT / "cfd-coupler"))
@@ -55,7 +56,7 @@ def main():
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--out", default=str(ROOT / "out" / "bench"))
     p.add_argument("--state", help="stationary checkpoint (default: spin one up at 32^3, nu 0.01)")
-    p.add_argument("--t", type=float, default=2.0)
+    p.add_argument("--t", type=finite, default=2.0)
     a = p.parse_args()
     out = Path(a.out)
     out.mkdir(parents=True, exist_ok=True)

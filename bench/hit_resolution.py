@@ -21,6 +21,7 @@ from pathlib import Path
 import numpy as np
 
 import benchutil  # noqa: E402  (paths, driver, CSV, figures of the benches)
+from tribocoupler.argtypes import finite, integer  # noqa: E402
 
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT / "cfd-coupler"))
@@ -104,17 +105,17 @@ def hit_cost(n, steps=20):
 def main():
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--out", default=str(ROOT / "out" / "bench"))
-    p.add_argument("--nu", type=float, default=0.01)
-    p.add_argument("--power", type=float, default=0.013)
-    p.add_argument("--energy", type=float, default=0.1)
-    p.add_argument("--seed", type=int, default=12345)
-    p.add_argument("--base", type=int, default=32)
-    p.add_argument("--sizes", type=int, nargs="+", default=[16, 24, 32, 48, 64])
-    p.add_argument("--cfl", type=float, default=0.5)
-    p.add_argument("--dt", type=float, default=0.05)
-    p.add_argument("--t-spin", type=float, default=60.0)
-    p.add_argument("--t-relax", type=float, default=10.0)
-    p.add_argument("--t-avg", type=float, default=20.0)
+    p.add_argument("--nu", type=finite, default=0.01)
+    p.add_argument("--power", type=finite, default=0.013)
+    p.add_argument("--energy", type=finite, default=0.1)
+    p.add_argument("--seed", type=integer, default=12345)
+    p.add_argument("--base", type=integer, default=32)
+    p.add_argument("--sizes", type=integer, nargs="+", default=[16, 24, 32, 48, 64])
+    p.add_argument("--cfl", type=finite, default=0.5)
+    p.add_argument("--dt", type=finite, default=0.05)
+    p.add_argument("--t-spin", type=finite, default=60.0)
+    p.add_argument("--t-relax", type=finite, default=10.0)
+    p.add_argument("--t-avg", type=finite, default=20.0)
     p.add_argument("--no-dnsfoam", action="store_true")
     a = p.parse_args()
     out = Path(a.out)

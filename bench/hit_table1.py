@@ -18,6 +18,7 @@ from pathlib import Path
 import numpy as np
 
 import benchutil  # noqa: E402  (paths, driver, CSV, figures of the benches)
+from tribocoupler.argtypes import finite, integer  # noqa: E402
 
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT / "cfd-coupler"))
@@ -32,13 +33,13 @@ def main():
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--out", default=str(ROOT / "out" / "bench"))
     p.add_argument("--state", help="spun-up checkpoint to start from (resampled to --n)")
-    p.add_argument("--n", type=int, default=64)
-    p.add_argument("--nu", type=float, default=0.004)
-    p.add_argument("--power", type=float, default=0.013)
-    p.add_argument("--cfl", type=float, default=0.5)
-    p.add_argument("--t-relax", type=float, default=25.0)
-    p.add_argument("--t-avg", type=float, default=30.0)
-    p.add_argument("--paper-steps", type=int, default=3, help="steps timed at 128^3 (0: skip)")
+    p.add_argument("--n", type=integer, default=64)
+    p.add_argument("--nu", type=finite, default=0.004)
+    p.add_argument("--power", type=finite, default=0.013)
+    p.add_argument("--cfl", type=finite, default=0.5)
+    p.add_argument("--t-relax", type=finite, default=25.0)
+    p.add_argument("--t-avg", type=finite, default=30.0)
+    p.add_argument("--paper-steps", type=integer, default=3, help="steps timed at 128^3 (0: skip)")
     a = p.parse_args()
     out = Path(a.out)
     out.mkdir(parents=True, exist_ok=True)

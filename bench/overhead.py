@@ -21,6 +21,7 @@ import tempfile
 from pathlib import Path
 
 import benchutil  # noqa: E402  (paths, driver, CSV, figures of the benches)
+from tribocoupler.argtypes import finite, integer  # noqa: E402
 
 ROOT = Path(__file__).resolve().parent.parent
 DRIVER = benchutil.DRIVER
@@ -69,10 +70,10 @@ def instructions(work, n, steps, skin, extra, driver):
 def main():
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawTextHelpFormatter)
     ap.add_argument("what", choices=sorted(CASES))
-    ap.add_argument("--n", type=int, default=22)
-    ap.add_argument("--steps", type=int, default=4000)
-    ap.add_argument("--repeats", type=int, default=3)
-    ap.add_argument("--skin", type=float, default=0.5)
+    ap.add_argument("--n", type=integer, default=22)
+    ap.add_argument("--steps", type=integer, default=4000)
+    ap.add_argument("--repeats", type=integer, default=3)
+    ap.add_argument("--skin", type=finite, default=0.5)
     ap.add_argument("--driver", default=str(DRIVER))
     ap.add_argument("--instructions", action="store_true")
     a = ap.parse_args()

@@ -20,6 +20,7 @@ from pathlib import Path
 import numpy as np
 
 from benchutil import pyplot, save_figure, write_csv
+from tribocoupler.argtypes import finite  # noqa: E402
 from test_coupling_replay import NOZZLE, _subsampled, _template, nozzle_scene, snapshots  # noqa: E402
 from coupling_util import PY, RUNNER  # noqa: E402
 
@@ -55,7 +56,7 @@ def error(ref, got):
 def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("--out", default=str(Path(__file__).resolve().parent.parent / "docs"))
-    ap.add_argument("--end", type=float, default=5e-4)
+    ap.add_argument("--end", type=finite, default=5e-4)
     ap.add_argument("--plot-only", action="store_true", help="redraw the figure from the csv")
     a = ap.parse_args()
     out = Path(a.out)

@@ -30,6 +30,8 @@ from pathlib import Path
 
 HERE = Path(__file__).resolve().parent
 ROOT = HERE.parent
+sys.path.insert(0, str(HERE))
+from tribocoupler.argtypes import finite, integer  # noqa: E402
 PY = "/usr/bin/python3"
 DRIVER = os.environ.get("TRIBO_LIGGGHTS", str(ROOT / "build" / "bin" / "liggghts-tribo"))
 MPIRUN = ["mpirun", "--allow-run-as-root", "--oversubscribe", "--bind-to", "none"]
@@ -278,12 +280,12 @@ def main(argv=None):
     ap = argparse.ArgumentParser(prog="run-coupled", description=__doc__.split("\n\n")[0])
     ap.add_argument("--dir", required=True, help="run directory (logs, socket)")
     ap.add_argument("--dem-input", required=True)
-    ap.add_argument("--dem-np", type=int, default=1)
+    ap.add_argument("--dem-np", type=integer, default=1)
     ap.add_argument("--dem-var", nargs=2, action="append", default=[], metavar=("NAME", "VALUE"))
     ap.add_argument("--cfd-case", default=None)
-    ap.add_argument("--cfd-np", type=int, default=1)
+    ap.add_argument("--cfd-np", type=integer, default=1)
     ap.add_argument("--transport", choices=("ipc", "tcp"), default="ipc")
-    ap.add_argument("--max-time", type=float, default=0, help="stop everything after S s (0: none)")
+    ap.add_argument("--max-time", type=finite, default=0, help="stop everything after S s (0: none)")
     ap.add_argument("--quiet", action="store_true", help="no progress lines")
     a = ap.parse_args(argv)
 

@@ -14,8 +14,8 @@ from hit.solver import HIT, SCHEMES          # noqa: E402
 from hit.spectral import BACKENDS, DEALIAS   # noqa: E402
 from hit.output import RunFile, write_vtk    # noqa: E402
 
-sys.path.insert(0, str(Path(__file__).resolve().parents[2] / "postproc"))
-from tribopost.argtypes import number as _num   # noqa: E402
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+from tribocoupler.argtypes import number as _num   # noqa: E402
 
 
 PHYSICS = {"n": 32, "length": 2 * math.pi, "nu": 0.01, "rho": 1.0, "power": 0.1, "kf": 5.0, "cfl": 0.5,

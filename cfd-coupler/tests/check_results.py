@@ -58,6 +58,7 @@ import sys
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 from tribocoupler import foamfield as ff  # noqa: E402
+from tribocoupler.argtypes import finite  # noqa: E402
 import gasdynamics as gd  # noqa: E402
 
 
@@ -338,70 +339,70 @@ def main(argv):
     c.add_argument("a")
     c.add_argument("b")
     c.add_argument("--fields", nargs="+", default=["U", "p", "phi"])
-    c.add_argument("--tol", type=float, default=1e-12)
+    c.add_argument("--tol", type=finite, default=1e-12)
     c.add_argument("--scale", nargs="+", default=[], metavar="FIELD=FACTOR")
 
     d = sub.add_parser("drag")
     d.add_argument("case")
-    d.add_argument("--G", type=float, required=True,
+    d.add_argument("--G", type=finite, required=True,
                    help="expected -dp/dx, kinematic [m/s^2]")
-    d.add_argument("--U", type=float, default=1.0)
-    d.add_argument("--length", type=float, default=1.0)
-    d.add_argument("--pout", type=float, default=0.0,
+    d.add_argument("--U", type=finite, default=1.0)
+    d.add_argument("--length", type=finite, default=1.0)
+    d.add_argument("--pout", type=finite, default=0.0,
                    help="outlet pressure (triboRhoGasFoam: Pa; G then in Pa/m)")
-    d.add_argument("--tol", type=float, default=1e-4)
+    d.add_argument("--tol", type=finite, default=1e-4)
 
     r = sub.add_parser("ramp")
     r.add_argument("case")
-    r.add_argument("--dp", type=float, required=True)
-    r.add_argument("--Uin", type=float, default=1.0)
-    r.add_argument("--Uout", type=float, default=2.0)
-    r.add_argument("--tol", type=float, default=0.02)
-    r.add_argument("--utol", type=float, default=2e-3)
+    r.add_argument("--dp", type=finite, required=True)
+    r.add_argument("--Uin", type=finite, default=1.0)
+    r.add_argument("--Uout", type=finite, default=2.0)
+    r.add_argument("--tol", type=finite, default=0.02)
+    r.add_argument("--utol", type=finite, default=2e-3)
 
     q = sub.add_parser("ddt")
     q.add_argument("case")
-    q.add_argument("--rate", type=float, required=True,
+    q.add_argument("--rate", type=finite, required=True,
                    help="-d(voidfraction)/dt [1/s]")
-    q.add_argument("--area", type=float, required=True,
+    q.add_argument("--area", type=finite, required=True,
                    help="channel cross-section [m^2]")
-    q.add_argument("--tol", type=float, default=1e-6)
+    q.add_argument("--tol", type=finite, default=1e-6)
 
     s = sub.add_parser("sod")
     s.add_argument("cases", nargs="+")
-    s.add_argument("--cp", type=float, required=True, help="Cp [J/(kg K)]")
-    s.add_argument("--max-l1", type=float, nargs=3, default=[0.05, 0.05, 0.05],
+    s.add_argument("--cp", type=finite, required=True, help="Cp [J/(kg K)]")
+    s.add_argument("--max-l1", type=finite, nargs=3, default=[0.05, 0.05, 0.05],
                    metavar=("RHO", "U", "P"))
-    s.add_argument("--conv", type=float, default=0.8,
+    s.add_argument("--conv", type=finite, default=0.8,
                    help="each finer case's L1 errors <= CONV x the coarser")
 
     y = sub.add_parser("decay")
     y.add_argument("case")
-    y.add_argument("--Ksl", type=float, required=True)
-    y.add_argument("--eps", type=float, required=True)
+    y.add_argument("--Ksl", type=finite, required=True)
+    y.add_argument("--eps", type=finite, required=True)
     y.add_argument("--model", choices=["A", "B"], required=True)
-    y.add_argument("--U0", type=float, required=True)
-    y.add_argument("--T0", type=float, required=True)
-    y.add_argument("--cp", type=float, default=1005.0)
-    y.add_argument("--dt", type=float, required=True, help="time step [s]")
-    y.add_argument("--tol", type=float, default=1e-2,
+    y.add_argument("--U0", type=finite, required=True)
+    y.add_argument("--T0", type=finite, required=True)
+    y.add_argument("--cp", type=finite, default=1005.0)
+    y.add_argument("--dt", type=finite, required=True, help="time step [s]")
+    y.add_argument("--tol", type=finite, default=1e-2,
                    help="against the exponential (the time-step error)")
-    y.add_argument("--tol-discrete", type=float, default=1e-8,
+    y.add_argument("--tol-discrete", type=finite, default=1e-8,
                    help="against the implicit-Euler solution (1 + dt/tau)^-n")
-    y.add_argument("--dT", type=float, default=5e-3)
+    y.add_argument("--dT", type=finite, default=5e-3)
 
     z = sub.add_parser("nozzle")
     z.add_argument("case")
-    z.add_argument("--cp", type=float, required=True)
-    z.add_argument("--p0", type=float, required=True, help="inlet total pressure [Pa]")
-    z.add_argument("--T0", type=float, required=True, help="inlet total temperature [K]")
-    z.add_argument("--pe", type=float, required=True, help="exit pressure [Pa]")
-    z.add_argument("--area", type=float, required=True, help="exit area [m^2]")
-    z.add_argument("--eps", type=float, default=1.0, help="voidfraction")
-    z.add_argument("--time", type=float, default=None)
-    z.add_argument("--tol", type=float, default=0.03)
-    z.add_argument("--tol-balance", type=float, default=1e-3)
-    z.add_argument("--min-speed", type=float, default=None, help="[m/s]")
+    z.add_argument("--cp", type=finite, required=True)
+    z.add_argument("--p0", type=finite, required=True, help="inlet total pressure [Pa]")
+    z.add_argument("--T0", type=finite, required=True, help="inlet total temperature [K]")
+    z.add_argument("--pe", type=finite, required=True, help="exit pressure [Pa]")
+    z.add_argument("--area", type=finite, required=True, help="exit area [m^2]")
+    z.add_argument("--eps", type=finite, default=1.0, help="voidfraction")
+    z.add_argument("--time", type=finite, default=None)
+    z.add_argument("--tol", type=finite, default=0.03)
+    z.add_argument("--tol-balance", type=finite, default=1e-3)
+    z.add_argument("--min-speed", type=finite, default=None, help="[m/s]")
 
     args = ap.parse_args(argv[1:])
     return {"compare": cmd_compare, "drag": cmd_drag, "ramp": cmd_ramp,

@@ -27,6 +27,7 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 from tribocoupler import foamfield  # noqa: E402
+from tribocoupler.argtypes import finite  # noqa: E402
 
 NTERMS = 101  # odd indices 1..201: the series converges as 1/(n m (n^2 + m^2))
 
@@ -108,7 +109,7 @@ def set_inlet(case, u_mean, patch="inlet", axis=2):
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawTextHelpFormatter)
     ap.add_argument("case")
-    ap.add_argument("--umean", type=float, required=True, help="mean axial velocity, m/s")
+    ap.add_argument("--umean", type=finite, required=True, help="mean axial velocity, m/s")
     ap.add_argument("--patch", default="inlet")
     ap.add_argument("--axis", choices="xyz", default="z")
     a = ap.parse_args(argv)

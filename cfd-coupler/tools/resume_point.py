@@ -13,6 +13,9 @@ import shutil
 import sys
 from pathlib import Path
 
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+from tribocoupler.argtypes import finite  # noqa: E402
+
 
 def dem_steps(root):
     root = Path(root)
@@ -70,7 +73,7 @@ def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawTextHelpFormatter)
     ap.add_argument("--restart-root", required=True)
     ap.add_argument("--case", required=True)
-    ap.add_argument("--dt", type=float, required=True, help="DEM time step, s")
+    ap.add_argument("--dt", type=finite, required=True, help="DEM time step, s")
     ap.add_argument("--dump", help="LIGGGHTS text dump to cut back to the resume point")
     ap.add_argument("--prune", action="store_true")
     a = ap.parse_args(argv)

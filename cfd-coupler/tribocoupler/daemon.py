@@ -22,6 +22,7 @@ import time
 import numpy as np
 
 from . import drag as draglaws
+from .argtypes import finite, integer
 from . import wire
 from .checklog import CheckLog
 from .hitgas import HitGas
@@ -546,27 +547,27 @@ def parse_args(argv=None):
     ap.add_argument("--mode", choices=("two-way", "one-way", "analytic", "hit"), default="two-way",
                     help="two-way/one-way: CFD ranks; analytic: uniform gas; hit: the turbulent "
                          "gas of cfd-coupler/hit in this process (the --hit-* options)")
-    ap.add_argument("--dem-ranks", type=int, default=1)
-    ap.add_argument("--cfd-ranks", type=int, default=None)
-    ap.add_argument("--interval", type=float, default=None, help="coupling interval, s")
-    ap.add_argument("--intervals", type=int, default=0, help="expected number (for the ETA)")
-    ap.add_argument("--start-time", type=float, default=0.0,
+    ap.add_argument("--dem-ranks", type=integer, default=1)
+    ap.add_argument("--cfd-ranks", type=integer, default=None)
+    ap.add_argument("--interval", type=finite, default=None, help="coupling interval, s")
+    ap.add_argument("--intervals", type=integer, default=0, help="expected number (for the ETA)")
+    ap.add_argument("--start-time", type=finite, default=0.0,
                     help="simulated time the run starts at, s (a resumed run: its restart point): the "
                          "progress, ETA and check log count from it")
-    ap.add_argument("--grid", type=float, nargs=9, default=None,
+    ap.add_argument("--grid", type=finite, nargs=9, default=None,
                     metavar=("X0", "Y0", "Z0", "X1", "Y1", "Z1", "NX", "NY", "NZ"))
     ap.add_argument("--drag", default="gidaspow", choices=draglaws.LAWS)
-    ap.add_argument("--dmean", type=float, default=0.0,
+    ap.add_argument("--dmean", type=finite, default=0.0,
                     help="drag bvk-poly: the Sauter mean diameter of the mixture, m")
     ap.add_argument("--model", default="A", choices=("A", "B"))
     ap.add_argument("--voidfraction", default="centre", choices=VOIDFRACTION_MODELS)
-    ap.add_argument("--rho-g", type=float, default=None)
-    ap.add_argument("--mu-g", type=float, default=None)
-    ap.add_argument("--gravity", type=float, nargs=3, default=(0.0, 0.0, 0.0),
+    ap.add_argument("--rho-g", type=finite, default=None)
+    ap.add_argument("--mu-g", type=finite, default=None)
+    ap.add_argument("--gravity", type=finite, nargs=3, default=(0.0, 0.0, 0.0),
                     help="for the hydrostatic buoyancy -rho_g V_p g on the particles")
-    ap.add_argument("--gas-u", type=float, nargs=3, default=(0.0, 0.0, 0.0),
+    ap.add_argument("--gas-u", type=finite, nargs=3, default=(0.0, 0.0, 0.0),
                     help="analytic mode: uniform gas velocity, m/s")
-    ap.add_argument("--gas-gradp", type=float, nargs=3, default=(0.0, 0.0, 0.0),
+    ap.add_argument("--gas-gradp", type=finite, nargs=3, default=(0.0, 0.0, 0.0),
                     help="analytic mode: uniform dynamic pressure gradient, Pa/m")
     ap.add_argument("--hit-state", default="",
                     help="hit mode: the gas checkpoint (hit.HIT.save_checkpoint, `hit run`) to start from")
@@ -574,15 +575,15 @@ def parse_args(argv=None):
                     help="hit mode: two-way gives the particles' forces back to the gas")
     ap.add_argument("--hit-effects", default="none",
                     help="hit mode: comma list of lift, magnus, torque (Eqs. 2.6b, 2.8, 2.9) or none")
-    ap.add_argument("--hit-order", type=int, choices=(2, 4, 6, 8), default=4,
+    ap.add_argument("--hit-order", type=integer, choices=(2, 4, 6, 8), default=4,
                     help="hit mode: interpolation points per axis")
     ap.add_argument("--hit-kernel", choices=("peskin4", "lagrange4"), default="peskin4",
                     help="hit mode: the kernel that spreads the particle forces on the gas nodes")
     ap.add_argument("--hit-save", default="",
                     help="hit mode: at the end, write the gas of the last exchange here; a run started "
                          "from it (--hit-state) with the DEM's restart continues the run")
-    ap.add_argument("--hit-workers", type=int, default=1, help="hit mode: FFT threads")
-    ap.add_argument("--eps-min", type=float, default=0.2)
+    ap.add_argument("--hit-workers", type=integer, default=1, help="hit mode: FFT threads")
+    ap.add_argument("--eps-min", type=finite, default=0.2)
     ap.add_argument("--data-path", choices=("auto", "daemon", "direct"), default="auto",
                     help="daemon: every particle through this process; direct: the DEM and CFD "
                          "ranks exchange point to point, this process only supervises; auto "
@@ -594,22 +595,22 @@ def parse_args(argv=None):
                     help="grid: the particles are located in the uniform --grid (the mesh must be that "
                          "grid); mesh: the CFD ranks locate them in their own cells, any OpenFOAM mesh "
                          "(needs --data-path direct; docs/coupling-mesh.md)")
-    ap.add_argument("--samples", type=int, default=14, choices=SAMPLE_SETS,
+    ap.add_argument("--samples", type=integer, default=14, choices=SAMPLE_SETS,
                     help="locate mesh: points per particle that spread its volume and sources over "
                          "the cells they fall in (1: all in the cell of the centre)")
     ap.add_argument("--strict-locate", action="store_true",
                     help="abort when a particle is outside the grid")
-    ap.add_argument("--near-wall", type=float, default=0.0,
+    ap.add_argument("--near-wall", type=finite, default=0.0,
                     help="locate mesh: a particle in no cell whose centre is within this fraction of "
                          "the wall cell's size V^(1/3) of a wall face takes that cell's gas, volume and "
                          "sources (counted as n_near; 0: off; docs/coupling-mesh.md)"),
     ap.add_argument("--log", default="", help="HDF5 file of the per-interval checks")
-    ap.add_argument("--timeout", type=float, default=30.0,
+    ap.add_argument("--timeout", type=finite, default=30.0,
                     help="deadline for each exchange's messages, s")
-    ap.add_argument("--connect-timeout", type=float, default=60.0)
-    ap.add_argument("--progress", type=float, default=2.0, help="seconds between progress lines")
-    ap.add_argument("--parent-pid", type=int, default=0)
-    ap.add_argument("--max-message", type=int, default=1 << 30)
+    ap.add_argument("--connect-timeout", type=finite, default=60.0)
+    ap.add_argument("--progress", type=finite, default=2.0, help="seconds between progress lines")
+    ap.add_argument("--parent-pid", type=integer, default=0)
+    ap.add_argument("--max-message", type=integer, default=1 << 30)
     argv = list(sys.argv[1:] if argv is None else argv)
     first, _ = ap.parse_known_args(argv)
     if first.scene:

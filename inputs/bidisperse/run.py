@@ -32,9 +32,10 @@ import numpy as np
 HERE = Path(__file__).resolve().parent
 ROOT = HERE.parent.parent
 sys.path.insert(0, str(ROOT / "postproc"))
+sys.path.insert(0, str(ROOT / "cfd-coupler"))
 from tribopost import bidisperse as bd  # noqa: E402
 from tribopost import bidisperse_theory as bt  # noqa: E402
-from tribopost.argtypes import finite  # noqa: E402
+from tribocoupler.argtypes import finite  # noqa: E402
 from tribopost.dump import iter_snapshots  # noqa: E402
 
 # Table 2 of the paper: the physical parameters, and per phi (d_s, d_l, box L)

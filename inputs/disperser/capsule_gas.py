@@ -28,7 +28,7 @@ import disperser_geometry as G  # noqa: E402
 import residence as RES  # noqa: E402
 from tribocoupler import foamfield as FF  # noqa: E402
 sys.path.insert(0, str(ROOT / "postproc"))
-from tribopost.argtypes import finite  # noqa: E402
+from tribocoupler.argtypes import finite  # noqa: E402
 
 
 def gap_profile(p, C, V, U, rho, r0, dr=0.25, nbins=8, floor=0.3):

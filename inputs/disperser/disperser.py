@@ -16,8 +16,8 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 import disperser_geometry as geo  # noqa: E402
-sys.path.insert(0, str(Path(__file__).resolve().parents[2] / "postproc"))
-from tribopost.argtypes import finite  # noqa: E402
+sys.path.insert(0, str(Path(__file__).resolve().parents[2] / "cfd-coupler"))
+from tribocoupler.argtypes import finite  # noqa: E402
 
 
 def main(argv=None):

@@ -17,8 +17,7 @@ from pathlib import Path
 HERE = Path(__file__).resolve().parent
 sys.path.insert(0, str(HERE.parent.parent / "cfd-coupler"))
 from tribocoupler.foamcase import replay_check, stored_times  # noqa: E402
-sys.path.insert(0, str(HERE.parent.parent / "postproc"))
-from tribopost.argtypes import finite  # noqa: E402
+from tribocoupler.argtypes import finite  # noqa: E402
 
 
 def freeze(src, dst, t_freeze, t_end):

@@ -44,7 +44,7 @@ import disperser_geometry as G      # noqa: E402
 import disperser_gasmesh as GM      # noqa: E402
 from tribocoupler import foamfield as FF  # noqa: E402
 sys.path.insert(0, str(HERE.parent.parent / "postproc"))
-from tribopost.argtypes import finite  # noqa: E402
+from tribocoupler.argtypes import finite  # noqa: E402
 
 # the CI's coarse mesh (tests/test_disperser_coupled.py) and two refinements of it: background cells
 # (geom.cell) and the level of the holes' ring and the nozzle cylinder (geom.hole_level), the

@@ -33,7 +33,7 @@ sys.path.insert(0, str(ROOT / "cfd-coupler"))
 import disperser_geometry as G  # noqa: E402
 from tribocoupler import drag as D  # noqa: E402
 from tribocoupler import foamfield as FF  # noqa: E402
-from tribopost.argtypes import finite  # noqa: E402
+from tribocoupler.argtypes import finite  # noqa: E402
 from scene import MU_AIR  # noqa: E402
 
 G_ACC = 9.81

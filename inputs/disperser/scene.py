@@ -36,11 +36,12 @@ HERE = Path(__file__).resolve().parent
 ROOT = HERE.parent.parent
 sys.path.insert(0, str(HERE))
 sys.path.insert(0, str(ROOT / "postproc"))
+sys.path.insert(0, str(ROOT / "cfd-coupler"))
 
 import disperser_gascase as GC  # noqa: E402
 import disperser_geometry as G  # noqa: E402
 from tribopost import disperser as DP  # noqa: E402
-from tribopost.argtypes import finite  # noqa: E402
+from tribocoupler.argtypes import finite  # noqa: E402
 
 DRIVER = os.environ.get("TRIBO_LIGGGHTS", str(ROOT / "build" / "bin" / "liggghts-tribo"))
 RUN_COUPLED = ROOT / "cfd-coupler" / "run-coupled.py"

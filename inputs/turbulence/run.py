@@ -32,7 +32,7 @@ sys.path.insert(0, str(ROOT / "cfd-coupler"))
 sys.path.insert(0, str(ROOT / "postproc"))
 import hit  # noqa: E402
 from tribopost import agglomeration as ag  # noqa: E402
-from tribopost.argtypes import finite  # noqa: E402
+from tribocoupler.argtypes import finite  # noqa: E402
 from tribopost.dump import iter_snapshots  # noqa: E402
 
 PY = "/usr/bin/python3"

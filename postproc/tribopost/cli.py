@@ -3,17 +3,22 @@ import argparse
 import os
 import re
 import sys
+from pathlib import Path
 
 import numpy as np
 
 from . import __version__
-from .argtypes import finite
 from . import analysis as A
 from . import disperser, duct
 from . import output as O
 from .dump import dump_to_hdf5, iter_h5_snapshots, iter_snapshots, pool_snapshots, read_snapshot, _is_hdf5
 from .events import read_event_logs
 from .units import impact_columns
+
+# the one strict parser of numbers on the command lines is the coupler's (tribocoupler.argtypes,
+# which imports nothing of the project): the post-processing depends on the coupler, never back
+sys.path.append(str(Path(__file__).resolve().parents[2] / "cfd-coupler"))
+from tribocoupler.argtypes import finite  # noqa: E402
 
 
 class _Parser(argparse.ArgumentParser):

@@ -1,7 +1,11 @@
 """Strict numbers on the command lines (argparse types): the one parser of numbers for the
-project's scripts (inputs/, postproc/, the HIT gas).
+project's commands (the coupler daemon, run-coupled.py and cfd-coupler/tools/, the HIT gas,
+tribopost's command line, the scripts of inputs/ and bench/).  It lives in the coupler's
+package, which imports nothing of the rest of the project, so everything else may import it
+(tribopost appends cfd-coupler/ to its path for it) and the coupler never imports tribopost.
 
     ap.add_argument("--time", type=finite)                 # any finite float
+    ap.add_argument("--n", type=integer)                   # any integer
     ap.add_argument("--dr", type=number(float, 0, True))  # a float > 0
     ap.add_argument("--n", type=number(int, 4))           # an integer >= 4
 
@@ -29,3 +33,4 @@ def number(kind=float, lo=None, strict=False):
 
 
 finite = number(float)
+integer = number(int)

@@ -1,6 +1,7 @@
-"""Strict numbers on the command lines (postproc/tribopost/argtypes.py): every script of inputs/
-and postproc/ and the HIT gas rejects a number that is not one (1e) or not finite (nan), naming
-the command, the option and the value, with a non-zero exit."""
+"""Strict numbers on the command lines (cfd-coupler/tribocoupler/argtypes.py, the one parser): every
+script of inputs/ and postproc/, the HIT gas, the coupler daemon, run-coupled.py, cfd-coupler's
+tools and checks and the benches reject a number that is not one (1e) or not finite (nan, inf),
+naming the command, the option and the value, with a non-zero exit."""
 import argparse
 import os
 import re
@@ -11,8 +12,8 @@ import pytest
 
 from harness import PY, ROOT
 
-sys.path.insert(0, str(ROOT / "postproc"))
-from tribopost.argtypes import finite, number  # noqa: E402
+sys.path.insert(0, str(ROOT / "cfd-coupler"))
+from tribocoupler.argtypes import finite, integer, number  # noqa: E402
 
 
 def test_number_parses_strictly():
@@ -20,7 +21,7 @@ def test_number_parses_strictly():
     for bad in ("nan", "NaN", "inf", "-inf", "1e", "2x", "", "1,5"):
         with pytest.raises(argparse.ArgumentTypeError, match=re.escape(repr(bad))):
             finite(bad)
-    assert number(float, 0, True)("1e-9") == 1e-9 and number(int, 4)("4") == 4
+    assert number(float, 0, True)("1e-9") == 1e-9 and number(int, 4)("4") == 4 and integer("-3") == -3
     for kind, lo, strict, bad in ((float, 0, True, "0"), (float, 0, False, "-1e-300"), (int, 4, False, "3"),
                                   (int, None, False, "2.0"), (int, None, False, "nan")):
         with pytest.raises(argparse.ArgumentTypeError, match=re.escape(bad)):
@@ -44,9 +45,32 @@ SCRIPTS = [
 ]
 
 
+# the coupler's command lines and the benches (each value of nan, inf, 1e)
+COUPLER = [
+    ("tribocoupler", ["cfd-coupler/coupler/tribocoupler.py", "--endpoint", "ipc:///tmp/x"], "--interval"),
+    ("tribocoupler", ["cfd-coupler/coupler/tribocoupler.py", "--endpoint", "ipc:///tmp/x"], "--dem-ranks"),
+    ("run-coupled", ["cfd-coupler/run-coupled.py"], "--max-time"),
+    ("duct_inlet.py", ["cfd-coupler/tools/duct_inlet.py"], "--umean"),
+    ("resume_point.py", ["cfd-coupler/tools/resume_point.py"], "--dt"),
+    ("check_results.py drag", ["cfd-coupler/tests/check_results.py", "drag", "CASE"], "--G"),
+    ("hit_knobs.py", ["bench/hit_knobs.py"], "--t"),
+    ("electro_accuracy.py", ["bench/electro_accuracy.py"], "--n"),
+]
+
+
 @pytest.mark.parametrize("value", ["nan", "1e"])
 @pytest.mark.parametrize("prog,cmd,opt", SCRIPTS, ids=[f"{c[0].split('/')[-1]}-{o}" for _, c, o in SCRIPTS])
 def test_scripts_reject_bad_numbers(tmp_path, prog, cmd, opt, value):
+    _rejects(tmp_path, prog, cmd, opt, value)
+
+
+@pytest.mark.parametrize("value", ["nan", "inf", "1e"])
+@pytest.mark.parametrize("prog,cmd,opt", COUPLER, ids=[f"{c[0].split('/')[-1]}-{o}" for _, c, o in COUPLER])
+def test_coupler_and_benches_reject_bad_numbers(tmp_path, prog, cmd, opt, value):
+    _rejects(tmp_path, prog, cmd, opt, value)
+
+
+def _rejects(tmp_path, prog, cmd, opt, value):
     args = cmd + ([value] if not opt.startswith("-") else [opt, value])
     args = [str(ROOT / a) if a.endswith(".py") else a for a in args]
     env = dict(os.environ, PYTHONPATH=str(ROOT / "postproc"), MPLBACKEND="Agg")
