@@ -8,15 +8,23 @@ import pytest
 from harness import ROOT
 
 sys.path.insert(0, str(ROOT / "inputs" / "disperser"))
-def test_freeze_store_holds_the_field(tmp_path):
-    import freeze_store as F
-    src = tmp_path / "src"
+
+
+def hand_made_store(src):
+    """A stored gas at src: constant, system, the times 0, 1, 2 ms with U, p, rho files naming
+    their time's index."""
     for n in ("constant", "system"):
         (src / n).mkdir(parents=True)
     for k, name in enumerate(("0", "0.001", "0.002")):
         (src / name).mkdir()
         for f in ("U", "p", "rho"):
             (src / name / f).write_text(f"{f} {k}\n")
+
+
+def test_freeze_store_holds_the_field(tmp_path):
+    import freeze_store as F
+    src = tmp_path / "src"
+    hand_made_store(src)
     held = F.freeze(src, tmp_path / "dst", 2e-3, 5e-3)
     assert held == "0.002"
     dst = tmp_path / "dst"
@@ -26,3 +34,14 @@ def test_freeze_store_holds_the_field(tmp_path):
         F.freeze(src, tmp_path / "dst2", 3e-3, 5e-3)
     with pytest.raises(ValueError, match="exists"):
         F.freeze(src, dst, 2e-3, 5e-3)
+
+
+def test_the_pages_examples_run(tmp_path):
+    """The Examples of docs/disperser-freeze-store.md on hand_made_store() in the folder `src`:
+    the held case has the 2 ms fields under 3, 4 and 5 ms."""
+    from harness import run_page_examples
+    hand_made_store(tmp_path / "src")
+    (r,) = run_page_examples("disperser-freeze-store.md", "inputs/disperser/freeze_store.py src ", tmp_path)
+    assert "held to 0.005 s" in r.stdout, r.stdout
+    held = tmp_path / "held"
+    assert [(held / n / "U").read_text() for n in ("0.001", "0.003", "0.005")] == ["U 1\n", "U 2\n", "U 2\n"]

@@ -68,8 +68,9 @@ def test_closed_form_transit_is_volume_over_flow():
     assert est["below_base_transit_ms"] < (p.l_duct + p.l_funnel + p.l_outlet) * 1e-3 / est["duct_speed_m_per_s"] * 1e3
 
 
-def test_run_bookkeeping(tmp_path):
-    p = G.Params()
+def hand_made_run(tmp_path):
+    """A run folder tmp_path/run of three beads and its gas store tmp_path/case (see
+    test_run_bookkeeping); returns the run's path."""
     run = tmp_path / "run"
     run.mkdir()
     dt = 1e-6
@@ -97,6 +98,11 @@ def test_run_bookkeeping(tmp_path):
     for t in ("0", "0.001", "0.002", "0.003"):
         foam_field_file(tmp_path / "case" / t / "U", "volVectorField", np.tile([10.0, 0, 0], (len(cells), 1)))
         foam_field_file(tmp_path / "case" / t / "rho", "volScalarField", np.full((len(cells), 1), RHO_G))
+    return run
+
+
+def test_run_bookkeeping(tmp_path):
+    run = hand_made_run(tmp_path)
     res = R.analyse(run, times=(1e-3, 3e-3), log=lambda *a: None)
     r1, r3 = res["rows"]
     assert {k: v["n"] for k, v in r1["regions"].items() if v["n"]} == {"well": 1, "holes": 1, "capsule": 1}
@@ -173,3 +179,15 @@ def test_gas_profile_bands_tile_the_duct_and_average_exactly(over):
     for (lo, hi), v in zip(R.capsule_bands(p), g["capsule_u_r"].values()):
         assert lo < hi <= p.r_capsule
         assert v == pytest.approx(0.5 * (lo * lo + hi * hi), rel=1e-12)
+
+
+def test_the_pages_examples_run(tmp_path):
+    """The Examples of docs/disperser-residence.md on hand_made_run() in the folder `run`: the
+    regions' table and the JSON of the two asked times."""
+    from harness import run_page_examples
+    hand_made_run(tmp_path)
+    for r in run_page_examples("disperser-residence.md", "inputs/disperser/residence.py run ", tmp_path):
+        assert "t = 1.00 ms" in r.stdout and "well" in r.stdout
+    res = json.loads((tmp_path / "residence.json").read_text())
+    assert [row["time_ms"] for row in res["rows"]] == pytest.approx([1.0, 3.0])
+    assert res["transit"]["left"] == 1 and res["transit"]["reached_duct"] == 1

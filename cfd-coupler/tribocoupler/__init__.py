@@ -5,4 +5,5 @@
   preflight  the numbers that decide which effects a scene needs, with verdicts
   wire       the message layout (cfd-coupler/wire/wire.toml)
   grid, physics, drag, checklog, transport, daemon   the coupler daemon
+  argtypes   the strict numbers of the command lines (the project's one argparse type of numbers)
 """
