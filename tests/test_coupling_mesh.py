@@ -379,7 +379,7 @@ def test_near_wall_option_checked(capsys):
     mesh = base + ["--data-path", "direct", "--locate", "mesh"]
     assert daemon.parse_args(mesh).near_wall == 0.0
     assert daemon.parse_args(mesh + ["--near-wall", "0.25"]).near_wall == 0.25
-    for bad, why in ((mesh + ["--near-wall", "-0.1"], "--near-wall -0.1"), (mesh + ["--near-wall", "nan"], "--near-wall nan"),
+    for bad, why in ((mesh + ["--near-wall", "-0.1"], "--near-wall -0.1"), (mesh + ["--near-wall", "nan"], "argument --near-wall: not a finite number: 'nan'"),
                      (base + ["--grid", *["0"] * 3, *["1"] * 3, *["2"] * 3, "--near-wall", "0.5"], "needs --locate mesh")):
         with pytest.raises(SystemExit):
             daemon.parse_args(bad)

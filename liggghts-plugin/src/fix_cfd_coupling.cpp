@@ -58,6 +58,14 @@ void checks_tail(tc::Header &h, double vp, double vlost, const double pp[3], dou
       .nums(k::impulse, imp, 3).num(k::t_compute, tc::now_s() - t0);
 }
 
+// the position of a particle's wire row appended as "[x,y,z]" to a JSON list's items s (the
+// count-th item, 1-based: a comma before all but the first); the lists name the first 10 only
+void append_position(std::string &s, long count, const double *row) {
+  if (count > 10) return;
+  s += std::string(count > 1 ? "," : "") + "[" + tc::json_num(row[pw::x]) + "," + tc::json_num(row[pw::y]) + "," +
+       tc::json_num(row[pw::z]) + "]";
+}
+
 // CPU time of this thread, s (the fix's own work, without the waits; a system call: taken
 // around every exchange and, for the drag loop, at every 16th step only)
 double cpu_now() {
@@ -1042,11 +1050,7 @@ void FixCfdCoupling::exchange_mesh() {
     claimer[p] = near_c[p];
     isnear[p] = 1;
     near_max = std::max(near_max, near_at[p][mv::near]);
-    if (++nnear <= 10) {
-      const double *row = &buf[pw::ncol * p];
-      near_at_s += std::string(nnear > 1 ? "," : "") + "[" + tc::json_num(row[pw::x]) + "," +
-                   tc::json_num(row[pw::y]) + "," + tc::json_num(row[pw::z]) + "]";
-    }
+    append_position(near_at_s, ++nnear, &buf[pw::ncol * p]);
   }
   // 3. the drag (tribocpl::drag_ka with the local gas density) and K to the claimers
   std::vector<double> kp(n, 0.0);
@@ -1062,10 +1066,7 @@ void FixCfdCoupling::exchange_mesh() {
     out[C_VALID] = 1.0;
     for (int a = 0; a < 3; ++a) out[C_V + a] = v[idx[p]][a];
     if (!at[p]) {
-      ++nlost;
-      if (nlost <= 10)
-        lost_at += std::string(nlost > 1 ? "," : "") + "[" + tc::json_num(row[pw::x]) + "," +
-                   tc::json_num(row[pw::y]) + "," + tc::json_num(row[pw::z]) + "]";
+      append_position(lost_at, ++nlost, row);
       out[C_K] = 0.0;
       for (int a = 0; a < 3; ++a) out[C_U + a] = out[C_F + a] = 0.0;
       continue;
