@@ -319,6 +319,25 @@ def test_one_way_on_a_snappy_mesh(tmp_path):
 
 
 # ---- particles in no cell at a wall (coupling.near_wall, docs/coupling-mesh.md) --------------
+def _near_wall_run(tmp_path, case, atoms, d, cn):
+    """The particles at the positions atoms (diameter d, at rest) in the channel of case on cn CFD
+    ranks, --near-wall 0.5 and Syamlal-O'Brien drag, 200 DEM steps of 1e-5 s (the 2 ms of the
+    case); the run, checked to have ended well."""
+    script = granular_head(f"-4e-3 {LX + 4e-3!r} -4e-3 {W!r} 0 {W!r}", 1e-5, "neighbor 1e-4 bin") + \
+        "".join(f"create_atoms 1 single {x!r} {y!r} {z!r}\n" for x, y, z in atoms) + f"""
+set group all diameter {d} density {RHO_P}
+fix cpl all cfd/coupling timeout 20 force explicit
+thermo_style custom step f_cpl[1] f_cpl[2]
+thermo_modify format float %.15g
+thermo 100
+run 200
+"""
+    out = run_coupled(script, tmp_path / "run", coupler_args(drag="syamlal", extra=["--near-wall", 0.5]),
+                      cfd_case=case, cfd_np=cn)
+    assert out.returncode == 0, out.runner + out.coupler[-3000:] + out.stdout[-2000:]
+    return out
+
+
 @pytest.mark.parametrize("cn", [1, 2])
 def test_near_wall_particle_takes_the_wall_cell(tmp_path, cn):
     """--near-wall 0.5 on a channel of 2.5 x 1.25 x 1.25 mm cells (h = V^(1/3) = 1.575 mm, the
@@ -334,18 +353,7 @@ def test_near_wall_particle_takes_the_wall_cell(tmp_path, cn):
                      write=10)
     xa = (0.5 * LX + 2e-4, -3e-4, 0.5 * W + 3e-4)
     xb = (0.25 * LX, -1.2e-3, 0.5 * W + 3e-4)
-    script = granular_head(f"-4e-3 {LX + 4e-3!r} -4e-3 {W!r} 0 {W!r}", 1e-5, "neighbor 1e-4 bin") + \
-        "".join(f"create_atoms 1 single {x!r} {y!r} {z!r}\n" for x, y, z in (xa, xb)) + f"""
-set group all diameter {d} density {RHO_P}
-fix cpl all cfd/coupling timeout 20 force explicit
-thermo_style custom step f_cpl[1] f_cpl[2]
-thermo_modify format float %.15g
-thermo 100
-run 200
-"""
-    out = run_coupled(script, tmp_path / "run", coupler_args(drag="syamlal", extra=["--near-wall", 0.5]),
-                      cfd_case=case, cfd_np=cn)
-    assert out.returncode == 0, out.runner + out.coupler[-3000:] + out.stdout[-2000:]
+    out = _near_wall_run(tmp_path, case, (xa, xb), d, cn)
     K = k_syamlal(1.0, d, u_in)
     assert rel(_first_force(out.stdout), K * u_in) < 1e-9, (_first_force(out.stdout), K * u_in)
     c = out.checks()
@@ -365,6 +373,40 @@ run 200
     want = np.ones(len(V))
     want[i] = 1 - vp / V[i]
     assert np.abs(eps - want).max() < 1e-12, (np.argmin(eps), i, eps.min(), want[i])
+
+
+@pytest.mark.parametrize("cn", [1, 2])
+def test_near_wall_tolerance_is_the_nearest_faces_of_all_ranks(tmp_path, cn):
+    """--near-wall 0.5 on a channel graded along x, 8 wall cells of 2.5 mm (h = 2.5 mm, tolerance
+    1.25 mm) then 8 of 3.75 mm (h = 2.862 mm, 1.431 mm), 2.5 mm across; on 2 CFD ranks the cut is
+    at the size change (x = 20 mm, 32 cells each).  A (x = 19.8 mm, 1.3 mm outside y = 0) is over
+    a small cell: its nearest face is 1.3 mm away, beyond that face's 1.25 mm, so it stays lost,
+    although the large cell's face across the cut (1.315 mm) is within the large cell's 1.431 mm:
+    the nearest face of all ranks decides, on 1 and on 2 CFD ranks (the per-rank rule before
+    736b946 let rank 1 take it on 2 ranks only).  B (x = 21 mm, 1.35 mm outside) is near the
+    large cell (1.35 < 1.431 mm; the small cells' face 1.68 mm away, beyond the reach) and feels
+    its gas, K(eps = 1) u_in of Syamlal-O'Brien."""
+    from coupling_util import k_syamlal
+    d, u_in = 2e-4, 0.5
+    case = foam_case(tmp_path / "case", (0, 0, 0), (LX, W, W), (16, 2, 2), u_in=u_in, end=2e-3, dt=1e-4,
+                     write=10, grading="(((0.4 0.5 1) (0.6 0.5 1)) 1 1)")
+    xa = (0.0198, -1.3e-3, 0.5 * W + 3e-4)
+    xb = (0.021, -1.35e-3, 0.5 * W + 3e-4)
+    # the case tells the rules apart: A's nearest face (the small cell's, 1.3 mm) fails its 1.25 mm,
+    # the large cell's face across the cut (to its edge at x = 20 mm) is within its 1.431 mm
+    f, h_small, h_large = 0.5, 2.5e-3, np.cbrt(3.75e-3 * 2.5e-3 ** 2)
+    assert -xa[1] > f * h_small and math.hypot(0.02 - xa[0], xa[1]) < f * h_large
+    assert -xb[1] < f * h_large and math.hypot(xb[0] - 0.02, xb[1]) > f * h_large
+    out = _near_wall_run(tmp_path, case, (xa, xb), d, cn)
+    _, V = cell_data(case)
+    h = np.cbrt(V)
+    assert np.allclose(sorted(set(np.round(h, 9))), [2.5e-3, np.cbrt(3.75e-3 * 2.5e-3 ** 2)], rtol=1e-6)
+    c = out.checks()
+    assert np.all(c["n_near"] == 1) and np.all(c["n_lost"] == 1), (c["n_near"], c["n_lost"])
+    assert re.search(r"WARNING: exchange \d+: 1 particle\(s\) in no cell .*\(0\.0198 -0\.0013 0\.0028\)", out.coupler)
+    assert re.search(r"NOTE: exchange \d+: 1 particle\(s\) in no cell .*\(0\.021 -0\.00135 0\.0028\)", out.coupler)
+    K = k_syamlal(1.0, d, u_in)
+    assert rel(_first_force(out.stdout), K * u_in) < 1e-9, (_first_force(out.stdout), K * u_in)
 
 
 def test_near_wall_option_checked(capsys):
