@@ -222,7 +222,7 @@ def scene_main(argv):
         coupler_args += ["--start-time", repr(case_times(case)[0])]
     return supervise(run, s.resolve(s["dem"]["input"]), s["dem"]["ranks"], scenes.liggghts_vars(s),
                      case if ncfd else None, ncfd, cfd_env, coupler_args, s["coupling"]["transport"],
-                     s["run"]["max_wall_time"], a.quiet)
+                     s["run"]["max_wall_time"], a.quiet, s["coupling"]["timeout"])
 
 
 def gas_only(s, run, foamcase):
@@ -318,7 +318,16 @@ def main(argv=None):
         prepare_case(Path(a.cfd_case).resolve(), ncfd, cfd_env, run)
     return supervise(run, Path(a.dem_input).resolve(), a.dem_np, a.dem_var,
                      Path(a.cfd_case).resolve() if ncfd else None, ncfd, cfd_env, coupler_args,
-                     a.transport, a.max_time, a.quiet)
+                     a.transport, a.max_time, a.quiet, _start_timeout(coupler_args))
+
+
+def _start_timeout(coupler_args):
+    """The coupler's --timeout among coupler_args (the legacy mode's), else the scene's default
+    coupling.timeout: the deadline for the coupler to start listening."""
+    if "--timeout" in coupler_args:
+        return finite(coupler_args[coupler_args.index("--timeout") + 1])
+    from tribocoupler import scene as scenes
+    return scenes.SCHEMA["coupling"]["timeout"].default
 
 
 def case_times(case):
@@ -331,8 +340,9 @@ def case_times(case):
 
 
 def supervise(run, dem_input, dem_np, dem_vars, cfd_case, ncfd, cfd_env, coupler_args, transport,
-              max_time, quiet):
-    """Starts the coupler, the DEM and the CFD and waits until all end (or one fails)."""
+              max_time, quiet, start_timeout):
+    """Starts the coupler, the DEM and the CFD and waits until all end (or one fails); the coupler
+    must listen within start_timeout s (the scene's coupling.timeout)."""
     env = dict(os.environ, OMPI_MCA_rmaps_base_oversubscribe="1")
     token = secrets.token_hex(16)
     if transport == "ipc":
@@ -363,8 +373,9 @@ def supervise(run, dem_input, dem_np, dem_vars, cfd_case, ncfd, cfd_env, coupler
         if quiet:
             ccmd += ["--progress", "1e9"]
         parts.append(Part("coupler", ccmd, run, env, run / "coupler.log", echo=not quiet))
-        # wait until the coupler listens (deadline 10 s)
-        deadline = time.time() + 10
+        # wait until the coupler listens (deadline: coupling.timeout, as for every exchange; a
+        # loaded machine takes more than 10 s to start the coupler's Python)
+        deadline = time.time() + start_timeout
         while True:
             if parts[0].proc.poll() is not None:
                 parts[0].finish()
@@ -379,7 +390,8 @@ def supervise(run, dem_input, dem_np, dem_vars, cfd_case, ncfd, cfd_env, coupler
                 except OSError:
                     pass
             if time.time() > deadline:
-                raise SystemExit("run-coupled: the coupler did not start listening within 10 s")
+                raise SystemExit(f"run-coupled: the coupler did not start listening within {start_timeout:g} s "
+                                 "(coupling.timeout)")
             time.sleep(0.05)
         dem = [DRIVER, "-in", str(dem_input), "-log", "none", "-echo", "none"]
         for n, v in dem_vars:

@@ -131,7 +131,7 @@ SCHEMA = {
         "eps_min": k("float", 0.2, "smallest void fraction of a cell", (lambda v: 0 < v < 1, "a number in (0, 1)")),
         "force": k("choice", "implicit", "drag integration on the DEM side", choices=("implicit", "explicit")),
         "transport": k("choice", "ipc", "ipc (Unix socket) or tcp (loopback, with a token)", choices=("ipc", "tcp")),
-        "timeout": k("float", 30.0, "deadline for each exchange's messages, s", POS),
+        "timeout": k("float", 30.0, "deadline for each exchange's messages and for the coupler's start, s", POS),
         "strict_locate": k("bool", False, "abort when a particle is outside the grid"),
         "progress": k("float", 10.0, "seconds between progress lines", POS),
         "data_path": k("choice", "auto", "auto: direct with a CFD gas, daemon for the analytic gas; daemon: "
