@@ -94,7 +94,7 @@ def test_gas_mass_balance_closes(tiny):
     # 4.9e-8 kg; measured 5.2e-8, the duct's own rise included; the open duct lets the rest go)
     p_c = G.design_estimates(p)["capsule_pressure_bar"] * 1e5
     m_cap = G.analytic_volume(p)["capsule"] * 1e-9 * G.P_OUTLET / (G.R_AIR * G.T0) * ((p_c / G.P_OUTLET) ** (1 / G.GAMMA) - 1)
-    assert m1 - m0 > 0.5 * m_cap
+    assert 0.5 * m_cap < m1 - m0 < 2.0 * m_cap    # a throttled outlet fails: session 9's funnel held 8 m_cap
     assert abs(m_in - m_out - (m1 - m0)) < 1e-6 * m_in
     # the solver's own mass history agrees (volFieldValue of eps rho every step)
     mass = _fo(case, "gasMass")

@@ -30,7 +30,7 @@ MESHES = {"ci": ["cell=1.1", "hole_level=1"],           # tests/test_disperser_c
           "all-holes": ["cell=1.1", "hole_level=2"]}    # the replay store's (40.7k cells)
 # the previous default geometry (1 mm throats, 1.4 mm mouths, the funnel to a 4 mm outlet) and its
 # small refined regions
-FUNNEL = ["l_duct=14", "l_funnel=6", "r_outlet=4", "l_outlet=3"]
+FUNNEL = [f"{k}={v:g}" for k, v in geo.FUNNEL.items()]
 PREVIOUS = ["r_inlet=1.0", "d_hole_bottom=1.0", "r_holes=10.0", "d_hole_top=1.4", "ring_width=0.75", "jet_radius=1.0",
             *FUNNEL]
 OFF_AXIS = [1, 2, 4, 5, 7, 8, 10, 11]     # the holes at 30, 60, 120, ... deg

@@ -51,6 +51,27 @@ def test_cad_volume_is_the_closed_form(stl_set):
     assert v["holes"] / v["total"] > 3 * VOLUME_TOL     # the check below can see the holes
 
 
+def test_the_funnel_solid_is_the_closed_form(tmp_path):
+    """Session 9's duct (geo.FUNNEL: a cone from r_duct 12 to a 4 mm outlet pipe), which the
+    defaults' straight duct no longer exercises: the CAD solid's volume is the closed form's, the
+    STL set's to VOLUME_TOL, and the outlet disc faces down inside r_outlet."""
+    p = geo.Params(**geo.FUNNEL)
+    s = geo.write_stl_set(p, tmp_path)
+    v = geo.analytic_volume(p)
+    assert s["cad_volume_mm3"] == pytest.approx(v["total"], rel=1e-9)
+    # the duct part: the cylinder, the cone frustum pi L (r1^2 + r1 r2 + r2^2) / 3 and the pipe
+    r1, r2 = p.r_duct, p.r_outlet
+    assert v["duct"] == pytest.approx(math.pi * (r1 ** 2 * p.l_duct + p.l_funnel * (r1 * r1 + r1 * r2 + r2 * r2) / 3
+                                                 + r2 ** 2 * p.l_outlet), rel=1e-12)
+    soups = _soup(tmp_path)
+    pts, tri = geo.weld(np.concatenate([x for x, _ in soups.values()]))
+    assert abs(geo.signed_volume(pts, tri) * 1e9 / v["total"] - 1) < VOLUME_TOL
+    ov, on = soups["outlet"]
+    assert np.all(on[:, 2] < 0)
+    assert np.hypot(ov[..., 0], ov[..., 1]).max() * 1e3 <= p.r_outlet + 1e-6
+    assert ov[..., 2].ravel() * 1e3 == pytest.approx(np.full(ov[..., 2].size, p.z_outlet), abs=1e-6)
+
+
 def test_stl_set_is_closed_oriented_and_has_the_volume(stl_set):
     p, out, s = stl_set
     soups = _soup(out)

@@ -55,8 +55,9 @@ def _points(p):
             ("inlet disc", (0.3, 0.0, p.z_inlet - R), (0, 0, -1))]
 
 
-def test_wall_of_hand_placed_points():
-    p = G.Params()
+@pytest.mark.parametrize("duct", [{}, G.FUNNEL], ids=["straight", "funnel"])
+def test_wall_of_hand_placed_points(duct):
+    p = G.Params(**duct)
     pts = _points(p)
     names, dist, n = I.wall_of(p, *np.array([q for _, q, _ in pts]).T)
     assert list(names) == [w for w, _, _ in pts]

@@ -43,7 +43,7 @@ def test_terminal_speed_balances_weight_and_drag():
 
 
 # the defaults' straight duct and session 9's funnel (l_duct 14, a 6 mm cone from 12 to 4 mm, a 3 mm pipe)
-FUNNEL = {"l_duct": 14.0, "l_funnel": 6.0, "r_outlet": 4.0, "l_outlet": 3.0}
+FUNNEL = G.FUNNEL
 
 
 @pytest.mark.parametrize("duct", [{}, FUNNEL], ids=["straight", "funnel"])

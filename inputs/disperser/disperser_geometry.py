@@ -31,6 +31,9 @@ from pathlib import Path
 import numpy as np
 
 PATCHES = ("inlet", "walls", "outlet")
+# session 9's duct (the defaults until session 10): a funnel from r_duct to a 4 mm outlet pipe;
+# the page's $FUNNEL, the tests' contraction case
+FUNNEL = {"l_duct": 14.0, "l_funnel": 6.0, "r_outlet": 4.0, "l_outlet": 3.0}
 # the parameters whose 0 means "off" (every other one must be positive)
 _MAY_BE_ZERO = ("capsule_level",)
 
@@ -44,8 +47,8 @@ class Params:
     """Every assumed dimension of the disperser (lengths in mm) and of its meshes."""
     # --- capsule -------------------------------------------------------------------------
     r_capsule: float = _p(12.0, "mm", "inner radius of the capsule",
-                          "assumed 24 mm across (a hand-held capsule, Fig. 1a); with the duct it "
-                          "gives the ~9060 mm^3 of gas that 142k cells of ~400 um fill")
+                          "assumed 24 mm across (a hand-held capsule, Fig. 1a); with the duct (l_duct) "
+                          "the gas volume of the paper's mesh")
     h_centre: float = _p(4.0, "mm", "height of the inclined top at the inlet",
                          "particles lifted by the lip (at r ~ 3-4 mm) hit the top within ~3 mm "
                          "and are reflected outwards-down (paper section 4.3)")
@@ -90,7 +93,9 @@ class Params:
                          "the duct's own: the duct opens at its full width into the Faraday cup the "
                          "disperser sits on (Fig. 1b; 'immediately dispensed into the cup'); a funnel to 4 mm "
                          "made a ring vortex that held the beads (the page's 'The open duct')")
-    l_outlet: float = _p(2.0, "mm", "length of the outlet pipe", "the outlet patch away from the funnel")
+    l_outlet: float = _p(2.0, "mm", "length of the outlet pipe",
+                         "with the straight funnel the outlet patch 4 mm below l_duct (a contraction's outlet "
+                         "pipe: the patch away from the funnel)")
     # --- surface mesh (STL) ----------------------------------------------------------------
     stl_size: float = _p(0.6, "mm", "largest STL triangle edge",
                          "the volume error (chords) stays below 0.06 % (the holes are 1.4 %)")

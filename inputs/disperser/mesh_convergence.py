@@ -11,7 +11,8 @@ the run's own function objects and written fields:
 * the capsule pressure: the volume mean of p over the capsule's cells outside the lip
   (0 < z < h_centre, r_well + 2 r_lip < r < r_capsule: the jet's stagnation point on the well
   and its turn over the lip are not in it, whatever r_inlet < r_well; the rows before session 10
-  used r > 2 r_inlet, which moved into the well when r_inlet went from 1 to 2 mm);
+  used r > 2 r_inlet, which reached into the well (r > 2 mm) at the previous r_inlet of 1 mm and is
+  this region's inner edge (4 mm) at the current 2 mm);
 * the impinging jet: the inlet's area-averaged speed (function object `inletU`, every step), and
   the volume mean of |U| over the nozzle's cells (r < r_inlet, h_centre < z < z_inlet);
 * the holes that carry gas (disperser_gasmesh.hole_flow: a hole's mass flux at least a fifth of

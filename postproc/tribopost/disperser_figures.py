@@ -300,7 +300,8 @@ def all_figures(folders, out, log=print, t_end=None):
         fits.append((m, fit))
         summary += [(f"{m}_slope", fit["slope"], "C/m^2"), (f"{m}_intercept", fit["intercept"], "C"),
                     (f"{m}_r2", fit["r2"], "1"), (f"{m}_slope_through_origin", fit0["slope"], "C/m^2"),
-                    (f"{m}_r2_through_origin", fit0["r2"], "1")]
+                    (f"{m}_r2_through_origin", fit0["r2"], "1"),
+                    (f"{m}_points", len([r for r in on if r["material"] == m]), "1")]
     if fits:
         plots.charge_vs_area([row["surface_area"] for row in on], [row["abs_q_sample"] for row in on], fits,
                              out / "fig9b_charge_vs_area.png", labels=[row["run"] for row in on])
