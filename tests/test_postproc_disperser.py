@@ -176,7 +176,8 @@ def test_fig9b_fits_each_material_alone(tmp_path):
             row("glass-78", "glass", a2, 1e-12 + 5e-6 * a2), row("glass-109-pp-off", "glass", a1, 1.0, pair="no")]
     fits = F.charge_vs_area_fits(rows)
     assert list(fits) == ["glass"]
-    fit, fit0 = fits["glass"]
+    fit, fit0, n = fits["glass"]
+    assert n == 2
     assert fit["slope"] == pytest.approx(5e-6, rel=1e-9)
     assert fit["intercept"] == pytest.approx(1e-12, rel=1e-6)
     assert fit["r2"] == pytest.approx(1.0)

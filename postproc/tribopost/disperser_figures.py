@@ -89,7 +89,7 @@ def by_volume(rows):
 
 
 def charge_vs_area_fits(rows):
-    """Fig. 9b: {material: (least-squares line, line through the origin)} of |sample charge|
+    """Fig. 9b: {material: (least-squares line, line through the origin, number of runs)} of |sample charge|
     against the sample's surface area, over the runs of `rows` with particle-particle charging,
     for each material with two or more distinct areas (the paper's slope is glass's; materials
     are never fitted together)."""
@@ -101,7 +101,7 @@ def charge_vs_area_fits(rows):
             continue
         area = np.array([row["surface_area"] for row in mine])
         q = np.array([row["abs_q_sample"] for row in mine])
-        fits[m] = (A.linear_fit(area, q), A.linear_fit(area, q, through_origin=True))
+        fits[m] = (A.linear_fit(area, q), A.linear_fit(area, q, through_origin=True), len(mine))
     return fits
 
 
@@ -296,12 +296,12 @@ def all_figures(folders, out, log=print, t_end=None):
     # sample areas (the paper's 6.85 pC/mm^2 is glass's: materials are never fitted together)
     on = [row for row in rows if row["pair_charging"] == "yes"]
     fits, summary = [], []
-    for m, (fit, fit0) in charge_vs_area_fits(rows).items():
+    for m, (fit, fit0, n) in charge_vs_area_fits(rows).items():
         fits.append((m, fit))
         summary += [(f"{m}_slope", fit["slope"], "C/m^2"), (f"{m}_intercept", fit["intercept"], "C"),
                     (f"{m}_r2", fit["r2"], "1"), (f"{m}_slope_through_origin", fit0["slope"], "C/m^2"),
                     (f"{m}_r2_through_origin", fit0["r2"], "1"),
-                    (f"{m}_points", len([r for r in on if r["material"] == m]), "1")]
+                    (f"{m}_points", n, "1")]
     if fits:
         plots.charge_vs_area([row["surface_area"] for row in on], [row["abs_q_sample"] for row in on], fits,
                              out / "fig9b_charge_vs_area.png", labels=[row["run"] for row in on])

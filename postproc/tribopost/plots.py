@@ -72,7 +72,7 @@ def charge_vs_area(area, charge, fit, path, labels=None, title=None):
     fits = fit if isinstance(fit, list) else [(None, fit)]
     for k, (name, f) in enumerate(fits):
         slope = f["slope"] * PC / MM2
-        ax.plot(xx, slope * xx + f["intercept"] * PC, "-", color=COLORS[(k + 3) % len(COLORS)],
+        ax.plot(xx, slope * xx + f["intercept"] * PC, "-", color=COLORS[(k + 1) % len(COLORS)],
                 label=(f"{name}: " if name else "") + f"slope {f['slope'] * PC_MM2:.4g} pC/mm$^2$, $R^2$ = {f['r2']:.4f}")
     ax.set_xlabel(r"total surface area $\Sigma \pi d^2$ (mm$^2$)")
     ax.set_ylabel("total charge (pC)")
