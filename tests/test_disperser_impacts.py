@@ -59,6 +59,16 @@ def _points(p):
 def test_wall_of_hand_placed_points(duct):
     p = G.Params(**duct)
     pts = _points(p)
+    if p.straight_duct:
+        # the straight duct's last l_funnel + l_outlet are duct wall: the points R off the
+        # contraction's walls are R off it
+        pts = [("duct wall" if w in ("funnel", "outlet pipe") else w, q, ne) for w, q, ne in pts]
+        assert I.walls(p) == tuple(w for w in I.WALLS if w not in ("funnel", "outlet pipe"))
+        # and a point R inside the duct wall 0.1 mm above the outlet disc is one radius off it
+        names, dist, n = I.wall_of(p, 0.0, p.r_duct - R, p.z_outlet + 0.1)
+        assert names[0] == "duct wall" and dist[0] == pytest.approx(R) and n[0] == pytest.approx([0, -1, 0])
+    else:
+        assert I.walls(p) == I.WALLS
     names, dist, n = I.wall_of(p, *np.array([q for _, q, _ in pts]).T)
     assert list(names) == [w for w, _, _ in pts]
     assert dist == pytest.approx(np.full(len(pts), R), abs=1e-9)

@@ -52,30 +52,61 @@ def test_closed_form_transit_is_volume_over_flow(duct):
     cf = R.closed_form(p, D, RHO_P, MU)
     q = cf["mass_flow_g_per_s"] * 1e-3 / (G.P_OUTLET / (G.R_AIR * G.T0))
     r1, r2, L = p.r_duct * 1e-3, p.r_outlet * 1e-3, p.l_funnel * 1e-3
+    vt = cf["terminal_speed_m_per_s"]
+    est = G.design_estimates(p)
+    # below the base (duct + cone + outlet pipe) over the volume flow; design_estimates() quotes
+    # the same transit (one function)
     funnel = math.pi * L * (r1 * r1 + r1 * r2 + r2 * r2) / 3 / q      # the cone's volume / flow
+    below = (math.pi * r1 ** 2 * p.l_duct * 1e-3 + funnel * q + math.pi * r2 ** 2 * p.l_outlet * 1e-3) / q
+    assert est["below_base_transit_ms"] == pytest.approx(below * 1e3, rel=1e-9)
+    assert cf["gas_ms"]["below_base"] == pytest.approx(below * 1e3, rel=1e-9)
+    if p.straight_duct:
+        # one region, the whole duct: its length over the duct's speed (the particle's: plus v_t)
+        length = (p.l_duct + p.l_funnel + p.l_outlet) * 1e-3
+        u = q / (math.pi * r1 ** 2)
+        assert set(cf["gas_ms"]) == set(cf["particle_ms"]) == {"duct", "below_base"}
+        assert cf["gas_ms"]["duct"] == pytest.approx(length / u * 1e3, rel=1e-12)
+        assert cf["particle_ms"]["duct"] == pytest.approx(length / (u + vt) * 1e3, rel=1e-12)
+        assert est["below_base_transit_ms"] == pytest.approx(length / est["duct_speed_m_per_s"] * 1e3, rel=1e-12)
+        return
+    assert set(cf["gas_ms"]) == {"duct", "funnel", "outlet", "below_base"}
     assert cf["gas_ms"]["funnel"] == pytest.approx(funnel * 1e3, rel=1e-5)
     assert cf["gas_ms"]["duct"] == pytest.approx(math.pi * r1 ** 2 * p.l_duct * 1e-3 / q * 1e3, rel=1e-12)
     assert cf["particle_ms"]["duct"] < cf["gas_ms"]["duct"]          # falling adds the terminal speed
     # the particle's funnel (closed form with the terminal speed) against a quadrature of dz / u(z)
-    vt = cf["terminal_speed_m_per_s"]
     z = np.linspace(0.0, L, 20001)
     r = r1 + (r2 - r1) * z / L
     f = 1.0 / (q / (math.pi * r * r) + vt)
     quad = float(np.sum(0.5 * (f[1:] + f[:-1]) * np.diff(z)))
     assert cf["particle_ms"]["funnel"] == pytest.approx(quad * 1e3, rel=1e-6)
-    # design_estimates() quotes the same transits (one function): the duct alone and the gas volume
-    # below the base (duct + cone + outlet pipe) over the volume flow
-    est = G.design_estimates(p)
-    below = (math.pi * r1 ** 2 * p.l_duct * 1e-3 + funnel * q
-             + math.pi * r2 ** 2 * p.l_outlet * 1e-3) / q
-    assert est["below_base_transit_ms"] == pytest.approx(below * 1e3, rel=1e-9)
     assert est["duct_transit_ms"] == pytest.approx(cf["gas_ms"]["duct"], rel=1e-12)
-    # a contraction speeds the gas up (the straight duct: its length over the duct's speed)
+    # a contraction speeds the gas up against a straight duct of its length
     straight = (p.l_duct + p.l_funnel + p.l_outlet) * 1e-3 / est["duct_speed_m_per_s"] * 1e3
-    if p.r_outlet < p.r_duct:
-        assert est["below_base_transit_ms"] < straight
+    assert est["below_base_transit_ms"] < straight
+
+
+@pytest.mark.parametrize("duct", [{}, FUNNEL], ids=["straight", "funnel"])
+def test_regions_of_hand_placed_points(duct):
+    """Points 0.1 mm inside each region's bounds (z from the base's top at 0 down): the straight
+    duct is one region "duct" from the holes to the outlet (and beyond it), a contraction has its
+    funnel and outlet pipe."""
+    p = G.Params(**duct)
+    z1 = -p.t_base
+    z2, z3, z4 = z1 - p.l_duct, z1 - p.l_duct - p.l_funnel, p.z_outlet
+    e = 0.1
+    pts = [((0.5 * p.r_well, 0.1), "well"), ((p.r_well + p.r_lip, 0.1), "lip"), ((p.r_capsule - e, 0.1), "capsule"),
+           ((p.r_holes, -e), "holes"), ((p.r_holes, z1 + e), "holes"), ((p.r_holes, z1 - e), "duct"),
+           ((1.0, z2 + e), "duct"), ((1.0, z2 - e), "funnel"), ((1.0, z3 - e), "outlet"),
+           ((1.0, z4 + e), "outlet"), ((1.0, z4 - e), "outlet")]
+    if p.straight_duct:
+        pts = [(q, "duct" if w in R.CONTRACTION else w) for q, w in pts]
+        assert R.regions(p) == ("well", "lip", "capsule", "holes", "duct", "gone")
     else:
-        assert est["below_base_transit_ms"] == pytest.approx(straight, rel=1e-12)
+        assert R.regions(p) == R.REGIONS
+    (r, z), want = np.array([q for q, _ in pts]).T * 1e-3, [w for _, w in pts]
+    got = R.region(p, r, np.zeros_like(r), z)
+    assert list(got) == want
+    assert set(got) <= set(R.regions(p))
 
 
 def hand_made_run(tmp_path):
@@ -116,6 +147,8 @@ def test_run_bookkeeping(tmp_path):
     res = R.analyse(run, times=(1e-3, 3e-3), log=lambda *a: None)
     r1, r3 = res["rows"]
     assert {k: v["n"] for k, v in r1["regions"].items() if v["n"]} == {"well": 1, "holes": 1, "capsule": 1}
+    # the defaults' straight duct: no funnel and no outlet rows
+    assert list(r1["regions"]) == ["well", "lip", "capsule", "holes", "duct", "gone"]
     assert r3["regions"]["gone"]["n"] == 1 and r3["regions"]["capsule"]["n"] == 1
     cap = r3["regions"]["capsule"]
     assert cap["slip"] == pytest.approx(10.0) and cap["gas_speed"] == pytest.approx(10.0)
@@ -156,7 +189,8 @@ def _rings(edges, z_lo, z_hi, n_sub=4, n_theta=8, n_z=3):
     return cen, V_.ravel() * 1e-9, R_.ravel()
 
 
-@pytest.mark.parametrize("over", [{}, {"r_duct": 15.0, "d_hole_bottom": 2.6, "l_duct": 30.0, "r_holes": 9.0}])
+@pytest.mark.parametrize("over", [{}, {"r_duct": 15.0, "d_hole_bottom": 2.6, "l_duct": 30.0, "r_holes": 9.0}, FUNNEL],
+                         ids=["straight", "wide", "funnel"])
 def test_gas_profile_bands_tile_the_duct_and_average_exactly(over):
     p = G.params(over)
     bands = R.duct_bands(p)
@@ -166,26 +200,41 @@ def test_gas_profile_bands_tile_the_duct_and_average_exactly(over):
     rb = p.d_hole_bottom / 2
     assert bands["under_holes"] == (p.r_holes - rb, p.r_holes + rb)
     z1 = -p.t_base
-    duct = _rings(edges, z1 - p.l_duct, z1)
+    # the region "duct": a straight duct's down to the outlet, a contraction's to its funnel
+    L = p.l_duct + (p.l_funnel + p.l_outlet if p.straight_duct else 0.0)
+    duct = _rings(edges, z1 - L, z1)
     cap_edges = sorted({e for b in R.capsule_bands(p) for e in b} | {0.0})
     cap = _rings(cap_edges, 0.0, 0.5)
-    cen = np.vstack([duct[0], cap[0]])
-    vol = np.concatenate([duct[1], cap[1]])
-    rc = np.concatenate([duct[2], cap[2]])
+    # a contraction's funnel: cells across r < r_outlet, its gas up inside r_outlet / 2 (a quarter
+    # of the volume), down outside
+    ro = p.r_outlet
+    fun = _rings([0.0, ro / 2, ro], z1 - p.l_duct - p.l_funnel, z1 - p.l_duct) if not p.straight_duct \
+        else (np.zeros((0, 3)), np.zeros(0), np.zeros(0))
+    cen = np.vstack([duct[0], cap[0], fun[0]])
+    vol = np.concatenate([duct[1], cap[1], fun[1]])
+    rc = np.concatenate([duct[2], cap[2], fun[2]])
     is_duct = np.arange(len(rc)) < len(duct[2])
+    is_fun = np.arange(len(rc)) >= len(rc) - len(fun[2])
     # u_z = r^2 (m/s, r in mm) in the duct, -1 in the capsule; u_r = r^2 in the capsule, 0 in the duct
     phi = np.arctan2(cen[:, 1], cen[:, 0])
     U = np.zeros((len(rc), 3))
     U[:, 2] = np.where(is_duct, rc ** 2, -1.0)
     U[~is_duct, 0] = rc[~is_duct] ** 2 * np.cos(phi[~is_duct])
     U[~is_duct, 1] = rc[~is_duct] ** 2 * np.sin(phi[~is_duct])
+    U[is_fun] = 0.0
+    U[is_fun, 2] = np.where(rc[is_fun] < ro / 2, 1.0, -1.0)
     g = R.gas_profile(p, cen, vol, U)
     # the volume mean of r^2 over the annulus lo..hi: (lo^2 + hi^2) / 2
     for k, (lo, hi) in bands.items():
         assert g["duct_u_z"][k] == pytest.approx(0.5 * (lo * lo + hi * hi), rel=1e-12), k
-        assert g["duct_band_volume_mm3"][k] == pytest.approx(math.pi * (hi * hi - lo * lo) * p.l_duct, rel=1e-12)
-    assert sum(g["duct_band_volume_mm3"].values()) == pytest.approx(math.pi * p.r_duct ** 2 * p.l_duct, rel=1e-12)
+        assert g["duct_band_volume_mm3"][k] == pytest.approx(math.pi * (hi * hi - lo * lo) * L, rel=1e-12)
+    assert sum(g["duct_band_volume_mm3"].values()) == pytest.approx(math.pi * p.r_duct ** 2 * L, rel=1e-12)
     assert g["duct_upward_volume_fraction"] == 1.0
+    # no funnel in a straight duct, none reported
+    if p.straight_duct:
+        assert "funnel_upward_volume_fraction" not in g
+    else:
+        assert g["funnel_upward_volume_fraction"] == pytest.approx(0.25, rel=1e-12)
     for (lo, hi), v in zip(R.capsule_bands(p), g["capsule_u_r"].values()):
         assert lo < hi <= p.r_capsule
         assert v == pytest.approx(0.5 * (lo * lo + hi * hi), rel=1e-12)

@@ -188,6 +188,12 @@ class Params:
     def z_outlet(self):
         return -(self.t_base + self.l_duct + self.l_funnel + self.l_outlet)
 
+    @property
+    def straight_duct(self):
+        """True when the duct runs at its full radius to the outlet (r_outlet == r_duct): its last
+        l_funnel + l_outlet are then more duct, not a funnel and an outlet pipe."""
+        return self.r_outlet == self.r_duct
+
     def capsule_profile(self):
         """(r, z) vertices of the capsule's half section (counter-clockwise; the lip is the
         half circle between the 2nd and 3rd vertex, bulging into the gas)."""

@@ -11,7 +11,8 @@ particle's velocity there), or back from the first dump after it when the partic
 collision in between; its relaxation time (6-20 ms) is long against the 0.1 ms between dumps, so
 the line is the path to a few tens of um.  `wall_of()` names the nearest wall of the device's
 closed-form surfaces (well, lip, floor, top, outer wall, inlet pipe, holes, duct ceiling, duct
-wall, funnel, outlet pipe, inlet disc) and gives the centre's distance to it (the particle's
+wall, funnel, outlet pipe, inlet disc; a straight duct's wall, r_outlet == r_duct, is all "duct
+wall" down to the outlet) and gives the centre's distance to it (the particle's
 radius for a well placed impact) and the wall's normal, so the normal speed of the dump's
 velocity can be set beside the log's `vn`.  Printed: the impacts by wall (count, median, 99 %
 and largest normal speed, counts above 10 and 20 m/s) and the `--top` fastest with their path
@@ -38,12 +39,37 @@ from tribopost.disperser import sphere_mass  # noqa: E402
 WALLS = ("well", "lip", "floor", "top", "outer wall", "inlet pipe", "holes", "duct ceiling", "duct wall",
          "funnel", "outlet pipe", "inlet disc")
 SPEED_LIMITS = (10.0, 20.0)
-# the wall each edge of Params.capsule_profile() and duct_profile() is (None: the axis, the outlet disc)
+# the wall each edge of Params.capsule_profile() and duct_profile() is (None: the axis, the outlet disc);
+# a straight duct's (Params.straight_duct) are STRAIGHT_DUCT_EDGES: one duct wall to the outlet
 CAPSULE_EDGES = ("well", "lip", "floor", "outer wall", "top", "inlet pipe", "inlet disc", None)
 DUCT_EDGES = (None, None, "outlet pipe", "funnel", "duct wall", "duct ceiling")
+STRAIGHT_DUCT_EDGES = (None, None, "duct wall", "duct wall", "duct wall", "duct ceiling")
 # the order the walls are tried in (the first of equally near ones is named)
 _NEAREST_ORDER = ("well", "lip", "floor", "top", "outer wall", "inlet pipe", "inlet disc", "holes", "duct ceiling",
                   "duct wall", "funnel", "outlet pipe")
+
+
+def walls(p):
+    """The names of the walls of Params p, in the order of WALLS (a straight duct has no funnel
+    and no outlet pipe)."""
+    duct = STRAIGHT_DUCT_EDGES if p.straight_duct else DUCT_EDGES
+    return tuple(w for w in WALLS if w in CAPSULE_EDGES + duct + ("holes",))
+
+
+def _edges(p):
+    """{wall name: (a, b)}: the segment of each wall of the half sections (Params.capsule_profile,
+    duct_profile), consecutive edges of one name (a straight duct's wall) joined into one."""
+    out = {}
+    for P, names in ((p.capsule_profile(), CAPSULE_EDGES),
+                     (p.duct_profile(), STRAIGHT_DUCT_EDGES if p.straight_duct else DUCT_EDGES)):
+        for i, name in enumerate(names):
+            if not name:
+                continue
+            a, b = P[i], P[(i + 1) % len(P)]
+            if name in out and names[i - 1] == name:
+                a = out[name][0]                   # the same wall on: one segment, collinear
+            out[name] = (a, b)
+    return out
 
 
 def _segment(pr, pz, a, b):
@@ -73,14 +99,15 @@ def wall_of(p, x, y, z):
     rho = np.hypot(hx, hy)
     eh = np.column_stack([hx / np.maximum(rho, 1e-300), hy / np.maximum(rho, 1e-300)])
     # the walls are the edges of the device's half sections (Params.capsule_profile, duct_profile)
-    cp, dp = p.capsule_profile(), p.duct_profile()
-    edge = {name: (P[i], P[(i + 1) % len(P)]) for P, names in ((cp, CAPSULE_EDGES), (dp, DUCT_EDGES))
-            for i, name in enumerate(names) if name}
+    edge = _edges(p)
+    present = walls(p)
     (lip_r0, _), (lip_r1, _) = edge["lip"]
     lip_c, lip_a = 0.5 * (lip_r0 + lip_r1), 0.5 * (lip_r1 - lip_r0)
     inf = np.full(r.shape, np.inf)
     cand = {}            # name: (distance, n_radial (about the device axis or the hole axis), n_z, axis)
     for name in _NEAREST_ORDER:
+        if name not in present:
+            continue
         if name == "lip":
             # the upper half of the torus about the circle (lip_c, 0), its minor radius the bulge
             dl = np.hypot(r - lip_c, z)
@@ -245,7 +272,7 @@ def analyse(run, top=20, store=None, path_dumps=4, log=print):
     # where the particle was 0.3 ms (3 dumps of 0.1 ms) before: the height it came from
     kb = np.maximum(k0 - int(round(3e-4 / np.median(np.diff(times)))) + 1, 0) if len(times) > 1 else k0
     z_before = X[kb, eid, 2] * 1e3
-    for w in WALLS:
+    for w in walls(p):
         m = names == w
         if not m.any():
             continue

@@ -7,7 +7,8 @@
 RUN is a `scene.py run` folder (its `scene.json`, `dump.disperser`, `exits.txt*`); `--store` the gas
 case of a replay (`GAS/case`, default the run's `scene.json` gas store) with the cell centres of
 the run's `gasmesh/constant/C`.  For each asked time it prints the particles in each region of the
-device (`region()`: well, lip, capsule, holes, duct, funnel, outlet pipe, gone), their median
+device (`region()`: well, lip, capsule, holes, duct, funnel, outlet pipe, gone; a straight duct,
+r_outlet == r_duct, is one region "duct" down to the outlet), their median
 speed, the gas speed at them (the nearest cell centre of the nearest stored time), the slip,
 the particle Reynolds number and the relaxation time of the scene's drag (Syamlal-O'Brien,
 eps = 1: `relaxation_time()`), and per particle the times of its first entry into the holes,
@@ -39,6 +40,13 @@ from scene import MU_AIR  # noqa: E402
 G_ACC = 9.81
 CROSS_DEPTHS_MM = (0.5, 2.0, 5.0, 10.0)
 REGIONS = ("well", "lip", "capsule", "holes", "duct", "funnel", "outlet", "gone")
+CONTRACTION = ("funnel", "outlet")          # the regions only a contraction (r_outlet < r_duct) has
+
+
+def regions(p):
+    """The names of the regions of Params p, in the order of REGIONS: a straight duct
+    (`Params.straight_duct`) has no funnel and no outlet pipe."""
+    return tuple(k for k in REGIONS if not (p.straight_duct and k in CONTRACTION))
 
 
 def relaxation_time(d, rho_p, rho_g, mu, w):
@@ -65,18 +73,22 @@ def terminal_speed(d, rho_p, rho_g, mu, g=G_ACC):
 
 
 def region(p, x, y, z):
-    """Region of each position (m) in the device of Params p (names of REGIONS, 'gone' not
+    """Region of each position (m) in the device of Params p (names of regions(p), 'gone' not
     assigned here): well r < r_well, lip r < r_well + 2 r_lip, capsule (z >= 0), holes
-    (-t_base <= z < 0), duct, funnel, outlet pipe."""
+    (-t_base <= z < 0), duct, funnel, outlet pipe; a straight duct is "duct" from the holes down
+    (and beyond the outlet)."""
     r = np.hypot(x, y) * 1e3
     z = np.asarray(z) * 1e3
     z1 = -p.t_base
     z2 = z1 - p.l_duct
     z3 = z2 - p.l_funnel
     out = np.empty(r.shape, dtype=object)
-    out[:] = "outlet"
-    out[z >= z3] = "funnel"
-    out[z >= z2] = "duct"
+    if p.straight_duct:
+        out[:] = "duct"
+    else:
+        out[:] = "outlet"
+        out[z >= z3] = "funnel"
+        out[z >= z2] = "duct"
     out[z >= z1] = "holes"
     cap = z >= 0
     out[cap] = "capsule"
@@ -89,8 +101,10 @@ def closed_form(p, d, rho_p, mu, mdot=None, t_gas=G.T0):
     """Closed-form residence of a geometry (ms): the gas's transit of the duct, funnel and outlet
     pipe at the mass flow `mdot` (kg/s; default design_estimates()'s) at 1 bar, and a particle's
     (gas speed + terminal speed, the flow being downward) through each
-    (`disperser_geometry.transit_below_base`); the capsule's flush time
-    (`disperser_geometry.capsule_flush`: capsule volume / volume flow at the capsule pressure)."""
+    (`disperser_geometry.transit_below_base`; keyed by regions(p): a straight duct's "duct" is the
+    whole duct to the outlet, with no funnel and outlet keys), and their sum `below_base`; the
+    capsule's flush time (`disperser_geometry.capsule_flush`: capsule volume / volume flow at the
+    capsule pressure)."""
     est = G.design_estimates(p)
     mdot = est["mass_flow_g_per_s"] * 1e-3 if mdot is None else mdot
     rho_d = G.P_OUTLET / (G.R_AIR * t_gas)
@@ -102,8 +116,15 @@ def closed_form(p, d, rho_p, mu, mdot=None, t_gas=G.T0):
     return {"mass_flow_g_per_s": mdot * 1e3, "duct_gas_speed_m_per_s": q / (math.pi * (p.r_duct * 1e-3) ** 2),
             "outlet_gas_speed_m_per_s": q / (math.pi * (p.r_outlet * 1e-3) ** 2), "terminal_speed_m_per_s": vt,
             "capsule_flush_ms": flush * 1e3,
-            "gas_ms": {k: v * 1e3 for k, v in gas.items()},
-            "particle_ms": {k: v * 1e3 for k, v in part.items()}}
+            "gas_ms": _by_region(p, gas), "particle_ms": _by_region(p, part)}
+
+
+def _by_region(p, t):
+    """transit_below_base()'s times t (s) in ms, keyed by the regions of p: a straight duct's
+    funnel and outlet pipe are duct (its transit the whole duct's, their sum)."""
+    if p.straight_duct:
+        return {"duct": t["below_base"] * 1e3, "below_base": t["below_base"] * 1e3}
+    return {k: v * 1e3 for k, v in t.items()}
 
 
 def duct_bands(p):
@@ -129,8 +150,9 @@ def capsule_bands(p):
 def gas_profile(p, centres, volumes, U):
     """Volume means of the gas (m/s) in rings of the duct and the capsule: the duct's u_z in the
     bands of `duct_bands` (their edges `duct_bands_mm`, their volumes `duct_band_volume_mm3`), the
-    fraction of the duct's and the funnel's volume whose gas goes up, the capsule's radial speed in
-    the bands of `capsule_bands`.  centres (N, 3) m, volumes (N,) m^3, U (N, 3) m/s."""
+    fraction of the duct's and (a contraction only) the funnel's volume whose gas goes up, the
+    capsule's radial speed in the bands of `capsule_bands`.  The duct is the region "duct" (a
+    straight duct's to the outlet).  centres (N, 3) m, volumes (N,) m^3, U (N, 3) m/s."""
     x, y, z = (centres * 1e3).T
     r = np.hypot(x, y)
     reg = region(p, centres[:, 0], centres[:, 1], centres[:, 2])
@@ -141,13 +163,14 @@ def gas_profile(p, centres, volumes, U):
     er = np.column_stack([x / np.maximum(r, 1e-9), y / np.maximum(r, 1e-9)])
     ur = np.sum(U[:, :2] * er, axis=1)
     cap = np.isin(reg, ("lip", "capsule"))
-    return {"duct_u_z": {k: vm(U[:, 2], m) for k, m in rings.items()},
-            "duct_bands_mm": {k: list(v) for k, v in bands.items()},
-            "duct_band_volume_mm3": {k: float(np.sum(volumes[m])) * 1e9 for k, m in rings.items()},
-            "duct_upward_volume_fraction": vm((U[:, 2] > 0).astype(float), duct),
-            "funnel_upward_volume_fraction": vm((U[:, 2] > 0).astype(float), reg == "funnel"),
-            "capsule_u_r": {f"{lo:g}-{hi:g} mm": vm(ur, cap & (r >= lo) & (r < hi))
-                            for lo, hi in capsule_bands(p)}}
+    out = {"duct_u_z": {k: vm(U[:, 2], m) for k, m in rings.items()},
+           "duct_bands_mm": {k: list(v) for k, v in bands.items()},
+           "duct_band_volume_mm3": {k: float(np.sum(volumes[m])) * 1e9 for k, m in rings.items()},
+           "duct_upward_volume_fraction": vm((U[:, 2] > 0).astype(float), duct)}
+    if not p.straight_duct:
+        out["funnel_upward_volume_fraction"] = vm((U[:, 2] > 0).astype(float), reg == "funnel")
+    out["capsule_u_r"] = {f"{lo:g}-{hi:g} mm": vm(ur, cap & (r >= lo) & (r < hi)) for lo, hi in capsule_bands(p)}
+    return out
 
 
 # --- the run --------------------------------------------------------------------------------------
@@ -261,7 +284,7 @@ def analyse(run, store=None, times=(1e-3, 2e-3, 4e-3, 8e-3, 12e-3), log=print):
         rr = np.hypot(a["x"], a["y"])
         er = np.column_stack([a["x"] / np.maximum(rr, 1e-12), a["y"] / np.maximum(rr, 1e-12)])
         row = {"time_ms": t * 1e3, "store_time_ms": stored.nearest(t)[1] * 1e3, "regions": {}}
-        for name in REGIONS[:-1]:
+        for name in regions(p)[:-1]:
             m = reg == name
             if not m.any():
                 row["regions"][name] = {"n": 0}
