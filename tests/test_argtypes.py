@@ -79,3 +79,30 @@ def _rejects(tmp_path, prog, cmd, opt, value):
     err = r.stderr.strip().splitlines()[-1]
     assert err.startswith(prog) and f"argument {opt}" in err and repr(value) in err, err
     assert not list(tmp_path.iterdir())
+
+
+# the channel-ddt-eps case's voidfraction writer (run_solver_checks.sh runs it on a copy of the case)
+PRESCRIBE = ["cfd-coupler/cases/channel-ddt-eps/prescribeVoidfraction.py", "CASE"]
+
+
+@pytest.mark.parametrize("value", ["nan", "inf", "1e", ""])
+@pytest.mark.parametrize("opt", ["--eps0", "--rate", "--dt", "--steps"])
+def test_prescribe_voidfraction_rejects_bad_numbers(tmp_path, opt, value):
+    _rejects(tmp_path, "prescribeVoidfraction.py", PRESCRIBE, opt, value)
+
+
+def test_prescribe_voidfraction_writes_the_ramp_and_refuses_a_bad_one(tmp_path):
+    """eps(t) = eps0 - rate t at t = k dt, k = 1..steps, in the case's time folders; a ramp that
+    leaves (0, 1] is refused naming both options, and nothing is written."""
+    cmd = [PY, str(ROOT / PRESCRIBE[0]), str(tmp_path / "case")]
+    subprocess.run(cmd + ["--eps0", "0.9", "--rate", "2", "--dt", "0.1", "--steps", "4"], check=True, timeout=60)
+    assert sorted(p.name for p in (tmp_path / "case").iterdir()) == ["0.1", "0.2", "0.3", "0.4"]
+    for k in range(1, 5):
+        text = (tmp_path / "case" / f"{0.1 * k:g}" / "voidfraction").read_text()
+        v = float(re.search(r"internalField\s+uniform\s+(\S+);", text).group(1))
+        assert v == pytest.approx(0.9 - 2 * 0.1 * k, abs=1e-15)
+    r = subprocess.run(cmd + ["--eps0", "0.9", "--rate", "2", "--dt", "0.1", "--steps", "5"],
+                       capture_output=True, text=True, timeout=60, cwd=tmp_path)
+    err = r.stderr.strip().splitlines()[-1]
+    assert r.returncode == 2 and "--eps0 0.9 --rate 2.0" in err and "not in (0, 1]" in err, err
+    assert sorted(p.name for p in (tmp_path / "case").iterdir()) == ["0.1", "0.2", "0.3", "0.4"]

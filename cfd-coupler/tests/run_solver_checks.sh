@@ -201,7 +201,7 @@ done
 
 echo "== channel-ddt-eps: closed channel, voidfraction(t) = 0.8 - 0.5 t read from time dirs"
 t_ddt() {  # RUNDIR ddtVoidfraction RATE
-    (cd "$WORK/$1" && "$PY" ./prescribeVoidfraction.py > /dev/null) \
+    (cd "$WORK/$1" && "$PY" "$CASES/channel-ddt-eps/prescribeVoidfraction.py" . > /dev/null) \
         && run_tgf "$1" ddtVoidfraction "$2" \
         && $CHECK ddt "$WORK/$1" --rate "$3" --area 0.01
 }
