@@ -72,6 +72,36 @@ def test_the_funnel_solid_is_the_closed_form(tmp_path):
     assert ov[..., 2].ravel() * 1e3 == pytest.approx(np.full(ov[..., 2].size, p.z_outlet), abs=1e-6)
 
 
+def test_the_flat_annulus_solid_is_the_closed_form(tmp_path):
+    """A flat annulus (l_annulus > 0: the top inclined from h_centre at r_inlet to h_rim at
+    r_capsule - l_annulus, flat beyond): the CAD solid's volume is the closed form's, and the
+    capsule's closed form (with the inlet pipe) is the cylinder of the nozzle's radius up to z_inlet,
+    the cone frustum of the incline and the flat ring, by hand, less the lip's half torus;
+    top_height is flat over the annulus."""
+    p = geo.Params(l_annulus=5.5)
+    s = geo.write_stl_set(p, tmp_path)
+    v = geo.analytic_volume(p)
+    assert s["cad_volume_mm3"] == pytest.approx(v["total"], rel=1e-9)
+    a, b, R = p.r_inlet, p.r_capsule - p.l_annulus, p.r_capsule
+    hc, hr = p.h_centre, p.h_rim
+    # the frustum between r = a and r = b under the linear top: 2 pi int r h(r) dr
+    k = (hc - hr) / (b - a)
+    frustum = 2 * math.pi * ((hc + k * a) * (b * b - a * a) / 2 - k * (b ** 3 - a ** 3) / 3)
+    cap = math.pi * a * a * p.z_inlet + frustum + math.pi * (R * R - b * b) * hr
+    lip = math.pi ** 2 * (p.r_well + p.r_lip) * p.r_lip ** 2
+    assert v["capsule"] == pytest.approx(cap - lip, rel=1e-12)
+    assert v["capsule"] < geo.analytic_volume(geo.Params())["capsule"]
+    assert p.top_height(b) == pytest.approx(hr) and p.top_height(b + 2.0) == pytest.approx(hr)
+    assert p.top_height(a) == pytest.approx(hc) and p.top_height(0.5 * (a + b)) == pytest.approx(0.5 * (hc + hr))
+    soups = _soup(tmp_path)
+    pts, tri = geo.weld(np.concatenate([x for x, _ in soups.values()]))
+    assert abs(geo.signed_volume(pts, tri) * 1e9 / v["total"] - 1) < VOLUME_TOL
+    # no wall point above the top (the flat part included)
+    r = np.hypot(pts[:, 0], pts[:, 1]) * 1e3
+    cap_pts = (pts[:, 2] > 0) & (r < p.r_capsule - 1e-6) & (r > p.r_inlet + 1e-6)
+    assert np.all(pts[cap_pts, 2] * 1e3 <= p.top_height(r[cap_pts]) + 1e-6)
+
+
 def test_stl_set_is_closed_oriented_and_has_the_volume(stl_set):
     p, out, s = stl_set
     soups = _soup(out)
@@ -144,7 +174,8 @@ def test_bad_parameters_are_refused_by_name():
              ("d_hole_top=-1", "d_hole_top"), ("d_hole_top=abc", "d_hole_top"), ("n_holes=12.5", "n_holes"),
              ("r_duct=10.2", "r_duct"), ("r_inlet=3", "r_inlet"), ("l_duct=nan", "l_duct"),
              ("bogus=1", "bogus"), ("cell=2", "cell"), ("capsule_level=-1", "capsule_level"),
-             ("capsule_level=5", "capsule_level"), ("capsule_level=1.5", "capsule_level")]
+             ("capsule_level=5", "capsule_level"), ("capsule_level=1.5", "capsule_level"),
+             ("l_annulus=-1", "l_annulus"), ("l_annulus=8", "l_annulus")]
     for s, name in cases:
         r = subprocess.run([harness.PY, str(CLI), "info", "--set", s], capture_output=True, text=True, timeout=60)
         assert r.returncode == 2, (s, r.stdout, r.stderr)

@@ -77,6 +77,27 @@ def test_wall_of_hand_placed_points(duct):
     assert names[0] == "top"
 
 
+def test_wall_of_the_flat_annulus():
+    """With a flat annulus (l_annulus > 0) a centre R under its top is at the 'annulus top' (normal
+    down), one under the incline still at the 'top' (its normal from the incline's own slope), and
+    the default device (no flat part) has no annulus top."""
+    q = G.Params(l_annulus=5.5)
+    b = q.r_capsule - q.l_annulus
+    names, dist, n = I.wall_of(q, np.array([9.0, 0.0]), np.array([0.0, 8.0]), np.array([q.h_rim - R] * 2))
+    assert list(names) == ["annulus top"] * 2 and dist == pytest.approx([R, R], abs=1e-9)
+    assert n[0] == pytest.approx([0, 0, -1], abs=1e-12) and n[1] == pytest.approx([0, 0, -1], abs=1e-12)
+    s = (q.h_centre - q.h_rim) / (b - q.r_inlet)
+    nt = -np.array([s, 1.0]) / math.hypot(s, 1.0)
+    pt = np.array([4.0, q.top_height(4.0)]) + R * nt
+    names, dist, n = I.wall_of(q, pt[0], 0.0, pt[1])
+    assert names[0] == "top" and dist[0] == pytest.approx(R, abs=1e-9)
+    assert n[0] == pytest.approx([nt[0], 0, nt[1]], abs=1e-9)
+    p = G.Params()
+    r = np.linspace(q.r_inlet + 0.1, p.r_capsule - 0.1, 50)
+    names, _, _ = I.wall_of(p, r, 0 * r, p.top_height(r) - R)
+    assert "annulus top" not in set(names)
+
+
 def test_jet_fall_speed_against_constant_drag():
     """K constant: v = u (1 - exp(-t / tau)), z = u t - u tau (1 - exp(-t / tau)), tau = m / K,
     so z(v) = -tau v - tau u ln(1 - v / u)."""

@@ -9,8 +9,9 @@ The gas volume, z up, the axis of the capsule on x = y = 0, z = 0 the floor of t
 
 * the inlet pipe (radius r_inlet, length l_inlet) enters the top at its centre; its top disc is
   the patch `inlet`;
-* the inclined (conical) top falls from h_centre at the inlet to h_rim at the outer wall
-  (radius r_capsule): the thin annulus between the top and the floor near the wall;
+* the inclined (conical) top falls from h_centre at the inlet to h_rim at r_capsule - l_annulus
+  and is flat from there to the outer wall (radius r_capsule; l_annulus 0: no flat part): the thin
+  annulus between the top and the floor near the wall;
 * the floor z = 0 holds the sample well (radius r_well) ringed by the toroidal lip (a half torus
   of minor radius r_lip, centred on the circle of radius r_well + r_lip);
 * n_holes tapered holes (diameter d_hole_top at z = 0 down to d_hole_bottom at z = -t_base) on the
@@ -35,7 +36,7 @@ PATCHES = ("inlet", "walls", "outlet")
 # the page's $FUNNEL, the tests' contraction case
 FUNNEL = {"l_duct": 14.0, "l_funnel": 6.0, "r_outlet": 4.0, "l_outlet": 3.0}
 # the parameters whose 0 means "off" (every other one must be positive)
-_MAY_BE_ZERO = ("capsule_level",)
+_MAY_BE_ZERO = ("capsule_level", "l_annulus")
 
 
 def _p(default, unit, meaning, reason):
@@ -55,6 +56,9 @@ class Params:
     h_rim: float = _p(1.5, "mm", "height of the annulus at the outer wall",
                       "the 'thin annular region' the gas passes before the holes (section 4.2): "
                       "~14 diameters of the largest (109 um) particles")
+    l_annulus: float = _p(0.0, "mm", "radial length of the flat annulus at h_rim inside the outer wall (0 = none)",
+                          "off: the top inclined down to the outer wall; > 0 the top falls to h_rim at "
+                          "r_capsule - l_annulus and stays there (a thin annular channel to the holes)")
     r_inlet: float = _p(2.0, "mm", "radius of the inlet pipe (the pulse nozzle)",
                         "the narrowest section (12.6 mm^2 < the holes' 37.7 mm^2): most of the 0.5 "
                         "bar drop is across it, so the impinging jet exceeds 200 m/s; its 4.1 g/s "
@@ -142,6 +146,9 @@ class Params:
         if p.h_rim > p.h_centre:
             _bad("h_rim", p.h_rim, f"must not exceed h_centre = {p.h_centre} mm (the top is inclined "
                  "down towards the wall)")
+        if p.r_capsule - p.l_annulus <= p.r_well + 2 * p.r_lip:
+            _bad("l_annulus", p.l_annulus, f"puts the flat annulus over the lip (r_capsule - l_annulus must "
+                 f"exceed r_well + 2 r_lip = {p.r_well + 2 * p.r_lip:g} mm)")
         if p.r_inlet >= p.r_well:
             _bad("r_inlet", p.r_inlet, f"must be below r_well = {p.r_well} mm (the jet hits the well)")
         lip_out = p.r_well + 2 * p.r_lip
@@ -176,9 +183,15 @@ class Params:
 
     # --- derived shape ---------------------------------------------------------------------
     def top_height(self, r):
-        """Height of the inclined top at radius r (mm)."""
-        s = (self.h_centre - self.h_rim) / (self.r_capsule - self.r_inlet)
-        return self.h_centre - s * (r - self.r_inlet)
+        """Height of the top at radius r (mm): inclined from h_centre at r_inlet to h_rim at
+        r_top_end, flat (h_rim) beyond."""
+        s = (self.h_centre - self.h_rim) / (self.r_top_end - self.r_inlet)
+        return np.maximum(self.h_centre - s * (np.asarray(r, float) - self.r_inlet), self.h_rim)
+
+    @property
+    def r_top_end(self):
+        """Radius (mm) where the inclined top meets h_rim: r_capsule - l_annulus."""
+        return self.r_capsule - self.l_annulus
 
     @property
     def z_inlet(self):
@@ -190,11 +203,13 @@ class Params:
 
     def capsule_profile(self):
         """(r, z) vertices of the capsule's half section (counter-clockwise; the lip is the
-        half circle between the 2nd and 3rd vertex, bulging into the gas)."""
+        half circle between the 2nd and 3rd vertex, bulging into the gas; with l_annulus > 0 the
+        flat annulus top is the edge from the 5th to the 6th vertex)."""
         p = self
+        annulus = [(p.r_top_end, p.h_rim)] if p.l_annulus > 0 else []
         return [(0.0, 0.0), (p.r_well, 0.0), (p.r_well + 2 * p.r_lip, 0.0), (p.r_capsule, 0.0),
-                (p.r_capsule, p.h_rim), (p.r_inlet, p.h_centre), (p.r_inlet, p.z_inlet),
-                (0.0, p.z_inlet)]
+                (p.r_capsule, p.h_rim)] + annulus + [(p.r_inlet, p.h_centre), (p.r_inlet, p.z_inlet),
+                                                     (0.0, p.z_inlet)]
 
     def duct_profile(self):
         p = self

@@ -35,14 +35,16 @@ from tribocoupler import foamfield as FF  # noqa: E402
 from tribocoupler import preflight as PF  # noqa: E402
 from tribopost.disperser import sphere_mass  # noqa: E402
 
-WALLS = ("well", "lip", "floor", "top", "outer wall", "inlet pipe", "holes", "duct ceiling", "duct wall",
+WALLS = ("well", "lip", "floor", "top", "annulus top", "outer wall", "inlet pipe", "holes", "duct ceiling", "duct wall",
          "funnel", "outlet pipe", "inlet disc")
 SPEED_LIMITS = (10.0, 20.0)
 # the wall each edge of Params.capsule_profile() and duct_profile() is (None: the axis, the outlet disc)
 CAPSULE_EDGES = ("well", "lip", "floor", "outer wall", "top", "inlet pipe", "inlet disc", None)
+# with a flat annulus (Params.l_annulus > 0) its top is the edge after the outer wall
+CAPSULE_EDGES_ANNULUS = CAPSULE_EDGES[:4] + ("annulus top",) + CAPSULE_EDGES[4:]
 DUCT_EDGES = (None, None, "outlet pipe", "funnel", "duct wall", "duct ceiling")
 # the order the walls are tried in (the first of equally near ones is named)
-_NEAREST_ORDER = ("well", "lip", "floor", "top", "outer wall", "inlet pipe", "inlet disc", "holes", "duct ceiling",
+_NEAREST_ORDER = ("well", "lip", "floor", "top", "annulus top", "outer wall", "inlet pipe", "inlet disc", "holes", "duct ceiling",
                   "duct wall", "funnel", "outlet pipe")
 
 
@@ -74,13 +76,14 @@ def wall_of(p, x, y, z):
     eh = np.column_stack([hx / np.maximum(rho, 1e-300), hy / np.maximum(rho, 1e-300)])
     # the walls are the edges of the device's half sections (Params.capsule_profile, duct_profile)
     cp, dp = p.capsule_profile(), p.duct_profile()
-    edge = {name: (P[i], P[(i + 1) % len(P)]) for P, names in ((cp, CAPSULE_EDGES), (dp, DUCT_EDGES))
+    cnames = CAPSULE_EDGES_ANNULUS if p.l_annulus > 0 else CAPSULE_EDGES
+    edge = {name: (P[i], P[(i + 1) % len(P)]) for P, names in ((cp, cnames), (dp, DUCT_EDGES))
             for i, name in enumerate(names) if name}
     (lip_r0, _), (lip_r1, _) = edge["lip"]
     lip_c, lip_a = 0.5 * (lip_r0 + lip_r1), 0.5 * (lip_r1 - lip_r0)
     inf = np.full(r.shape, np.inf)
     cand = {}            # name: (distance, n_radial (about the device axis or the hole axis), n_z, axis)
-    for name in _NEAREST_ORDER:
+    for name in (n for n in _NEAREST_ORDER if n in edge or n in ("lip", "holes")):
         if name == "lip":
             # the upper half of the torus about the circle (lip_c, 0), its minor radius the bulge
             dl = np.hypot(r - lip_c, z)
