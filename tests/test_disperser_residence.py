@@ -189,6 +189,20 @@ def test_gas_profile_bands_tile_the_duct_and_average_exactly(over):
     for (lo, hi), v in zip(R.capsule_bands(p), g["capsule_u_r"].values()):
         assert lo < hi <= p.r_capsule
         assert v == pytest.approx(0.5 * (lo * lo + hi * hi), rel=1e-12)
+    assert all(v == 0.0 for v in g["capsule_return_ratio"].values())      # all outward
+    # a recirculating capsule: u_r = +a in the lower half of a gap of 2 mm, -b in the upper half
+    # (a ring of 1 mm cells each): the return ratio is b / a in every band
+    cap_lo = _rings(cap_edges, 0.0, 1.0)
+    cap_hi = _rings(cap_edges, 1.0, 2.0)
+    cen2 = np.vstack([cap_lo[0], cap_hi[0]])
+    vol2 = np.concatenate([cap_lo[1], cap_hi[1]])
+    a, b = 90.0, 30.0
+    sgn = np.concatenate([np.full(len(cap_lo[1]), a), np.full(len(cap_hi[1]), -b)])
+    phi2 = np.arctan2(cen2[:, 1], cen2[:, 0])
+    U2 = np.column_stack([sgn * np.cos(phi2), sgn * np.sin(phi2), np.zeros(len(sgn))])
+    g2 = R.gas_profile(p, cen2, vol2, U2)
+    for v in g2["capsule_return_ratio"].values():
+        assert v == pytest.approx(b / a, rel=1e-12)
 
 
 def test_the_pages_examples_run(tmp_path):

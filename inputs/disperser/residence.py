@@ -130,7 +130,8 @@ def gas_profile(p, centres, volumes, U):
     """Volume means of the gas (m/s) in rings of the duct and the capsule: the duct's u_z in the
     bands of `duct_bands` (their edges `duct_bands_mm`, their volumes `duct_band_volume_mm3`), the
     fraction of the duct's and the funnel's volume whose gas goes up, the capsule's radial speed in
-    the bands of `capsule_bands`.  centres (N, 3) m, volumes (N,) m^3, U (N, 3) m/s."""
+    the bands of `capsule_bands` and there its return ratio (inward over outward radial flow,
+    `_ratio`: the recirculation under the top).  centres (N, 3) m, volumes (N,) m^3, U (N, 3) m/s."""
     x, y, z = (centres * 1e3).T
     r = np.hypot(x, y)
     reg = region(p, centres[:, 0], centres[:, 1], centres[:, 2])
@@ -147,7 +148,18 @@ def gas_profile(p, centres, volumes, U):
             "duct_upward_volume_fraction": vm((U[:, 2] > 0).astype(float), duct),
             "funnel_upward_volume_fraction": vm((U[:, 2] > 0).astype(float), reg == "funnel"),
             "capsule_u_r": {f"{lo:g}-{hi:g} mm": vm(ur, cap & (r >= lo) & (r < hi))
-                            for lo, hi in capsule_bands(p)}}
+                            for lo, hi in capsule_bands(p)},
+            "capsule_return_ratio": {f"{lo:g}-{hi:g} mm": _ratio(ur, volumes, cap & (r >= lo) & (r < hi))
+                                     for lo, hi in capsule_bands(p)}}
+
+
+def _ratio(ur, volumes, m):
+    """The gas's inward over its outward radial volume flow in the ring m: sum V max(-u_r, 0) /
+    sum V max(u_r, 0) (a thin ring's flows through its cylinder, times its width); 0 for a capsule
+    whose gas only flows out, near 1 where most of the gas that flows out comes back above it."""
+    out = float(np.sum(np.maximum(ur[m], 0.0) * volumes[m]))
+    back = float(np.sum(np.maximum(-ur[m], 0.0) * volumes[m]))
+    return back / out if out > 0 else float("nan")
 
 
 # --- the run --------------------------------------------------------------------------------------
