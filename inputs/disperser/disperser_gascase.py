@@ -12,7 +12,11 @@ disperser_geometry (GAMMA, R_AIR, T0, P_INLET, P_OUTLET) and the viscosity the s
 Boundary conditions (patches of disperser_gasmesh: inlet, walls, outlet):
   inlet   total pressure P_OUTLET -> P_INLET over PULSE_RISE, held to pulse_time, back over PULSE_RISE
           (uniformTotalPressure), total temperature T0, velocity from the flux (pressureInletOutletVelocity)
-  outlet  static pressure P_OUTLET; U and T inletOutlet
+  outlet  (outlet="blocked", the default) static pressure P_OUTLET; U and T inletOutlet: gas that
+          would flow back in is held at rest (a wall for the returning gas);
+          (outlet="open") total pressure P_OUTLET (totalPressure: the static pressure P_OUTLET where
+          the gas leaves, P_OUTLET - rho |U|^2 / 2 where it comes back in), U from the flux
+          (pressureInletOutletVelocity), T inletOutlet: gas comes back in at rest total pressure
   walls   no-slip, adiabatic (T zeroGradient), p fixedFluxPressure (its normal gradient follows the
           zero flux, so the particles near a wall feel the pressure gradient of the gas)
 """
@@ -24,6 +28,8 @@ import disperser_geometry as G
 RR = 8314.47006650544   # J/(kmol K), OpenFOAM v1912's universal gas constant (1e3 N_A k)
 PR_AIR = 0.71           # Prandtl number of air at 25 C
 PULSE_RISE = 1e-4       # s, the rise (and fall) of the inlet total pressure (the paper: a step)
+
+OUTLETS = ("blocked", "open")   # the outlet's boundary conditions (the module's docstring)
 
 HEAD = ('FoamFile {{ version 2.0; format ascii; class {cls}; location "{loc}"; object {obj}; }}\n'
         '// written by inputs/disperser/disperser_gascase.py: edit that file\n')
@@ -46,9 +52,12 @@ def thermo_constants():
     return RR / G.R_AIR, G.GAMMA / (G.GAMMA - 1.0) * G.R_AIR
 
 
-def write_template(case, mesh_case, pulse_time, mu):
+def write_template(case, mesh_case, pulse_time, mu, outlet="blocked"):
     """The template case in `case` (replaced) on the mesh of `mesh_case` (made by
-    disperser_gasmesh.mesh: constant/polyMesh and the cell volumes constant/V)."""
+    disperser_gasmesh.mesh: constant/polyMesh and the cell volumes constant/V); `outlet` one of
+    OUTLETS."""
+    if outlet not in OUTLETS:
+        raise ValueError(f"disperser_gascase: outlet {outlet!r}: expected one of {OUTLETS}")
     case, mesh_case = Path(case), Path(mesh_case)
     if case.exists():
         shutil.rmtree(case)
@@ -57,11 +66,18 @@ def write_template(case, mesh_case, pulse_time, mu):
     vfile = next(d / "V" for d in (mesh_case / "constant", mesh_case / "0") if (d / "V").exists())
     shutil.copy(vfile, case / "constant" / "V")       # the cell volumes (the mass balance)
     p0, p1, t0 = G.P_OUTLET, G.P_INLET, G.T0
+    if outlet == "blocked":
+        u_out = "{ type inletOutlet; inletValue uniform (0 0 0); value uniform (0 0 0); }"
+        p_out = f"{{ type fixedValue; value uniform {p0!r}; }}"
+    else:
+        u_out = "{ type pressureInletOutletVelocity; value uniform (0 0 0); }"
+        p_out = (f"{{ type totalPressure; p0 uniform {p0!r}; U U; phi phi; rho none; psi thermo:psi; "
+                 f"gamma {G.GAMMA!r}; value uniform {p0!r}; }}")
     table = "\n".join(f"            ({t!r} {p!r})" for t, p in pulse_table(pulse_time))
     fields = {
         "U": ("volVectorField", "[0 1 -1 0 0 0 0]", "(0 0 0)", f"""
     inlet  {{ type pressureInletOutletVelocity; value uniform (0 0 0); }}
-    outlet {{ type inletOutlet; inletValue uniform (0 0 0); value uniform (0 0 0); }}
+    outlet {u_out}
     walls  {{ type noSlip; }}"""),
         "p": ("volScalarField", "[1 -1 -2 0 0 0 0]", repr(p0), f"""
     inlet
@@ -75,7 +91,7 @@ def write_template(case, mesh_case, pulse_time, mu):
         U U; phi phi; rho none; psi thermo:psi; gamma {G.GAMMA!r};
         value           uniform {p0!r};
     }}
-    outlet {{ type fixedValue; value uniform {p0!r}; }}
+    outlet {p_out}
     walls  {{ type fixedFluxPressure; value uniform {p0!r}; }}"""),
         "T": ("volScalarField", "[0 0 0 1 0 0 0]", repr(t0), f"""
     inlet  {{ type totalTemperature; T0 uniform {t0!r}; U U; phi phi; psi thermo:psi; gamma {G.GAMMA!r};

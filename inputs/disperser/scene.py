@@ -81,6 +81,8 @@ class Scene:
     near_wall: float = 0.0           # coupled: wall tolerance of the locate, wall cells (0: off; docs/coupling-mesh.md)
     gas_write: float = 1e-3          # coupled: s between written gas fields (a whole number of intervals)
     cfd_ranks: int = 1               # coupled: MPI ranks of the gas solver
+    outlet: str = "blocked"          # coupled: gas flowing back in at the outlet: blocked (held at rest) or open
+                                     # (disperser_gascase.OUTLETS)
     gas_store: str = ""              # replay: the stored gas, the case directory a `gas-store` run wrote
     u_jet: float = 100.0             # stand-in: radial speed over the well edge, m/s
     u_holes: float = 90.0            # stand-in: speed into the nearest hole (design estimate 92), m/s
@@ -126,6 +128,8 @@ def parse_sets(items):
         raise SystemExit(f"scene.py: --set pair={s.pair}: expected yes or no")
     if s.area not in ("overlap", "hertz"):
         raise SystemExit(f"scene.py: --set area={s.area}: expected overlap or hertz")
+    if s.outlet not in GC.OUTLETS:
+        raise SystemExit(f"scene.py: --set outlet={s.outlet}: expected {' or '.join(GC.OUTLETS)}")
     if s.gas_model not in GAS_MODELS:
         raise SystemExit(f"scene.py: --set gas_model={s.gas_model}: expected {', '.join(GAS_MODELS)}")
     if s.gas_model == "replay" and not s.gas_store:
@@ -337,7 +341,7 @@ def gas_mesh(out, s, p, log=print):
     msg = GM.holes_message(r["holes"], "open", "have cells in the gas mesh")
     if msg:
         log(msg)
-    GC.write_template(out / "gascase", out / "gasmesh", s.pulse_time, MU_AIR)
+    GC.write_template(out / "gascase", out / "gasmesh", s.pulse_time, MU_AIR, outlet=s.outlet)
     return r
 
 
