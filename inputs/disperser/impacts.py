@@ -36,16 +36,18 @@ from tribocoupler import foamfield as FF  # noqa: E402
 from tribocoupler import preflight as PF  # noqa: E402
 from tribopost.disperser import sphere_mass  # noqa: E402
 
-WALLS = ("well", "lip", "floor", "top", "outer wall", "inlet pipe", "holes", "duct ceiling", "duct wall",
+WALLS = ("well", "lip", "floor", "top", "annulus top", "outer wall", "inlet pipe", "holes", "duct ceiling", "duct wall",
          "funnel", "outlet pipe", "inlet disc")
 SPEED_LIMITS = (10.0, 20.0)
 # the wall each edge of Params.capsule_profile() and duct_profile() is (None: the axis, the outlet disc);
 # a straight duct's (Params.straight_duct) are STRAIGHT_DUCT_EDGES: one duct wall to the outlet
 CAPSULE_EDGES = ("well", "lip", "floor", "outer wall", "top", "inlet pipe", "inlet disc", None)
+# with a flat annulus (Params.l_annulus > 0) its top is the edge after the outer wall
+CAPSULE_EDGES_ANNULUS = CAPSULE_EDGES[:4] + ("annulus top",) + CAPSULE_EDGES[4:]
 DUCT_EDGES = (None, None, "outlet pipe", "funnel", "duct wall", "duct ceiling")
 STRAIGHT_DUCT_EDGES = (None, None, "duct wall", "duct wall", "duct wall", "duct ceiling")
 # the order the walls are tried in (the first of equally near ones is named)
-_NEAREST_ORDER = ("well", "lip", "floor", "top", "outer wall", "inlet pipe", "inlet disc", "holes", "duct ceiling",
+_NEAREST_ORDER = ("well", "lip", "floor", "top", "annulus top", "outer wall", "inlet pipe", "inlet disc", "holes", "duct ceiling",
                   "duct wall", "funnel", "outlet pipe")
 
 
@@ -53,14 +55,19 @@ def walls(p):
     """The names of the walls of Params p, in the order of WALLS (a straight duct has no funnel
     and no outlet pipe)."""
     duct = STRAIGHT_DUCT_EDGES if p.straight_duct else DUCT_EDGES
-    return tuple(w for w in WALLS if w in CAPSULE_EDGES + duct + ("holes",))
+    return tuple(w for w in WALLS if w in _capsule_edges(p) + duct + ("holes",))
+
+
+def _capsule_edges(p):
+    """The wall names of Params.capsule_profile()'s edges (a flat annulus adds its top)."""
+    return CAPSULE_EDGES_ANNULUS if p.l_annulus > 0 else CAPSULE_EDGES
 
 
 def _edges(p):
     """{wall name: (a, b)}: the segment of each wall of the half sections (Params.capsule_profile,
     duct_profile), consecutive edges of one name (a straight duct's wall) joined into one."""
     out = {}
-    for P, names in ((p.capsule_profile(), CAPSULE_EDGES),
+    for P, names in ((p.capsule_profile(), _capsule_edges(p)),
                      (p.duct_profile(), STRAIGHT_DUCT_EDGES if p.straight_duct else DUCT_EDGES)):
         for i, name in enumerate(names):
             if not name:
