@@ -63,12 +63,12 @@ def test_wall_of_hand_placed_points(duct):
         # the straight duct's last l_funnel + l_outlet are duct wall: the points R off the
         # contraction's walls are R off it
         pts = [("duct wall" if w in ("funnel", "outlet pipe") else w, q, ne) for w, q, ne in pts]
-        assert I.walls(p) == tuple(w for w in I.WALLS if w not in ("funnel", "outlet pipe"))
+        assert I.walls(p) == tuple(w for w in I.WALLS if w not in ("funnel", "outlet pipe", "annulus top"))
         # and a point R inside the duct wall 0.1 mm above the outlet disc is one radius off it
         names, dist, n = I.wall_of(p, 0.0, p.r_duct - R, p.z_outlet + 0.1)
         assert names[0] == "duct wall" and dist[0] == pytest.approx(R) and n[0] == pytest.approx([0, -1, 0])
     else:
-        assert I.walls(p) == I.WALLS
+        assert I.walls(p) == tuple(w for w in I.WALLS if w != "annulus top")
     names, dist, n = I.wall_of(p, *np.array([q for _, q, _ in pts]).T)
     assert list(names) == [w for w, _, _ in pts]
     assert dist == pytest.approx(np.full(len(pts), R), abs=1e-9)
@@ -102,7 +102,9 @@ def test_wall_of_the_flat_annulus():
     names, dist, n = I.wall_of(q, pt[0], 0.0, pt[1])
     assert names[0] == "top" and dist[0] == pytest.approx(R, abs=1e-9)
     assert n[0] == pytest.approx([nt[0], 0, nt[1]], abs=1e-9)
+    assert "annulus top" in I.walls(q)
     p = G.Params()
+    assert "annulus top" not in I.walls(p)
     r = np.linspace(q.r_inlet + 0.1, p.r_capsule - 0.1, 50)
     names, _, _ = I.wall_of(p, r, 0 * r, p.top_height(r) - R)
     assert "annulus top" not in set(names)
