@@ -252,6 +252,19 @@ def test_gas_profile_bands_tile_the_duct_and_average_exactly(over):
     g2 = R.gas_profile(p, cen2, vol2, U2)
     for v in g2["capsule_return_ratio"].values():
         assert v == pytest.approx(b / a, rel=1e-12)
+    # the map: +a in every box of the lower millimetre, -b in the upper one, None above 2 mm
+    cm = g2["capsule_u_r_map"]
+    assert cm["r_edges_mm"][0] == 0.0 and cm["r_edges_mm"][-1] == p.r_capsule
+    assert cm["z_edges_mm"][-1] == p.h_centre
+    for row, (z0, z1) in zip(cm["u_r"], zip(cm["z_edges_mm"][:-1], cm["z_edges_mm"][1:])):
+        want = a if z1 <= 1.0 else -b if z1 <= 2.0 else None
+        for (r0, r1), v in zip(zip(cm["r_edges_mm"][:-1], cm["r_edges_mm"][1:]), row):
+            inside = r1 > cap_edges[1] and r0 < p.r_capsule     # the rings start at the lip's outer foot
+            if want is None or not inside:
+                continue
+            assert v == pytest.approx(want, rel=1e-12), (z0, r0)
+        if want is None:
+            assert all(v is None for v in row)
 
 
 def test_the_pages_examples_run(tmp_path):

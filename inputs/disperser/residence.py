@@ -152,7 +152,8 @@ def gas_profile(p, centres, volumes, U):
     bands of `duct_bands` (their edges `duct_bands_mm`, their volumes `duct_band_volume_mm3`), the
     fraction of the duct's and (a contraction only) the funnel's volume whose gas goes up, the
     capsule's radial speed in the bands of `capsule_bands` and there its return ratio (inward over
-    outward radial flow, `_ratio`: the recirculation under the top).  The duct is the region "duct"
+    outward radial flow, `_ratio`: the recirculation under the top) and its (r, z) map
+    (`capsule_map`).  The duct is the region "duct"
     (a straight duct's to the outlet).  centres (N, 3) m, volumes (N,) m^3, U (N, 3) m/s."""
     x, y, z = (centres * 1e3).T
     r = np.hypot(x, y)
@@ -173,7 +174,25 @@ def gas_profile(p, centres, volumes, U):
     out["capsule_u_r"] = {f"{lo:g}-{hi:g} mm": vm(ur, cap & (r >= lo) & (r < hi)) for lo, hi in capsule_bands(p)}
     out["capsule_return_ratio"] = {f"{lo:g}-{hi:g} mm": _ratio(ur, volumes, cap & (r >= lo) & (r < hi))
                                    for lo, hi in capsule_bands(p)}
+    out["capsule_u_r_map"] = capsule_map(p, r, z, volumes, ur)
     return out
+
+
+def capsule_map(p, r, z, volumes, ur, dr=1.0, dz=0.5):
+    """The capsule's radial gas speed on an (r, z) grid (mm; cells of dr x dz from the axis and the
+    floor to r_capsule and h_centre): the volume mean of u_r (m/s) of the cells whose centres lie
+    in each box (None where none does), rows from the floor up; shows where the gas goes out
+    (the wall jet) and where it comes back (the return flow), which a band's mean hides."""
+    re_ = np.append(np.arange(0.0, p.r_capsule, dr), p.r_capsule)
+    ze = np.append(np.arange(0.0, p.h_centre, dz), p.h_centre)
+    grid = []
+    for z0, z1 in zip(ze[:-1], ze[1:]):
+        row = []
+        for r0, r1 in zip(re_[:-1], re_[1:]):
+            m = (r >= r0) & (r < r1) & (z >= z0) & (z < z1)
+            row.append(float(np.sum(ur[m] * volumes[m]) / np.sum(volumes[m])) if m.any() else None)
+        grid.append(row)
+    return {"r_edges_mm": [float(x) for x in re_], "z_edges_mm": [float(x) for x in ze], "u_r": grid}
 
 
 def _ratio(ur, volumes, m):
