@@ -13,7 +13,8 @@ Boundary conditions (patches of disperser_gasmesh: inlet, walls, outlet):
   inlet   total pressure P_OUTLET -> P_INLET over PULSE_RISE, held to pulse_time, back over PULSE_RISE
           (uniformTotalPressure), total temperature T0, velocity from the flux (pressureInletOutletVelocity)
   outlet  (outlet="blocked", the default) static pressure P_OUTLET; U and T inletOutlet: gas that
-          would flow back in is held at rest (a wall for the returning gas);
+          flows back in comes in at U = 0 (its mass through the pressure equation's face fluxes,
+          without its momentum);
           (outlet="open") total pressure P_OUTLET (totalPressure: the static pressure P_OUTLET where
           the gas leaves, P_OUTLET - rho |U|^2 / 2 where it comes back in), U from the flux
           (pressureInletOutletVelocity), T inletOutlet: gas comes back in at rest total pressure

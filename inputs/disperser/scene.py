@@ -81,7 +81,7 @@ class Scene:
     near_wall: float = 0.0           # coupled: wall tolerance of the locate, wall cells (0: off; docs/coupling-mesh.md)
     gas_write: float = 1e-3          # coupled: s between written gas fields (a whole number of intervals)
     cfd_ranks: int = 1               # coupled: MPI ranks of the gas solver
-    outlet: str = "blocked"          # coupled: gas flowing back in at the outlet: blocked (held at rest) or open
+    outlet: str = "blocked"          # coupled: gas flowing back in at the outlet: blocked (at U = 0) or open
                                      # (disperser_gascase.OUTLETS)
     gas_store: str = ""              # replay: the stored gas, the case directory a `gas-store` run wrote
     u_jet: float = 100.0             # stand-in: radial speed over the well edge, m/s
