@@ -54,8 +54,7 @@ _NEAREST_ORDER = ("well", "lip", "floor", "top", "annulus top", "outer wall", "i
 def walls(p):
     """The names of the walls of Params p, in the order of WALLS (a straight duct has no funnel
     and no outlet pipe)."""
-    duct = STRAIGHT_DUCT_EDGES if p.straight_duct else DUCT_EDGES
-    return tuple(w for w in WALLS if w in _capsule_edges(p) + duct + ("holes",))
+    return tuple(w for w in WALLS if w in _capsule_edges(p) + _duct_edges(p) + ("holes",))
 
 
 def _capsule_edges(p):
@@ -63,12 +62,17 @@ def _capsule_edges(p):
     return CAPSULE_EDGES_ANNULUS if p.l_annulus > 0 else CAPSULE_EDGES
 
 
+def _duct_edges(p):
+    """The wall names of Params.duct_profile()'s edges (a straight duct's are all duct wall)."""
+    return STRAIGHT_DUCT_EDGES if p.straight_duct else DUCT_EDGES
+
+
 def _edges(p):
     """{wall name: (a, b)}: the segment of each wall of the half sections (Params.capsule_profile,
     duct_profile), consecutive edges of one name (a straight duct's wall) joined into one."""
     out = {}
     for P, names in ((p.capsule_profile(), _capsule_edges(p)),
-                     (p.duct_profile(), STRAIGHT_DUCT_EDGES if p.straight_duct else DUCT_EDGES)):
+                     (p.duct_profile(), _duct_edges(p))):
         for i, name in enumerate(names):
             if not name:
                 continue

@@ -158,7 +158,7 @@ def gas_profile(p, centres, volumes, U):
     x, y, z = (centres * 1e3).T
     r = np.hypot(x, y)
     reg = region(p, centres[:, 0], centres[:, 1], centres[:, 2])
-    vm = lambda f, m: float(np.sum(f[m] * volumes[m]) / np.sum(volumes[m])) if m.any() else float("nan")  # noqa: E731
+    vm = lambda f, m: _vmean(f, volumes, m)  # noqa: E731
     duct = reg == "duct"
     bands = duct_bands(p)
     rings = {k: duct & (r >= lo) & (r < hi) for k, (lo, hi) in bands.items()}
@@ -171,11 +171,16 @@ def gas_profile(p, centres, volumes, U):
            "duct_upward_volume_fraction": vm((U[:, 2] > 0).astype(float), duct)}
     if not p.straight_duct:
         out["funnel_upward_volume_fraction"] = vm((U[:, 2] > 0).astype(float), reg == "funnel")
-    out["capsule_u_r"] = {f"{lo:g}-{hi:g} mm": vm(ur, cap & (r >= lo) & (r < hi)) for lo, hi in capsule_bands(p)}
-    out["capsule_return_ratio"] = {f"{lo:g}-{hi:g} mm": _ratio(ur, volumes, cap & (r >= lo) & (r < hi))
-                                   for lo, hi in capsule_bands(p)}
+    cap_rings = {f"{lo:g}-{hi:g} mm": cap & (r >= lo) & (r < hi) for lo, hi in capsule_bands(p)}
+    out["capsule_u_r"] = {k: vm(ur, m) for k, m in cap_rings.items()}
+    out["capsule_return_ratio"] = {k: _ratio(ur, volumes, m) for k, m in cap_rings.items()}
     out["capsule_u_r_map"] = capsule_map(p, r, z, volumes, ur)
     return out
+
+
+def _vmean(f, volumes, m):
+    """The volume mean of f over the cells m (nan if m is empty)."""
+    return float(np.sum(f[m] * volumes[m]) / np.sum(volumes[m])) if m.any() else float("nan")
 
 
 def capsule_map(p, r, z, volumes, ur, dr=1.0, dz=0.5):
@@ -190,7 +195,7 @@ def capsule_map(p, r, z, volumes, ur, dr=1.0, dz=0.5):
         row = []
         for r0, r1 in zip(re_[:-1], re_[1:]):
             m = (r >= r0) & (r < r1) & (z >= z0) & (z < z1)
-            row.append(float(np.sum(ur[m] * volumes[m]) / np.sum(volumes[m])) if m.any() else None)
+            row.append(_vmean(ur, volumes, m) if m.any() else None)
         grid.append(row)
     return {"r_edges_mm": [float(x) for x in re_], "z_edges_mm": [float(x) for x in ze], "u_r": grid}
 
