@@ -22,12 +22,14 @@ SCENE = harness.ROOT / "inputs" / "disperser"
 sys.path.insert(0, str(SCENE))
 import disperser_geometry as geo  # noqa: E402
 import disperser_gasmesh as gm  # noqa: E402
+import scene  # noqa: E402
 
 CLI = SCENE / "disperser.py"
 STL = ["stl_size=1.2", "stl_curvature=12"]
 RING = ["ring_above=0.1", "ring_below=0.1"]   # ring_width, jet_radius: the defaults (the mouths', the nozzle's)
 MESHES = {"ci": ["cell=1.1", "hole_level=1"],           # tests/test_disperser_coupled.py's (13.3k cells)
-          "all-holes": ["cell=1.1", "hole_level=2"]}    # the replay store's (40.7k cells)
+          # the replay store's (40.7k cells): scene.py's named set `all-holes`, its geometry items
+          "all-holes": [x[len("geom."):] for x in scene.SETS["all-holes"] if x.startswith("geom.")]}
 # the previous default geometry (1 mm throats, 1.4 mm mouths, the funnel to a 4 mm outlet) and its
 # small refined regions
 FUNNEL = [f"{k}={v:g}" for k, v in geo.FUNNEL.items()]

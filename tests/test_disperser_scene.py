@@ -158,3 +158,23 @@ def test_the_standin_duct_speed_is_the_designs():
         assert u * rho * math.pi * (p.r_duct * 1e-3) ** 2 == pytest.approx(mdot, rel=1e-12)
     assert speed([])[0] == pytest.approx(4 * speed(previous)[0], rel=1e-9)
     assert speed(["u_duct=30"])[0] == 30.0
+
+
+def test_named_sets_expand_in_order_before_the_set_items():
+    """--sets NAME (scene.SETS): the bundles' items in the order named, then the --set items, so a
+    --set overrides a bundle and a later bundle an earlier one; the all-holes bundle gives the
+    replay store's gas mesh and gas steps, the flat-annulus bundle the flat part of the top; an
+    unknown name is refused by name."""
+    s, p = S.parse_sets(S.expand_sets(["all-holes", "flat-annulus"]))
+    assert (p.cell, p.hole_level, p.ring_above, p.ring_below, p.stl_size, p.stl_curvature) == (1.1, 2, 0.1, 0.1, 1.2, 12)
+    assert (s.cfd_dt, s.interval) == (2e-6, 2e-5)
+    assert (p.l_annulus, p.capsule_level) == (5.5, 1)
+    assert p.r_top_end == pytest.approx(p.r_capsule - 5.5)
+    s, p = S.parse_sets(S.expand_sets(["all-holes", "flat-annulus"], ["geom.capsule_level=2", "cfd_dt=1e-6"]))
+    assert (p.capsule_level, s.cfd_dt, s.interval) == (2, 1e-6, 2e-5)
+    s, p = S.parse_sets(S.expand_sets(["reduced"]))
+    assert (s.kscale, s.dt, s.area, p.stl_size) == (1e-2, 4e-7, "hertz", 1.2)
+    d = S.parse_sets([])[1]
+    assert (d.l_annulus, d.capsule_level, d.cell) == (0.0, 0, 0.46)      # nothing named: the defaults
+    with pytest.raises(SystemExit, match="--sets all_holes: unknown"):
+        S.expand_sets(["all_holes"])

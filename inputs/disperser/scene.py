@@ -2,8 +2,8 @@
 """The disperser scene (docs/disperser-scene.md): deposition in the sample well, the pulse,
 charging, electrostatics on the STL walls, outputs.
 
-    inputs/disperser/scene.py run OUT [--set NAME=VALUE ...]     # STL set, inputs, liggghts-tribo
-    inputs/disperser/scene.py study OUT [--set ...] [--jobs 2]   # the reduced study + figures
+    inputs/disperser/scene.py run OUT [--sets NAME ...] [--set NAME=VALUE ...]   # STL set, inputs, liggghts-tribo
+    inputs/disperser/scene.py study OUT [--sets ...] [--set ...] [--jobs 2]    # the reduced study + figures
     inputs/disperser/scene.py figures OUT [OUT2 ...] -o FIGDIR   # the paper's figures and tables
     inputs/disperser/scene.py params [--set ...]                 # the run's parameters (JSON)
 
@@ -463,6 +463,29 @@ def run(outdir, s, p, log=print, gas_only=False):
 # STL set; two runs at a time on one rank each.
 REDUCED = ["kscale=1e-2", "dt=4e-7", "area=hertz", "ranks=1", "geom.stl_size=1.2", "geom.stl_curvature=12",
            "dump_time=1e-4"]
+# Named bundles of --set (`--sets NAME`, repeatable, applied in order before the --set items: a later
+# item wins): the one place of the page's recipes (docs/disperser-scene.md, "Named sets").
+SETS = {
+    # the reduced study's numerics (the study applies them to every case itself)
+    "reduced": REDUCED,
+    # the replay store's gas mesh: every hole carries gas (40,763 cells at the defaults; background cells
+    # of 1.1 mm, 0.275 mm in the ring of the holes and the inlet jet), and its gas steps
+    "all-holes": ["geom.stl_size=1.2", "geom.stl_curvature=12", "geom.cell=1.1", "geom.hole_level=2",
+                  "geom.ring_above=0.1", "geom.ring_below=0.1", "cfd_dt=2e-6", "interval=2e-5"],
+    # session 11's flat annulus (the top flat at h_rim over the outer 5.5 mm) with the capsule's cells
+    # at 0.55 mm on the all-holes mesh (at level 0 its corner fails checkMesh)
+    "flat-annulus": ["geom.l_annulus=5.5", "geom.capsule_level=1"],
+}
+
+
+def expand_sets(names, items=()):
+    """The --set items of the named bundles `names` (SETS, in order), then `items`."""
+    out = []
+    for n in names or []:
+        if n not in SETS:
+            raise SystemExit(f"scene.py: --sets {n}: unknown (known: {', '.join(SETS)})")
+        out += SETS[n]
+    return out + list(items or [])
 STUDY = {
     "glass-109": ["material=glass", "diameter=109e-6"],
     "glass-109-pp-off": ["material=glass", "diameter=109e-6", "pair=no"],
@@ -522,6 +545,9 @@ def main(argv=None):
     st = sub.add_parser("study")
     st.add_argument("out")
     st.add_argument("--set", action="append", default=[], help="applied to every case")
+    for x in (r, g, q, st):
+        x.add_argument("--sets", action="append", default=[], metavar="NAME",
+                       help=f"a named bundle of --set, before the --set items ({', '.join(SETS)})")
     st.add_argument("--jobs", type=int, default=2)
     st.add_argument("--cases", nargs="+", choices=list(STUDY))
     f = sub.add_parser("figures")
@@ -536,10 +562,11 @@ def main(argv=None):
             raise SystemExit(f"scene.py figures: --until {a.until!r} must be a positive time (s)")
         disperser_figures.all_figures([Path(x) for x in a.runs], Path(a.output), log=print, t_end=a.until)
         return 0
+    sets = expand_sets(a.sets, a.set)
     if a.cmd == "study":
-        study(a.out, a.set, a.jobs, a.cases)
+        study(a.out, sets, a.jobs, a.cases)
         return 0
-    s, p = parse_sets(a.set)
+    s, p = parse_sets(sets)
     if a.cmd == "params":
         t = DP.load_materials()
         print(json.dumps({"scene": asdict(s), "n_particles": n_particles(s, t),
