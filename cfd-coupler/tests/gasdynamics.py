@@ -3,6 +3,7 @@
 
     riemann(left, right, gamma, x, t, x0=0)   exact Riemann problem (Sod)
     isentropic_exit(p0, T0, pe, gamma, R)     isentropic expansion p0 -> pe
+    open_end_filling(p1, T1, p0, Tin, gamma, R, face)   a tube at rest filled through an open end
 
 left/right are (rho, u, p).  riemann returns lists rho(x), u(x), p(x) at
 time t for a diaphragm at x0 (Toro, Riemann Solvers and Numerical Methods
@@ -118,6 +119,49 @@ def isentropic_exit(p0, T0, pe, gamma, R):
     rho = pe / (R * T)
     return {"mach": mach, "T": T, "rho": rho, "u": u, "G": rho * u,
             "pcrit": pcrit}
+
+
+def open_end_filling(p1, T1, p0, Tin, gamma, R, face="total"):
+    """A tube of gas at rest (p1 < p0, T1) filled through its open end from a pressure p0, the
+    inflow entering at the static temperature Tin (`inletOutlet` T = Tin).  The end's relation
+    between its pressure p and the inflow's speed u:
+
+      face = "total":      OpenFOAM's `totalPressure` with psi = 1/(R Tin): the gas comes in from
+                           rest at total pressure p0, p = p0 / (1 + (gamma - 1) / (2 gamma) psi
+                           u^2)^(gamma / (gamma - 1)) (about p0 - rho u^2 / 2);
+      face = "momentless": the static pressure p0 held on the face and the inflow brought in
+                           without momentum (`inletOutlet` U = 0, the mass through the pressure
+                           equation's fluxes): the momentum rho u^2 of the gas entering the tube
+                           comes from the pressure drop, p = p0 - rho_in u^2 (a Borda-Carnot loss
+                           of the whole dynamic head, twice the total pressure's).
+
+    A shock runs into the tube; behind it, up to the open end, p and u are uniform (p2, u2: the
+    shock's Hugoniot with the gas at rest and the face's relation), the temperature T2 of the
+    shocked gas up to the contact, Tin beyond it.  Returns a dict of p2, the speed |u2| (into the
+    tube), T2, the inflow's density p2/(R Tin) and mass flux density, and the shock's speed."""
+    if face not in ("total", "momentless"):
+        raise ValueError(f"open_end_filling: face {face!r}: expected total or momentless")
+    rho1 = p1 / (R * T1)
+    c1 = math.sqrt(gamma * p1 / rho1)
+    e = gamma / (gamma - 1.0)
+
+    def face_rel(p):   # the face's p0 at the pressure p and the shock's speed behind it, minus p0
+        u, _ = _f_and_df(p, rho1, p1, c1, gamma)
+        if face == "momentless":
+            return p + p / (R * Tin) * u * u - p0
+        return p * (1.0 + 0.5 / e * u * u / (R * Tin)) ** e - p0
+
+    lo, hi = p1, p0
+    for _ in range(200):
+        mid = 0.5 * (lo + hi)
+        lo, hi = (mid, hi) if face_rel(mid) < 0 else (lo, mid)
+    p2 = 0.5 * (lo + hi)
+    u2, _ = _f_and_df(p2, rho1, p1, c1, gamma)
+    g1 = (gamma - 1.0) / (gamma + 1.0)
+    rho2 = rho1 * (p2 / p1 + g1) / (g1 * p2 / p1 + 1.0)
+    rho_in = p2 / (R * Tin)
+    return {"p2": p2, "u2": u2, "T2": p2 / (R * rho2), "rho_in": rho_in, "G": rho_in * u2,
+            "shock": c1 * math.sqrt((gamma + 1) / (2 * gamma) * p2 / p1 + (gamma - 1) / (2 * gamma))}
 
 
 def main(argv):

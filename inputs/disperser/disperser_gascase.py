@@ -14,12 +14,13 @@ Boundary conditions (patches of disperser_gasmesh: inlet, walls, outlet):
           (uniformTotalPressure), total temperature T0, velocity from the flux (pressureInletOutletVelocity)
   outlet  (outlet="blocked", the default) static pressure P_OUTLET; U and T inletOutlet: gas that
           flows back in comes in at U = 0 (its mass through the pressure equation's face fluxes,
-          without its momentum);
+          without its momentum: the pressure inside falls by rho u^2, the whole dynamic head, a
+          Borda-Carnot loss; tests/test_disperser_gascase.py);
           (outlet="open") total pressure P_OUTLET (totalPressure with psi and gamma: the static
           pressure P_OUTLET where the gas leaves, P_OUTLET / (1 + (gamma - 1) / (2 gamma) psi |U|^2)
           ^ (gamma / (gamma - 1)) where it comes back in, the isentropic stagnation relation), U
           from the flux (pressureInletOutletVelocity), T inletOutlet: gas comes back in from rest
-          at P_OUTLET
+          at P_OUTLET (the pressure inside falls by about rho u^2 / 2)
   walls   no-slip, adiabatic (T zeroGradient), p fixedFluxPressure (its normal gradient follows the
           zero flux, so the particles near a wall feel the pressure gradient of the gas)
 """
