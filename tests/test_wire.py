@@ -79,7 +79,9 @@ def test_header_writer_and_keys(tmp_path):
 
 def test_no_layout_written_out_by_hand():
     """The clients take the column counts and message names from tribo_wire.h, not literals;
-    fix cfd/coupling writes its headers only through tribocoupler::Header with tribowire::key."""
+    fix cfd/coupling writes its headers only through tribocoupler::Header with tribowire::key, and
+    both clients read every header key through tribowire::key (no quoted key in a json_number or
+    json_string call)."""
     fix = (ROOT / "liggghts-plugin/src/fix_cfd_coupling.cpp").read_text()
     gas = (ROOT / "cfd-coupler/solver/common/triboGasCoupler.H").read_text()
     assert '\\"' not in fix and "tc::Header(tribowire::msg::" in fix
@@ -88,4 +90,8 @@ def test_no_layout_written_out_by_hand():
         for name in wire.SPEC["messages"]:
             assert f'\\"type\\":\\"{name}\\"' not in text, name
     assert "row[8]" not in fix and "* 7 *" not in fix
+    import re
+    for text in (fix, gas):
+        assert not re.findall(r'json_(?:number|string)\([^,()]+,\s*"', text)
+        assert re.findall(r'json_(?:number|string)\([^,()]+,\s*(?:k|tribowire::key)::\w+', text)
     assert not (ROOT / "cfd-coupler/solver/triboGasFoam/triboCouplerClient.H").exists()

@@ -200,28 +200,28 @@ void FixCfdCoupling::handshake() {
   // the handshake waits for every peer of the run: allow start-up time
   if (!client_->recv(rh, fr, timeout_ + 60.0, err)) die("handshake: " + err);
   double ns = 0;
-  if (tc::json_string(rh, "type") != "welcome" || !tc::json_number(rh, "nsteps", ns) || ns < 1)
+  if (tc::json_string(rh, k::type) != "welcome" || !tc::json_number(rh, k::nsteps, ns) || ns < 1)
     die("handshake: unexpected answer of the coupler: " + rh);
   nsteps_ = (long)ns;
   dt_ = update->dt;
   connected_ = true;
   double sp = 0.0;
-  spin_ = tc::json_number(rh, "spin", sp) && sp == 1.0;
+  spin_ = tc::json_number(rh, k::spin, sp) && sp == 1.0;
   if (spin_ && !(atom->omega_flag && atom->torque_flag))
     die("the coupler asks for particle spins (Magnus force or drag torque): needs atoms with omega and torque");
-  direct_ = tc::json_string(rh, "datapath") == "direct";
-  mesh_ = direct_ && tc::json_string(rh, "locate") == "mesh";
+  direct_ = tc::json_string(rh, k::datapath) == "direct";
+  mesh_ = direct_ && tc::json_string(rh, k::locate) == "mesh";
   if (mesh_) {
     namespace ml = tribowire::meshlayout;
-    model_ = tc::json_string(rh, "model");
+    model_ = tc::json_string(rh, k::model);
     model_a_ = model_ == "A";
-    mode_ = tc::json_string(rh, "mode");
+    mode_ = tc::json_string(rh, k::mode);
     double ncfd = 0;
-    if (!tribocpl::drag_law(tc::json_string(rh, "drag"), law_) ||
-        !tribocpl::void_model(tc::json_string(rh, "voidfraction"), vfmodel_) ||
-        !tc::json_number(rh, "rho", rho_g_) || !tc::json_number(rh, "mu", mu_g_) ||
-        !tc::json_number(rh, "eps_min", eps_min_) || !tc::json_number(rh, "ncfd", ncfd) ||
-        !tc::json_number(rh, "samples", nsamples_) || nsamples_ < 1 || fr.size() != (size_t)ml::nframes || fr[ml::gravity].size() != 3 * sizeof(double) ||
+    if (!tribocpl::drag_law(tc::json_string(rh, k::drag), law_) ||
+        !tribocpl::void_model(tc::json_string(rh, k::voidfraction), vfmodel_) ||
+        !tc::json_number(rh, k::rho, rho_g_) || !tc::json_number(rh, k::mu, mu_g_) ||
+        !tc::json_number(rh, k::eps_min, eps_min_) || !tc::json_number(rh, k::ncfd, ncfd) ||
+        !tc::json_number(rh, k::samples, nsamples_) || nsamples_ < 1 || fr.size() != (size_t)ml::nframes || fr[ml::gravity].size() != 3 * sizeof(double) ||
         fr[ml::bbox].size() != (size_t)ncfd * 6 * sizeof(double))
       die("handshake: incomplete mesh-locate welcome of the coupler: " + rh.substr(0, 300));
     memcpy(gravity_, fr[ml::gravity].data(), 3 * sizeof(double));
@@ -230,18 +230,18 @@ void FixCfdCoupling::handshake() {
     memcpy(bbox_.data(), fr[ml::bbox].data(), bbox_.size() * sizeof(double));
   } else if (direct_) {
     double ov = 0;
-    overlap_ = tc::json_number(rh, "overlap", ov) && ov != 0;
+    overlap_ = tc::json_number(rh, k::overlap, ov) && ov != 0;
     namespace lw = tribowire::layout;
-    model_ = tc::json_string(rh, "model");
+    model_ = tc::json_string(rh, k::model);
     model_a_ = model_ == "A";
-    mode_ = tc::json_string(rh, "mode");
+    mode_ = tc::json_string(rh, k::mode);
     double ncfd = 0;
-    if (!tribocpl::drag_law(tc::json_string(rh, "drag"), law_) ||
-        !tribocpl::void_model(tc::json_string(rh, "voidfraction"), vfmodel_) ||
-        !tc::json_number(rh, "rho", rho_g_) || !tc::json_number(rh, "mu", mu_g_) ||
-        !tc::json_number(rh, "dmean", dmean_) || (law_ == tribocpl::BVK_POLY && !(dmean_ > 0)) ||
-        !tc::json_number(rh, "eps_min", eps_min_) || !tc::json_number(rh, "vcell", vcell_) ||
-        !tc::json_number(rh, "ncfd", ncfd) || fr.size() != (size_t)lw::nframes ||
+    if (!tribocpl::drag_law(tc::json_string(rh, k::drag), law_) ||
+        !tribocpl::void_model(tc::json_string(rh, k::voidfraction), vfmodel_) ||
+        !tc::json_number(rh, k::rho, rho_g_) || !tc::json_number(rh, k::mu, mu_g_) ||
+        !tc::json_number(rh, k::dmean, dmean_) || (law_ == tribocpl::BVK_POLY && !(dmean_ > 0)) ||
+        !tc::json_number(rh, k::eps_min, eps_min_) || !tc::json_number(rh, k::vcell, vcell_) ||
+        !tc::json_number(rh, k::ncfd, ncfd) || fr.size() != (size_t)lw::nframes ||
         fr[lw::grid].size() != 9 * sizeof(double) || fr[lw::gravity].size() != 3 * sizeof(double))
       die("handshake: incomplete direct-path welcome of the coupler: " + rh.substr(0, 300));
     grid_.set(reinterpret_cast<const double *>(fr[lw::grid].data()));
@@ -264,7 +264,7 @@ void FixCfdCoupling::handshake() {
   }
   if (direct_) {
     std::vector<std::string> peers;
-    std::istringstream ps(tc::json_string(rh, "peers"));
+    std::istringstream ps(tc::json_string(rh, k::peers));
     for (std::string e; ps >> e;) peers.push_back(e);
     if ((int)peers.size() != ncfd_) die("handshake: the coupler sent " + tc::json_num(peers.size()) +
                                         " CFD endpoints for " + tc::json_num(ncfd_) + " CFD ranks");
@@ -358,8 +358,8 @@ void FixCfdCoupling::exchange() {
   if (!client_->recv(rh, in, timeout_, err))
     die(fmt("exchange %ld (step " BIGINT_FORMAT "): ", nexchange_, update->ntimestep) + err);
   double ex = -1, nn = -1;
-  if (tc::json_string(rh, "type") != tribowire::msg::forces || !tc::json_number(rh, "exchange", ex) ||
-      (long)ex != nexchange_ || !tc::json_number(rh, "n", nn) || (size_t)nn != n ||
+  if (tc::json_string(rh, k::type) != tribowire::msg::forces || !tc::json_number(rh, k::exchange, ex) ||
+      (long)ex != nexchange_ || !tc::json_number(rh, k::n, nn) || (size_t)nn != n ||
       in.size() != (spin_ ? 2u : 1u) || in[0].size() != n * fw::ncol * sizeof(double) ||
       (spin_ && in[1].size() != n * tw::ncol * sizeof(double)))
     die(fmt("exchange %ld: unexpected answer of the coupler: ", nexchange_) + rh.substr(0, 200));
@@ -696,8 +696,8 @@ void FixCfdCoupling::recv_values(long ex, const std::vector<size_t> &want, std::
       die(fmt("exchange %ld (step " BIGINT_FORMAT "): ", nexchange_, update->ntimestep) + err);
     int c = atoi(from.c_str());
     double e = -1, m = -1;
-    if (tc::json_string(rh, "type") != tribowire::msg::cellvalues || !tc::json_number(rh, "exchange", e) ||
-        (long)e != ex || !tc::json_number(rh, "m", m) || c < 0 || c >= ncfd_ || !want[c] ||
+    if (tc::json_string(rh, k::type) != tribowire::msg::cellvalues || !tc::json_number(rh, k::exchange, e) ||
+        (long)e != ex || !tc::json_number(rh, k::m, m) || c < 0 || c >= ncfd_ || !want[c] ||
         (size_t)m != want[c] || in.size() != 1 || in[0].size() != want[c] * cw::ncol * sizeof(double))
       die(fmt("exchange %ld: unexpected answer of CFD rank %d: ", nexchange_, c) + rh.substr(0, 200));
     vals[c].swap(in[0]);
@@ -1004,8 +1004,8 @@ void FixCfdCoupling::exchange_mesh() {
       die(fmt("exchange %ld (step " BIGINT_FORMAT "): ", nexchange_, update->ntimestep) + err);
     int c = atoi(from.c_str());
     double e = -1, m = -1;
-    if (tc::json_string(rh, "type") != tribowire::msg::mvalues || !tc::json_number(rh, "exchange", e) ||
-        (long)e != nexchange_ || !tc::json_number(rh, "m", m) || c < 0 || c >= ncfd_ ||
+    if (tc::json_string(rh, k::type) != tribowire::msg::mvalues || !tc::json_number(rh, k::exchange, e) ||
+        (long)e != nexchange_ || !tc::json_number(rh, k::m, m) || c < 0 || c >= ncfd_ ||
         (size_t)m != who[c].size() || in.size() != 1 || in[0].size() != who[c].size() * mv::ncol * sizeof(double))
       die(fmt("exchange %ld: unexpected answer of CFD rank %d: ", nexchange_, c) + rh.substr(0, 200));
     vals[c].swap(in[0]);

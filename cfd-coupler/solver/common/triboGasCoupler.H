@@ -129,7 +129,7 @@ class triboGasCoupler
         for (size_t i = 0; i < early_.size(); ++i)
         {
             double ex = -1;
-            tribocoupler::json_number(early_[i].header, "exchange", ex);
+            tribocoupler::json_number(early_[i].header, tribowire::key::exchange, ex);
             if (label(ex) == nexchange_)
             {
                 from = early_[i].from;
@@ -150,7 +150,7 @@ class triboGasCoupler
                 fail("exchange " + tribocoupler::json_num(nexchange_) + ": " + err);
             }
             double ex = -1;
-            if (!tribocoupler::json_number(rh, "exchange", ex) || label(ex) < nexchange_)
+            if (!tribocoupler::json_number(rh, tribowire::key::exchange, ex) || label(ex) < nexchange_)
             {
                 fail("exchange " + tribocoupler::json_num(nexchange_)
                    + ": unexpected message of a DEM rank: " + rh.substr(0, 200));
@@ -165,7 +165,7 @@ class triboGasCoupler
     static bool carriedSenders(const std::string& rh, label& expected)
     {
         double s = -1;
-        if (!tribocoupler::json_number(rh, "senders", s)) return true;
+        if (!tribocoupler::json_number(rh, tribowire::key::senders, s)) return true;
         if (expected >= 0) return false;
         expected = label(s + 0.5);
         return true;
@@ -239,7 +239,7 @@ class triboGasCoupler
     void readSenders(const std::string& rh, label& expected) const
     {
         double s = -1;
-        if (expected >= 0 || !tribocoupler::json_number(rh, "n", s)) unexpected(rh);
+        if (expected >= 0 || !tribocoupler::json_number(rh, tribowire::key::n, s)) unexpected(rh);
         expected = label(s + 0.5);
     }
 
@@ -393,39 +393,39 @@ public:
         double ns = 0;
         if
         (
-            tribocoupler::json_string(rh, "type") != tribowire::msg::welcome
-         || !tribocoupler::json_number(rh, "nsteps", ns) || ns < 1
+            tribocoupler::json_string(rh, tribowire::key::type) != tribowire::msg::welcome
+         || !tribocoupler::json_number(rh, tribowire::key::nsteps, ns) || ns < 1
         )
         {
             fail("handshake: unexpected answer " + rh);
         }
         nsteps_ = label(ns + 0.5);
         modelA_ = (modelType == "A");
-        direct_ = tribocoupler::json_string(rh, "datapath") == "direct";
+        direct_ = tribocoupler::json_string(rh, tribowire::key::datapath) == "direct";
         if (direct_)
         {
             double nd = 0;
-            oneWay_ = tribocoupler::json_string(rh, "mode") == "one-way";
+            oneWay_ = tribocoupler::json_string(rh, tribowire::key::mode) == "one-way";
             if
             (
-                !tribocoupler::json_number(rh, "ndem", nd)
-             || !tribocoupler::json_number(rh, "vcell", vcell_)
-             || !tribocoupler::json_number(rh, "eps_min", epsMin_)
+                !tribocoupler::json_number(rh, tribowire::key::ndem, nd)
+             || !tribocoupler::json_number(rh, tribowire::key::vcell, vcell_)
+             || !tribocoupler::json_number(rh, tribowire::key::eps_min, epsMin_)
             )
             {
                 fail("handshake: incomplete direct-path welcome " + rh);
             }
             ndem_ = label(nd + 0.5);
-            mesh_ = tribocoupler::json_string(rh, "locate") == "mesh";
+            mesh_ = tribocoupler::json_string(rh, tribowire::key::locate) == "mesh";
             double ns = 0;
-            if (mesh_ && !(tribocoupler::json_number(rh, "samples", ns) && setSamples(label(ns + 0.5))))
+            if (mesh_ && !(tribocoupler::json_number(rh, tribowire::key::samples, ns) && setSamples(label(ns + 0.5))))
             {
                 fail("handshake: mesh-locate welcome without a valid samples " + rh);
             }
             double ov = 0;
-            overlap_ = tribocoupler::json_number(rh, "overlap", ov) && ov != 0;
+            overlap_ = tribocoupler::json_number(rh, tribowire::key::overlap, ov) && ov != 0;
             double nw = 0;
-            if (tribocoupler::json_number(rh, "near_wall", nw) && nw > 0 && mesh_ && wallFaces_.size())
+            if (tribocoupler::json_number(rh, tribowire::key::near_wall, nw) && nw > 0 && mesh_ && wallFaces_.size())
             {
                 nearWall_ = nw;
                 wallReach_ = nw*wallCell_;
@@ -561,8 +561,8 @@ public:
         double ex = -1;
         if
         (
-            tribocoupler::json_string(rh, "type") != tribowire::msg::fields
-         || !tribocoupler::json_number(rh, "exchange", ex)
+            tribocoupler::json_string(rh, tribowire::key::type) != tribowire::msg::fields
+         || !tribocoupler::json_number(rh, tribowire::key::exchange, ex)
          || label(ex) != nexchange_ || int(in.size()) != fw::nframes
          || !framesMatch(in, n)
         )
@@ -794,7 +794,7 @@ public:
             std::string from, rh;
             std::vector<std::string> in;
             recvDirect(from, rh, in);
-            const std::string type = tribocoupler::json_string(rh, "type");
+            const std::string type = tribocoupler::json_string(rh, tribowire::key::type);
             if (type == tribowire::msg::senders)
             {
                 readSenders(rh, expected);
@@ -895,7 +895,7 @@ public:
             std::vector<std::string> in;
             recvDirect(from, rh, in);
             double m = -1;
-            const std::string type = tribocoupler::json_string(rh, "type");
+            const std::string type = tribocoupler::json_string(rh, tribowire::key::type);
             if (type == tribowire::msg::senders)
             {
                 readSenders(rh, expected);
@@ -903,7 +903,7 @@ public:
             }
             if
             (
-                type != tribowire::msg::deposit || !tribocoupler::json_number(rh, "m", m)
+                type != tribowire::msg::deposit || !tribocoupler::json_number(rh, tribowire::key::m, m)
              || in.size() != 1 || in[0].size() != size_t(m)*dw::ncol*sizeof(double)
              || !carriedSenders(rh, expected)
             )
@@ -939,8 +939,8 @@ public:
             double m = -1;
             if
             (
-                tribocoupler::json_string(rh, "type") != tribowire::msg::sources
-             || !tribocoupler::json_number(rh, "m", m) || in.size() != 1
+                tribocoupler::json_string(rh, tribowire::key::type) != tribowire::msg::sources
+             || !tribocoupler::json_number(rh, tribowire::key::m, m) || in.size() != 1
              || in[0].size() != size_t(m)*sw::ncol*sizeof(double)
             )
             {
@@ -1090,7 +1090,7 @@ public:
             std::vector<std::string> in;
             recvDirect(from, rh, in);
             double m = -1;
-            const std::string type = tribocoupler::json_string(rh, "type");
+            const std::string type = tribocoupler::json_string(rh, tribowire::key::type);
             if (type == tribowire::msg::senders)
             {
                 readSenders(rh, expected);
@@ -1098,7 +1098,7 @@ public:
             }
             if
             (
-                type != tribowire::msg::mparticles || !tribocoupler::json_number(rh, "m", m)
+                type != tribowire::msg::mparticles || !tribocoupler::json_number(rh, tribowire::key::m, m)
              || in.size() != 1 || in[0].size() != size_t(m)*mp::ncol*sizeof(double)
             )
             {
@@ -1215,8 +1215,8 @@ public:
             if
             (
                 s == who.size()
-             || tribocoupler::json_string(rh, "type") != tribowire::msg::msources
-             || !tribocoupler::json_number(rh, "m", m) || size_t(m) != cells[s].size()
+             || tribocoupler::json_string(rh, tribowire::key::type) != tribowire::msg::msources
+             || !tribocoupler::json_number(rh, tribowire::key::m, m) || size_t(m) != cells[s].size()
              || in.size() != 1 || in[0].size() != size_t(m)*ms::ncol*sizeof(double)
             )
             {
