@@ -5,7 +5,7 @@ charging, electrostatics on the STL walls, outputs.
     inputs/disperser/scene.py run OUT [--sets NAME ...] [--set NAME=VALUE ...]   # STL set, inputs, liggghts-tribo
     inputs/disperser/scene.py study OUT [--sets ...] [--set ...] [--jobs 2]    # the reduced study + figures
     inputs/disperser/scene.py figures OUT [OUT2 ...] -o FIGDIR   # the paper's figures and tables
-    inputs/disperser/scene.py params [--set ...]                 # the run's parameters (JSON)
+    inputs/disperser/scene.py params [--sets ...] [--set ...]    # the run's parameters (JSON)
 
 The materials are those of inputs/disperser/materials.toml (read through tribopost.disperser),
 the geometry that of disperser_geometry.Params (its --set names are given as geom.NAME).
@@ -486,6 +486,8 @@ def expand_sets(names, items=()):
             raise SystemExit(f"scene.py: --sets {n}: unknown (known: {', '.join(SETS)})")
         out += SETS[n]
     return out + list(items or [])
+
+
 STUDY = {
     "glass-109": ["material=glass", "diameter=109e-6"],
     "glass-109-pp-off": ["material=glass", "diameter=109e-6", "pair=no"],
