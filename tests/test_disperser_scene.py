@@ -178,3 +178,17 @@ def test_named_sets_expand_in_order_before_the_set_items():
     assert (d.l_annulus, d.capsule_level, d.cell) == (0.0, 0, 0.46)      # nothing named: the defaults
     with pytest.raises(SystemExit, match="--sets all_holes: unknown"):
         S.expand_sets(["all_holes"])
+
+
+def test_named_sets_on_the_command_line():
+    """scene.py params --sets all-holes --set cfd_dt=1e-6: the bundle's gas steps, the --set
+    overriding it; --sets of an unknown name: exit non-zero, the name in the message."""
+    import subprocess
+    cli = [sys.executable, str(ROOT / "inputs" / "disperser" / "scene.py"), "params"]
+    r = subprocess.run(cli + ["--sets", "all-holes", "--set", "cfd_dt=1e-6"], capture_output=True, text=True,
+                       timeout=120)
+    assert r.returncode == 0, r.stderr
+    sc = json.loads(r.stdout)["scene"]
+    assert (sc["cfd_dt"], sc["interval"]) == (1e-6, 2e-5)
+    r = subprocess.run(cli + ["--sets", "wide"], capture_output=True, text=True, timeout=120)
+    assert r.returncode != 0 and "--sets wide: unknown" in r.stderr
