@@ -17,7 +17,6 @@ Both from the real triboRhoGasFoam on a 1-D blockMesh tube with the template's o
 schemes (the template's inlet patch is absent; the tube's sides are empty).  The checks can fail
 for wrong inflow physics: the plateau's p and u, the shocked gas's temperature and the mass that
 came in against the closed forms, and the two outlets told apart (6 % in u)."""
-import math
 import shutil
 import sys
 
@@ -109,7 +108,7 @@ def _plateau(case, exact):
     and the outlet (the inflow), 10 cells clear of each; the shock's position (p halfway)."""
     x, u, p, T, rho = _state(case, f"{END:g}")
     dx = L / N
-    xs = L - (exact["shock"] - 0.0) * END       # the shock runs into gas at rest
+    xs = L - exact["shock"] * END               # the shock runs into gas at rest
     xc = L - exact["u2"] * END                  # the contact moves with the gas
     two = (x > xs + 10 * dx) & (x < xc - 10 * dx)
     inflow = (x > xc + 10 * dx) & (x < L - 3 * dx)
