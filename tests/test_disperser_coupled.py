@@ -28,8 +28,8 @@ from tribopost.dump import iter_snapshots  # noqa: E402
 
 # 27 beads, 3 ms of deposition, 0.5 ms of the pulse; softened springs (1 %) and 0.4 us DEM steps;
 # the coarse STL set and a coarse gas mesh (background cells of 1.1 mm, 0.55 mm in the holes and
-# the nozzle, the refined ring and jet at the defaults' widths, a thin ring above and below:
-# 13.3k cells, all 12 holes); gas steps of 4 us (largest Courant number 22 from 0.15 ms on, in a
+# the nozzle and the capsule, the refined ring and jet at the defaults' widths, a thin ring above
+# and below: 14.3k cells, all 12 holes; at 1.1 mm the capsule is cut off at the flat annulus); gas steps of 4 us (largest Courant number 22 from 0.15 ms on, in a
 # few cells; on the open duct, session 11: 23.1, in 4 cells at the nozzle's exit edge; 3.5 on the
 # previous geometry's 4-hole mesh, where 2.5 us gave the same jet mean to 0.02 % and the same
 # balance), coupling every 20 us
@@ -37,7 +37,7 @@ SETS = ["gas_model=coupled", "n_particles=27", "dep_time=3e-3", "dt_dep=1e-6", "
         "dt=4e-7", "kscale=1e-2", "dump_time=5e-5", "ranks=1", "electro_every=1", "cfd_dt=4e-6",
         "interval=2e-5", "gas_write=5e-4", "timeout=900",
         "geom.stl_size=1.2", "geom.stl_curvature=12", "geom.cell=1.1", "geom.hole_level=1",
-        "geom.ring_above=0.1", "geom.ring_below=0.1"]
+        "geom.ring_above=0.1", "geom.ring_below=0.1", "geom.capsule_level=1"]
 
 
 def openfoam_ready():

@@ -27,14 +27,14 @@ import scene  # noqa: E402
 CLI = SCENE / "disperser.py"
 STL = ["stl_size=1.2", "stl_curvature=12"]
 RING = ["ring_above=0.1", "ring_below=0.1"]   # ring_width, jet_radius: the defaults (the mouths', the nozzle's)
-MESHES = {"ci": ["cell=1.1", "hole_level=1"],           # tests/test_disperser_coupled.py's (13.3k cells)
+MESHES = {"ci": ["cell=1.1", "hole_level=1", "capsule_level=1"],   # tests/test_disperser_coupled.py's (14.3k cells)
           # the replay store's (40.7k cells): scene.py's named set `all-holes`, its geometry items
           "all-holes": [x[len("geom."):] for x in scene.SETS["all-holes"] if x.startswith("geom.")]}
 # the previous default geometry (1 mm throats, 1.4 mm mouths, the funnel to a 4 mm outlet) and its
 # small refined regions
 FUNNEL = [f"{k}={v:g}" for k, v in geo.FUNNEL.items()]
 PREVIOUS = ["r_inlet=1.0", "d_hole_bottom=1.0", "r_holes=10.0", "d_hole_top=1.4", "ring_width=0.75", "jet_radius=1.0",
-            *FUNNEL]
+            "l_annulus=0", "capsule_level=0", *FUNNEL]
 OFF_AXIS = [1, 2, 4, 5, 7, 8, 10, 11]     # the holes at 30, 60, 120, ... deg
 
 
@@ -59,7 +59,7 @@ def _gas_mesh(stl, tmp_path, name, *extra, sets=()):
 def test_the_ci_mesh_has_all_twelve_holes(stl, tmp_path):
     r, out = _gas_mesh(stl, tmp_path, "ci")
     assert r.returncode == 0, r.stderr[-2000:]
-    assert out["cells"] == pytest.approx(13271, rel=0.02)
+    assert out["cells"] == pytest.approx(14262, rel=0.02)
     assert out["holes_open"] == 12
     assert all(0.8 < h["fill"] < 1.02 for h in out["holes"])
     assert "WARNING" not in r.stderr
@@ -85,10 +85,20 @@ def test_a_mesh_that_closes_holes_is_reported(tmp_path):
 def test_the_all_holes_mesh_passes(stl, tmp_path):
     r, out = _gas_mesh(stl, tmp_path, "all-holes")
     assert r.returncode == 0, r.stderr[-2000:]
-    assert out["cells"] == pytest.approx(40704, rel=0.02)
+    assert out["cells"] == pytest.approx(40368, rel=0.02)
     assert out["holes_open"] == 12
     assert all(0.9 < h["fill"] < 1.02 for h in out["holes"])
     assert "WARNING" not in r.stderr
+
+
+def test_a_mesh_that_cuts_the_capsule_off_is_refused(stl, tmp_path):
+    """The CI mesh without the capsule's refinement (capsule_level 0: cubes of 1.1 mm over the
+    1.5 mm flat annulus): snappyHexMesh keeps only the region of locationInMesh, the duct, and the
+    inner capsule with the inlet pipe is cut off (measured: 8361 of the closed form's 8764 mm^3, no
+    inlet face; checkMesh passes it). The tool refuses it, naming the patch: exit 1, no JSON."""
+    r, out = _gas_mesh(stl, tmp_path, "ci", sets=["capsule_level=0"])
+    assert r.returncode == 1 and out is None
+    assert "no faces on patch inlet" in r.stderr and "capsule_level" in r.stderr
 
 
 def test_the_check_follows_the_holes_parameters(tmp_path):
@@ -120,7 +130,7 @@ def test_the_check_follows_the_holes_parameters(tmp_path):
 def test_capsule_level_off_leaves_the_dictionaries_as_they_were(tmp_path):
     """capsule_level = 0 (the default) writes no capsule region: the snappyHexMeshDict of a level-2
     capsule is the level-0 one plus exactly the two entries of capsule_region()."""
-    p0 = geo.params(geo.parse_sets(STL + RING + MESHES["all-holes"]))
+    p0 = geo.params(geo.parse_sets(STL + RING + MESHES["all-holes"] + ["capsule_level=0"]))
     p2 = geo.params(geo.parse_sets(STL + RING + MESHES["all-holes"] + ["capsule_level=2"]))
     assert gm.capsule_region(p0) == ("", "")
     (tmp_path / "stl").mkdir()
@@ -137,14 +147,16 @@ def test_capsule_level_refines_the_capsule_to_its_closed_form_volume(stl, tmp_pa
     """The CI's mesh with capsule_level = 1 (cells of 0.55 mm in the capsule): every cell whose
     centre lies in the capsule's cylinder (0 < z < h_centre, r < r_capsule) is at level >= 1, and
     those cells hold the closed-form volume of the capsule below h_centre (the capsule of
-    analytic_volume() less the inlet pipe above it, pi r_inlet^2 l_inlet) to 1 %; their number is
-    that volume over (0.55 mm)^3 to 10 % (the snapped cells at the walls are not cubes)."""
+    analytic_volume() less the inlet pipe above it, pi r_inlet^2 l_inlet) to 2 % (measured: +1.35 %
+    under the flat annulus, 2.7 cells high; the inclined top's within 1 %); their number is that
+    volume over (0.55 mm)^3 to 10 % (the snapped cells at the walls are not cubes)."""
     import math
     import numpy as np
-    r, out = _gas_mesh(stl, tmp_path, "ci", "--set=capsule_level=1")
+    r, out = _gas_mesh(stl, tmp_path, "ci")
     assert r.returncode in (0, 3), r.stderr[-2000:]
     case = tmp_path / "ci" / "case"
-    p = geo.params(geo.parse_sets(STL + RING + MESHES["ci"] + ["capsule_level=1"]))
+    p = geo.params(geo.parse_sets(STL + RING + MESHES["ci"]))
+    assert p.capsule_level == 1
     C, V = gm.case_cells(case)
     lev = gm._cell_levels(case)
     z0, z1, rc = gm.capsule_cylinder(p)
@@ -152,5 +164,5 @@ def test_capsule_level_refines_the_capsule_to_its_closed_form_volume(stl, tmp_pa
     cap = (z > z0) & (z < z1) & (np.hypot(x, y) < rc)
     closed = geo.analytic_volume(p)["capsule"] - math.pi * p.r_inlet ** 2 * p.l_inlet
     assert lev[cap].min() >= 1
-    assert V[cap].sum() * 1e9 == pytest.approx(closed, rel=0.01)
+    assert V[cap].sum() * 1e9 == pytest.approx(closed, rel=0.02)
     assert cap.sum() == pytest.approx(closed / (p.cell / 2) ** 3, rel=0.10)

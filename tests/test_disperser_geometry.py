@@ -90,7 +90,7 @@ def test_the_flat_annulus_solid_is_the_closed_form(tmp_path):
     cap = math.pi * a * a * p.z_inlet + frustum + math.pi * (R * R - b * b) * hr
     lip = math.pi ** 2 * (p.r_well + p.r_lip) * p.r_lip ** 2
     assert v["capsule"] == pytest.approx(cap - lip, rel=1e-12)
-    assert v["capsule"] < geo.analytic_volume(geo.Params())["capsule"]
+    assert v["capsule"] < geo.analytic_volume(geo.Params(l_annulus=0))["capsule"]
     assert p.top_height(b) == pytest.approx(hr) and p.top_height(b + 2.0) == pytest.approx(hr)
     assert p.top_height(a) == pytest.approx(hc) and p.top_height(0.5 * (a + b)) == pytest.approx(0.5 * (hc + hr))
     soups = _soup(tmp_path)
@@ -348,11 +348,18 @@ COARSE = 2
 def refined_volume(p):
     """Closed form (mm^3) of the gas in snappyHexMesh's refined regions: the ring r_holes +-
     ring_width from ring_below under the base to ring_above over the floor (or the top, if lower),
-    the holes, and the jet's cylinder (jet_radius, floor to inlet, within the gas)."""
+    the holes, and the jet's cylinder (jet_radius, floor to inlet, within the gas). With the
+    capsule refined to the same level (capsule_level = hole_level) the capsule's cylinder below
+    h_centre holds the ring's part over the floor and the jet's below h_centre, the jet's rest is
+    the inlet pipe: the refined gas is the capsule, the holes and the ring under the base."""
     w = p.ring_width
+    duct = np.pi * ((p.r_holes + w) ** 2 - (p.r_holes - w) ** 2) * p.ring_below
+    if p.capsule_level:
+        assert p.capsule_level == p.hole_level and p.jet_radius == p.r_inlet
+        v = geo.analytic_volume(p)
+        return v["capsule"] + v["holes"] + duct
     r = np.linspace(p.r_holes - w, p.r_holes + w, 2001)
     cap = np.trapz(2 * np.pi * r * np.minimum(p.ring_above, [p.top_height(x) for x in r]), r)
-    duct = np.pi * ((p.r_holes + w) ** 2 - (p.r_holes - w) ** 2) * p.ring_below
     rj = np.linspace(0, p.jet_radius, 2001)
     jet = np.trapz(2 * np.pi * rj * np.array([p.z_inlet if x < p.r_inlet else p.top_height(x) for x in rj]), rj)
     return cap + duct + geo.analytic_volume(p)["holes"] + jet
@@ -361,7 +368,9 @@ def refined_volume(p):
 def test_gas_mesh_patches_checkmesh_and_cell_sizes(stl_set, tmp_path):
     import disperser_gasmesh as gm
     p0, out, _ = stl_set
-    p = geo.params({"cell": p0.cell * COARSE})
+    # the capsule refined too: cubes of 0.92 mm over the 1.5 mm flat annulus cut the capsule off
+    # (disperser_gasmesh.mesh refuses such a mesh)
+    p = geo.params({"cell": p0.cell * COARSE, "capsule_level": 1})
     r = gm.mesh(gm.write_case(p, out, tmp_path / "case"), p, timeout=600)
     assert r["mesh_ok"] and r["failed_checks"] == 0
     assert set(r["patches"]) == {"inlet", "outlet", "walls"}

@@ -57,7 +57,8 @@ def _points(p):
 
 @pytest.mark.parametrize("duct", [{}, G.FUNNEL], ids=["straight", "funnel"])
 def test_wall_of_hand_placed_points(duct):
-    p = G.Params(**duct)
+    # the top inclined down to the outer wall (l_annulus 0; the flat annulus of the defaults: below)
+    p = G.Params(l_annulus=0, **duct)
     pts = _points(p)
     if p.straight_duct:
         # the straight duct's last l_funnel + l_outlet are duct wall: the points R off the
@@ -82,7 +83,7 @@ def test_wall_of_hand_placed_points(duct):
     rt, rb, t = p.d_hole_top / 2, p.d_hole_bottom / 2, p.t_base
     assert names[0] == "holes" and dist[0] == pytest.approx((rt * t + R * (rt - rb)) / math.hypot(t, rt - rb))
     # the classifier follows the parameters: the top of a lower annulus
-    q = G.Params(h_rim=1.2)
+    q = G.Params(h_rim=1.2, l_annulus=0)
     names, dist, _ = I.wall_of(q, 11.9, 0.0, q.top_height(11.9) - R)
     assert names[0] == "top"
 
@@ -90,7 +91,7 @@ def test_wall_of_hand_placed_points(duct):
 def test_wall_of_the_flat_annulus():
     """With a flat annulus (l_annulus > 0) a centre R under its top is at the 'annulus top' (normal
     down), one under the incline still at the 'top' (its normal from the incline's own slope), and
-    the default device (no flat part) has no annulus top."""
+    the inclined top (l_annulus 0, no flat part) has no annulus top."""
     q = G.Params(l_annulus=5.5)
     b = q.r_capsule - q.l_annulus
     names, dist, n = I.wall_of(q, np.array([9.0, 0.0]), np.array([0.0, 8.0]), np.array([q.h_rim - R] * 2))
@@ -102,8 +103,8 @@ def test_wall_of_the_flat_annulus():
     names, dist, n = I.wall_of(q, pt[0], 0.0, pt[1])
     assert names[0] == "top" and dist[0] == pytest.approx(R, abs=1e-9)
     assert n[0] == pytest.approx([nt[0], 0, nt[1]], abs=1e-9)
-    assert "annulus top" in I.walls(q)
-    p = G.Params()
+    assert "annulus top" in I.walls(q) and q == G.Params()       # the defaults' flat annulus
+    p = G.Params(l_annulus=0)
     assert "annulus top" not in I.walls(p)
     r = np.linspace(q.r_inlet + 0.1, p.r_capsule - 0.1, 50)
     names, _, _ = I.wall_of(p, r, 0 * r, p.top_height(r) - R)

@@ -163,19 +163,24 @@ def test_the_standin_duct_speed_is_the_designs():
 def test_named_sets_expand_in_order_before_the_set_items():
     """--sets NAME (scene.SETS): the bundles' items in the order named, then the --set items, so a
     --set overrides a bundle and a later bundle an earlier one; the all-holes bundle gives the
-    replay store's gas mesh and gas steps, the flat-annulus bundle the flat part of the top; an
-    unknown name is refused by name."""
-    s, p = S.parse_sets(S.expand_sets(["all-holes", "flat-annulus"]))
+    replay store's gas mesh and gas steps (with the capsule at 0.55 mm, as the flat annulus of the
+    defaults needs on 1.1 mm background cells), the inclined-top bundle the top of the defaults until
+    session 12; an unknown name is refused by name."""
+    s, p = S.parse_sets(S.expand_sets(["all-holes"]))
     assert (p.cell, p.hole_level, p.ring_above, p.ring_below, p.stl_size, p.stl_curvature) == (1.1, 2, 0.1, 0.1, 1.2, 12)
     assert (s.cfd_dt, s.interval) == (2e-6, 2e-5)
     assert (p.l_annulus, p.capsule_level) == (5.5, 1)
     assert p.r_top_end == pytest.approx(p.r_capsule - 5.5)
+    assert S.parse_sets(S.expand_sets(["all-holes", "flat-annulus"]))[1] == p      # session 12's recipe
+    q = S.parse_sets(S.expand_sets(["all-holes", "inclined-top"]))[1]
+    assert (q.l_annulus, q.capsule_level, q.cell, q.hole_level) == (0.0, 0, 1.1, 2)
+    assert q.r_top_end == pytest.approx(q.r_capsule)
     s, p = S.parse_sets(S.expand_sets(["all-holes", "flat-annulus"], ["geom.capsule_level=2", "cfd_dt=1e-6"]))
     assert (p.capsule_level, s.cfd_dt, s.interval) == (2, 1e-6, 2e-5)
     s, p = S.parse_sets(S.expand_sets(["reduced"]))
     assert (s.kscale, s.dt, s.area, p.stl_size) == (1e-2, 4e-7, "hertz", 1.2)
     d = S.parse_sets([])[1]
-    assert (d.l_annulus, d.capsule_level, d.cell) == (0.0, 0, 0.46)      # nothing named: the defaults
+    assert (d.l_annulus, d.capsule_level, d.cell) == (5.5, 0, 0.46)      # nothing named: the defaults
     with pytest.raises(SystemExit, match="--sets all_holes: unknown"):
         S.expand_sets(["all_holes"])
 

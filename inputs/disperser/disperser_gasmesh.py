@@ -374,6 +374,14 @@ def mesh(case, p, timeout=900):
     out["holes_open"] = sum(h["open"] for h in out["holes"])
     if not ok:
         raise MeshError(f"disperser: checkMesh reports {failed} failed checks (log {case}/log.checkMesh)")
+    missing = [k for k in geo.PATCHES if boundary.get(k, ("", 0))[1] == 0]
+    if missing:
+        # snappyHexMesh keeps only the region of locationInMesh: a part of the gas cut off from it
+        # (a gap of the STL narrower than the cells there) takes its patches along
+        raise MeshError(f"disperser: the gas mesh has no faces on patch {', '.join(missing)} (volume "
+                        f"{vtot * 1e9:.1f} of the closed form's {out['analytic_volume_mm3']:.1f} mm^3: "
+                        f"snappyHexMesh cut a part of the gas off; refine it, e.g. capsule_level; "
+                        f"log {case}/log.snappyHexMesh)")
     return out
 
 

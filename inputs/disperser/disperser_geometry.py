@@ -56,9 +56,12 @@ class Params:
     h_rim: float = _p(1.5, "mm", "height of the annulus at the outer wall",
                       "the 'thin annular region' the gas passes before the holes (section 4.2): "
                       "~14 diameters of the largest (109 um) particles")
-    l_annulus: float = _p(0.0, "mm", "radial length of the flat annulus at h_rim inside the outer wall (0 = none)",
-                          "off: the top inclined down to the outer wall; > 0 the top falls to h_rim at "
-                          "r_capsule - l_annulus and stays there (a thin annular channel to the holes)")
+    l_annulus: float = _p(5.5, "mm", "radial length of the flat annulus at h_rim inside the outer wall (0 = none)",
+                          "the top falls to h_rim at r_capsule - l_annulus (6.5 mm, past the lip) and stays "
+                          "there: the 'thin annular region' (section 4.2) is a channel over the holes, and the "
+                          "jet runs under the top out to the holes on every capsule mesh (the page's \"The real "
+                          "20 ms store of the flat annulus\"); 0: the top inclined down to the outer wall "
+                          "(the defaults until session 12)")
     r_inlet: float = _p(2.0, "mm", "radius of the inlet pipe (the pulse nozzle)",
                         "the narrowest section (12.6 mm^2 < the holes' 37.7 mm^2): most of the 0.5 "
                         "bar drop is across it, so the impinging jet exceeds 200 m/s; its 4.1 g/s "
@@ -90,7 +93,7 @@ class Params:
                        "as wide as the capsule, so every hole opens into it")
     l_duct: float = _p(13.2, "mm", "length of the duct below the base",
                        "with the funnel and the outlet pipe 17.2 mm of straight duct: the total gas volume "
-                       "(9059 mm^3 = 142k cubes of 400 um) and the gas's 2.2 ms below the base")
+                       "(8764 mm^3 = 137k cubes of 400 um) and the gas's 2.2 ms below the base")
     l_funnel: float = _p(2.0, "mm", "length of the funnel from r_duct to r_outlet",
                          "with r_outlet = r_duct a straight piece of the duct (a contraction can be set)")
     r_outlet: float = _p(12.0, "mm", "radius of the outlet pipe",
@@ -113,12 +116,13 @@ class Params:
     jet_radius: float = _p(2.0, "mm", "radius of the refined cylinder of the inlet jet (floor to inlet)",
                            "the nozzle (17 cells of 230 um across its 4 mm) and the jet impinging on the well")
     ring_width: float = _p(1.7, "mm", "radial half width of the refined ring around r_holes",
-                           "beyond the 1.6 mm mouth radius; with it the mesh has 173k cells, 0.374 mm on average")
+                           "beyond the 1.6 mm mouth radius; with it the mesh has 169k cells, 0.373 mm on average")
     ring_above: float = _p(1.5, "mm", "refined ring reaches this far above the floor", "the annulus")
     ring_below: float = _p(2.0, "mm", "and this far below the base", "the jets leaving the holes")
     capsule_level: int = _p(0, "-", "refinement level in the whole capsule (0 < z < h_centre, r < r_capsule; 0 = off)",
-                            "off, the meshes above unchanged; 2 on cell 1.1 mm makes the capsule's cells the holes' "
-                            "0.275 mm (the page's \"A finer capsule mesh\")")
+                            "off at the defaults' 0.46 mm cells; on cells of 1.1 mm at least 1 (at 0 the flat "
+                            "annulus, 1.4 cells high, cuts the capsule off the mesh); 2 there makes the capsule's "
+                            "cells the holes' 0.275 mm (the page's \"A finer capsule mesh\")")
 
     # ------------------------------------------------------------------------------------
     def __post_init__(self):

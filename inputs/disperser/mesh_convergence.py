@@ -166,7 +166,10 @@ def main(argv=None):
         run = Path(a.out) / name
         if not a.analyse_only and not (run / "case" / "postProcessing").exists():
             t0, r0 = time.time(), resource.getrusage(resource.RUSAGE_CHILDREN)
-            args = [sys.executable, str(HERE / "scene.py"), "gas-store", str(run)]
+            # the top inclined down to the outer wall (scene.py's named set; the defaults until
+            # session 12): on 1.1 mm background cells the defaults' flat annulus needs the capsule
+            # refined, a second knob this table of the holes' and nozzle's cell size leaves out
+            args = [sys.executable, str(HERE / "scene.py"), "gas-store", str(run), "--sets", "inclined-top"]
             for s in sets_of(name, a.time):
                 args += ["--set", s]
             subprocess.run(args, check=True)

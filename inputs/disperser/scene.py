@@ -468,13 +468,17 @@ REDUCED = ["kscale=1e-2", "dt=4e-7", "area=hertz", "ranks=1", "geom.stl_size=1.2
 SETS = {
     # the reduced study's numerics (the study applies them to every case itself)
     "reduced": REDUCED,
-    # the replay store's gas mesh: every hole carries gas (40,763 cells at the defaults; background cells
-    # of 1.1 mm, 0.275 mm in the ring of the holes and the inlet jet), and its gas steps
+    # the replay store's gas mesh: every hole carries gas (40,368 cells at the defaults; background cells
+    # of 1.1 mm, 0.275 mm in the ring of the holes and the inlet jet, 0.55 mm in the capsule: at 1.1 mm
+    # the corner of the flat annulus fails checkMesh), and its gas steps
     "all-holes": ["geom.stl_size=1.2", "geom.stl_curvature=12", "geom.cell=1.1", "geom.hole_level=2",
-                  "geom.ring_above=0.1", "geom.ring_below=0.1", "cfd_dt=2e-6", "interval=2e-5"],
-    # session 11's flat annulus (the top flat at h_rim over the outer 5.5 mm) with the capsule's cells
-    # at 0.55 mm on the all-holes mesh (at level 0 its corner fails checkMesh)
+                  "geom.ring_above=0.1", "geom.ring_below=0.1", "geom.capsule_level=1", "cfd_dt=2e-6",
+                  "interval=2e-5"],
+    # session 11's flat annulus, the default since session 13 (session 12's recipes name it)
     "flat-annulus": ["geom.l_annulus=5.5", "geom.capsule_level=1"],
+    # the top inclined down to the outer wall (the defaults until session 12: the open duct of session
+    # 10, with the all-holes mesh 40,763 cells) and no capsule refinement
+    "inclined-top": ["geom.l_annulus=0", "geom.capsule_level=0"],
 }
 
 
