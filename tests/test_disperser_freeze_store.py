@@ -34,6 +34,10 @@ def test_freeze_store_holds_the_field(tmp_path):
         F.freeze(src, tmp_path / "dst2", 3e-3, 5e-3)
     with pytest.raises(ValueError, match="exists"):
         F.freeze(src, dst, 2e-3, 5e-3)
+    # an end between two of the store's times is rounded up: the held case covers it
+    F.freeze(src, tmp_path / "dst3", 2e-3, 4.5e-3)
+    assert sorted(d.name for d in (tmp_path / "dst3").iterdir() if d.name[0].isdigit())[-1] == "0.005"
+    assert (tmp_path / "dst3" / "0.005" / "U").read_text() == "U 2\n"
 
 
 def test_the_pages_examples_run(tmp_path):

@@ -139,3 +139,39 @@ def test_replay_without_a_store_is_an_error(tmp_path):
     r = subprocess.run([sys.executable, str(SCENE), "run", str(tmp_path / "x"), "--set", "gas_model=replay"],
                        stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, timeout=120)
     assert r.returncode != 0 and "gas_model=replay needs --set gas_store=DIR" in r.stdout, r.stdout[-2000:]
+
+
+def test_study_on_the_held_gas(tmp_path):
+    """scene.py study --gas held: the tiny case's sets (its mesh over the all-holes set), one case,
+    the gas held from 0.2 ms of its 0.5 ms pulse.  The gas alone is stored on two ranks to 0.24 ms
+    and reconstructed (every cell's U at the hold, the gas still changing before it), every stored
+    time after the hold is the hold's fields, and the case replayed one-way on it passes the
+    coupled run's checks (charge conserved by particles + leavers + walls, inserted = inside +
+    left, |q| <= |q_eq|, every particle located at every exchange)."""
+    import os
+    import numpy as np
+    if not os.path.exists(DRIVER) or not openfoam_ready():
+        pytest.skip("liggghts-tribo or triboRhoGasFoam is not built")
+    sets = [x for x in SETS if not x.startswith(("gas_model=", "gas_write="))]
+    out = tmp_path / "held"
+    r = subprocess.run([sys.executable, str(SCENE), "study", str(out), "--gas", "held", "--hold", "2e-4", "--cases",
+                        "glass-109", "--jobs", "1", *(a for x in sets for a in ("--set", x))],
+                       stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, timeout=1800)
+    assert r.returncode == 0, r.stdout[-3000:]
+    held = out / "held" / "case"
+    from tribocoupler import foamfield as FF
+    n_cells = int(max(FF.labels(held / "constant" / "polyMesh" / "owner"))) + 1
+    u = {t: FF.array(held / t / "U", 3) for t in ("0.00016", "0.0002")}
+    times = sorted((float(d.name), d) for d in held.iterdir() if d.is_dir() and d.name[0].isdigit())
+    assert 5e-4 <= times[-1][0] < 5.4e-4          # the pulse's end rounded up to the store's 4e-5 s
+    for t, d in times:
+        if t > 2e-4 + 1e-12:
+            assert (d / "U").resolve() == (held / "0.0002" / "U").resolve()
+    for t in ("0.00016", "0.0002"):
+        assert len(u[t]) == n_cells
+    assert np.abs(u["0.0002"] - u["0.00016"]).max() > 1.0          # m/s: the jet still growing at the hold
+    s, p = S.parse_sets(S.REDUCED + S.STUDY["glass-109"] + S.expand_sets(
+        S.HELD_SETS, sets + ["gas_model=replay", f"gas_store={held.resolve()}"]))
+    toml = (out / "glass-109" / "scene.toml").read_text()
+    assert 'coupling = "one-way"' in toml and f'replay = "{held.resolve()}"' in toml
+    charge_checks((out / "glass-109", s, p))

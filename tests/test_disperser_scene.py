@@ -197,3 +197,19 @@ def test_named_sets_on_the_command_line():
     assert (sc["cfd_dt"], sc["interval"]) == (1e-6, 2e-5)
     r = subprocess.run(cli + ["--sets", "wide"], capture_output=True, text=True, timeout=120)
     assert r.returncode != 0 and "--sets wide: unknown" in r.stderr
+
+
+def test_study_held_gas_arguments_are_checked(tmp_path):
+    """scene.py study: --hold without --gas held, a hold that is not a whole number of the held
+    store's gas_write (4e-5 s) or after the pulse's end: exit non-zero, the option and its value in
+    the message, before any run (nothing written)."""
+    import subprocess
+    cli = [sys.executable, str(ROOT / "inputs" / "disperser" / "scene.py"), "study", str(tmp_path / "o")]
+    for extra, msg in ((["--hold", "1e-3"], "--hold 0.001 needs --gas held"),
+                       (["--gas", "held", "--hold", "1e-5"], "--hold 1e-05 is not a whole number of gas_write"),
+                       (["--gas", "held", "--hold", "3e-2"], "--hold 0.03 is after the pulse's end"),
+                       (["--gas", "held", "--hold=-1e-3"], "--hold -0.001 must be a positive time"),
+                       (["--gas", "wind"], "invalid choice: 'wind'")):
+        r = subprocess.run(cli + extra, capture_output=True, text=True, timeout=120)
+        assert r.returncode != 0 and msg in r.stderr, (extra, r.stderr[-500:])
+    assert not (tmp_path / "o").exists()

@@ -6,11 +6,12 @@ time stands in for a long one when a candidate geometry is compared).
     inputs/disperser/freeze_store.py SRC DST T_FREEZE T_END
 
 DST (a new directory) gets SRC's `constant` and `system` and its time directories up to T_FREEZE
-(symbolic links), then the T_FREEZE directory linked under every later store time up to T_END at
-SRC's spacing: a case that `foamcase.replay_check` accepts for a replay to T_END
+(symbolic links), then the T_FREEZE directory linked under every later store time up to T_END
+(rounded up to SRC's spacing): a case that `foamcase.replay_check` accepts for a replay to T_END
 (`scene.py run --set gas_model=replay --set gas_store=DST`).  Nothing is copied.
 """
 import argparse
+import math
 import sys
 from pathlib import Path
 
@@ -28,7 +29,8 @@ def freeze(src, dst, t_freeze, t_end):
         raise ValueError(f"freeze_store: fewer than two stored times in {src}")
     dt = times[1][0] - times[0][0]
     by_k = {round(t / dt): name for t, name in times}
-    kf, ke = round(t_freeze / dt), round(t_end / dt)
+    # T_END rounded up to the store's spacing: the held case covers it
+    kf, ke = round(t_freeze / dt), math.ceil(t_end / dt * (1 - 1e-9))
     if kf not in by_k or any(k not in by_k for k in range(kf + 1)):
         raise ValueError(f"freeze_store: T_FREEZE = {t_freeze:g} s: {src} does not hold every time to it "
                          f"at its spacing {dt:g} s")

@@ -4,6 +4,7 @@ charging, electrostatics on the STL walls, outputs.
 
     inputs/disperser/scene.py run OUT [--sets NAME ...] [--set NAME=VALUE ...]   # STL set, inputs, liggghts-tribo
     inputs/disperser/scene.py study OUT [--sets ...] [--set ...] [--jobs 2]    # the reduced study + figures
+    inputs/disperser/scene.py study OUT --gas held [--hold 2e-3] ...  # the same on the device's gas, held
     inputs/disperser/scene.py figures OUT [OUT2 ...] -o FIGDIR   # the paper's figures and tables
     inputs/disperser/scene.py params [--sets ...] [--set ...]    # the run's parameters (JSON)
 
@@ -504,9 +505,65 @@ STUDY = {
 DEFAULT_CASES = ["glass-109", "glass-109-pp-off", "aspirin-109", "alpha_lm-109", "glass-78"]
 
 
-def study(out, extra=(), jobs=2, cases=None, log=print):
+# The held gas of `study --gas held`: the pulse's gas alone on the all-holes mesh (named set), stored every
+# HELD_WRITE to the hold time on HELD_RANKS ranks, then held there to the end of the pulse (freeze_store):
+# the capsule's state is set after about 2 ms ("The real 20 ms store of the flat annulus": held at 2 ms
+# it stood in for the real store to 2 points); one gas solve of minutes instead of a 20 ms store of hours
+HELD_SETS = ["all-holes"]
+HELD_WRITE = 4e-5
+HELD_RANKS = 2
+
+
+def held_gas(out, extra=(), hold=2e-3, log=print):
+    """The held gas of `study --gas held` in OUT (OUT/gas: the store to `hold`, reconstructed;
+    OUT/held/case: it held to the pulse's end), made once (an existing OUT/held/case is reused).
+    `extra`: the study's --set items (the geometry, the pulse's length, the gas's numerics).
+    Returns the held case, the gas_store of the replays."""
+    import disperser_gasmesh as GM
+    import freeze_store
+    out = Path(out).resolve()
+    held = out / "held" / "case"
+    if (held / "system").exists():
+        log(f"disperser: the held gas {held} exists: reused")
+        return held
+    if not (math.isfinite(hold) and hold > 0):
+        raise SystemExit(f"scene.py study: --hold {hold!r} must be a positive time (s)")
+    sets = expand_sets(HELD_SETS, [f"cfd_ranks={HELD_RANKS}", f"gas_write={HELD_WRITE!r}", *extra])
+    s, p = parse_sets(sets + ["gas_model=coupled"])
+    if hold > s.pulse_time:
+        raise SystemExit(f"scene.py study: --hold {hold!r} is after the pulse's end ({s.pulse_time!r} s)")
+    k = round(hold / s.gas_write)
+    if abs(k * s.gas_write - hold) > 1e-9 * hold:
+        raise SystemExit(f"scene.py study: --hold {hold!r} is not a whole number of gas_write ({s.gas_write!r} s)")
+    # the store one written interval past the hold: the hold time is written whatever the last step
+    s_gas, _ = parse_sets(sets + ["gas_model=coupled", f"pulse_time={(k + 1) * s.gas_write!r}"])
+    t0 = time.time()
+    log(f"disperser: the held gas: {hold * 1e3:g} ms of the pulse's gas on {s.cfd_ranks} ranks in {out / 'gas'}")
+    run(out / "gas", s_gas, p, log=log, gas_only=True)
+    case = out / "gas" / "case"
+    if s.cfd_ranks > 1:
+        GM._run(case, GM.foam_env(), ["reconstructPar", "-fields", "(U p rho T)"], "reconstructPar", s.timeout)
+        meta = json.loads((out / "gas" / "scene.json").read_text())
+        meta["hole_flow"] = hole_flow(out / "gas", p, log)       # on the reconstructed times
+        (out / "gas" / "scene.json").write_text(json.dumps(meta, indent=1))
+    try:
+        freeze_store.freeze(case, held, hold, s.pulse_time)
+    except ValueError as e:
+        raise SystemExit(f"scene.py study --gas held: {e}") from None
+    log(f"disperser: the gas held at {hold * 1e3:g} ms to {s.pulse_time * 1e3:g} ms: {held} "
+        f"({time.time() - t0:.0f} s)")
+    return held
+
+
+def study(out, extra=(), jobs=2, cases=None, log=print, gas="standin", hold=2e-3):
     """The reduced study: the cases DEFAULT_CASES (or `cases` of STUDY) in OUT/CASE, `jobs` at a time, then the
-    figures in OUT/figures.  Returns {case: wall time, s}."""
+    figures in OUT/figures.  gas "held": the cases replayed one-way on the gas of held_gas() (the
+    all-holes mesh, `extra` after it); "standin": the stand-in of `extra`.  Returns {case: wall time, s}."""
+    if gas not in ("standin", "held"):
+        raise SystemExit(f"scene.py study: --gas {gas!r}: standin or held")
+    if gas == "held":
+        store = held_gas(out, extra, hold, log)
+        extra = expand_sets(HELD_SETS, list(extra) + ["gas_model=replay", f"gas_store={store}"])
     from concurrent.futures import ThreadPoolExecutor
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
@@ -555,6 +612,10 @@ def main(argv=None):
         x.add_argument("--sets", action="append", default=[], metavar="NAME",
                        help=f"a named bundle of --set, before the --set items ({', '.join(SETS)})")
     st.add_argument("--jobs", type=int, default=2)
+    st.add_argument("--gas", default="standin", choices=["standin", "held"],
+                    help="the cases' gas: the analytic stand-in, or the device's pulse on the all-holes mesh held "
+                         "from --hold on (one short gas solve, replayed one-way)")
+    st.add_argument("--hold", type=finite, help="s, --gas held: the time the gas is held from (default 2e-3)")
     st.add_argument("--cases", nargs="+", choices=list(STUDY))
     f = sub.add_parser("figures")
     f.add_argument("runs", nargs="+")
@@ -570,7 +631,9 @@ def main(argv=None):
         return 0
     sets = expand_sets(a.sets, a.set)
     if a.cmd == "study":
-        study(a.out, sets, a.jobs, a.cases)
+        if a.hold is not None and a.gas != "held":
+            raise SystemExit(f"scene.py study: --hold {a.hold!r} needs --gas held")
+        study(a.out, sets, a.jobs, a.cases, gas=a.gas, hold=2e-3 if a.hold is None else a.hold)
         return 0
     s, p = parse_sets(sets)
     if a.cmd == "params":
