@@ -8,7 +8,7 @@ TRIBO   := $(BUILD)/bin/liggghts-tribo
 export TRIBO_LIGGGHTS := $(TRIBO)
 export PYTHONPATH := $(CURDIR)/postproc$(if $(PYTHONPATH),:$(PYTHONPATH))
 
-.PHONY: all setup build run run-box run-turbulence run-bidisperse run-disperser test bench bench-setup clean
+.PHONY: all setup build run run-box run-turbulence run-bidisperse run-disperser run-disperser-held test bench bench-setup clean
 
 all: build
 
@@ -32,6 +32,11 @@ run-bidisperse: setup
 # the disperser scene's reduced study (docs/disperser-scene.md), figures in out/disperser/figures
 run-disperser: setup
 	@$(PY) inputs/disperser/scene.py study $(CURDIR)/out/disperser
+
+# the same five cases on the device's pulse (2 ms of gas on the all-holes mesh, held to 20 ms),
+# figures in out/disperser-held/figures
+run-disperser-held: setup
+	@$(PY) inputs/disperser/scene.py study $(CURDIR)/out/disperser-held --gas held
 
 test: setup
 	@$(PY) -m pytest -q tests $(PYTEST_ARGS)

@@ -572,12 +572,16 @@ def study(out, extra=(), jobs=2, cases=None, log=print, gas="standin", hold=2e-3
     s0, p0 = parse_sets(REDUCED + list(extra))
     if not (stl / "walls.stl").exists():
         G.write_stl_set(p0, stl)
+    if s0.gas_model in COUPLED:     # one gas mesh for every case (the cases differ in their particles only)
+        gas_mesh(out, s0, p0, log)
 
     def one(name):
         d = out / name
         d.mkdir(exist_ok=True)
         if not (d / "stl").exists():
             shutil.copytree(stl, d / "stl")
+        if s0.gas_model in COUPLED and not (d / "gasmesh").exists():
+            shutil.copytree(out / "gasmesh", d / "gasmesh", symlinks=True)
         s, p = parse_sets(REDUCED + STUDY[name] + list(extra))
         return name, run(d, s, p, log=log)
 
