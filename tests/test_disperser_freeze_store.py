@@ -34,6 +34,10 @@ def test_freeze_store_holds_the_field(tmp_path):
         F.freeze(src, tmp_path / "dst2", 3e-3, 5e-3)
     with pytest.raises(ValueError, match="exists"):
         F.freeze(src, dst, 2e-3, 5e-3)
+    # a freeze time between two stored times is refused, not rounded to the nearest (it was: 5e-4 s on
+    # a store every 4e-5 s held 4.8e-4 s)
+    with pytest.raises(ValueError, match="T_FREEZE = 0.0015 s is not one of the stored times"):
+        F.freeze(src, tmp_path / "dst4", 1.5e-3, 5e-3)
     # an end between two of the store's times is rounded up: the held case covers it
     F.freeze(src, tmp_path / "dst3", 2e-3, 4.5e-3)
     assert sorted(d.name for d in (tmp_path / "dst3").iterdir() if d.name[0].isdigit())[-1] == "0.005"

@@ -31,6 +31,9 @@ def freeze(src, dst, t_freeze, t_end):
     by_k = {round(t / dt): name for t, name in times}
     # T_END rounded up to the store's spacing: the held case covers it
     kf, ke = round(t_freeze / dt), math.ceil(t_end / dt * (1 - 1e-9))
+    if abs(kf * dt - t_freeze) > 1e-6 * dt:
+        raise ValueError(f"freeze_store: T_FREEZE = {t_freeze:g} s is not one of the stored times of {src} "
+                         f"(every {dt:g} s; the nearest {kf * dt:g} s)")
     if kf not in by_k or any(k not in by_k for k in range(kf + 1)):
         raise ValueError(f"freeze_store: T_FREEZE = {t_freeze:g} s: {src} does not hold every time to it "
                          f"at its spacing {dt:g} s")
