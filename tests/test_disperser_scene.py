@@ -213,3 +213,14 @@ def test_study_held_gas_arguments_are_checked(tmp_path):
         r = subprocess.run(cli + extra, capture_output=True, text=True, timeout=120)
         assert r.returncode != 0 and msg in r.stderr, (extra, r.stderr[-500:])
     assert not (tmp_path / "o").exists()
+    # a held gas in OUT made with another hold is refused, not replayed; a held folder without its
+    # held.json (an interrupted run) too
+    (tmp_path / "o2" / "held").mkdir(parents=True)
+    cli2 = cli[:-1] + [str(tmp_path / "o2"), "--gas", "held"]
+    r = subprocess.run(cli2, capture_output=True, text=True, timeout=120)
+    assert r.returncode != 0 and "exists without held.json" in r.stderr, r.stderr[-500:]
+    (tmp_path / "o2" / "held" / "held.json").write_text(json.dumps({"hold": 1e-3}))
+    r = subprocess.run(cli2, capture_output=True, text=True, timeout=120)
+    assert r.returncode != 0 and "holds a gas made with other gas, geometry, hold, pulse_time" in r.stderr, \
+        r.stderr[-500:]
+    assert sorted(x.name for x in (tmp_path / "o2").iterdir()) == ["held"]

@@ -12,6 +12,7 @@ DST (a new directory) gets SRC's `constant` and `system` and its time directorie
 """
 import argparse
 import math
+import shutil
 import sys
 from pathlib import Path
 
@@ -49,6 +50,7 @@ def freeze(src, dst, t_freeze, t_end):
         (dst / name).symlink_to(src / by_k[min(k, kf)])
     why = replay_check(dst, t_end)
     if why:
+        shutil.rmtree(dst)      # links only: nothing of SRC goes
         raise ValueError(f"freeze_store: the held case does not replay: {why}")
     return by_k[kf]
 

@@ -523,9 +523,6 @@ def held_gas(out, extra=(), hold=2e-3, log=print):
     import freeze_store
     out = Path(out).resolve()
     held = out / "held" / "case"
-    if (held / "system").exists():
-        log(f"disperser: the held gas {held} exists: reused")
-        return held
     if not (math.isfinite(hold) and hold > 0):
         raise SystemExit(f"scene.py study: --hold {hold!r} must be a positive time (s)")
     sets = expand_sets(HELD_SETS, [f"cfd_ranks={HELD_RANKS}", f"gas_write={HELD_WRITE!r}", *extra])
@@ -535,6 +532,20 @@ def held_gas(out, extra=(), hold=2e-3, log=print):
     k = round(hold / s.gas_write)
     if abs(k * s.gas_write - hold) > 1e-9 * hold:
         raise SystemExit(f"scene.py study: --hold {hold!r} is not a whole number of gas_write ({s.gas_write!r} s)")
+    made = {"hold": hold, "pulse_time": s.pulse_time, "gas": {k_: v for k_, v in asdict(s).items()
+                                                               if k_ in ("cfd_dt", "interval", "gas_write", "outlet")},
+            "geometry": asdict(p)}
+    if (out / "held" / "held.json").exists():
+        old = json.loads((out / "held" / "held.json").read_text())
+        if old != json.loads(json.dumps(made)):
+            diff = sorted(k_ for k_ in made if old.get(k_) != json.loads(json.dumps(made[k_])))
+            raise SystemExit(f"scene.py study --gas held: {out / 'held'} holds a gas made with other {', '.join(diff)} "
+                             f"(held.json); remove it or choose another OUT")
+        log(f"disperser: the held gas {held} exists: reused")
+        return held
+    if (out / "held").exists():
+        raise SystemExit(f"scene.py study --gas held: {out / 'held'} exists without held.json (an interrupted "
+                         f"run?): remove it")
     # the store one written interval past the hold: the hold time is written whatever the last step
     s_gas, _ = parse_sets(sets + ["gas_model=coupled", f"pulse_time={(k + 1) * s.gas_write!r}"])
     t0 = time.time()
@@ -542,7 +553,10 @@ def held_gas(out, extra=(), hold=2e-3, log=print):
     run(out / "gas", s_gas, p, log=log, gas_only=True)
     case = out / "gas" / "case"
     if s.cfd_ranks > 1:
-        GM._run(case, GM.foam_env(), ["reconstructPar", "-fields", "(U p rho T)"], "reconstructPar", s.timeout)
+        try:
+            GM._run(case, GM.foam_env(), ["reconstructPar", "-fields", "(U p rho T)"], "reconstructPar", s.timeout)
+        except GM.MeshError as e:
+            raise SystemExit(f"scene.py study --gas held: {e}") from None
         meta = json.loads((out / "gas" / "scene.json").read_text())
         meta["hole_flow"] = hole_flow(out / "gas", p, log)       # on the reconstructed times
         (out / "gas" / "scene.json").write_text(json.dumps(meta, indent=1))
@@ -550,6 +564,7 @@ def held_gas(out, extra=(), hold=2e-3, log=print):
         freeze_store.freeze(case, held, hold, s.pulse_time)
     except ValueError as e:
         raise SystemExit(f"scene.py study --gas held: {e}") from None
+    (out / "held" / "held.json").write_text(json.dumps(made, indent=1))
     log(f"disperser: the gas held at {hold * 1e3:g} ms to {s.pulse_time * 1e3:g} ms: {held} "
         f"({time.time() - t0:.0f} s)")
     return held
@@ -563,13 +578,19 @@ def study(out, extra=(), jobs=2, cases=None, log=print, gas="standin", hold=2e-3
         raise SystemExit(f"scene.py study: --gas {gas!r}: standin or held")
     if gas == "held":
         store = held_gas(out, extra, hold, log)
-        extra = expand_sets(HELD_SETS, list(extra) + ["gas_model=replay", f"gas_store={store}"])
+        # the replays read the reconstructed store on one gas rank, on the store's own gas mesh
+        extra = expand_sets(HELD_SETS, list(extra) + ["gas_model=replay", f"gas_store={store}", "cfd_ranks=1"])
+        if not (Path(out) / "gasmesh").exists():
+            shutil.copytree(Path(out) / "gas" / "gasmesh", Path(out) / "gasmesh", symlinks=True)
     from concurrent.futures import ThreadPoolExecutor
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     names = list(cases or DEFAULT_CASES)
     stl = out / "stl"
     s0, p0 = parse_sets(REDUCED + list(extra))
+    if gas == "held" and json.loads((out / "held" / "held.json").read_text())["geometry"] != asdict(p0):
+        raise SystemExit("scene.py study --gas held: the cases' geometry (the reduced set, then the study's sets) is "
+                         "not the held gas's (held/held.json)")
     if not (stl / "walls.stl").exists():
         G.write_stl_set(p0, stl)
     if s0.gas_model in COUPLED:     # one gas mesh for every case (the cases differ in their particles only)
@@ -637,6 +658,8 @@ def main(argv=None):
     if a.cmd == "study":
         if a.hold is not None and a.gas != "held":
             raise SystemExit(f"scene.py study: --hold {a.hold!r} needs --gas held")
+        if a.gas == "held" and a.hold is None:
+            a.hold = 2e-3        # the default hold: "--hold 0.002" in its messages
         study(a.out, sets, a.jobs, a.cases, gas=a.gas, hold=2e-3 if a.hold is None else a.hold)
         return 0
     s, p = parse_sets(sets)
