@@ -512,9 +512,10 @@ DEFAULT_CASES = ["glass-109", "glass-109-pp-off", "aspirin-109", "alpha_lm-109",
 HELD_SETS = ["all-holes"]
 HELD_WRITE = 4e-5
 HELD_RANKS = 2
+HELD_HOLD = 2e-3      # s, the default hold
 
 
-def held_gas(out, extra=(), hold=2e-3, log=print):
+def held_gas(out, extra=(), hold=HELD_HOLD, log=print):
     """The held gas of `study --gas held` in OUT (OUT/gas: the store to `hold`, reconstructed;
     OUT/held/case: it held to the pulse's end), made once (an existing OUT/held/case is reused).
     `extra`: the study's --set items (the geometry, the pulse's length, the gas's numerics).
@@ -532,13 +533,13 @@ def held_gas(out, extra=(), hold=2e-3, log=print):
     k = round(hold / s.gas_write)
     if abs(k * s.gas_write - hold) > 1e-9 * hold:
         raise SystemExit(f"scene.py study: --hold {hold!r} is not a whole number of gas_write ({s.gas_write!r} s)")
-    made = {"hold": hold, "pulse_time": s.pulse_time, "gas": {k_: v for k_, v in asdict(s).items()
-                                                               if k_ in ("cfd_dt", "interval", "gas_write", "outlet")},
-            "geometry": asdict(p)}
+    # what the held gas is made of, as held.json reads back
+    made = json.loads(json.dumps({"hold": hold, "pulse_time": s.pulse_time, "geometry": asdict(p),
+                                  "gas": {n: getattr(s, n) for n in ("cfd_dt", "interval", "gas_write", "outlet")}}))
     if (out / "held" / "held.json").exists():
         old = json.loads((out / "held" / "held.json").read_text())
-        if old != json.loads(json.dumps(made)):
-            diff = sorted(k_ for k_ in made if old.get(k_) != json.loads(json.dumps(made[k_])))
+        if old != made:
+            diff = sorted(n for n in made if old.get(n) != made[n])
             raise SystemExit(f"scene.py study --gas held: {out / 'held'} holds a gas made with other {', '.join(diff)} "
                              f"(held.json); remove it or choose another OUT")
         log(f"disperser: the held gas {held} exists: reused")
@@ -570,7 +571,7 @@ def held_gas(out, extra=(), hold=2e-3, log=print):
     return held
 
 
-def study(out, extra=(), jobs=2, cases=None, log=print, gas="standin", hold=2e-3):
+def study(out, extra=(), jobs=2, cases=None, log=print, gas="standin", hold=HELD_HOLD):
     """The reduced study: the cases DEFAULT_CASES (or `cases` of STUDY) in OUT/CASE, `jobs` at a time, then the
     figures in OUT/figures.  gas "held": the cases replayed one-way on the gas of held_gas() (the
     all-holes mesh, `extra` after it); "standin": the stand-in of `extra`.  Returns {case: wall time, s}."""
@@ -640,7 +641,7 @@ def main(argv=None):
     st.add_argument("--gas", default="standin", choices=["standin", "held"],
                     help="the cases' gas: the analytic stand-in, or the device's pulse on the all-holes mesh held "
                          "from --hold on (one short gas solve, replayed one-way)")
-    st.add_argument("--hold", type=finite, help="s, --gas held: the time the gas is held from (default 2e-3)")
+    st.add_argument("--hold", type=finite, help=f"s, --gas held: the time the gas is held from (default {HELD_HOLD:g})")
     st.add_argument("--cases", nargs="+", choices=list(STUDY))
     f = sub.add_parser("figures")
     f.add_argument("runs", nargs="+")
@@ -658,9 +659,7 @@ def main(argv=None):
     if a.cmd == "study":
         if a.hold is not None and a.gas != "held":
             raise SystemExit(f"scene.py study: --hold {a.hold!r} needs --gas held")
-        if a.gas == "held" and a.hold is None:
-            a.hold = 2e-3        # the default hold: "--hold 0.002" in its messages
-        study(a.out, sets, a.jobs, a.cases, gas=a.gas, hold=2e-3 if a.hold is None else a.hold)
+        study(a.out, sets, a.jobs, a.cases, gas=a.gas, hold=HELD_HOLD if a.hold is None else a.hold)
         return 0
     s, p = parse_sets(sets)
     if a.cmd == "params":
