@@ -99,6 +99,21 @@ def test_a_mesh_that_cuts_the_capsule_off_is_refused(stl, tmp_path):
     r, out = _gas_mesh(stl, tmp_path, "ci", sets=["capsule_level=0"])
     assert r.returncode == 1 and out is None
     assert "no faces on patch inlet" in r.stderr and "capsule_level" in r.stderr
+    # the same mesh cached in a scene's gasmesh/mesh.json by a version before the check (the
+    # numbers it wrote: the patches, the volumes, the geometry) is refused by the scene too
+    case = tmp_path / "ci" / "case"
+    p = geo.params(geo.parse_sets(STL + RING + MESHES["ci"] + ["capsule_level=0"]))
+    _, _, vtot, _ = gm.parse_checkmesh((case / "log.checkMesh").read_text())
+    cached = {"patches": gm.read_boundary(case), "volume_mm3": vtot * 1e9,
+              "analytic_volume_mm3": geo.analytic_volume(p)["total"], "geometry": scene.asdict(p)}
+    assert "inlet" not in cached["patches"] and cached["volume_mm3"] < 0.97 * cached["analytic_volume_mm3"]
+    out = tmp_path / "scene"
+    out.mkdir()
+    (out / "gasmesh").symlink_to(case)
+    (case / "mesh.json").write_text(json.dumps(cached))
+    s, _ = scene.parse_sets(["gas_model=coupled"])
+    with pytest.raises(SystemExit, match="no faces on patch inlet.*remove .*gasmesh"):
+        scene.gas_mesh(out, s, p, log=lambda m: None)
 
 
 def test_the_check_follows_the_holes_parameters(tmp_path):

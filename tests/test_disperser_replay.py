@@ -5,6 +5,7 @@ particles.  The checks of the coupled run that do not need a solved gas hold for
 (charge conserved by particles + leavers + walls, inserted = inside + left, no particle outside
 the walls, |q| <= |q_eq|), and the replayed pulse's gas is the stored one: the gas velocity each
 particle gets at an exchange is the stored U interpolated at it by OpenFOAM's own probes."""
+import json
 import subprocess
 import sys
 from pathlib import Path
@@ -170,8 +171,10 @@ def test_study_on_the_held_gas(tmp_path):
     for t in ("0.00016", "0.0002"):
         assert len(u[t]) == n_cells
     assert np.abs(u["0.0002"] - u["0.00016"]).max() > 1.0          # m/s: the jet still growing at the hold
-    s, p = S.parse_sets(S.REDUCED + S.STUDY["glass-109"] + S.expand_sets(
-        S.HELD_SETS, sets + ["gas_model=replay", f"gas_store={held.resolve()}"]))
+    # the case's parameters as the study wrote them (scene.json): a replay on the held store, one gas rank
+    meta = json.loads((out / "glass-109" / "scene.json").read_text())
+    s, p = S.Scene(**meta["scene"]), S.G.Params(**meta["geometry"])
+    assert (s.gas_model, Path(s.gas_store), s.cfd_ranks) == ("replay", held.resolve(), 1)
     toml = (out / "glass-109" / "scene.toml").read_text()
     assert 'coupling = "one-way"' in toml and f'replay = "{held.resolve()}"' in toml
     charge_checks((out / "glass-109", s, p))

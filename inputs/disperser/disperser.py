@@ -60,7 +60,7 @@ def main(argv=None):
             geo.write_stl_set(p, stl)
         try:
             r = gm.mesh(gm.write_case(p, stl, out / "case"), p, timeout=a.timeout)
-        except gm.MeshError as e:
+        except gm.ToolError as e:
             print(e, file=sys.stderr)
             return 1
         print(json.dumps(r, indent=1))

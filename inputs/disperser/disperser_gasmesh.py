@@ -233,20 +233,28 @@ def capsule_region(p):
             f"\n        capsule {{ mode inside; levels ((1e15 {p.capsule_level})); }}")
 
 
-class MeshError(RuntimeError):
-    pass
+class ToolError(RuntimeError):
+    """An OpenFOAM tool failed or passed its deadline (run_tool)."""
 
 
-def _run(case, env, args, log, timeout):
+class MeshError(ToolError):
+    """A mesh the scene cannot use (a failed check, a patch without faces)."""
+
+
+def run_tool(case, args, log, timeout, env=None):
+    """Runs one OpenFOAM tool `args` in `case` (output in case/log.LOG) within `timeout` s, in
+    Debian's OpenFOAM environment (`env`, default foam_env()); returns the log's text.  Raises
+    ToolError naming the tool and its log if it fails or is not done by the deadline."""
+    env = env or foam_env()
     with open(Path(case) / f"log.{log}", "w") as fh:
         try:
             r = subprocess.run(args, cwd=case, env=env, stdout=fh, stderr=subprocess.STDOUT, timeout=timeout)
         except subprocess.TimeoutExpired:
-            raise MeshError(f"disperser: {' '.join(args)} did not finish within {timeout} s "
+            raise ToolError(f"disperser: {' '.join(args)} did not finish within {timeout} s "
                             f"(log: {case}/log.{log})") from None
     if r.returncode != 0:
         tail = (Path(case) / f"log.{log}").read_text(errors="replace")[-2000:]
-        raise MeshError(f"disperser: {' '.join(args)} failed (exit {r.returncode}); log {case}/log.{log}:\n{tail}")
+        raise ToolError(f"disperser: {' '.join(args)} failed (exit {r.returncode}); log {case}/log.{log}:\n{tail}")
     return (Path(case) / f"log.{log}").read_text(errors="replace")
 
 
@@ -330,8 +338,8 @@ def case_cells(case, env=None):
     case = Path(case)
     d = case / "constant"
     if not (d / "C").exists() or not (d / "V").exists():
-        _run(case, env or foam_env(), ["postProcess", "-constant", "-funcs", "(writeCellVolumes writeCellCentres)"],
-             "writeCells", 600)
+        run_tool(case, ["postProcess", "-constant", "-funcs", "(writeCellVolumes writeCellCentres)"],
+                 "writeCells", 600, env)
     return FF.array(d / "C", 3), FF.array(d / "V", 1)[:, 0]
 
 
@@ -350,10 +358,10 @@ def mesh(case, p, timeout=900):
     Raises MeshError (with the log) if a tool fails or checkMesh reports a failed check."""
     case = Path(case)
     env = foam_env()
-    _run(case, env, ["blockMesh"], "blockMesh", timeout)
-    _run(case, env, ["surfaceFeatureExtract"], "surfaceFeatureExtract", timeout)
-    _run(case, env, ["snappyHexMesh", "-overwrite"], "snappyHexMesh", timeout)
-    log = _run(case, env, ["checkMesh", "-constant"], "checkMesh", timeout)
+    run_tool(case, ["blockMesh"], "blockMesh", timeout, env)
+    run_tool(case, ["surfaceFeatureExtract"], "surfaceFeatureExtract", timeout, env)
+    run_tool(case, ["snappyHexMesh", "-overwrite"], "snappyHexMesh", timeout, env)
+    log = run_tool(case, ["checkMesh", "-constant"], "checkMesh", timeout, env)
     cells, failed, vtot, ok = parse_checkmesh(log)
     C, vol = case_cells(case, env)
     h = np.cbrt(vol) * 1e3      # mm
@@ -374,15 +382,21 @@ def mesh(case, p, timeout=900):
     out["holes_open"] = sum(h["open"] for h in out["holes"])
     if not ok:
         raise MeshError(f"disperser: checkMesh reports {failed} failed checks (log {case}/log.checkMesh)")
-    missing = [k for k in geo.PATCHES if boundary.get(k, ("", 0))[1] == 0]
+    check_patches(out, case)
+    return out
+
+
+def check_patches(r, case):
+    """Raises MeshError if a patch of the STL set has no faces in the mesh of numbers `r` (mesh()'s
+    result, or the one cached in a scene's gasmesh/mesh.json).  snappyHexMesh keeps only the region
+    of locationInMesh: a part of the gas cut off from it (a gap of the STL narrower than the cells
+    there) takes its patches along, and checkMesh passes the rest."""
+    missing = [k for k in geo.PATCHES if r["patches"].get(k, ("", 0))[1] == 0]
     if missing:
-        # snappyHexMesh keeps only the region of locationInMesh: a part of the gas cut off from it
-        # (a gap of the STL narrower than the cells there) takes its patches along
         raise MeshError(f"disperser: the gas mesh has no faces on patch {', '.join(missing)} (volume "
-                        f"{vtot * 1e9:.1f} of the closed form's {out['analytic_volume_mm3']:.1f} mm^3: "
+                        f"{r['volume_mm3']:.1f} of the closed form's {r['analytic_volume_mm3']:.1f} mm^3: "
                         f"snappyHexMesh cut a part of the gas off; refine it, e.g. capsule_level; "
                         f"log {case}/log.snappyHexMesh)")
-    return out
 
 
 def _cell_levels(case):

@@ -97,8 +97,7 @@ def analyse(out, window):
     dt = meta["scene"]["cfd_dt"]
     case = out / "case"
     if not (case / "0" / "C").exists():
-        subprocess.run(["postProcess", "-func", "writeCellCentres", "-time", "0"], cwd=case, env=GM.foam_env(),
-                       stdout=subprocess.DEVNULL, stderr=subprocess.STDOUT, check=True, timeout=600)
+        GM.run_tool(case, ["postProcess", "-func", "writeCellCentres", "-time", "0"], "writeCellCentres", 600)
     C = FF.array(case / "0" / "C", 3)
     V = FF.array(case / "constant" / "V", 1)[:, 0]
     cap, noz, thr = regions(C, p)

@@ -334,6 +334,10 @@ def gas_mesh(out, s, p, log=print):
         done.write_text(json.dumps(r, indent=1))
         log(f"disperser: gas mesh of {r['cells']} cells (mean {r['mean_size_mm']:.3f} mm)")
     r = json.loads(done.read_text())
+    try:        # a mesh cached before the patch check is checked here
+        GM.check_patches(r, out / "gasmesh")
+    except GM.MeshError as e:
+        raise SystemExit(f"{e} (remove {out / 'gasmesh'} to mesh again)") from None
     if "holes" not in r:      # a mesh made before the holes' check: check it now (cell centres, volumes)
         C, V = GM.case_cells(out / "gasmesh")
         r["holes"] = GM.hole_cells(C, V, p)
@@ -555,8 +559,8 @@ def held_gas(out, extra=(), hold=HELD_HOLD, log=print):
     case = out / "gas" / "case"
     if s.cfd_ranks > 1:
         try:
-            GM._run(case, GM.foam_env(), ["reconstructPar", "-fields", "(U p rho T)"], "reconstructPar", s.timeout)
-        except GM.MeshError as e:
+            GM.run_tool(case, ["reconstructPar", "-fields", "(U p rho T)"], "reconstructPar", s.timeout)
+        except GM.ToolError as e:
             raise SystemExit(f"scene.py study --gas held: {e}") from None
         meta = json.loads((out / "gas" / "scene.json").read_text())
         meta["hole_flow"] = hole_flow(out / "gas", p, log)       # on the reconstructed times
