@@ -55,6 +55,7 @@ COUPLER = [
     ("check_results.py drag", ["cfd-coupler/tests/check_results.py", "drag", "CASE"], "--G"),
     ("hit_knobs.py", ["bench/hit_knobs.py"], "--t"),
     ("electro_accuracy.py", ["bench/electro_accuracy.py"], "--n"),
+    ("disperser_hold_time.py", ["bench/disperser_hold_time.py", "OUT"], "--holds"),
 ]
 
 

@@ -575,6 +575,15 @@ def held_gas(out, extra=(), hold=HELD_HOLD, log=print):
     return held
 
 
+def replay_sets(out, extra, store, gasmesh):
+    """The sets of cases replayed one-way on a held (or a real) gas `store` (a reconstructed case)
+    whose gas mesh is `gasmesh`: the all-holes mesh, `extra`, the store read on one gas rank; the
+    gas mesh copied to OUT/gasmesh, the one the cases use."""
+    if not (Path(out) / "gasmesh").exists():
+        shutil.copytree(gasmesh, Path(out) / "gasmesh", symlinks=True)
+    return expand_sets(HELD_SETS, list(extra) + ["gas_model=replay", f"gas_store={store}", "cfd_ranks=1"])
+
+
 def study(out, extra=(), jobs=2, cases=None, log=print, gas="standin", hold=HELD_HOLD):
     """The reduced study: the cases DEFAULT_CASES (or `cases` of STUDY) in OUT/CASE, `jobs` at a time, then the
     figures in OUT/figures.  gas "held": the cases replayed one-way on the gas of held_gas() (the
@@ -582,11 +591,8 @@ def study(out, extra=(), jobs=2, cases=None, log=print, gas="standin", hold=HELD
     if gas not in ("standin", "held"):
         raise SystemExit(f"scene.py study: --gas {gas!r}: standin or held")
     if gas == "held":
-        store = held_gas(out, extra, hold, log)
         # the replays read the reconstructed store on one gas rank, on the store's own gas mesh
-        extra = expand_sets(HELD_SETS, list(extra) + ["gas_model=replay", f"gas_store={store}", "cfd_ranks=1"])
-        if not (Path(out) / "gasmesh").exists():
-            shutil.copytree(Path(out) / "gas" / "gasmesh", Path(out) / "gasmesh", symlinks=True)
+        extra = replay_sets(out, extra, held_gas(out, extra, hold, log), Path(out) / "gas" / "gasmesh")
     from concurrent.futures import ThreadPoolExecutor
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
