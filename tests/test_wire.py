@@ -79,13 +79,13 @@ def test_header_writer_and_keys(tmp_path):
 
 def test_no_layout_written_out_by_hand():
     """The clients take the column counts and message names from tribo_wire.h, not literals;
-    fix cfd/coupling writes its headers only through tribocoupler::Header with tribowire::key, and
-    both clients read every header key through tribowire::key (no quoted key in a json_number or
-    json_string call)."""
+    both clients (fix cfd/coupling, the gas solvers' coupler) write their headers only through
+    tribocoupler::Header with tribowire::key (no escaped quote in their source), and read every
+    header key through tribowire::key (no quoted key in a json_number or json_string call)."""
     fix = (ROOT / "liggghts-plugin/src/fix_cfd_coupling.cpp").read_text()
     gas = (ROOT / "cfd-coupler/solver/common/triboGasCoupler.H").read_text()
     assert '\\"' not in fix and "tc::Header(tribowire::msg::" in fix
-    assert '\\"type\\":\\"' in gas and "tribowire::msg::" in gas
+    assert '\\"' not in gas and "tribocoupler::Header(tribowire::msg::" in gas
     for text in (fix, gas):
         for name in wire.SPEC["messages"]:
             assert f'\\"type\\":\\"{name}\\"' not in text, name

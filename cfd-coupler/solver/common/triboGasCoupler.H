@@ -345,7 +345,6 @@ public:
             for (int c = 0; c < 3; ++c) cc[3*i + c] = C[i][c];
             vol[i] = V[i];
         }
-        using tribocoupler::json_num;
         rho_ = rho;
         const boundBox bb(mesh.points(), false);    // this rank's cells only
         // this rank's wall faces and the largest size V^(1/3) of their cells (the coupler widens
@@ -368,21 +367,16 @@ public:
         }
         reduce(wallCell, maxOp<scalar>());
         wallCell_ = wallCell;
-        std::string h =
-            std::string("{\"type\":\"") + tribowire::msg::hello
-          + "\",\"role\":\"cfd\",\"protocol\":" + json_num(tribocoupler::kProtocol)
-          + ",\"units\":\"" + tribowire::kUnits + "\",\"rank\":"
-          + json_num(Pstream::myProcNo())
-          + ",\"nranks\":" + json_num(Pstream::nProcs())
-          + ",\"dt\":" + json_num(runTime.deltaTValue())
-          + ",\"rho\":" + json_num(rho) + ",\"nu\":" + json_num(nu)
-          + ",\"model\":\"" + modelType + "\",\"ncells\":" + json_num(n)
-          + ",\"peer\":\"" + tribocoupler::json_escape(client_.peer_endpoint()) + "\""
-          + ",\"bbox\":[" + json_num(bb.min().x()) + "," + json_num(bb.min().y()) + ","
-          + json_num(bb.min().z()) + "," + json_num(bb.max().x()) + ","
-          + json_num(bb.max().y()) + "," + json_num(bb.max().z()) + "]"
-          + ",\"wall_cell\":" + json_num(wallCell)
-          + ",\"token\":\"" + tribocoupler::json_escape(token) + "\"}";
+        namespace k = tribowire::key;
+        const double box[6] =
+            {bb.min().x(), bb.min().y(), bb.min().z(), bb.max().x(), bb.max().y(), bb.max().z()};
+        std::string h = tribocoupler::Header(tribowire::msg::hello)
+            .text(k::role, "cfd").num(k::protocol, tribocoupler::kProtocol)
+            .text(k::units, tribowire::kUnits).num(k::rank, Pstream::myProcNo())
+            .num(k::nranks, Pstream::nProcs()).num(k::dt, runTime.deltaTValue())
+            .num(k::rho, rho).num(k::nu, nu).text(k::model, modelType).num(k::ncells, n)
+            .text(k::peer, client_.peer_endpoint()).nums(k::bbox, box, 6)
+            .num(k::wall_cell, wallCell).text(k::token, token).str();
         std::vector<tribocoupler::Frame> fr;
         fr.push_back(tribocoupler::Frame{cc.data(), cc.size()*sizeof(double)});
         fr.push_back(tribocoupler::Frame{vol.data(), vol.size()*sizeof(double)});
@@ -494,8 +488,7 @@ public:
         std::string err;
         client_.send
         (
-            std::string("{\"type\":\"") + tribowire::msg::bye + "\",\"exchanges\":"
-          + tribocoupler::json_num(nexchange_) + "}",
+            tribocoupler::Header(tribowire::msg::bye).num(tribowire::key::exchanges, nexchange_).str(),
             std::vector<tribocoupler::Frame>(),
             err
         );
@@ -540,10 +533,8 @@ public:
                 g[3*i + c] = gradp[i][c] + gradpShift_[c];
             }
         }
-        std::string h =
-            std::string("{\"type\":\"") + tribowire::msg::gas + "\",\"exchange\":"
-          + tribocoupler::json_num(nexchange_) + ",\"time\":"
-          + tribocoupler::json_num(U.time().value()) + "}";
+        std::string h = tribocoupler::Header(tribowire::msg::gas).num(tribowire::key::exchange, nexchange_)
+            .num(tribowire::key::time, U.time().value()).str();
         std::vector<tribocoupler::Frame> fr;
         fr.push_back(tribocoupler::Frame{u.data(), u.size()*sizeof(double)});
         fr.push_back(tribocoupler::Frame{g.data(), g.size()*sizeof(double)});
@@ -693,13 +684,12 @@ public:
         }
         finishFields(voidfraction, Ksl, Us, Fexp);
         // 5. the checks of this rank to the coupler
-        using tribocoupler::json_num;
-        std::string h = std::string("{\"type\":\"") + tribowire::msg::checks
-          + "\",\"exchange\":" + json_num(nexchange_) + ",\"role\":\"cfd\",\"rank\":"
-          + json_num(Pstream::myProcNo()) + ",\"v_solid_cells\":" + json_num(vSolid)
-          + ",\"v_dropped\":" + json_num(vDropped) + ",\"p_gas\":[" + json_num(pGas[0]) + ","
-          + json_num(pGas[1]) + "," + json_num(pGas[2]) + "],\"t_compute\":"
-          + json_num(tribocoupler::now_s() - t0) + "}";
+        namespace k = tribowire::key;
+        const double pg[3] = {pGas[0], pGas[1], pGas[2]};
+        std::string h = tribocoupler::Header(tribowire::msg::checks).num(k::exchange, nexchange_)
+            .text(k::role, "cfd").num(k::rank, Pstream::myProcNo()).num(k::v_solid_cells, vSolid)
+            .num(k::v_dropped, vDropped).nums(k::p_gas, pg, 3)
+            .num(k::t_compute, tribocoupler::now_s() - t0).str();
         sendChecks(h);
     }
 
@@ -733,9 +723,8 @@ public:
         namespace cw = tribowire::cellvalues;
         std::string err;
         std::vector<tribocoupler::Frame> fr(1, tribocoupler::Frame{v.data(), v.size()*sizeof(double)});
-        std::string h = std::string("{\"type\":\"") + tribowire::msg::cellvalues
-          + "\",\"exchange\":" + tribocoupler::json_num(ex)
-          + ",\"m\":" + tribocoupler::json_num(v.size()/cw::ncol) + "}";
+        std::string h = tribocoupler::Header(tribowire::msg::cellvalues).num(tribowire::key::exchange, ex)
+            .num(tribowire::key::m, v.size()/cw::ncol).str();
         if (!client_.reply_peer(who, h, fr, err)) fail(err);
     }
 
@@ -1196,9 +1185,8 @@ public:
                 }
             }
             std::vector<tribocoupler::Frame> fr(1, tribocoupler::Frame{v.data(), v.size()*sizeof(double)});
-            std::string h = std::string("{\"type\":\"") + tribowire::msg::mvalues
-              + "\",\"exchange\":" + tribocoupler::json_num(nexchange_)
-              + ",\"m\":" + tribocoupler::json_num(m) + "}";
+            std::string h = tribocoupler::Header(tribowire::msg::mvalues)
+                .num(tribowire::key::exchange, nexchange_).num(tribowire::key::m, m).str();
             if (!client_.reply_peer(who[s], h, fr, err)) fail(err);
         }
         // 3. K and u of the particles: the sources at their sample points in this rank's cells
