@@ -33,8 +33,8 @@ run-bidisperse: setup
 run-disperser: setup
 	@$(PY) inputs/disperser/scene.py study $(CURDIR)/out/disperser
 
-# the same five cases on the device's pulse (2 ms of gas on the all-holes mesh, held to 20 ms),
-# figures in out/disperser-held/figures
+# the same five cases on the device's pulse (2 ms of gas on the all-holes mesh, the capsule at 0.275 mm,
+# held to 20 ms), figures in out/disperser-held/figures
 run-disperser-held: setup
 	@$(PY) inputs/disperser/scene.py study $(CURDIR)/out/disperser-held --gas held
 

@@ -484,6 +484,9 @@ SETS = {
     # the top inclined down to the outer wall (the defaults until session 12: the open duct of session
     # 10, with the all-holes mesh 40,763 cells) and no capsule refinement
     "inclined-top": ["geom.l_annulus=0", "geom.capsule_level=0"],
+    # the capsule's cells at 0.275 mm, the paper's smallest (about 230 um): with all-holes 63,193 cells
+    # (N2 of "The capsule's mesh, its annulus and the outlet"), the held study's mesh since session 14
+    "fine-capsule": ["geom.capsule_level=2"],
 }
 
 
@@ -509,18 +512,21 @@ STUDY = {
 DEFAULT_CASES = ["glass-109", "glass-109-pp-off", "aspirin-109", "alpha_lm-109", "glass-78"]
 
 
-# The held gas of `study --gas held`: the pulse's gas alone on the all-holes mesh (named set), stored every
-# HELD_WRITE to the hold time on HELD_RANKS ranks, then held there to the end of the pulse (freeze_store):
-# the capsule's state is set after about 2 ms ("The real 20 ms store of the flat annulus": held at 2 ms
-# it stood in for the real store to 2 points); one gas solve of minutes instead of a 20 ms store of hours
-HELD_SETS = ["all-holes"]
+# The held gas of `study --gas held`: the pulse's gas alone on the all-holes mesh with the capsule at
+# 0.275 mm (named sets), stored every HELD_WRITE to the hold time on HELD_RANKS ranks, then held there to
+# the end of the pulse (freeze_store): the capsule's state is set after about 2 ms ("The real 20 ms store
+# of the flat annulus": held at 2 ms it stood in for the real store to 2 points); one gas solve of
+# minutes instead of a 20 ms store of hours.  The capsule at 0.55 mm (all-holes alone, the held study of
+# session 13) charged glass 109 um to 55 % of N q_eq, at 0.275 mm 69 % (the paper: 79 %; "The capsule at
+# the paper's cell size")
+HELD_SETS = ["all-holes", "fine-capsule"]
 HELD_WRITE = 4e-5
 HELD_RANKS = 2
 HELD_HOLD = 2e-3      # s, the default hold
 
 
 def held_gas(out, extra=(), hold=HELD_HOLD, log=print):
-    """The held gas of `study --gas held` in OUT (OUT/gas: the store to `hold`, reconstructed;
+    """The held gas of `study --gas held` in OUT (OUT/gas: the store to `hold` on the HELD_SETS mesh, reconstructed;
     OUT/held/case: it held to the pulse's end), made once (an existing OUT/held/case is reused).
     `extra`: the study's --set items (the geometry, the pulse's length, the gas's numerics).
     Returns the held case, the gas_store of the replays."""
@@ -577,7 +583,7 @@ def held_gas(out, extra=(), hold=HELD_HOLD, log=print):
 
 def replay_sets(out, extra, store, gasmesh):
     """The sets of cases replayed one-way on a held (or a real) gas `store` (a reconstructed case)
-    whose gas mesh is `gasmesh`: the all-holes mesh, `extra`, the store read on one gas rank; the
+    whose gas mesh is `gasmesh`: the HELD_SETS mesh, `extra`, the store read on one gas rank; the
     gas mesh copied to OUT/gasmesh, the one the cases use."""
     if not (Path(out) / "gasmesh").exists():
         shutil.copytree(gasmesh, Path(out) / "gasmesh", symlinks=True)
@@ -587,7 +593,7 @@ def replay_sets(out, extra, store, gasmesh):
 def study(out, extra=(), jobs=2, cases=None, log=print, gas="standin", hold=HELD_HOLD):
     """The reduced study: the cases DEFAULT_CASES (or `cases` of STUDY) in OUT/CASE, `jobs` at a time, then the
     figures in OUT/figures.  gas "held": the cases replayed one-way on the gas of held_gas() (the
-    all-holes mesh, `extra` after it); "standin": the stand-in of `extra`.  Returns {case: wall time, s}."""
+    HELD_SETS mesh, `extra` after it); "standin": the stand-in of `extra`.  Returns {case: wall time, s}."""
     if gas not in ("standin", "held"):
         raise SystemExit(f"scene.py study: --gas {gas!r}: standin or held")
     if gas == "held":
@@ -649,8 +655,8 @@ def main(argv=None):
                        help=f"a named bundle of --set, before the --set items ({', '.join(SETS)})")
     st.add_argument("--jobs", type=int, default=2)
     st.add_argument("--gas", default="standin", choices=["standin", "held"],
-                    help="the cases' gas: the analytic stand-in, or the device's pulse on the all-holes mesh held "
-                         "from --hold on (one short gas solve, replayed one-way)")
+                    help="the cases' gas: the analytic stand-in, or the device's pulse on the all-holes mesh with the "
+                         "capsule at 0.275 mm, held from --hold on (one short gas solve, replayed one-way)")
     st.add_argument("--hold", type=finite, help=f"s, --gas held: the time the gas is held from (default {HELD_HOLD:g})")
     st.add_argument("--cases", nargs="+", choices=list(STUDY))
     f = sub.add_parser("figures")
