@@ -12,12 +12,15 @@ hold too (freeze_store), and the reduced study's five cases are replayed on each
 * Gas cost: the gas solver's CPU up to each hold (rank 0's ExecutionTime at that time in the one
   solve's log; the reference's at its end).
 
-  /usr/bin/python3 bench/disperser_hold_time.py OUT [--holds 5e-4 1e-3 2e-3] [--reference CASE]
+  /usr/bin/python3 bench/disperser_hold_time.py OUT [--holds 4.8e-4 1e-3 2e-3] [--reference CASE]
                    [--sets NAME] [--set NAME=VALUE] [--plot-only]
 
-Not run by `make bench`: one gas solve (about 15 min of 2 cores at the defaults for 2 ms) and one
-study per hold (about 7 min each).  Writes OUT/hold-time.csv and OUT/hold-time.png and prints each
-hold's error and its gas CPU against the reference's.
+Every hold is a whole number of the store's interval (scene.HELD_WRITE, 4e-5 s) and not after the
+pulse's end, checked before the gas solve.  Not run by `make bench`: one gas solve (about 25 min of
+2 cores at the defaults for 2 ms) and one study per hold (about 8 min each).  Writes
+OUT/hold-time.csv and OUT/hold-time.png and prints each hold's error and its gas CPU against the
+reference's.  A rerun in the same OUT reuses the gas (if held.json matches), every OUT/hold-H/held
+and every study whose figures/table4_6.csv exists: change the cases' sets in another OUT.
 """
 import argparse
 import csv
@@ -71,7 +74,7 @@ def study(d, extra, log):
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("out")
-    ap.add_argument("--holds", type=finite, nargs="+", default=[5e-4, 1e-3, S.HELD_HOLD])
+    ap.add_argument("--holds", type=finite, nargs="+", default=[4.8e-4, 1e-3, S.HELD_HOLD])
     ap.add_argument("--reference", help="the reconstructed case of a real store of the whole pulse")
     ap.add_argument("--sets", action="append", default=[], metavar="NAME")
     ap.add_argument("--set", action="append", default=[])
@@ -83,9 +86,15 @@ def main(argv=None):
         if any(not (math.isfinite(h) and h > 0) for h in holds):
             raise SystemExit(f"disperser_hold_time: --holds {holds}: positive times (s)")
         extra = S.expand_sets(a.sets, a.set)
+        pulse = S.parse_sets(S.expand_sets(S.HELD_SETS, extra))[0].pulse_time
+        for h in holds:      # before the gas solve: each hold a stored time of the one store
+            k = round(h / S.HELD_WRITE)
+            if abs(k * S.HELD_WRITE - h) > 1e-9 * h or h > pulse:
+                raise SystemExit(f"disperser_hold_time: --holds {h!r}: not a whole number of the store's "
+                                 f"{S.HELD_WRITE:g} s (the nearest {k * S.HELD_WRITE:g}) or after the pulse's "
+                                 f"end ({pulse:g} s)")
         log = print
         longest = S.held_gas(out, extra, holds[-1], log)
-        pulse = S.parse_sets(S.expand_sets(S.HELD_SETS, extra))[0].pulse_time
         rows = []
         runs = {}
         for h in holds:
@@ -123,6 +132,9 @@ def main(argv=None):
     fig, ax = plt.subplots(figsize=(5, 3.6))
     pts = [(float(r["gas_cpu [s]"]), float(r["error [points]"]), float(r["hold [s]"])) for r in rows]
     shown = [p for p in pts if p[1] > 0]
+    if not shown:
+        print("disperser_hold_time: no hold differs from the reference: no figure")
+        return 0
     ax.loglog([p[0] for p in shown], [p[1] for p in shown], "o-", label=f"against the {rows[0]['reference []']}")
     for x, y, h in shown:
         ax.annotate(f"{1e3 * h:g} ms", (x, y), textcoords="offset points", xytext=(4, 4), fontsize=8)

@@ -355,7 +355,8 @@ def parse_checkmesh(log):
 
 def mesh(case, p, timeout=900):
     """Runs the meshing tools in `case`; returns the numbers (cells, patches, sizes, checks).
-    Raises MeshError (with the log) if a tool fails or checkMesh reports a failed check."""
+    Raises ToolError (naming the log) if a tool fails or passes the deadline, MeshError if checkMesh
+    reports a failed check or a patch has no faces (check_patches)."""
     case = Path(case)
     env = foam_env()
     run_tool(case, ["blockMesh"], "blockMesh", timeout, env)

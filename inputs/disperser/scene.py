@@ -329,7 +329,10 @@ def gas_mesh(out, s, p, log=print):
     done = out / "gasmesh" / "mesh.json"
     if not done.exists() or json.loads(done.read_text()).get("geometry") != asdict(p):
         GM.write_case(p, out / "stl", out / "gasmesh")
-        r = GM.mesh(out / "gasmesh", p, timeout=s.timeout)
+        try:
+            r = GM.mesh(out / "gasmesh", p, timeout=s.timeout)
+        except GM.ToolError as e:     # a tool failed or the mesh is unfit: the message names the log
+            raise SystemExit(str(e)) from None
         r["geometry"] = asdict(p)
         done.write_text(json.dumps(r, indent=1))
         log(f"disperser: gas mesh of {r['cells']} cells (mean {r['mean_size_mm']:.3f} mm)")
