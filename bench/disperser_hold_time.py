@@ -24,7 +24,6 @@ and every study whose figures/table4_6.csv exists: change the cases' sets in ano
 """
 import argparse
 import csv
-import math
 import re
 import sys
 from pathlib import Path
@@ -83,16 +82,11 @@ def main(argv=None):
     out = Path(a.out).resolve()
     if not a.plot_only:
         holds = sorted(set(a.holds))
-        if any(not (math.isfinite(h) and h > 0) for h in holds):
-            raise SystemExit(f"disperser_hold_time: --holds {holds}: positive times (s)")
         extra = S.expand_sets(a.sets, a.set)
-        pulse = S.parse_sets(S.expand_sets(S.HELD_SETS, extra))[0].pulse_time
+        s = S.parse_sets(S.expand_sets(S.HELD_SETS, [f"gas_write={S.HELD_WRITE!r}", *extra]))[0]
+        pulse = s.pulse_time
         for h in holds:      # before the gas solve: each hold a stored time of the one store
-            k = round(h / S.HELD_WRITE)
-            if abs(k * S.HELD_WRITE - h) > 1e-9 * h or h > pulse:
-                raise SystemExit(f"disperser_hold_time: --holds {h!r}: not a whole number of the store's "
-                                 f"{S.HELD_WRITE:g} s (the nearest {k * S.HELD_WRITE:g}) or after the pulse's "
-                                 f"end ({pulse:g} s)")
+            S.hold_steps(h, s, "disperser_hold_time", "--holds")
         log = print
         longest = S.held_gas(out, extra, holds[-1], log)
         rows = []

@@ -528,6 +528,20 @@ HELD_RANKS = 2
 HELD_HOLD = 2e-3      # s, the default hold
 
 
+def hold_steps(hold, s, who="scene.py study", opt="--hold"):
+    """The hold time `hold` (s) as a number of the held store's intervals s.gas_write; an error (by
+    `who`, naming `opt`) unless it is a positive time, a whole number of them and not after the
+    pulse's end."""
+    if not (math.isfinite(hold) and hold > 0):
+        raise SystemExit(f"{who}: {opt} {hold!r} must be a positive time (s)")
+    if hold > s.pulse_time:
+        raise SystemExit(f"{who}: {opt} {hold!r} is after the pulse's end ({s.pulse_time!r} s)")
+    k = round(hold / s.gas_write)
+    if abs(k * s.gas_write - hold) > 1e-9 * hold:
+        raise SystemExit(f"{who}: {opt} {hold!r} is not a whole number of gas_write ({s.gas_write!r} s)")
+    return k
+
+
 def held_gas(out, extra=(), hold=HELD_HOLD, log=print):
     """The held gas of `study --gas held` in OUT (OUT/gas: the store to `hold` on the HELD_SETS mesh, reconstructed;
     OUT/held/case: it held to the pulse's end), made once (an existing OUT/held/case is reused).
@@ -537,15 +551,9 @@ def held_gas(out, extra=(), hold=HELD_HOLD, log=print):
     import freeze_store
     out = Path(out).resolve()
     held = out / "held" / "case"
-    if not (math.isfinite(hold) and hold > 0):
-        raise SystemExit(f"scene.py study: --hold {hold!r} must be a positive time (s)")
     sets = expand_sets(HELD_SETS, [f"cfd_ranks={HELD_RANKS}", f"gas_write={HELD_WRITE!r}", *extra])
     s, p = parse_sets(sets + ["gas_model=coupled"])
-    if hold > s.pulse_time:
-        raise SystemExit(f"scene.py study: --hold {hold!r} is after the pulse's end ({s.pulse_time!r} s)")
-    k = round(hold / s.gas_write)
-    if abs(k * s.gas_write - hold) > 1e-9 * hold:
-        raise SystemExit(f"scene.py study: --hold {hold!r} is not a whole number of gas_write ({s.gas_write!r} s)")
+    k = hold_steps(hold, s)
     # what the held gas is made of, as held.json reads back
     made = json.loads(json.dumps({"hold": hold, "pulse_time": s.pulse_time, "geometry": asdict(p),
                                   "gas": {n: getattr(s, n) for n in ("cfd_dt", "interval", "gas_write", "outlet")}}))
