@@ -30,6 +30,7 @@ from pathlib import Path
 
 from benchutil import ROOT, pyplot, save_figure, write_csv
 from tribocoupler.argtypes import finite
+from tribocoupler.foamlog import solver_cpu
 
 sys.path.insert(0, str(ROOT / "inputs" / "disperser"))
 import freeze_store  # noqa: E402
@@ -48,19 +49,11 @@ def fractions(study):
 
 
 def gas_cpu(log, t):
-    """The solver's CPU (ExecutionTime, s) at the first step that reaches time t in its log (t None: the
-    last step's)."""
-    cpu, reached = None, False
-    for m in re.finditer(r"^Time = ([0-9.eE+-]+)$|^ExecutionTime = ([0-9.eE+-]+) s", Path(log).read_text(), re.M):
-        if m.group(1) is not None:
-            reached = t is not None and float(m.group(1)) >= t * (1 - 1e-9)
-        else:
-            cpu = float(m.group(2))
-            if reached:
-                return cpu
-    if t is not None:
-        raise SystemExit(f"disperser_hold_time: {log} does not reach {t:g} s")
-    return cpu
+    """The gas solver's CPU (s) at the first step that reaches time t in its log (t None: its last)."""
+    try:
+        return solver_cpu(Path(log).read_text(errors="replace"), t)
+    except ValueError as e:
+        raise SystemExit(f"disperser_hold_time: {log}: {e}") from None
 
 
 def study(d, extra, log):

@@ -22,6 +22,7 @@ import numpy as np
 
 import benchutil  # noqa: E402  (paths, driver, CSV, figures of the benches)
 from tribocoupler.argtypes import finite, integer  # noqa: E402
+from tribocoupler.foamlog import execution_times  # noqa: E402
 
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT / "cfd-coupler"))
@@ -84,8 +85,7 @@ def dnsfoam_cost(n=32, steps=20):
         r = subprocess.run(["bash", "-c", script], timeout=600)
         if r.returncode != 0:
             return None
-        times = [float(l.split()[2]) for l in (case / "log.dnsFoam").read_text().splitlines()
-                 if l.startswith("ExecutionTime")]
+        times = [cpu for _, cpu in execution_times((case / "log.dnsFoam").read_text())]
         if len(times) < 3:
             return None
         return (times[-1] - times[0]) / (len(times) - 1)

@@ -12,7 +12,6 @@ of a sphere over all exchanges relative to the largest speed, and the CPU time o
 """
 import argparse
 import csv
-import re
 import subprocess
 import tempfile
 from pathlib import Path
@@ -21,6 +20,7 @@ import numpy as np
 
 from benchutil import pyplot, save_figure, write_csv
 from tribocoupler.argtypes import finite  # noqa: E402
+from tribocoupler.foamlog import solver_cpu  # noqa: E402
 from test_coupling_replay import NOZZLE, _subsampled, _template, nozzle_scene, snapshots  # noqa: E402
 from coupling_util import PY, RUNNER  # noqa: E402
 
@@ -36,8 +36,7 @@ def run(scene, d, *extra):
 
 def cpu(d):
     """The gas solver's CPU time (its last ExecutionTime line), s."""
-    m = re.findall(r"ExecutionTime = ([0-9.eE+-]+) s", (d / "cfd.log").read_text())
-    return float(m[-1])
+    return solver_cpu((d / "cfd.log").read_text())
 
 
 def error(ref, got):

@@ -29,7 +29,9 @@ import tempfile
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 sys.path.insert(0, HERE)
+sys.path.insert(0, os.path.dirname(HERE))
 import check_results as cr  # noqa: E402
+from tribocoupler.foamlog import solver_cpu  # noqa: E402
 
 CASES = os.path.join(os.path.dirname(HERE), "cases")
 ROOT = os.path.dirname(os.path.dirname(HERE))
@@ -54,13 +56,8 @@ def setkey(path, key, value):
 
 
 def cpu_seconds(case):
-    t = None
     with open(os.path.join(case, "log.triboRhoGasFoam")) as fh:
-        for line in fh:
-            m = re.match(r"ExecutionTime = ([0-9.eE+-]+) s", line)
-            if m:
-                t = float(m.group(1))
-    return t
+        return solver_cpu(fh.read())
 
 
 def copy_case(name, work, tag):

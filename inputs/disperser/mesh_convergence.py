@@ -44,6 +44,7 @@ sys.path.insert(0, str(HERE.parent.parent / "cfd-coupler"))
 import disperser_geometry as G      # noqa: E402
 import disperser_gasmesh as GM      # noqa: E402
 from tribocoupler import foamfield as FF  # noqa: E402
+from tribocoupler.foamlog import solver_cpu  # noqa: E402
 sys.path.insert(0, str(HERE.parent.parent / "postproc"))
 from tribocoupler.argtypes import finite  # noqa: E402
 
@@ -130,8 +131,8 @@ def analyse(out, window):
     m1 = float(np.sum(eps * rho * V))
     gm = json.loads((out / "gasmesh" / "mesh.json").read_text())
     txt = (out / "cfd.log").read_text(errors="replace")      # the solver's log (run-coupled --gas-only)
-    m = re.findall(r"ExecutionTime = ([0-9.eE+-]+) s", txt)
-    cpu = float(m[-1]) if m else float("nan")
+    cpu = solver_cpu(txt)
+    cpu = float("nan") if cpu is None else cpu
     co = max((float(c) for c in re.findall(r"Courant Number mean: \S+ max: (\S+)", txt)), default=float("nan"))
     return {
         "cells": gm["cells"], "refined_size_mm": gm["refined_size_mm"],
