@@ -32,6 +32,7 @@ HERE = Path(__file__).resolve().parent
 ROOT = HERE.parent
 sys.path.insert(0, str(HERE))
 from tribocoupler.argtypes import finite, integer  # noqa: E402
+from tribocoupler import foamenv  # noqa: E402
 PY = "/usr/bin/python3"
 DRIVER = os.environ.get("TRIBO_LIGGGHTS", str(ROOT / "build" / "bin" / "liggghts-tribo"))
 MPIRUN = ["mpirun", "--allow-run-as-root", "--oversubscribe", "--bind-to", "none"]
@@ -42,18 +43,10 @@ def say(msg):
 
 
 def foam_env():
-    out = subprocess.run(["bash", "-c", f". '{HERE}/openfoam-env.sh' >&2 && env -0"],
-                         stdout=subprocess.PIPE, stderr=subprocess.PIPE, timeout=30)
-    if out.returncode != 0:
-        raise SystemExit("run-coupled: OpenFOAM environment not ready: "
-                         + out.stderr.decode(errors="replace").strip()
-                         + f"\n  (run {HERE}/setup-openfoam.sh)")
-    env = {}
-    for item in out.stdout.split(b"\0"):
-        if b"=" in item:
-            k, v = item.split(b"=", 1)
-            env[k.decode()] = v.decode(errors="replace")
-    return env
+    try:
+        return foamenv.foam_env()
+    except foamenv.FoamEnvError as e:
+        raise SystemExit(f"run-coupled: {e}") from None
 
 
 def free_port():

@@ -21,8 +21,7 @@ HERE = Path(__file__).resolve().parent
 ROOT = HERE.parent.parent
 sys.path.insert(0, str(ROOT / "cfd-coupler"))
 from tribocoupler import foamfield as FF  # noqa: E402
-
-ENV_SH = ROOT / "cfd-coupler" / "openfoam-env.sh"
+from tribocoupler import foamenv as FE  # noqa: E402
 
 HEADER = """FoamFile
 {{
@@ -39,14 +38,12 @@ def _dict(cls, obj, body):
 
 
 def foam_env():
-    """The environment of Debian's OpenFOAM v1912 (the variables cfd-coupler/openfoam-env.sh sets;
-    its complaint about a missing project solver does not matter for meshing)."""
-    out = subprocess.run(["bash", "-c", f". '{ENV_SH}' >/dev/null 2>&1; env -0"], capture_output=True,
-                         timeout=60, check=True).stdout
-    env = dict(kv.split("=", 1) for kv in out.decode().split("\0") if "=" in kv)
-    if "WM_PROJECT_DIR" not in env:
-        raise RuntimeError(f"disperser: {ENV_SH} did not set WM_PROJECT_DIR (is Debian's openfoam installed?)")
-    return env
+    """The environment of Debian's OpenFOAM v1912 (tribocoupler.foamenv; the project's solvers need not
+    be built for meshing)."""
+    try:
+        return FE.foam_env(solvers=False, timeout=60)
+    except FE.FoamEnvError as e:
+        raise RuntimeError(f"disperser: {e}") from None
 
 
 def background(p):

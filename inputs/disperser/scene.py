@@ -327,7 +327,8 @@ def gas_mesh(out, s, p, log=print):
     import disperser_gasmesh as GM
     out = Path(out)
     done = out / "gasmesh" / "mesh.json"
-    if not done.exists() or json.loads(done.read_text()).get("geometry") != asdict(p):
+    fresh = not done.exists() or json.loads(done.read_text()).get("geometry") != asdict(p)
+    if fresh:       # mesh() checks its patches and holes
         GM.write_case(p, out / "stl", out / "gasmesh")
         try:
             r = GM.mesh(out / "gasmesh", p, timeout=s.timeout)
@@ -337,10 +338,11 @@ def gas_mesh(out, s, p, log=print):
         done.write_text(json.dumps(r, indent=1))
         log(f"disperser: gas mesh of {r['cells']} cells (mean {r['mean_size_mm']:.3f} mm)")
     r = json.loads(done.read_text())
-    try:        # a mesh cached before the patch check is checked here
-        GM.check_patches(r, out / "gasmesh")
-    except GM.MeshError as e:
-        raise SystemExit(f"{e} (remove {out / 'gasmesh'} to mesh again)") from None
+    if not fresh:       # a cached mesh, perhaps made before the patch check
+        try:
+            GM.check_patches(r, out / "gasmesh")
+        except GM.MeshError as e:
+            raise SystemExit(f"{e} (remove {out / 'gasmesh'} to mesh again)") from None
     if "holes" not in r:      # a mesh made before the holes' check: check it now (cell centres, volumes)
         C, V = GM.case_cells(out / "gasmesh")
         r["holes"] = GM.hole_cells(C, V, p)
