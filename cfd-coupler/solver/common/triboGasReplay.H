@@ -14,11 +14,18 @@
 // state is used, and the store's U and p must equal it.  The stored times must cover the run
 // and be evenly spaced; a gap, a missing field or a history shorter than the run is a
 // FatalError naming the entry replay and its value.
+//
+// A stored time whose directory is the same directory as the other snapshot's (symbolic links
+// resolved: a store held at one time by freeze_store.py links that time under every later one)
+// is copied from it, not read again; the run's last line says how many times were read.
 
 #ifndef triboGasReplay_H
 #define triboGasReplay_H
 
 #include "fvCFD.H"
+
+#include <cstdlib>
+#include <string>
 
 namespace Foam
 {
@@ -34,6 +41,9 @@ class triboGasReplay
     label ia_ = -1, ib_ = -1;
     autoPtr<volVectorField> Ua_, Ub_;
     autoPtr<volScalarField> pa_, pb_, rhoa_, rhob_;
+    // the real directory each snapshot came from ("": the run's own start state)
+    std::string dira_, dirb_;
+    label nRead_ = 0, nCopied_ = 0;     // stored times read from disk, copied from the other slot
 
     static std::string num(scalar x) { return std::string(Foam::name(x)); }
 
@@ -57,29 +67,55 @@ class triboGasReplay
         return autoPtr<FieldType>(new FieldType(io, mesh));
     }
 
-    //- Snapshot i into (U, p, rho) slot a or b
+    //- The directory of stored time i with its symbolic links resolved
+    std::string realDir(label i) const
+    {
+        const fileName d = root_/times_[i].name();
+        char* r = ::realpath(d.c_str(), nullptr);
+        const std::string s = r ? std::string(r) : std::string(d);
+        std::free(r);
+        return s;
+    }
+
+    //- Snapshot i into (U, p, rho) slot a or b (its directory into dir); a copy of the other
+    //  slot (oU, op, orho from odir) when that came from the same directory
     void load
     (
         label i, autoPtr<volVectorField>& U, autoPtr<volScalarField>& p,
-        autoPtr<volScalarField>& rho, const volVectorField& U0, const volScalarField& p0,
+        autoPtr<volScalarField>& rho, std::string& dir, const autoPtr<volVectorField>& oU,
+        const autoPtr<volScalarField>& op, const autoPtr<volScalarField>& orho,
+        const std::string& odir, const volVectorField& U0, const volScalarField& p0,
         const volScalarField& rho0
-    ) const
+    )
     {
         if (i == 0 && startOwn_)
         {
             U.reset(new volVectorField("replay:U", U0));
             p.reset(new volScalarField("replay:p", p0));
             rho.reset(new volScalarField("replay:rho", rho0));
+            dir.clear();
+            return;
+        }
+        dir = realDir(i);
+        if (!odir.empty() && dir == odir && oU.valid())
+        {
+            U.reset(new volVectorField("replay:U", oU()));
+            p.reset(new volScalarField("replay:p", op()));
+            rho.reset(new volScalarField("replay:rho", orho()));
+            ++nCopied_;
             return;
         }
         U = read<volVectorField>(U0.mesh(), i, "U");
         p = read<volScalarField>(U0.mesh(), i, "p");
         rho = read<volScalarField>(U0.mesh(), i, "rho");
+        ++nRead_;
     }
 
 public:
 
     bool active() const { return !dir_.empty(); }
+    label nRead() const { return nRead_; }
+    label nCopied() const { return nCopied_; }
     scalar interval() const { return interval_; }
     label nTimes() const { return times_.size(); }
 
@@ -171,11 +207,13 @@ public:
             if (ib_ == i)
             {
                 Ua_ = std::move(Ub_); pa_ = std::move(pb_); rhoa_ = std::move(rhob_);
+                dira_ = dirb_;
                 ib_ = -1;
+                dirb_.clear();
             }
             else
             {
-                load(i, Ua_, pa_, rhoa_, U, p, rho);
+                load(i, Ua_, pa_, rhoa_, dira_, Ub_, pb_, rhob_, ib_ >= 0 ? dirb_ : std::string(), U, p, rho);
             }
             ia_ = i;
         }
@@ -188,7 +226,7 @@ public:
         }
         if (ib_ != j)
         {
-            load(j, Ub_, pb_, rhob_, U, p, rho);
+            load(j, Ub_, pb_, rhob_, dirb_, Ua_, pa_, rhoa_, dira_, U, p, rho);
             ib_ = j;
         }
         const scalar w = (t - times_[i].value())/(times_[j].value() - times_[i].value());

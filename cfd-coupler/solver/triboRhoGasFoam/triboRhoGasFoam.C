@@ -150,6 +150,11 @@ int main(int argc, char *argv[])
     {
         replay.set(runTime.value(), U, p, rho);
     }
+    if (replay.active())
+    {
+        Info<< "Replay: " << replay.nRead() << " stored times read, " << replay.nCopied()
+            << " copied (linked to the same directory)" << nl << endl;
+    }
     coupler.finish(U, p, voidfraction, Ksl, Us, Fexp, couplerRho);
 
     Info<< "End\n" << endl;
