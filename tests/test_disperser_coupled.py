@@ -228,6 +228,8 @@ def test_the_pages_coupled_example_is_a_valid_scene(tmp_path):
     (["gas_model=replay"], "gas_model=replay needs --set gas_store=DIR"),
     (["gas_model=coupled", "cfd_dt=-1e-6"], "cfd_dt=-1e-06: must be positive"),
     (["gas_model=coupled", "outlet=wide"], "outlet=wide: expected blocked or open"),
+    (["gas_model=coupled", "cfd_outer=0"], "cfd_outer=0: must be positive"),
+    (["gas_model=coupled", "cfd_outer=1.5"], "cfd_outer=1.5: expected a int"),
 ])
 def test_bad_coupled_parameters_are_named(sets, msg):
     with pytest.raises(SystemExit) as e:

@@ -38,7 +38,7 @@ DT, END = 5e-7, 3e-4               # s: acoustic Courant 0.46; the shock is 114 
 MU = 1.827e-5                      # Pa s, the paper's air
 
 
-def _tube(case, outlet):
+def _tube(case, outlet, outer=3):
     """The tube's mesh (blockMesh, cell volumes), then the template's case on it, the tube's gas
     at P1, the sides empty, no coupler."""
     mesh = case.parent / (case.name + "-mesh")
@@ -62,7 +62,7 @@ mergePatchPairs ();
         shutil.copy(RHO_CASE / rel, mesh / rel)
     foam_run(mesh, "blockMesh")
     foam_run(mesh, "postProcess", "-constant", "-func", "writeCellVolumes")
-    GC.write_template(case, mesh, pulse_time=1.0, mu=MU, outlet=outlet)
+    GC.write_template(case, mesh, pulse_time=1.0, mu=MU, outlet=outlet, outer=outer)
     for name in ("U", "p", "T", "voidfraction"):
         f = case / "0" / name
         txt = f.read_text().replace("boundaryField\n{", "boundaryField\n{\n    sides { type empty; }", 1)
@@ -96,10 +96,11 @@ def _state(case, time):
 @pytest.fixture(scope="module")
 def runs(tmp_path_factory):
     out = {}
-    for outlet in GC.OUTLETS:
-        case = _tube(tmp_path_factory.mktemp("outlet") / outlet, outlet)
+    for outlet, outer in [(o, 3) for o in GC.OUTLETS] + [("blocked", 1)]:
+        name = outlet if outer == 3 else f"{outlet}-outer{outer}"
+        case = _tube(tmp_path_factory.mktemp("outlet") / name, outlet, outer)
         foam_run(case, "triboRhoGasFoam", timeout=600)
-        out[outlet] = case
+        out[name] = case
     return out
 
 
@@ -148,3 +149,21 @@ def test_blocked_outlet_lets_the_gas_in_without_its_momentum(runs):
     assert got["u"] < 0.96 * opn["u2"] and got["p"] < opn["p2"] - 0.5 * (G.P_OUTLET - opn["p2"])
     with pytest.raises(ValueError, match="face 'static'"):
         GD.open_end_filling(P1, G.T0, G.P_OUTLET, G.T0, G.GAMMA, G.R_AIR, face="static")
+
+
+def test_one_outer_corrector_fills_the_tube_as_three(runs):
+    """cfd_outer = 1 (PISO: one pressure-velocity pass per step, the gas's cheap numerics): the
+    blocked outlet's tube against the same closed form, to the same bounds, and against the
+    default's three outer correctors (the plateau's p to 1e-3, u to 1 %)."""
+    assert "nOuterCorrectors 1;" in (runs["blocked-outer1"] / "system" / "fvSolution").read_text()
+    ex = GD.open_end_filling(P1, G.T0, G.P_OUTLET, G.T0, G.GAMMA, G.R_AIR, face="momentless")
+    got, three = _plateau(runs["blocked-outer1"], ex), _plateau(runs["blocked"], ex)
+    assert got["n2"] > 100
+    assert got["p"] == pytest.approx(ex["p2"], rel=2e-3)
+    assert got["u"] == pytest.approx(ex["u2"], rel=1e-2)
+    assert got["T"] == pytest.approx(ex["T2"], rel=3e-3)
+    assert abs(got["shock_x"] - got["xs"]) < 0.02 * (L - got["xs"])
+    assert got["mass_in"] == pytest.approx(ex["G"] * SIDE ** 2 * END, rel=2e-2)
+    assert got["p"] == pytest.approx(three["p"], rel=1e-3) and got["u"] == pytest.approx(three["u"], rel=1e-2)
+    with pytest.raises(ValueError, match="outer 0"):
+        GC.write_template(runs["blocked"].parent / "bad", runs["blocked"], pulse_time=1.0, mu=MU, outer=0)

@@ -56,12 +56,14 @@ def thermo_constants():
     return RR / G.R_AIR, G.GAMMA / (G.GAMMA - 1.0) * G.R_AIR
 
 
-def write_template(case, mesh_case, pulse_time, mu, outlet="blocked"):
+def write_template(case, mesh_case, pulse_time, mu, outlet="blocked", outer=3):
     """The template case in `case` (replaced) on the mesh of `mesh_case` (made by
     disperser_gasmesh.mesh: constant/polyMesh and the cell volumes constant/V); `outlet` one of
-    OUTLETS."""
+    OUTLETS; `outer` the PIMPLE outer correctors per step (1: PISO)."""
     if outlet not in OUTLETS:
         raise ValueError(f"disperser_gascase: outlet {outlet!r}: expected one of {OUTLETS}")
+    if not (isinstance(outer, int) and outer >= 1):
+        raise ValueError(f"disperser_gascase: outer {outer!r}: expected a whole number >= 1")
     case, mesh_case = Path(case), Path(mesh_case)
     if case.exists():
         shutil.rmtree(case)
@@ -142,20 +144,20 @@ laplacianSchemes { default Gauss linear limited corrected 0.5; }
 interpolationSchemes { default linear; }
 snGradSchemes { default limited corrected 0.5; }
 """)
-    _w(case / "system" / "fvSolution", "dictionary", "system", """
+    _w(case / "system" / "fvSolution", "dictionary", "system", f"""
 solvers
-{
-    "(p|pFinal)" { solver PCG; preconditioner DIC; tolerance 1e-10; relTol 0; }
-    "(U|h)(|Final)" { solver PBiCGStab; preconditioner DILU; tolerance 1e-10; relTol 0; }
-    "rho.*" { solver diagonal; }
-}
+{{
+    "(p|pFinal)" {{ solver PCG; preconditioner DIC; tolerance 1e-10; relTol 0; }}
+    "(U|h)(|Final)" {{ solver PBiCGStab; preconditioner DILU; tolerance 1e-10; relTol 0; }}
+    "rho.*" {{ solver diagonal; }}
+}}
 PIMPLE
-{
-    nOuterCorrectors 3;
+{{
+    nOuterCorrectors {outer};
     nCorrectors 2;
     nNonOrthogonalCorrectors 1;
     transonic no;
-}
+}}
 """)
     # every step: the patch mass fluxes (kg/s, outward positive), the gas mass sum(eps rho V) and
     # the inlet's area-averaged velocity (the jet entering the nozzle)

@@ -82,6 +82,7 @@ class Scene:
     near_wall: float = 0.0           # coupled: wall tolerance of the locate, wall cells (0: off; docs/coupling-mesh.md)
     gas_write: float = 1e-3          # coupled: s between written gas fields (a whole number of intervals)
     cfd_ranks: int = 1               # coupled: MPI ranks of the gas solver
+    cfd_outer: int = 3               # coupled: the gas's PIMPLE outer correctors per step (1: PISO)
     outlet: str = "blocked"          # coupled: gas flowing back in at the outlet: blocked (at U = 0) or open
                                      # (disperser_gascase.OUTLETS)
     gas_store: str = ""              # replay: the stored gas, the case directory a `gas-store` run wrote
@@ -137,7 +138,7 @@ def parse_sets(items):
         raise SystemExit("scene.py: gas_model=replay needs --set gas_store=DIR (the case directory of "
                          "`scene.py gas-store`)")
     for k in ("diameter", "volume", "spacing", "dep_time", "dt_dep", "kscale_dep", "kscale", "dt", "dump_time",
-              "cfd_dt", "interval", "gas_write", "cfd_ranks"):
+              "cfd_dt", "interval", "gas_write", "cfd_ranks", "cfd_outer"):
         if getattr(s, k) <= 0:
             raise SystemExit(f"scene.py: --set {k}={getattr(s, k)}: must be positive")
     if s.gas_model in COUPLED:
@@ -351,7 +352,7 @@ def gas_mesh(out, s, p, log=print):
     msg = GM.holes_message(r["holes"], "open", "have cells in the gas mesh")
     if msg:
         log(msg)
-    GC.write_template(out / "gascase", out / "gasmesh", s.pulse_time, MU_AIR, outlet=s.outlet)
+    GC.write_template(out / "gascase", out / "gasmesh", s.pulse_time, MU_AIR, outlet=s.outlet, outer=s.cfd_outer)
     return r
 
 
@@ -558,7 +559,8 @@ def held_gas(out, extra=(), hold=HELD_HOLD, log=print):
     k = hold_steps(hold, s)
     # what the held gas is made of, as held.json reads back
     made = json.loads(json.dumps({"hold": hold, "pulse_time": s.pulse_time, "geometry": asdict(p),
-                                  "gas": {n: getattr(s, n) for n in ("cfd_dt", "interval", "gas_write", "outlet")}}))
+                                  "gas": {n: getattr(s, n) for n in ("cfd_dt", "cfd_outer", "interval", "gas_write",
+                                                                          "outlet")}}))
     if (out / "held" / "held.json").exists():
         old = json.loads((out / "held" / "held.json").read_text())
         if old != made:
