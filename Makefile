@@ -8,7 +8,7 @@ TRIBO   := $(BUILD)/bin/liggghts-tribo
 export TRIBO_LIGGGHTS := $(TRIBO)
 export PYTHONPATH := $(CURDIR)/postproc$(if $(PYTHONPATH),:$(PYTHONPATH))
 
-.PHONY: all setup build run run-box run-turbulence run-bidisperse run-disperser run-disperser-held test bench bench-setup clean
+.PHONY: all setup build run run-box run-turbulence run-bidisperse run-disperser run-disperser-standin run-disperser-held test bench bench-setup clean
 
 all: build
 
@@ -29,14 +29,18 @@ run-turbulence: setup
 run-bidisperse: setup
 	@nice -n 10 $(PY) inputs/bidisperse/run.py $(CURDIR)/out/bidisperse
 
-# the disperser scene's reduced study (docs/disperser-scene.md), figures in out/disperser/figures
+# the disperser scene's reduced study (docs/disperser-scene.md) on the device's pulse: 2 ms of the
+# compressible gas on the all-holes mesh (the capsule at 0.275 mm, PISO at steps of 1 us), held to 20 ms,
+# the five cases replayed one-way; figures in out/disperser/figures
 run-disperser: setup
-	@$(PY) inputs/disperser/scene.py study $(CURDIR)/out/disperser
+	@$(PY) inputs/disperser/scene.py study $(CURDIR)/out/disperser --gas held
 
-# the same five cases on the device's pulse (2 ms of gas on the all-holes mesh, the capsule at 0.275 mm,
-# held to 20 ms), figures in out/disperser-held/figures
-run-disperser-held: setup
-	@$(PY) inputs/disperser/scene.py study $(CURDIR)/out/disperser-held --gas held
+# the same five cases on the analytic stand-in gas (no gas solve), figures in out/disperser-standin/figures
+run-disperser-standin: setup
+	@$(PY) inputs/disperser/scene.py study $(CURDIR)/out/disperser-standin
+
+# the name of run-disperser in sessions 13 and 14
+run-disperser-held: run-disperser
 
 test: setup
 	@$(PY) -m pytest -q tests $(PYTEST_ARGS)

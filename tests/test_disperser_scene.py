@@ -165,8 +165,8 @@ def test_named_sets_expand_in_order_before_the_set_items():
     --set overrides a bundle and a later bundle an earlier one; the all-holes bundle gives the
     replay store's gas mesh and gas steps (with the capsule at 0.55 mm, as the flat annulus of the
     defaults needs on 1.1 mm background cells), the inclined-top bundle the top of the defaults until
-    session 12, the fine-capsule bundle with all-holes the held study's mesh; an unknown name is refused
-    by name."""
+    session 12, the fine-capsule bundle with all-holes the held study's mesh, the piso bundle its gas's
+    numerics; an unknown name is refused by name."""
     s, p = S.parse_sets(S.expand_sets(["all-holes"]))
     assert (p.cell, p.hole_level, p.ring_above, p.ring_below, p.stl_size, p.stl_curvature) == (1.1, 2, 0.1, 0.1, 1.2, 12)
     assert (s.cfd_dt, s.interval) == (2e-6, 2e-5)
@@ -178,9 +178,11 @@ def test_named_sets_expand_in_order_before_the_set_items():
     assert q.r_top_end == pytest.approx(q.r_capsule)
     s, p = S.parse_sets(S.expand_sets(["all-holes", "flat-annulus"], ["geom.capsule_level=2", "cfd_dt=1e-6"]))
     assert (p.capsule_level, s.cfd_dt, s.interval) == (2, 1e-6, 2e-5)
-    # the held study's mesh: all-holes with the capsule at 0.275 mm (N2), the same gas steps
+    # the held study's mesh: all-holes with the capsule at 0.275 mm (N2); its gas PISO at steps of 1 us
     s, p = S.parse_sets(S.expand_sets(S.HELD_SETS))
-    assert (p.capsule_level, p.cell, p.hole_level, p.l_annulus, s.cfd_dt) == (2, 1.1, 2, 5.5, 2e-6)
+    assert (p.capsule_level, p.cell, p.hole_level, p.l_annulus) == (2, 1.1, 2, 5.5)
+    assert (s.cfd_dt, s.cfd_outer, s.interval) == (1e-6, 1, 2e-5)
+    assert S.Scene().cfd_outer == 3 and S.parse_sets(S.expand_sets(["all-holes"]))[0].cfd_outer == 3
     assert p.cell / 2 ** p.capsule_level == 0.275
     s, p = S.parse_sets(S.expand_sets(["reduced"]))
     assert (s.kscale, s.dt, s.area, p.stl_size) == (1e-2, 4e-7, "hertz", 1.2)

@@ -468,8 +468,8 @@ def run(outdir, s, p, log=print, gas_only=False):
     return wall
 
 
-# The reduced default (make run-disperser): the paper's 1 mm^3 samples, with the pulse springs at
-# 1 % of Table 2's (contacts of 2.2 us instead of 0.22 us, steps of 0.4 us) and the contact area
+# The reduced study's numerics (make run-disperser, on the held gas): the paper's 1 mm^3 samples, with
+# the pulse springs at 1 % of Table 2's (contacts of 2.2 us instead of 0.22 us, steps of 0.4 us) and the contact area
 # from the impact speed (area hertz: Eq. 20's Hertz area, independent of the spring), a coarse
 # STL set; two runs at a time on one rank each.
 REDUCED = ["kscale=1e-2", "dt=4e-7", "area=hertz", "ranks=1", "geom.stl_size=1.2", "geom.stl_curvature=12",
@@ -493,6 +493,11 @@ SETS = {
     # the capsule's cells at 0.275 mm, the paper's smallest (about 230 um): with all-holes 63,193 cells
     # (N2 of "The capsule's mesh, its annulus and the outlet"), the held study's mesh since session 14
     "fine-capsule": ["geom.capsule_level=2"],
+    # the gas's cheap numerics: one outer corrector per step (PISO) at steps of 1 us (largest Courant
+    # number 2.2 on N2; at 2 us PISO diverges at 1 ms), a third of the gas CPU of three outer correctors
+    # for the same charge within a sample's scatter; the held study's since session 15 ("The gas's
+    # numerics on the held study's mesh")
+    "piso": ["cfd_outer=1", "cfd_dt=1e-6"],
 }
 
 
@@ -525,7 +530,7 @@ DEFAULT_CASES = ["glass-109", "glass-109-pp-off", "aspirin-109", "alpha_lm-109",
 # minutes instead of a 20 ms store of hours.  The capsule at 0.55 mm (all-holes alone, the held study of
 # session 13) charged glass 109 um to 55 % of N q_eq, at 0.275 mm 69 % (the paper: 79 %; "The capsule at
 # the paper's cell size")
-HELD_SETS = ["all-holes", "fine-capsule"]
+HELD_SETS = ["all-holes", "fine-capsule", "piso"]
 HELD_WRITE = 4e-5
 HELD_RANKS = 2
 HELD_HOLD = 2e-3      # s, the default hold
