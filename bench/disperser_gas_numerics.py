@@ -7,27 +7,30 @@ held study (its own gas solve, held at 2 ms, and the five cases) once per varian
 * Error: the largest difference of the five cases' charge fractions (total charge / N q_eq, in
   points) from the reference variant's (--reference, default the first).
 * Gas cost: the gas solver's CPU (rank 0 of 2) up to the hold, from the variant's own solver log.
-* A variant whose gas fails (it diverges: a negative temperature) is a row with the time it
-  reached and no error.
+* A variant whose gas diverges (a FOAM FATAL ERROR before the hold: a negative temperature here)
+  is a row with the time it reached and no error; any other failure stops the bench.
 
   /usr/bin/python3 bench/disperser_gas_numerics.py OUT [--variant NAME=SET,SET ...] [--reference NAME]
                    [--sets NAME] [--set NAME=VALUE] [--plot-only]
 
 The default variants: cfd_dt 1e-6 s and 2e-6 s with 3 outer correctors (the held study's until
 session 14: 2e-6 s), the same with 1 (PISO; the held study's since session 15: 1e-6 s), and 4e-6 s
-with 3; the reference the first.  Not run by `make bench`: one gas solve
-(5-20 min of 2 cores) and one study (about 6 min) per variant.  Writes OUT/gas-numerics.csv and
+with 3; the reference the first, and solved first.  Not run by `make bench`: one gas solve
+(1-20 min of 2 cores) and one study (about 6 min) per variant.  Writes OUT/gas-numerics.csv and
 OUT/gas-numerics.png and prints each variant's error and its gas CPU against the reference's.  A rerun in
-the same OUT reuses every variant whose figures/table4_6.csv exists (OUT/NAME).
+the same OUT reuses every variant whose figures/table4_6.csv or diverged.json exists (OUT/NAME), if
+its sets (OUT/NAME/variant.json) are the variant's; other sets are refused.
 """
 import argparse
 import csv
+import json
 import re
 import sys
 from pathlib import Path
 
 from benchutil import ROOT, pyplot, save_figure, write_csv
 from disperser_hold_time import CASES, SCATTER, fractions, gas_cpu
+from tribocoupler.foamlog import last_time, solver_cpu
 
 sys.path.insert(0, str(ROOT / "inputs" / "disperser"))
 import scene as S  # noqa: E402
@@ -44,9 +47,9 @@ VARIANTS = {
 def variant(text):
     """NAME=SET,SET (the --set items of a variant; NAME= alone: the defaults)."""
     name, eq, sets = text.partition("=")
-    if not eq or not re.fullmatch(r"[A-Za-z0-9_.+-]+", name):
+    if not eq or not re.fullmatch(r"[A-Za-z0-9_+-][A-Za-z0-9_.+-]*", name):
         raise argparse.ArgumentTypeError(f"--variant {text!r}: expected NAME=SET,SET (NAME of letters, digits, "
-                                         f"._+-)")
+                                         f"._+-, not starting with a dot)")
     items = [x for x in sets.split(",") if x]
     for x in items:
         if "=" not in x:
@@ -54,22 +57,37 @@ def variant(text):
     return name, items
 
 
-def last_time(log):
-    """The last `Time = T` of a solver log (s; 0 without one)."""
-    ts = re.findall(r"^Time = (\S+)$", Path(log).read_text(errors="replace"), re.M)
-    return float(ts[-1]) if ts else 0.0
+def gas_scene(extra, name):
+    """The held gas's Scene of a variant (scene.held_sets: what held_gas solves); an error names the
+    variant."""
+    try:
+        return S.parse_sets(S.held_sets(extra) + ["gas_model=coupled"])[0]
+    except SystemExit as e:
+        raise SystemExit(f"disperser_gas_numerics: --variant {name}: {e}") from None
 
 
-def run_variant(d, extra, log):
-    """The held study in d with the variant's sets; None if its gas fails (then d/gas/cfd.log tells
-    where), else {case: fraction %}."""
+def run_variant(d, name, extra, log):
+    """The held study in d with the variant's sets `extra`: {case: fraction %}, or None if its gas
+    diverged (a FOAM FATAL ERROR before the hold: then d/diverged.json holds where, and a rerun
+    reuses it).  d/variant.json records the sets: a rerun with other sets is refused."""
+    d.mkdir(parents=True, exist_ok=True)
+    rec = d / "variant.json"
+    if rec.exists() and json.loads(rec.read_text()) != extra:
+        raise SystemExit(f"disperser_gas_numerics: {d} was made with the sets {json.loads(rec.read_text())}, "
+                         f"not --variant {name}'s {extra}: remove it or choose another OUT")
+    rec.write_text(json.dumps(extra))
+    if (d / "diverged.json").exists():
+        return None
     if not (d / "figures" / "table4_6.csv").exists():
         try:
             S.study(d, extra, jobs=2, cases=CASES, log=log, gas="held")
         except SystemExit as e:
-            if (d / "gas" / "cfd.log").exists() and not (d / "held").exists():
-                log(f"disperser_gas_numerics: {d.name}: the gas failed at {last_time(d / 'gas' / 'cfd.log'):g} s "
-                    f"({e})")
+            log_ = d / "gas" / "cfd.log"
+            text = log_.read_text(errors="replace") if log_.exists() else ""
+            if "FOAM FATAL" in text and last_time(text) < S.HELD_HOLD and not (d / "held").exists():
+                at = last_time(text)
+                (d / "diverged.json").write_text(json.dumps({"time": at, "cpu": solver_cpu(text)}))
+                log(f"disperser_gas_numerics: {name}: the gas diverged at {at:g} s ({e})")
                 return None
             raise
     return fractions(d)
@@ -86,35 +104,41 @@ def main(argv=None):
     ap.add_argument("--plot-only", action="store_true", help="redraw the figure from OUT/gas-numerics.csv")
     a = ap.parse_args(argv)
     out = Path(a.out).resolve()
+    if a.plot_only and (a.variant or a.reference):
+        raise SystemExit("disperser_gas_numerics: --plot-only redraws OUT/gas-numerics.csv: no --variant or "
+                         "--reference")
     if not a.plot_only:
+        names = [n for n, _ in a.variant or []]
+        dup = sorted({n for n in names if names.count(n) > 1})
+        if dup:
+            raise SystemExit(f"disperser_gas_numerics: --variant {dup[0]} given twice")
         variants = dict(a.variant) if a.variant else dict(VARIANTS)
         ref_name = a.reference or next(iter(variants))
         if ref_name not in variants:
             raise SystemExit(f"disperser_gas_numerics: --reference {ref_name}: not a variant "
                              f"({', '.join(variants)})")
         extra = S.expand_sets(a.sets, a.set)
-        for name, sets in variants.items():      # every variant's sets parse before any gas solve
-            S.parse_sets(S.expand_sets(S.HELD_SETS, [*extra, *sets, "gas_model=coupled"]))
-        runs, rows = {}, []
-        for name, sets in variants.items():
-            d = out / name
-            runs[name] = run_variant(d, [*extra, *sets], print)
-            s = S.parse_sets(S.expand_sets(S.HELD_SETS, [*extra, *sets, "gas_model=coupled"]))[0]
-            log = d / "gas" / "cfd.log"
+        scenes = {n: gas_scene([*extra, *v], n) for n, v in variants.items()}   # all parse before any solve
+        runs = {}
+        for name in [ref_name] + [n for n in variants if n != ref_name]:       # the reference first
+            runs[name] = run_variant(out / name, name, [*extra, *variants[name]], print)
+            if name == ref_name and runs[name] is None:
+                raise SystemExit(f"disperser_gas_numerics: the reference {ref_name}'s gas diverged")
+        ref, rows = runs[ref_name], []
+        for name in variants:
+            s, f = scenes[name], runs[name]
             row = {"variant []": name, "cfd_dt [s]": s.cfd_dt, "cfd_outer []": s.cfd_outer}
-            if runs[name] is None:
-                row.update({"gas_cpu [s]": gas_cpu(log, None), "diverged_at [s]": last_time(log)})
+            if f is None:
+                div = json.loads((out / name / "diverged.json").read_text())
+                row.update({"gas_cpu [s]": div["cpu"] if div["cpu"] is not None else 0.0,
+                            "diverged_at [s]": div["time"]})
             else:
-                row.update({"gas_cpu [s]": gas_cpu(log, S.HELD_HOLD), "diverged_at [s]": ""})
+                row.update({"gas_cpu [s]": gas_cpu(out / name / "gas" / "cfd.log", S.HELD_HOLD),
+                            "diverged_at [s]": ""})
+            row.update({f"{c} [%]": (f[c] if f else "") for c in CASES})
+            row["error [points]"] = max(abs(f[c] - ref[c]) for c in CASES) if f else ""
+            row["reference []"] = ref_name
             rows.append(row)
-        ref = runs[ref_name]
-        if ref is None:
-            raise SystemExit(f"disperser_gas_numerics: the reference {ref_name}'s gas failed")
-        for r in rows:
-            f = runs[r["variant []"]]
-            r.update({f"{c} [%]": (f[c] if f else "") for c in CASES})
-            r["error [points]"] = max(abs(f[c] - ref[c]) for c in CASES) if f else ""
-            r["reference []"] = ref_name
         write_csv(out / "gas-numerics.csv", rows)
     with open(out / "gas-numerics.csv") as fh:
         rows = list(csv.DictReader(fh))

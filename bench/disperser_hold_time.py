@@ -77,7 +77,7 @@ def main(argv=None):
     if not a.plot_only:
         holds = sorted(set(a.holds))
         extra = S.expand_sets(a.sets, a.set)
-        s = S.parse_sets(S.expand_sets(S.HELD_SETS, [f"gas_write={S.HELD_WRITE!r}", *extra]))[0]
+        s = S.parse_sets(S.held_sets(extra) + ["gas_model=coupled"])[0]
         pulse = s.pulse_time
         for h in holds:      # before the gas solve: each hold a stored time of the one store
             S.hold_steps(h, s, "disperser_hold_time", "--holds")

@@ -229,7 +229,7 @@ def test_the_pages_coupled_example_is_a_valid_scene(tmp_path):
     (["gas_model=coupled", "cfd_dt=-1e-6"], "cfd_dt=-1e-06: must be positive"),
     (["gas_model=coupled", "outlet=wide"], "outlet=wide: expected blocked or open"),
     (["gas_model=coupled", "cfd_outer=0"], "cfd_outer=0: must be positive"),
-    (["gas_model=coupled", "cfd_outer=1.5"], "cfd_outer=1.5: expected a int"),
+    (["gas_model=coupled", "cfd_outer=1.5"], "cfd_outer=1.5: expected an integer"),
 ])
 def test_bad_coupled_parameters_are_named(sets, msg):
     with pytest.raises(SystemExit) as e:

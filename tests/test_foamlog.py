@@ -42,3 +42,12 @@ def test_cpu_at_a_time_and_at_the_end():
     with pytest.raises(ValueError, match="does not reach 1e-05 s .*6e-06"):
         foamlog.solver_cpu(LOG, 1e-5)
 
+
+
+def test_last_time_of_a_failed_run():
+    """Where a solver got to: the last step it began, also when it failed inside it (no
+    ExecutionTime after it); 0 without a step."""
+    assert foamlog.last_time(LOG) == 6e-6
+    failed = LOG.split("End")[0] + "Time = 8e-06\n\n[0] --> FOAM FATAL ERROR: \n[0] Negative initial temperature\n"
+    assert foamlog.last_time(failed) == 8e-6 and foamlog.solver_cpu(failed) == 2.27
+    assert foamlog.last_time("Starting time loop\n") == 0.0

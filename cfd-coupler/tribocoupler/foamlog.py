@@ -1,5 +1,6 @@
 """The CPU time an OpenFOAM solver reports in its log: the `ExecutionTime = X s` line it writes after
-each time step (`Time = T`), read by the benches and the scene tools that weigh a gas's cost."""
+each time step (`Time = T`), read by the benches and the scene tools that weigh a gas's cost; and the
+last step a (failed) solver began."""
 import re
 
 _LINE = re.compile(r"^Time = ([0-9.eE+-]+)\s*$|^ExecutionTime = ([0-9.eE+-]+) s", re.M)
@@ -27,3 +28,10 @@ def solver_cpu(text, t=None):
             return cpu
     raise ValueError(f"the solver log does not reach {t:g} s (its last step: "
                      f"{steps[-1][0] if steps else 'none'})")
+
+
+def last_time(text):
+    """The time (s) of the last `Time = T` step a solver log began (0.0 without one): where a solver
+    that failed got to."""
+    times = [float(m.group(1)) for m in _LINE.finditer(text) if m.group(1) is not None]
+    return times[-1] if times else 0.0

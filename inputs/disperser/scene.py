@@ -121,7 +121,9 @@ def parse_sets(items):
         try:
             val = {"float": float, "int": int, "str": str}[t if isinstance(t, str) else t.__name__](v)
         except ValueError:
-            raise SystemExit(f"scene.py: --set {k}={v}: expected a {t if isinstance(t, str) else t.__name__}")
+            kind = {"float": "a number", "int": "an integer", "str": "a string"}[
+                t if isinstance(t, str) else t.__name__]
+            raise SystemExit(f"scene.py: --set {k}={v}: expected {kind}")
         if isinstance(val, float) and not math.isfinite(val):
             raise SystemExit(f"scene.py: --set {k}={v}: not finite")
         scene[k] = val
@@ -495,7 +497,7 @@ SETS = {
     "fine-capsule": ["geom.capsule_level=2"],
     # the gas's cheap numerics: one outer corrector per step (PISO) at steps of 1 us (largest Courant
     # number 2.2 on N2; at 2 us PISO diverges at 1 ms), a third of the gas CPU of three outer correctors
-    # for the same charge within a sample's scatter; the held study's since session 15 ("The gas's
+    # for the same charge within two samples' scatter; the held study's since session 15 ("The gas's
     # numerics on the held study's mesh")
     "piso": ["cfd_outer=1", "cfd_dt=1e-6"],
 }
@@ -529,7 +531,7 @@ DEFAULT_CASES = ["glass-109", "glass-109-pp-off", "aspirin-109", "alpha_lm-109",
 # of the flat annulus": held at 2 ms it stood in for the real store to 2 points); one gas solve of
 # minutes instead of a 20 ms store of hours.  The capsule at 0.55 mm (all-holes alone, the held study of
 # session 13) charged glass 109 um to 55 % of N q_eq, at 0.275 mm 69 % (the paper: 79 %; "The capsule at
-# the paper's cell size")
+# the paper's cell size"), 66 % with the PISO gas of session 15 (the named set piso)
 HELD_SETS = ["all-holes", "fine-capsule", "piso"]
 HELD_WRITE = 4e-5
 HELD_RANKS = 2
@@ -550,6 +552,12 @@ def hold_steps(hold, s, who="scene.py study", opt="--hold"):
     return k
 
 
+def held_sets(extra=()):
+    """The --set items of the held gas's solve: HELD_SETS, its ranks and store interval, then `extra`
+    (parse_sets of them with gas_model=coupled is the gas's Scene)."""
+    return expand_sets(HELD_SETS, [f"cfd_ranks={HELD_RANKS}", f"gas_write={HELD_WRITE!r}", *extra])
+
+
 def held_gas(out, extra=(), hold=HELD_HOLD, log=print):
     """The held gas of `study --gas held` in OUT (OUT/gas: the store to `hold` on the HELD_SETS mesh, reconstructed;
     OUT/held/case: it held to the pulse's end), made once (an existing OUT/held/case is reused).
@@ -559,7 +567,7 @@ def held_gas(out, extra=(), hold=HELD_HOLD, log=print):
     import freeze_store
     out = Path(out).resolve()
     held = out / "held" / "case"
-    sets = expand_sets(HELD_SETS, [f"cfd_ranks={HELD_RANKS}", f"gas_write={HELD_WRITE!r}", *extra])
+    sets = held_sets(extra)
     s, p = parse_sets(sets + ["gas_model=coupled"])
     k = hold_steps(hold, s)
     # what the held gas is made of, as held.json reads back
