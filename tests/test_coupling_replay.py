@@ -193,16 +193,18 @@ def test_replay_between_stored_times_is_linear(tmp_path, m):
 
 
 @pytest.mark.usefixtures("openfoam_built")
-def test_replay_of_a_held_store_reads_each_directory_once(tmp_path):
-    """The decay stored every 10 dt and held at 5 ms (freeze_store.py links the 5 ms directory
+@pytest.mark.parametrize("m,reads,copies", [(10, 5, 15), (1, 50, 150)])
+def test_replay_of_a_held_store_reads_each_directory_once(tmp_path, m, reads, copies):
+    """The decay stored every m dt and held at 5 ms (freeze_store.py links the 5 ms directory
     under every later time, as the disperser's held gas): up to 5 ms the sphere feels the linear
     interpolation of the decay, from 5 ms on the decay's U(5 ms) (1e-9), and the solver reads each
-    stored directory once: the five times 1-5 ms read (the start is the run's own state), the 15
-    held ones copied from the snapshot of the same directory."""
+    stored directory once: the times to 5 ms read (the start is the run's own state), the held
+    ones copied from (or kept in) the snapshot of the same directory; m = 1: every exchange on a
+    stored time."""
     sys.path.insert(0, str(ROOT / "inputs" / "disperser"))
     import freeze_store
-    m, t_f = 10, 5e-3
-    sub = _subsampled(_store(tmp_path), tmp_path / "store-10", m)
+    t_f = 5e-3
+    sub = _subsampled(_store(tmp_path), tmp_path / f"store-{m}", m)
     freeze_store.freeze(sub, tmp_path / "held", t_f, END)
     n, F, rho, tau, U, eps = _replayed(tmp_path / "h", tmp_path / "held")
     u = np.array([_felt_u(f, eps, rho) for f in F])
@@ -213,7 +215,7 @@ def test_replay_of_a_held_store_reads_each_directory_once(tmp_path):
     assert len(u) == round(END / DT_CFD) + 1
     assert np.max(np.abs(u / want - 1)) < 1e-9, np.max(np.abs(u / want - 1))
     assert abs(u[-1] / U(nf) - 1) < 1e-9 and U(nf) < 0.95 * U0      # held at the decayed speed
-    assert "Replay: 5 stored times read, 15 copied" in (tmp_path / "h" / "run" / "cfd.log").read_text()
+    assert f"Replay: {reads} stored times read, {copies} copied" in (tmp_path / "h" / "run" / "cfd.log").read_text()
 
 
 @pytest.mark.usefixtures("openfoam_built")

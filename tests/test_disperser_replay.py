@@ -178,3 +178,14 @@ def test_study_on_the_held_gas(tmp_path):
     toml = (out / "glass-109" / "scene.toml").read_text()
     assert 'coupling = "one-way"' in toml and f'replay = "{held.resolve()}"' in toml
     charge_checks((out / "glass-109", s, p))
+    # the held gas was solved with the held sets' one outer corrector (piso), and held.json says so:
+    # a held gas of three outer correctors in OUT is refused, not replayed
+    assert "nOuterCorrectors 1;" in (out / "gas" / "case" / "system" / "fvSolution").read_text()
+    made = json.loads((out / "held" / "held.json").read_text())
+    assert made["gas"]["cfd_outer"] == 1
+    made["gas"]["cfd_outer"] = 3
+    (out / "held" / "held.json").write_text(json.dumps(made))
+    r = subprocess.run([sys.executable, str(SCENE), "study", str(out), "--gas", "held", "--hold", "2e-4", "--cases",
+                        "glass-109", "--jobs", "1", *(a for x in sets for a in ("--set", x))],
+                       stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, timeout=300)
+    assert r.returncode != 0 and "holds a gas made with other gas" in r.stdout, r.stdout[-2000:]

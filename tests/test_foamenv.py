@@ -12,8 +12,10 @@ from harness import ROOT
 
 sys.path.insert(0, str(ROOT / "cfd-coupler"))
 from tribocoupler import foamenv  # noqa: E402
+from test_coupling_cfd import openfoam_built  # noqa: E402,F401
 
 
+@pytest.mark.usefixtures("openfoam_built")
 def test_the_environment_runs_openfoam_and_the_solvers():
     env = foamenv.foam_env()
     assert env["WM_PROJECT_DIR"] == "/usr/share/openfoam" and env["WM_PROJECT_VERSION"] == "v1912"
@@ -28,8 +30,9 @@ def test_the_environment_runs_openfoam_and_the_solvers():
 
 def test_without_the_solvers(monkeypatch, tmp_path):
     monkeypatch.setenv("TRIBO_OPENFOAM_BUILD", str(tmp_path))
-    with pytest.raises(foamenv.FoamEnvError, match="triboGasFoam missing"):
+    with pytest.raises(foamenv.FoamEnvError, match="triboGasFoam missing") as e:
         foamenv.foam_env()
+    assert str(e.value).count("setup-openfoam.sh") == 1, str(e.value)      # the script's own hint, once
     env = foamenv.foam_env(solvers=False)       # meshing needs only OpenFOAM's tools
     assert env["WM_PROJECT_DIR"] == "/usr/share/openfoam"
 

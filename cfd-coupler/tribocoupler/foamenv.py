@@ -1,7 +1,8 @@
 """The environment of Debian's OpenFOAM v1912 and the project's solvers, as a dict for subprocess:
 the variables `cfd-coupler/openfoam-env.sh` sets (the one place that knows them), read back by
-sourcing it in bash.  Every Python part that runs an OpenFOAM tool takes its environment from here
-(`cfd-coupler/run-coupled.py`, the disperser's meshing).
+sourcing it in bash.  Every Python part that needs that environment as a dict takes it from here
+(`cfd-coupler/run-coupled.py`, the disperser's meshing); shell lines in the tests source the script
+themselves.
 """
 import subprocess
 from pathlib import Path
@@ -19,7 +20,10 @@ def foam_env(solvers=True, timeout=30):
     postProcess), where only Debian's OpenFOAM must be found (WM_PROJECT_DIR).  Raises
     FoamEnvError with the script's message."""
     script = f"unset WM_PROJECT_DIR; . '{ENV_SH}' >&2; rc=$?; env -0; exit $rc"
-    r = subprocess.run(["bash", "-c", script], capture_output=True, timeout=timeout)
+    try:
+        r = subprocess.run(["bash", "-c", script], capture_output=True, timeout=timeout)
+    except subprocess.TimeoutExpired:
+        raise FoamEnvError(f"sourcing {ENV_SH} took more than {timeout} s") from None
     env = {}
     for item in r.stdout.split(b"\0"):
         if b"=" in item:
@@ -27,6 +31,6 @@ def foam_env(solvers=True, timeout=30):
             env[k.decode()] = v.decode(errors="replace")
     msg = r.stderr.decode(errors="replace").strip()
     if "WM_PROJECT_DIR" not in env or (solvers and r.returncode != 0):
-        raise FoamEnvError(f"the OpenFOAM environment ({ENV_SH}) is not ready: {msg or 'no WM_PROJECT_DIR'} "
-                           f"(run {ENV_SH.parent / 'setup-openfoam.sh'})")
+        hint = "" if "setup-openfoam.sh" in msg else f" (run {ENV_SH.parent / 'setup-openfoam.sh'})"
+        raise FoamEnvError(f"the OpenFOAM environment ({ENV_SH}) is not ready: {msg or 'no WM_PROJECT_DIR'}{hint}")
     return env

@@ -17,7 +17,7 @@
 //
 // A stored time whose directory is the same directory as the other snapshot's (symbolic links
 // resolved: a store held at one time by freeze_store.py links that time under every later one)
-// is copied from it, not read again; the run's last line says how many times were read.
+// is copied from it (or kept), not read again; a line at the run's end says how many were read.
 
 #ifndef triboGasReplay_H
 #define triboGasReplay_H
@@ -77,8 +77,9 @@ class triboGasReplay
         return s;
     }
 
-    //- Snapshot i into (U, p, rho) slot a or b (its directory into dir); a copy of the other
-    //  slot (oU, op, orho from odir) when that came from the same directory
+    //- Snapshot i into (U, p, rho) slot a or b (its directory into dir): kept when the slot
+    //  came from the same directory, a copy of the other slot (oU, op, orho from odir) when that
+    //  did, else read
     void load
     (
         label i, autoPtr<volVectorField>& U, autoPtr<volScalarField>& p,
@@ -96,7 +97,13 @@ class triboGasReplay
             dir.clear();
             return;
         }
-        dir = realDir(i);
+        const std::string d = realDir(i);
+        if (!dir.empty() && d == dir && U.valid())
+        {
+            ++nCopied_;         // the slot holds that directory already (exchanges on the stored times)
+            return;
+        }
+        dir = d;
         if (!odir.empty() && dir == odir && oU.valid())
         {
             U.reset(new volVectorField("replay:U", oU()));
