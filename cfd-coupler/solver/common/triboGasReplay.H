@@ -37,13 +37,17 @@ class triboGasReplay
     instantList times_;             // the stored times, ascending
     scalar interval_ = 0;           // their spacing, s
     bool startOwn_ = false;         // the first stored time is the run's own start state
-    // the two stored snapshots around the last asked time (index into times_, -1: none)
-    label ia_ = -1, ib_ = -1;
-    autoPtr<volVectorField> Ua_, Ub_;
-    autoPtr<volScalarField> pa_, pb_, rhoa_, rhob_;
-    // the real directory each snapshot came from ("": the run's own start state)
-    std::string dira_, dirb_;
-    label nRead_ = 0, nCopied_ = 0;     // stored times read from disk, copied from the other slot
+    //- A stored snapshot: its index into times_ (-1: none), the real directory it came from ("":
+    //  the run's own start state) and its fields
+    struct Snapshot
+    {
+        label i = -1;
+        std::string dir;
+        autoPtr<volVectorField> U;
+        autoPtr<volScalarField> p, rho;
+    };
+    Snapshot a_, b_;                    // the two around the last asked time
+    label nRead_ = 0, nCopied_ = 0;     // stored times read from disk, copied or kept
 
     static std::string num(scalar x) { return std::string(Foam::name(x)); }
 
@@ -77,45 +81,45 @@ class triboGasReplay
         return s;
     }
 
-    //- Snapshot i into (U, p, rho) slot a or b (its directory into dir): kept when the slot
-    //  came from the same directory, a copy of the other slot (oU, op, orho from odir) when that
-    //  did, else read
+    //- Stored time i into snapshot sn: kept when sn came from the same directory, a copy of
+    //  `other` when that did, else read
     void load
     (
-        label i, autoPtr<volVectorField>& U, autoPtr<volScalarField>& p,
-        autoPtr<volScalarField>& rho, std::string& dir, const autoPtr<volVectorField>& oU,
-        const autoPtr<volScalarField>& op, const autoPtr<volScalarField>& orho,
-        const std::string& odir, const volVectorField& U0, const volScalarField& p0,
-        const volScalarField& rho0
+        Snapshot& sn, label i, const Snapshot& other, const volVectorField& U0,
+        const volScalarField& p0, const volScalarField& rho0
     )
     {
         if (i == 0 && startOwn_)
         {
-            U.reset(new volVectorField("replay:U", U0));
-            p.reset(new volScalarField("replay:p", p0));
-            rho.reset(new volScalarField("replay:rho", rho0));
-            dir.clear();
-            return;
+            sn.U.reset(new volVectorField("replay:U", U0));
+            sn.p.reset(new volScalarField("replay:p", p0));
+            sn.rho.reset(new volScalarField("replay:rho", rho0));
+            sn.dir.clear();
         }
-        const std::string d = realDir(i);
-        if (!dir.empty() && d == dir && U.valid())
+        else
         {
-            ++nCopied_;         // the slot holds that directory already (exchanges on the stored times)
-            return;
+            const std::string d = realDir(i);
+            if (!sn.dir.empty() && d == sn.dir && sn.U.valid())
+            {
+                ++nCopied_;     // sn holds that directory already (exchanges on the stored times)
+            }
+            else if (!other.dir.empty() && d == other.dir && other.U.valid())
+            {
+                sn.U.reset(new volVectorField("replay:U", other.U()));
+                sn.p.reset(new volScalarField("replay:p", other.p()));
+                sn.rho.reset(new volScalarField("replay:rho", other.rho()));
+                ++nCopied_;
+            }
+            else
+            {
+                sn.U = read<volVectorField>(U0.mesh(), i, "U");
+                sn.p = read<volScalarField>(U0.mesh(), i, "p");
+                sn.rho = read<volScalarField>(U0.mesh(), i, "rho");
+                ++nRead_;
+            }
+            sn.dir = d;
         }
-        dir = d;
-        if (!odir.empty() && dir == odir && oU.valid())
-        {
-            U.reset(new volVectorField("replay:U", oU()));
-            p.reset(new volScalarField("replay:p", op()));
-            rho.reset(new volScalarField("replay:rho", orho()));
-            ++nCopied_;
-            return;
-        }
-        U = read<volVectorField>(U0.mesh(), i, "U");
-        p = read<volScalarField>(U0.mesh(), i, "p");
-        rho = read<volScalarField>(U0.mesh(), i, "rho");
-        ++nRead_;
+        sn.i = i;
     }
 
 public:
@@ -209,37 +213,33 @@ public:
         const bool exact = mag(t - times_[i].value()) <= tol;
         const label j = exact ? i : i + 1;
         // keep the snapshots already read (the exchanges walk forward)
-        if (ia_ != i)
+        if (a_.i != i)
         {
-            if (ib_ == i)
+            if (b_.i == i)
             {
-                Ua_ = std::move(Ub_); pa_ = std::move(pb_); rhoa_ = std::move(rhob_);
-                dira_ = dirb_;
-                ib_ = -1;
-                dirb_.clear();
+                a_ = std::move(b_);
+                b_ = Snapshot();
             }
             else
             {
-                load(i, Ua_, pa_, rhoa_, dira_, Ub_, pb_, rhob_, ib_ >= 0 ? dirb_ : std::string(), U, p, rho);
+                load(a_, i, b_, U, p, rho);
             }
-            ia_ = i;
         }
         if (exact)
         {
-            U == Ua_();
-            p == pa_();
-            rho == rhoa_();
+            U == a_.U();
+            p == a_.p();
+            rho == a_.rho();
             return;
         }
-        if (ib_ != j)
+        if (b_.i != j)
         {
-            load(j, Ub_, pb_, rhob_, dirb_, Ua_, pa_, rhoa_, dira_, U, p, rho);
-            ib_ = j;
+            load(b_, j, a_, U, p, rho);
         }
         const scalar w = (t - times_[i].value())/(times_[j].value() - times_[i].value());
-        U == (1 - w)*Ua_() + w*Ub_();
-        p == (1 - w)*pa_() + w*pb_();
-        rho == (1 - w)*rhoa_() + w*rhob_();
+        U == (1 - w)*a_.U() + w*b_.U();
+        p == (1 - w)*a_.p() + w*b_.p();
+        rho == (1 - w)*a_.rho() + w*b_.rho();
     }
 };
 
