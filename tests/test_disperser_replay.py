@@ -155,9 +155,9 @@ def test_study_on_the_held_gas(tmp_path):
         pytest.skip("liggghts-tribo or triboRhoGasFoam is not built")
     sets = [x for x in SETS if not x.startswith(("gas_model=", "gas_write="))]
     out = tmp_path / "held"
-    r = subprocess.run([sys.executable, str(SCENE), "study", str(out), "--gas", "held", "--hold", "2e-4", "--cases",
-                        "glass-109", "--jobs", "1", *(a for x in sets for a in ("--set", x))],
-                       stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, timeout=1800)
+    cli = [sys.executable, str(SCENE), "study", str(out), "--gas", "held", "--hold", "2e-4", "--cases", "glass-109",
+           "--jobs", "1", *(a for x in sets for a in ("--set", x))]
+    r = subprocess.run(cli, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, timeout=1800)
     assert r.returncode == 0, r.stdout[-3000:]
     held = out / "held" / "case"
     from tribocoupler import foamfield as FF
@@ -185,7 +185,5 @@ def test_study_on_the_held_gas(tmp_path):
     assert made["gas"]["cfd_outer"] == 1
     made["gas"]["cfd_outer"] = 3
     (out / "held" / "held.json").write_text(json.dumps(made))
-    r = subprocess.run([sys.executable, str(SCENE), "study", str(out), "--gas", "held", "--hold", "2e-4", "--cases",
-                        "glass-109", "--jobs", "1", *(a for x in sets for a in ("--set", x))],
-                       stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, timeout=300)
+    r = subprocess.run(cli, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, timeout=300)
     assert r.returncode != 0 and "holds a gas made with other gas" in r.stdout, r.stdout[-2000:]
