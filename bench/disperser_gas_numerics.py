@@ -133,7 +133,8 @@ def main(argv=None):
                 row.update({"gas_cpu [s]": div["cpu"] if div["cpu"] is not None else 0.0,
                             "diverged_at [s]": div["time"]})
             else:
-                row.update({"gas_cpu [s]": gas_cpu(out / name / "gas" / "cfd.log", S.HELD_HOLD),
+                row.update({"gas_cpu [s]": gas_cpu(out / name / "gas" / "cfd.log", S.HELD_HOLD,
+                                                      "disperser_gas_numerics"),
                             "diverged_at [s]": ""})
             row.update({f"{c} [%]": (f[c] if f else "") for c in CASES})
             row["error [points]"] = max(abs(f[c] - ref[c]) for c in CASES) if f else ""

@@ -49,12 +49,13 @@ def fractions(study):
         return {r["run []"]: 100 * float(r["fraction_of_n_q_eq [1]"]) for r in csv.DictReader(fh)}
 
 
-def gas_cpu(log, t):
-    """The gas solver's CPU (s) at the first step that reaches time t in its log (t None: its last)."""
+def gas_cpu(log, t, who="disperser_hold_time"):
+    """The gas solver's CPU (s) at the first step that reaches time t in its log (t None: its last);
+    an error names the bench `who` and the log."""
     try:
         return solver_cpu(Path(log).read_text(errors="replace"), t)
     except ValueError as e:
-        raise SystemExit(f"disperser_hold_time: {log}: {e}") from None
+        raise SystemExit(f"{who}: {log}: {e}") from None
 
 
 def study(d, extra, log):
