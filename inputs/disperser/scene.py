@@ -76,7 +76,8 @@ class Scene:
     electro_every: int = 10          # steps between electrostatic updates
     area: str = "overlap"            # contact area of a collision: overlap (the linear model's) or hertz
     gas_model: str = "standin"       # coupled (the compressible pulse), standin (analytic field, labelled) or none
-    cfd_dt: float = 1e-6             # coupled: gas time step, s
+    cfd_dt: float = 1e-6             # coupled: gas time step, s (replay: the store's; the replay steps at
+                                     # the coupling interval, it solves nothing in between)
     interval: float = 1e-5           # coupled: coupling interval, s (whole DEM and gas steps)
     samples: int = 14                # coupled: sample points per particle (docs/coupling-mesh.md)
     near_wall: float = 0.0           # coupled: wall tolerance of the locate, wall cells (0: off; docs/coupling-mesh.md)
@@ -286,7 +287,9 @@ def scene_file(s, p, t, n, var):
                   "inputs/disperser/scene.py: change its parameters, not this file)"},
         "run": {"end_time": s.pulse_time, "max_wall_time": s.timeout},
         "dem": {"input": "in.disperser", "ranks": s.ranks, "dt": s.dt},
-        "cfd": {"case": "gascase", "ranks": s.cfd_ranks, "dt": s.cfd_dt, "write_interval": s.gas_write,
+        # a replay solves no gas: one step per coupling interval (docs/replay.md: its step is free)
+        "cfd": {"case": "gascase", "ranks": s.cfd_ranks, "dt": s.interval if s.gas_model == "replay" else s.cfd_dt,
+                "write_interval": s.gas_write,
                 "mesh": "case", "solver": "triboRhoGasFoam", "timeout": s.timeout,
                 **({"replay": str(Path(s.gas_store).resolve())} if s.gas_model == "replay" else {})},
         "gas": {"density": RHO_AIR, "viscosity": MU_AIR},
