@@ -54,10 +54,14 @@ def test_replay_no_particle_outside_the_walls(replayed):
 
 
 def test_replay_is_one_way_from_the_store(replayed):
-    """The replay's scene file is one-way from the store, and the particles were all located."""
+    """The replay's scene file is one-way from the store and steps once per coupling interval (it
+    solves no gas), and the particles were all located."""
+    import tomllib
     out, s, p = replayed
     toml = (out / "scene.toml").read_text()
     assert 'coupling = "one-way"' in toml and f'replay = "{s.gas_store}"' in toml
+    sc = tomllib.loads(toml)
+    assert sc["cfd"]["dt"] == sc["coupling"]["interval"] == s.interval and s.cfd_dt < s.interval
     import h5py
     with h5py.File(out / "checks.h5") as f:
         assert (f["n_lost"][()] == 0).all()
