@@ -11,7 +11,7 @@ DOCS = sorted((ROOT / "docs").glob("*.md"))
 SECTIONS = ["Syntax", "Examples", "Description", "Output", "Restart", "Restrictions", "Related"]
 # every page documents a style, tool, scene or format and has the fixed sections, but for these
 # notes of measurements and design (no syntax of their own)
-NOTES = ("electro-accuracy.md", "electro-plate-kernels.md")
+NOTES = ("electro-accuracy.md", "electro-plate-kernels.md", "disperser-studies.md")
 STYLE_PAGES = [p for p in DOCS if p.name not in NOTES]
 
 
