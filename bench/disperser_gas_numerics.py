@@ -16,7 +16,7 @@ held study (its own gas solve, held at 2 ms, and the five cases) once per varian
 The default variants: cfd_dt 1e-6 s and 2e-6 s with 3 outer correctors (the held study's until
 session 14: 2e-6 s), the same with 1 (PISO; the held study's since session 15: 1e-6 s), and 4e-6 s
 with 3; the reference the first, and solved first.  Not run by `make bench`: one gas solve
-(1-20 min of 2 cores) and one study (about 6 min) per variant.  Writes OUT/gas-numerics.csv and
+(1-20 min of 2 cores) and one study (about 3 min) per variant.  Writes OUT/gas-numerics.csv and
 OUT/gas-numerics.png and prints each variant's error and its gas CPU against the reference's.  A rerun in
 the same OUT reuses every variant whose figures/table4_6.csv or diverged.json exists (OUT/NAME), if
 its sets (OUT/NAME/variant.json) are the variant's; other sets are refused.

@@ -18,7 +18,7 @@ hold too (freeze_store), and the reduced study's five cases are replayed on each
 Every hold is a whole number of the store's interval (scene.HELD_WRITE, 4e-5 s) and not after the
 pulse's end, checked before the gas solve.  Not run by `make bench`: one gas solve (about 6 min of
 2 cores at the defaults for 2 ms; 25 min before session 15's PISO gas) and one study per hold (about
-6 min each).  Writes
+3 min each since session 16's replay step).  Writes
 OUT/hold-time.csv and OUT/hold-time.png and prints each hold's error and its gas CPU against the
 reference's.  A rerun in the same OUT reuses the gas (if held.json matches), every OUT/hold-H/held
 and every study whose figures/table4_6.csv exists: change the cases' sets in another OUT.
