@@ -322,11 +322,12 @@ def test_one_way_on_a_snappy_mesh(tmp_path):
 def _near_wall_run(tmp_path, case, atoms, d, cn):
     """The particles at the positions atoms (diameter d, at rest) in the channel of case on cn CFD
     ranks, --near-wall 0.5 and Syamlal-O'Brien drag, 200 DEM steps of 1e-5 s (the 2 ms of the
-    case); the run, checked to have ended well."""
+    case); the run, checked to have ended well.  The DEM waits up to 60 s for an exchange: the gas's
+    first steps on two ranks took 21 s of wall at a load of 4-6 (10 s of CPU), past a 20 s deadline."""
     script = granular_head(f"-4e-3 {LX + 4e-3!r} -4e-3 {W!r} 0 {W!r}", 1e-5, "neighbor 1e-4 bin") + \
         "".join(f"create_atoms 1 single {x!r} {y!r} {z!r}\n" for x, y, z in atoms) + f"""
 set group all diameter {d} density {RHO_P}
-fix cpl all cfd/coupling timeout 20 force explicit
+fix cpl all cfd/coupling timeout 60 force explicit
 thermo_style custom step f_cpl[1] f_cpl[2]
 thermo_modify format float %.15g
 thermo 100
