@@ -16,7 +16,7 @@ gas solve, held at 2 ms, and the five cases) once per mesh.
 
 The default meshes: the capsule's cells at 0.55, 0.275 (the held study's) and 0.1375 mm, the
 finest with gas steps of 0.5 us (PISO's Courant number as the others' at 1 us); the finest is the
-reference, and solved first.  Not run by `make bench`: the finest mesh's gas alone is about 80 min
+reference, and solved first.  Not run by `make bench`: the finest mesh's gas alone is about 95 min
 of 2 cores.  Writes OUT/capsule-mesh.csv and OUT/capsule-mesh.png.  A rerun in the same OUT reuses
 every mesh whose figures/table4_6.csv exists (OUT/NAME, its sets in OUT/NAME/variant.json; other
 sets are refused), as disperser_gas_numerics.py does.
