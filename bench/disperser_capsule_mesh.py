@@ -29,7 +29,7 @@ import sys
 from pathlib import Path
 
 from benchutil import ROOT, pyplot, save_figure, write_csv
-from disperser_gas_numerics import gas_scene, run_variant, variant
+from disperser_gas_numerics import gas_scene, run_variant, variant, variant_table
 from disperser_hold_time import CASES, SCATTER, gas_cpu
 
 sys.path.insert(0, str(ROOT / "inputs" / "disperser"))
@@ -42,6 +42,7 @@ VARIANTS = {
 }
 MEAN_OF = [c for c in CASES if c.endswith("-109") or c.endswith("-109-pp-off")]
 PAPER = 79.0        # %, glass 109 um (Fig. 8)
+WHO = "disperser_capsule_mesh"
 
 
 def richardson(f):
@@ -65,29 +66,26 @@ def main(argv=None):
     a = ap.parse_args(argv)
     out = Path(a.out).resolve()
     if a.plot_only and a.variant:
-        raise SystemExit("disperser_capsule_mesh: --plot-only redraws OUT/capsule-mesh.csv: no --variant")
+        raise SystemExit(f"{WHO}: --plot-only redraws OUT/capsule-mesh.csv: no --variant")
     if not a.plot_only:
-        variants = dict(a.variant) if a.variant else dict(VARIANTS)
-        if len(variants) != len(a.variant or VARIANTS):
-            raise SystemExit("disperser_capsule_mesh: a --variant given twice")
+        variants = variant_table(a.variant, VARIANTS, WHO)
         extra = S.expand_sets(a.sets, a.set)
-        scenes = {n: gas_scene([*extra, *v], n) for n, v in variants.items()}   # all parse before any solve
-        geoms = {n: S.parse_sets(S.held_sets([*extra, *v]) + ["gas_model=coupled"])[1] for n, v in variants.items()}
+        held = {n: gas_scene([*extra, *v], n, WHO) for n, v in variants.items()}    # all parse before any solve
         names = list(variants)
         runs = {}
         for name in [names[-1]] + names[:-1]:          # the finest (the reference) first
-            runs[name] = run_variant(out / name, name, [*extra, *variants[name]], print)
+            runs[name] = run_variant(out / name, name, [*extra, *variants[name]], print, WHO)
             if runs[name] is None:
-                raise SystemExit(f"disperser_capsule_mesh: {name}'s gas diverged (a shorter cfd_dt?)")
+                raise SystemExit(f"{WHO}: {name}'s gas diverged (a shorter cfd_dt?)")
         ref = runs[names[-1]]
         rows = []
         for name in names:
-            f, p = runs[name], geoms[name]
+            f, (s, p) = runs[name], held[name]
             mesh = json.loads((out / name / "gas" / "gasmesh" / "mesh.json").read_text())
             row = {"variant []": name, "capsule_cell [mm]": p.cell / 2 ** p.capsule_level,
-                   "cells []": mesh["cells"], "cfd_dt [s]": scenes[name].cfd_dt,
-                   "cfd_outer []": scenes[name].cfd_outer,
-                   "gas_cpu [s]": gas_cpu(out / name / "gas" / "cfd.log", S.HELD_HOLD, "disperser_capsule_mesh")}
+                   "cells []": mesh["cells"], "cfd_dt [s]": s.cfd_dt,
+                   "cfd_outer []": s.cfd_outer,
+                   "gas_cpu [s]": gas_cpu(out / name / "gas" / "cfd.log", S.HELD_HOLD, WHO)}
             row.update({f"{c} [%]": f[c] for c in CASES})
             row["mean_109 [%]"] = sum(f[c] for c in MEAN_OF) / len(MEAN_OF)
             row["error [points]"] = max(abs(f[c] - ref[c]) for c in CASES)
@@ -98,7 +96,6 @@ def main(argv=None):
         rows = list(csv.DictReader(fh))
     h = [float(r["capsule_cell [mm]"]) for r in rows]
     mean = [float(r["mean_109 [%]"]) for r in rows]
-    glass = [float(r["glass-109 [%]"]) for r in rows]
     cpu = [float(r["gas_cpu [s]"]) for r in rows]
     print(f"{'mesh':>15} {'capsule cell':>12} {'cells':>8} {'gas CPU [s]':>11} {'glass 109 [%]':>13} "
           f"{'mean 109 [%]':>12} {'error [points]':>14}")

@@ -57,23 +57,34 @@ def variant(text):
     return name, items
 
 
-def gas_scene(extra, name):
-    """The held gas's Scene of a variant (scene.held_sets: what held_gas solves); an error names the
-    variant."""
+def variant_table(given, default, who="disperser_gas_numerics"):
+    """{name: sets} of the --variant items `given` (in order), or `default` without any; a name
+    given twice is an error naming it (by the bench `who`)."""
+    names = [n for n, _ in given or []]
+    dup = sorted({n for n in names if names.count(n) > 1})
+    if dup:
+        raise SystemExit(f"{who}: --variant {dup[0]} given twice")
+    return dict(given) if given else dict(default)
+
+
+def gas_scene(extra, name, who="disperser_gas_numerics"):
+    """The held gas's (Scene, Params) of a variant (scene.held_sets: what held_gas solves); an error
+    names the bench `who` and the variant."""
     try:
-        return S.parse_sets(S.held_sets(extra) + ["gas_model=coupled"])[0]
+        return S.parse_sets(S.held_sets(extra) + ["gas_model=coupled"])
     except SystemExit as e:
-        raise SystemExit(f"disperser_gas_numerics: --variant {name}: {e}") from None
+        raise SystemExit(f"{who}: --variant {name}: {e}") from None
 
 
-def run_variant(d, name, extra, log):
+def run_variant(d, name, extra, log, who="disperser_gas_numerics"):
     """The held study in d with the variant's sets `extra`: {case: fraction %}, or None if its gas
     diverged (a FOAM FATAL ERROR before the hold: then d/diverged.json holds where, and a rerun
-    reuses it).  d/variant.json records the sets: a rerun with other sets is refused."""
+    reuses it).  d/variant.json records the sets: a rerun with other sets is refused (an error by the
+    bench `who`)."""
     d.mkdir(parents=True, exist_ok=True)
     rec = d / "variant.json"
     if rec.exists() and json.loads(rec.read_text()) != extra:
-        raise SystemExit(f"disperser_gas_numerics: {d} was made with the sets {json.loads(rec.read_text())}, "
+        raise SystemExit(f"{who}: {d} was made with the sets {json.loads(rec.read_text())}, "
                          f"not --variant {name}'s {extra}: remove it or choose another OUT")
     rec.write_text(json.dumps(extra))
     if (d / "diverged.json").exists():
@@ -87,7 +98,7 @@ def run_variant(d, name, extra, log):
             if "FOAM FATAL" in text and last_time(text) < S.HELD_HOLD and not (d / "held").exists():
                 at = last_time(text)
                 (d / "diverged.json").write_text(json.dumps({"time": at, "cpu": solver_cpu(text)}))
-                log(f"disperser_gas_numerics: {name}: the gas diverged at {at:g} s ({e})")
+                log(f"{who}: {name}: the gas diverged at {at:g} s ({e})")
                 return None
             raise
     return fractions(d)
@@ -108,17 +119,13 @@ def main(argv=None):
         raise SystemExit("disperser_gas_numerics: --plot-only redraws OUT/gas-numerics.csv: no --variant or "
                          "--reference")
     if not a.plot_only:
-        names = [n for n, _ in a.variant or []]
-        dup = sorted({n for n in names if names.count(n) > 1})
-        if dup:
-            raise SystemExit(f"disperser_gas_numerics: --variant {dup[0]} given twice")
-        variants = dict(a.variant) if a.variant else dict(VARIANTS)
+        variants = variant_table(a.variant, VARIANTS)
         ref_name = a.reference or next(iter(variants))
         if ref_name not in variants:
             raise SystemExit(f"disperser_gas_numerics: --reference {ref_name}: not a variant "
                              f"({', '.join(variants)})")
         extra = S.expand_sets(a.sets, a.set)
-        scenes = {n: gas_scene([*extra, *v], n) for n, v in variants.items()}   # all parse before any solve
+        scenes = {n: gas_scene([*extra, *v], n)[0] for n, v in variants.items()}   # all parse before any solve
         runs = {}
         for name in [ref_name] + [n for n in variants if n != ref_name]:       # the reference first
             runs[name] = run_variant(out / name, name, [*extra, *variants[name]], print)
